@@ -1,0 +1,74 @@
+//! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
+//! dig on one core (drive in, curl at full valve once the boom force rises, lift),
+//! for both presets, with the median over repeated runs. Also the memory one plant
+//! instance takes. Run: `cargo bench -p loader-gym-plant --bench realtime`.
+
+use std::time::Instant;
+
+use loader_gym_plant::{Command, Gear, Plant, PlantParams, machine_preset, pile_preset};
+
+const SIM_S: f64 = 30.0;
+const CONTROL_DT: f64 = 0.02;
+const RUNS: usize = 21;
+
+fn scripted_dig(plant: &mut Plant) -> f64 {
+    let threshold = plant.readings().boom_force * 1.8;
+    let stroke = plant.params().machine.bucket_cylinder.stroke_m;
+    let mut phase = 0;
+    let steps = (SIM_S / CONTROL_DT) as usize;
+    for _ in 0..steps {
+        let r = *plant.readings();
+        let drive = Command { throttle: 1.0, gear: Gear::Forward(1), ..Default::default() };
+        let cmd = match phase {
+            0 if r.boom_force > threshold => {
+                phase = 1;
+                drive
+            }
+            0 => drive,
+            1 if r.bucket_extension_m > 0.92 * stroke => {
+                phase = 2;
+                drive
+            }
+            1 => Command { bucket: 1.0, ..drive },
+            _ => Command { boom: 1.0, throttle: 1.0, ..Default::default() },
+        };
+        plant.step(&cmd, CONTROL_DT).expect("valid command");
+    }
+    plant.truth().payload_kg
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, dt = 2 ms");
+    println!("| machine | pile | physics steps | wall ms (median) | wall ms (min) | real-time factor (median) | payload kg |");
+    println!("|---|---|---|---|---|---|---|");
+    for (machine, pile) in [("st14", "drift165_granite"), ("r520s", "queens_limestone")] {
+        let params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+        let steps = (SIM_S / params.dt_s).round() as u64;
+        let mut plant = Plant::new(params, 1).unwrap();
+        let mut walls = Vec::new();
+        let mut payload = 0.0;
+        for run in 0..RUNS {
+            plant.reset(run as u64);
+            let t0 = Instant::now();
+            payload = std::hint::black_box(scripted_dig(&mut plant));
+            walls.push(t0.elapsed().as_secs_f64());
+        }
+        let med = median(walls.clone());
+        let min = walls.iter().cloned().fold(f64::INFINITY, f64::min);
+        println!("| {machine} | {pile} | {steps} | {:.2} | {:.2} | {:.0}x | {payload:.0} |", med * 1e3, min * 1e3, SIM_S / med);
+    }
+    let params = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
+    let plant = Plant::new(params, 1).unwrap();
+    let inline = std::mem::size_of_val(&plant);
+    // Heap: the shared PlantParams (one per configuration, shared by every plant of it)
+    // and the pile's copy of its parameters.
+    let params_heap = std::mem::size_of_val(&**plant.shared_params()) + plant.params().machine.drivetrain.forward_gears.len() * 16 + 64;
+    let pile_heap = std::mem::size_of_val(plant.pile().params()) + plant.pile().params().name.len();
+    println!();
+    println!("memory per plant: {inline} B inline + {pile_heap} B pile parameters; shared parameters {params_heap} B per configuration");
+}

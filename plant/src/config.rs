@@ -1,0 +1,126 @@
+//! User-defined plants from TOML: a preset by name or a full parameter table for the
+//! machine and for the pile, validated once here into `PlantParams`.
+//!
+//! ```toml
+//! machine = "st14"                 # or a full [machine_params] table
+//! pile = "drift165_granite"        # or a full [pile_params] table
+//! dt_s = 0.002                     # optional
+//! [initial]                        # optional
+//! lip_to_toe_m = 1.0
+//! boom_extension_m = 0.2
+//! bucket_extension_m = 0.2
+//! ```
+//! `loader-gym preset NAME` prints a preset as a full table to start from.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ConfigError, ParamError};
+use crate::machine::MachineParams;
+use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
+use crate::pile::{PILE_PRESETS, PileParams, pile_preset};
+use crate::plant::{InitialParams, PlantParams};
+
+/// The TOML form of a plant.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Machine preset name.
+    pub machine: Option<String>,
+    /// Full machine parameters (instead of a preset).
+    pub machine_params: Option<MachineParams>,
+    /// Pile preset name.
+    pub pile: Option<String>,
+    /// Full pile parameters (instead of a preset).
+    pub pile_params: Option<PileParams>,
+    /// Start of each episode; defaults from `PlantParams::new`.
+    pub initial: Option<InitialParams>,
+    /// Physics step [s]; default 0.002.
+    pub dt_s: Option<f64>,
+}
+
+fn one_of<T>(
+    kind: &'static str,
+    name: Option<&str>,
+    params: Option<T>,
+    lookup: fn(&str) -> Option<T>,
+    allowed: &[&str],
+) -> Result<T, ConfigError> {
+    match (name, params) {
+        (Some(_), Some(_)) => Err(ParamError {
+            field: kind.to_string(),
+            value: "both a preset name and a parameter table".into(),
+            allowed: format!("either `{kind} = \"NAME\"` or a `[{kind}_params]` table"),
+        }
+        .into()),
+        (None, Some(p)) => Ok(p),
+        (Some(n), None) => lookup(n).ok_or_else(|| ConfigError::UnknownPreset { kind, name: n.to_string(), allowed: allowed.join(", ") }),
+        (None, None) => Err(ParamError {
+            field: kind.to_string(),
+            value: "missing".into(),
+            allowed: format!("a preset name ({}) or a `[{kind}_params]` table", allowed.join(", ")),
+        }
+        .into()),
+    }
+}
+
+impl PlantConfig {
+    /// Parses TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        Ok(toml::from_str(text)?)
+    }
+
+    /// Resolves presets and defaults, and validates.
+    pub fn into_params(self) -> Result<PlantParams, ConfigError> {
+        let machine = one_of("machine", self.machine.as_deref(), self.machine_params, machine_preset, &MACHINE_PRESETS)?;
+        let pile = one_of("pile", self.pile.as_deref(), self.pile_params, pile_preset, &PILE_PRESETS)?;
+        let mut params = PlantParams::new(machine, pile);
+        if let Some(initial) = self.initial {
+            params.initial = initial;
+        }
+        if let Some(dt) = self.dt_s {
+            params.dt_s = dt;
+        }
+        params.validate()?;
+        Ok(params)
+    }
+}
+
+/// Reads, resolves and validates a plant TOML file.
+pub fn load_plant_params(path: &std::path::Path) -> Result<PlantParams, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+    PlantConfig::from_toml_str(&text)?.into_params()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_by_name_resolve() {
+        let p = PlantConfig::from_toml_str("machine = \"st14\"\npile = \"drift165_granite\"\n").unwrap().into_params().unwrap();
+        assert_eq!(p.machine.name, "st14");
+    }
+
+    #[test]
+    fn a_full_table_round_trips_and_a_bad_value_names_its_field() {
+        let mut cfg = PlantConfig { machine_params: machine_preset("r520s"), pile: Some("queens_limestone".into()), ..Default::default() };
+        let text = toml::to_string(&cfg).unwrap();
+        let back = PlantConfig::from_toml_str(&text).unwrap();
+        assert_eq!(back, cfg);
+        cfg.machine_params.as_mut().unwrap().boom_cylinder.bore_m = -0.1;
+        let err = cfg.into_params().unwrap_err().to_string();
+        assert!(err.contains("machine.boom_cylinder.bore_m") && err.contains("(0, 1]"), "{err}");
+    }
+
+    #[test]
+    fn unknown_preset_and_unknown_field_are_errors() {
+        let err = PlantConfig::from_toml_str("machine = \"cat950\"\npile = \"drift165_granite\"\n")
+            .unwrap()
+            .into_params()
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("cat950") && err.contains("r520s, st14"), "{err}");
+        let err = PlantConfig::from_toml_str("machine = \"st14\"\npile = \"drift165_granite\"\nbogus = 1\n").unwrap_err().to_string();
+        assert!(err.contains("bogus"), "{err}");
+    }
+}

@@ -1,0 +1,213 @@
+//! Double-acting hydraulic cylinder: areas, port reliefs, and the quasi-static
+//! solution of its velocity, force and chamber pressures under a load.
+//!
+//! Quasi-static: the oil's compressibility is neglected, so the chamber pressures
+//! are those that balance the load at the velocity the metering orifices allow.
+//! The hydraulic natural frequencies of these machines (about 5-20 Hz) sit above the
+//! controllers' bandwidth (about 1 Hz) and at or above the sensors' rates, so what a
+//! controller sees is the quasi-static pressure; the model cannot show pressure
+//! ringing. Meter-in and meter-out edges have the same coefficient, in series:
+//! `drive = A_in P_s - A_out P_t - (A_in^3 + A_out^3) (v / (k a))^2`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::error::ParamError;
+
+/// Parameters of one cylinder (or of identical cylinders acting in parallel).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderParams {
+    /// Number of identical cylinders acting together [-].
+    pub count: u32,
+    /// Bore diameter [m].
+    pub bore_m: f64,
+    /// Rod diameter [m].
+    pub rod_m: f64,
+    /// Stroke from fully retracted (extension 0) to fully extended [m].
+    pub stroke_m: f64,
+    /// Port relief setting: the highest chamber pressure the load can hold [Pa].
+    pub port_relief_pa: f64,
+    /// Flow through an open port relief per pascal above its setting [m^3 s^-1 Pa^-1].
+    pub relief_flow_gain: f64,
+}
+
+impl CylinderParams {
+    /// Cap-side area, all cylinders [m^2].
+    pub fn cap_area(&self) -> f64 {
+        self.count as f64 * std::f64::consts::PI * 0.25 * self.bore_m * self.bore_m
+    }
+
+    /// Rod-side (annulus) area, all cylinders [m^2].
+    pub fn rod_area(&self) -> f64 {
+        self.count as f64 * std::f64::consts::PI * 0.25 * (self.bore_m * self.bore_m - self.rod_m * self.rod_m)
+    }
+
+    /// Checks ranges; `prefix` is the dotted path of this cylinder.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        check::range(&check::path(prefix, "count"), self.count as f64, 1.0, 8.0)?;
+        check::positive(&check::path(prefix, "bore_m"), self.bore_m, 1.0)?;
+        check::positive(&check::path(prefix, "rod_m"), self.rod_m, 1.0)?;
+        check::less(&check::path(prefix, "rod_m"), self.rod_m, &check::path(prefix, "bore_m"), self.bore_m)?;
+        check::positive(&check::path(prefix, "stroke_m"), self.stroke_m, 5.0)?;
+        check::positive(&check::path(prefix, "port_relief_pa"), self.port_relief_pa, 1e8)?;
+        check::positive(&check::path(prefix, "relief_flow_gain"), self.relief_flow_gain, 1e-6)?;
+        Ok(())
+    }
+}
+
+/// The load on a cylinder along its axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Load {
+    /// External force compressing the cylinder [N]; the force it must push to hold still.
+    pub force: f64,
+    /// Static (Coulomb) resistance opposing motion in either direction [N].
+    pub resistance: f64,
+    /// Rate-dependent resistance per unit of rod speed, opposing motion [N s m^-1].
+    pub damping: f64,
+}
+
+/// The valve opening and supply the cylinder is driven with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Metering opening in [-1, 1]; positive extends.
+    pub opening: f64,
+    /// Valve orifice coefficient at full opening [m^3 s^-1 Pa^-0.5].
+    pub flow_coefficient: f64,
+    /// Supply pressure at the valve [Pa].
+    pub supply_pa: f64,
+    /// Tank (return) pressure [Pa].
+    pub tank_pa: f64,
+}
+
+/// Quasi-static solution for one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Solution {
+    /// Rod velocity, positive extending [m/s].
+    pub velocity: f64,
+    /// Force the cylinder exerts on its load, positive pushing [N].
+    pub force: f64,
+    /// Cap-side pressure [Pa].
+    pub cap_pa: f64,
+    /// Rod-side pressure [Pa].
+    pub rod_pa: f64,
+    /// Flow drawn from the supply [m^3/s].
+    pub supply_flow: f64,
+    /// True when a port relief is open (the load exceeds what the cylinder can hold).
+    pub relieving: bool,
+    /// True when the valve is open but the load stops the cylinder.
+    pub stalled: bool,
+}
+
+impl Solution {
+    /// Trapped oil holding a load; beyond the port relief the rest is carried by an
+    /// end stop (the relief keeps the chamber from going higher).
+    fn held(cyl: &CylinderParams, force: f64, tank: f64) -> Self {
+        let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
+        let (cap_pa, rod_pa) = if force >= 0.0 {
+            (((force + ar * tank) / ac).min(cyl.port_relief_pa), tank)
+        } else {
+            (tank, ((ac * tank - force) / ar).min(cyl.port_relief_pa))
+        };
+        Solution { force: cap_pa * ac - rod_pa * ar, cap_pa, rod_pa, ..Default::default() }
+    }
+}
+
+/// Solves velocity, force and pressures for a load, a drive, and the current extension.
+pub fn solve(cyl: &CylinderParams, drive: &Drive, load: &Load, extension: f64) -> Solution {
+    let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
+    let tank = drive.tank_pa;
+    let push_hold = ac * cyl.port_relief_pa - ar * tank;
+    let pull_hold = ar * cyl.port_relief_pa - ac * tank;
+
+    let mut sol = if drive.opening == 0.0 {
+        Solution::held(cyl, load.force, tank)
+    } else {
+        let d = drive.opening.signum();
+        let k = drive.flow_coefficient * drive.opening.abs();
+        let (a_in, a_out) = if d > 0.0 { (ac, ar) } else { (ar, ac) };
+        let available = a_in * drive.supply_pa - a_out * tank;
+        let opposing = d * load.force + load.resistance;
+        let at_stop = (d > 0.0 && extension >= cyl.stroke_m) || (d < 0.0 && extension <= 0.0);
+        if opposing < available && !at_stop {
+            // Moving: the orifice drops and the resistance absorb the available force.
+            let k2 = (a_in.powi(3) + a_out.powi(3)) / (k * k);
+            let c = load.damping;
+            let u = (-c + (c * c + 4.0 * k2 * (available - opposing)).sqrt()) / (2.0 * k2);
+            let p_in = drive.supply_pa - (a_in * u / k).powi(2);
+            let p_out = tank + (a_out * u / k).powi(2);
+            let (cap_pa, rod_pa) = if d > 0.0 { (p_in, p_out) } else { (p_out, p_in) };
+            Solution {
+                velocity: d * u,
+                force: load.force + d * (load.resistance + c * u),
+                cap_pa,
+                rod_pa,
+                supply_flow: a_in * u,
+                relieving: false,
+                stalled: false,
+            }
+        } else if d * load.force <= available + load.resistance {
+            // Stalled against resistance or an end stop: the driven chamber sits at supply.
+            let (cap_pa, rod_pa) = if d > 0.0 { (drive.supply_pa, tank) } else { (tank, drive.supply_pa) };
+            Solution { force: d * available, cap_pa, rod_pa, stalled: true, ..Default::default() }
+        } else {
+            // The load overpowers the drive; the load-holding check valve holds it.
+            Solution { stalled: true, ..Solution::held(cyl, load.force, tank) }
+        }
+    };
+
+    // Port reliefs: a load beyond what the trapped oil can hold drives the rod back.
+    let excess_push = load.force - load.resistance - push_hold;
+    let excess_pull = -load.force - load.resistance - pull_hold;
+    if excess_push > 0.0 && sol.velocity <= 0.0 && extension > 0.0 {
+        let flow = cyl.relief_flow_gain * excess_push / ac;
+        sol.velocity = sol.velocity.min(-flow / ac);
+        sol.force = push_hold;
+        sol.cap_pa = cyl.port_relief_pa;
+        sol.relieving = true;
+    } else if excess_pull > 0.0 && sol.velocity >= 0.0 && extension < cyl.stroke_m {
+        let flow = cyl.relief_flow_gain * excess_pull / ar;
+        sol.velocity = sol.velocity.max(flow / ar);
+        sol.force = -pull_hold;
+        sol.rod_pa = cyl.port_relief_pa;
+        sol.relieving = true;
+    }
+    sol
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cyl() -> CylinderParams {
+        CylinderParams { count: 1, bore_m: 0.1, rod_m: 0.05, stroke_m: 0.5, port_relief_pa: 25e6, relief_flow_gain: 1e-11 }
+    }
+
+    fn drive(opening: f64) -> Drive {
+        Drive { opening, flow_coefficient: 5e-7, supply_pa: 20e6, tank_pa: 0.3e6 }
+    }
+
+    #[test]
+    fn sensed_force_equals_the_load_when_moving_freely() {
+        let load = Load { force: 50e3, resistance: 0.0, damping: 0.0 };
+        let s = solve(&cyl(), &drive(1.0), &load, 0.2);
+        assert!(s.velocity > 0.0);
+        let f_sensed = s.cap_pa * cyl().cap_area() - s.rod_pa * cyl().rod_area();
+        assert!((f_sensed - 50e3).abs() < 1e-6 * 50e3, "{f_sensed}");
+    }
+
+    #[test]
+    fn more_load_means_slower() {
+        let light = solve(&cyl(), &drive(1.0), &Load { force: 10e3, ..Default::default() }, 0.2);
+        let heavy = solve(&cyl(), &drive(1.0), &Load { force: 120e3, ..Default::default() }, 0.2);
+        assert!(heavy.velocity < light.velocity && heavy.velocity > 0.0);
+    }
+
+    #[test]
+    fn impossible_load_stalls_at_supply() {
+        let s = solve(&cyl(), &drive(1.0), &Load { force: 0.0, resistance: 1e6, damping: 0.0 }, 0.2);
+        assert_eq!(s.velocity, 0.0);
+        assert!(s.stalled);
+        assert_eq!(s.cap_pa, 20e6);
+    }
+}

@@ -1,0 +1,47 @@
+//! The loader-gym plant: a hydraulic wheel loader digging a fragmented rock pile.
+//!
+//! `Plant` is built from `PlantParams` (a `MachineParams`, a `PileParams`, a start
+//! and a time step) and a seed, stepped with a `Command` (boom and bucket valves,
+//! throttle, brake, gear), and read through `Readings`, what the machine's sensors
+//! give. `Truth` holds what only a simulator knows. The plant knows nothing of
+//! controllers or the network.
+//!
+//! Units are SI throughout (m, kg, s, N, Pa, rad); the one exception is the sensed
+//! force of a machine whose `sensors.force_scale` is not 1 (the ST14's vehicle signal).
+
+mod bucket;
+mod check;
+mod command;
+mod config;
+mod drivetrain;
+mod error;
+mod hydraulic_cylinder;
+mod hydraulic_valve;
+mod linkage;
+mod machine;
+mod machine_presets;
+pub mod pile;
+mod plant;
+mod rng;
+mod sensors;
+mod supply;
+mod truth;
+mod weighing;
+
+pub use bucket::BucketParams;
+pub use command::{Command, Gear};
+pub use config::{PlantConfig, load_plant_params};
+pub use drivetrain::{DrivetrainParams, EngineParams, GearParams};
+pub use error::{CommandError, ConfigError, EndReason, ParamError, StepError};
+pub use hydraulic_cylinder::CylinderParams;
+pub use hydraulic_valve::ValveParams;
+pub use linkage::{LinkageParams, Pose, TriangleParams};
+pub use machine::{BodyParams, MachineParams};
+pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
+pub use pile::{PILE_PRESETS, PileParams, pile_preset};
+pub use plant::{InitialParams, Plant, PlantParams, calibrate_weighing, static_boom_force};
+pub use rng::Rng;
+pub use sensors::{Readings, SensorParams};
+pub use supply::SupplyParams;
+pub use truth::Truth;
+pub use weighing::WeighingParams;

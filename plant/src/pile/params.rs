@@ -1,0 +1,129 @@
+//! Parameters of the reduced-order pile and of the floor under it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::error::ParamError;
+
+/// The floor the machine drives on and the pile rests on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorParams {
+    /// Peak tyre-floor friction coefficient [-].
+    pub tyre_friction_peak: f64,
+    /// Sliding tyre-floor friction coefficient once the wheels slip [-].
+    pub tyre_friction_slide: f64,
+    /// Rolling resistance coefficient [-].
+    pub rolling_resistance: f64,
+    /// Effective stiffness of the floor under the bucket, tyre compliance included [N/m].
+    pub stiffness_n_per_m: f64,
+    /// Friction coefficient of the bucket's steel on the floor [-].
+    pub steel_friction: f64,
+}
+
+/// A fragmented rock pile (muck pile) for the reduced-order model.
+///
+/// The resistance follows the shape of the Fundamental Earthmoving Equation:
+/// `R = k * w * N * h * (rho_b g h + 2 c)`, with `w` the cutting width, `h` the
+/// height of material above the lip, `rho_b` the bulk density, `c` the cohesion and
+/// `N` a dimensionless factor for penetration or curl; `k` carries heterogeneity
+/// (settled state, cohesion, fragment-scale fluctuation, core stiffening, oversize).
+/// Resistance grows with speed as `1 + v / rate_reference_mps`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PileParams {
+    /// Name of the pile.
+    pub name: String,
+    /// Mean rock density by water displacement [kg/m^3].
+    pub rock_density_kg_m3: f64,
+    /// Standard deviation of fragment density [kg/m^3].
+    pub rock_density_sd_kg_m3: f64,
+    /// Mean fragment size [m].
+    pub fragment_size_m: f64,
+    /// Standard deviation of fragment size [m].
+    pub fragment_size_sd_m: f64,
+    /// Void fraction of the settled pile [-]. Estimates in the presets: 0.3-0.35, muck piles of well-graded blasted rock.
+    pub porosity: f64,
+    /// Pile height [m].
+    pub height_m: f64,
+    /// Angle of the pile face to the floor [rad].
+    pub face_angle_rad: f64,
+    /// Dimensionless penetration resistance factor [-].
+    pub penetration_factor: f64,
+    /// Dimensionless curl resistance factor [-].
+    pub curl_factor: f64,
+    /// Apparent cohesion of the fines [Pa].
+    pub cohesion_pa: f64,
+    /// Standard deviation of the log of the episode's cohesion/stiffness factor [-].
+    pub cohesion_log_sd: f64,
+    /// Speed at which resistance doubles over its static value [m/s].
+    pub rate_reference_mps: f64,
+    /// Friction coefficient of rock on steel [-].
+    pub tool_friction: f64,
+    /// Relative increase of resistance per metre of penetration (fines and moisture in the core) [1/m].
+    pub core_stiffening_per_m: f64,
+    /// Fraction of bulk material in the lip's path that ends up in the bucket [-].
+    pub fill_efficiency: f64,
+    /// Probability that an episode's pile is settled rather than freshly disturbed [-].
+    pub settled_probability: f64,
+    /// Resistance multiplier of a settled pile over a disturbed one [-].
+    pub settled_factor: f64,
+    /// Bulk density multiplier of a disturbed pile (looser packing) [-].
+    pub unsettled_density_factor: f64,
+    /// Standard deviation of the log-resistance fluctuation along the lip's path,
+    /// with a correlation length of one mean fragment size [-].
+    pub fluctuation_log_sd: f64,
+    /// Mean number of hidden oversize fragments in the dig zone [-].
+    pub oversize_mean_count: f64,
+    /// Resistance multiplier added at the centre of an oversize fragment [-].
+    pub oversize_force_factor: f64,
+    /// The floor.
+    pub floor: FloorParams,
+}
+
+impl PileParams {
+    /// Bulk density of the settled pile at the mean rock density [kg/m^3].
+    pub fn nominal_bulk_density(&self) -> f64 {
+        self.rock_density_kg_m3 * (1.0 - self.porosity)
+    }
+
+    /// Checks every field; `prefix` is the dotted path (e.g. `pile`).
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        let p = |f: &str| check::path(prefix, f);
+        check::range(&p("rock_density_kg_m3"), self.rock_density_kg_m3, 500.0, 8000.0)?;
+        check::range(&p("rock_density_sd_kg_m3"), self.rock_density_sd_kg_m3, 0.0, 3000.0)?;
+        check::range(&p("fragment_size_m"), self.fragment_size_m, 0.001, 3.0)?;
+        check::range(&p("fragment_size_sd_m"), self.fragment_size_sd_m, 0.0, 3.0)?;
+        check::range(&p("porosity"), self.porosity, 0.05, 0.7)?;
+        check::range(&p("height_m"), self.height_m, 0.1, 20.0)?;
+        check::range(&p("face_angle_rad"), self.face_angle_rad, 0.1, 1.2)?;
+        check::range(&p("penetration_factor"), self.penetration_factor, 0.0, 100.0)?;
+        check::range(&p("curl_factor"), self.curl_factor, 0.0, 100.0)?;
+        check::range(&p("cohesion_pa"), self.cohesion_pa, 0.0, 1e6)?;
+        check::range(&p("cohesion_log_sd"), self.cohesion_log_sd, 0.0, 1.0)?;
+        check::positive(&p("rate_reference_mps"), self.rate_reference_mps, 100.0)?;
+        check::range(&p("tool_friction"), self.tool_friction, 0.0, 1.5)?;
+        check::range(&p("core_stiffening_per_m"), self.core_stiffening_per_m, 0.0, 10.0)?;
+        check::range(&p("fill_efficiency"), self.fill_efficiency, 0.0, 1.0)?;
+        check::range(&p("settled_probability"), self.settled_probability, 0.0, 1.0)?;
+        check::range(&p("settled_factor"), self.settled_factor, 0.5, 5.0)?;
+        check::range(&p("unsettled_density_factor"), self.unsettled_density_factor, 0.5, 1.0)?;
+        check::range(&p("fluctuation_log_sd"), self.fluctuation_log_sd, 0.0, 1.5)?;
+        check::range(&p("oversize_mean_count"), self.oversize_mean_count, 0.0, 8.0)?;
+        check::range(&p("oversize_force_factor"), self.oversize_force_factor, 0.0, 20.0)?;
+        let f = |n: &str| check::path(&p("floor"), n);
+        check::range(&f("tyre_friction_peak"), self.floor.tyre_friction_peak, 0.05, 1.5)?;
+        check::range(&f("tyre_friction_slide"), self.floor.tyre_friction_slide, 0.05, 1.5)?;
+        if self.floor.tyre_friction_slide > self.floor.tyre_friction_peak {
+            return Err(ParamError {
+                field: f("tyre_friction_slide"),
+                value: format!("{}", self.floor.tyre_friction_slide),
+                allowed: format!("at most floor.tyre_friction_peak = {}", self.floor.tyre_friction_peak),
+            });
+        }
+        check::range(&f("rolling_resistance"), self.floor.rolling_resistance, 0.0, 0.5)?;
+        check::range(&f("stiffness_n_per_m"), self.floor.stiffness_n_per_m, 1e4, 1e10)?;
+        check::range(&f("steel_friction"), self.floor.steel_friction, 0.0, 1.5)?;
+        Ok(())
+    }
+}

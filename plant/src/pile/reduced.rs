@@ -1,0 +1,216 @@
+//! The reduced-order pile: a wedge of fragmented rock with FEE-shaped resistance,
+//! heterogeneity drawn from the episode's seed, and hidden oversize fragments.
+//!
+//! Geometry (pile frame): the face rises from the toe at x = 0 at `face_angle_rad`
+//! to a flat top at `height_m`. The material above the lip, `h`, and the lip's
+//! penetration past the face, `L`, set the resistance. Heterogeneity, all from the
+//! seed: the episode's rock density (averaged over a bucketful of fragments), a
+//! lognormal cohesion/stiffness factor, settled or disturbed packing, a fluctuation
+//! along the lip's path with one fragment size as its correlation length, and up to
+//! eight oversize fragments (mean + 2.5..4 sd in size) that concentrate force where
+//! the lip meets them and add their solid mass when they are scooped up.
+
+use std::sync::Arc;
+
+use nalgebra::Vector2;
+
+use super::{Capture, Engagement, FloorParams, Pile, PileParams, Sweep};
+use crate::rng::Rng;
+
+const NOISE_NODES: usize = 64;
+const MAX_OVERSIZE: usize = 8;
+const G: f64 = 9.81;
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Oversize {
+    centre: Vector2<f64>,
+    radius: f64,
+    captured: bool,
+}
+
+/// Per-episode state of the reduced pile; parameters are shared and never change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedPile {
+    params: Arc<PileParams>,
+    /// tan of the face angle, derived once.
+    face_slope: f64,
+    rock_density: f64,
+    bulk_density: f64,
+    fragment_size: f64,
+    factor: f64,
+    settled: bool,
+    noise: [f64; NOISE_NODES],
+    oversize: [Oversize; MAX_OVERSIZE],
+    oversize_count: usize,
+    path_m: f64,
+}
+
+impl ReducedPile {
+    /// A pile for these parameters, drawn from `seed`.
+    pub fn new(params: Arc<PileParams>, seed: u64, sample_volume_m3: f64) -> Self {
+        let mut pile = ReducedPile {
+            face_slope: params.face_angle_rad.tan(),
+            params,
+            rock_density: 0.0,
+            bulk_density: 0.0,
+            fragment_size: 0.0,
+            factor: 1.0,
+            settled: true,
+            noise: [0.0; NOISE_NODES],
+            oversize: [Oversize::default(); MAX_OVERSIZE],
+            oversize_count: 0,
+            path_m: 0.0,
+        };
+        pile.reset(seed, sample_volume_m3);
+        pile
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PileParams {
+        &self.params
+    }
+
+    /// Number of oversize fragments hidden in this episode's pile.
+    pub fn oversize_count(&self) -> usize {
+        self.oversize_count
+    }
+
+    fn surface(&self, x: f64) -> f64 {
+        (x * self.face_slope).clamp(0.0, self.params.height_m)
+    }
+
+    fn fluctuation(&self) -> f64 {
+        let s = self.path_m / self.fragment_size;
+        let i = s.floor();
+        let frac = s - i;
+        let i = (i as usize) % NOISE_NODES;
+        let n = self.noise[i] * (1.0 - frac) + self.noise[(i + 1) % NOISE_NODES] * frac;
+        let sd = self.params.fluctuation_log_sd;
+        (sd * n - 0.5 * sd * sd).exp()
+    }
+
+    fn oversize_factor(&self, lip: Vector2<f64>) -> (f64, bool) {
+        let mut f = 1.0;
+        let mut touching = false;
+        for o in &self.oversize[..self.oversize_count] {
+            if o.captured {
+                continue;
+            }
+            let reach = 1.25 * o.radius;
+            let d = (lip - o.centre).norm();
+            if d < reach {
+                f += self.params.oversize_force_factor * (1.0 - d / reach);
+                touching = true;
+            }
+        }
+        (f, touching)
+    }
+}
+
+impl Pile for ReducedPile {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64) {
+        let p = self.params.clone();
+        let mut rng = Rng::stream(seed, 0x5011);
+        // Density of a bucketful averages over its fragments: the sd shrinks as 1/sqrt(n).
+        let fragment_volume = std::f64::consts::PI / 6.0 * p.fragment_size_m.powi(3);
+        let n = (sample_volume_m3 * (1.0 - p.porosity) / fragment_volume).max(1.0);
+        let density_sd = p.rock_density_sd_kg_m3 / n.sqrt();
+        self.rock_density =
+            (p.rock_density_kg_m3 + density_sd * rng.normal()).clamp(0.6 * p.rock_density_kg_m3, 1.4 * p.rock_density_kg_m3);
+        let size_sd = p.fragment_size_sd_m / n.sqrt();
+        self.fragment_size = (p.fragment_size_m + size_sd * rng.normal()).max(0.3 * p.fragment_size_m);
+        self.settled = rng.uniform() < p.settled_probability;
+        let packing = if self.settled { 1.0 } else { p.unsettled_density_factor };
+        self.bulk_density = self.rock_density * (1.0 - p.porosity) * packing;
+        let cohesion = (p.cohesion_log_sd * rng.normal() - 0.5 * p.cohesion_log_sd.powi(2)).exp();
+        self.factor = cohesion * if self.settled { p.settled_factor } else { 1.0 };
+        for v in &mut self.noise {
+            *v = rng.normal();
+        }
+        // Oversize fragments hide inside the part of the pile a bucket reaches.
+        self.oversize_count = (rng.poisson(p.oversize_mean_count) as usize).min(MAX_OVERSIZE);
+        let toe_to_top = p.height_m / p.face_angle_rad.tan();
+        for o in &mut self.oversize[..self.oversize_count] {
+            let size = p.fragment_size_m + rng.range(2.5, 4.0) * p.fragment_size_sd_m;
+            let x = rng.range(0.15, 1.0) * toe_to_top;
+            let z = rng.range(0.0, 0.8) * (x * p.face_angle_rad.tan()).min(p.height_m);
+            *o = Oversize { centre: Vector2::new(x, z), radius: 0.5 * size, captured: false };
+        }
+        self.path_m = 0.0;
+    }
+
+    fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
+        let p = &*self.params;
+        let depth = self.surface(lip.x) - lip.y;
+        let face_x = lip.y.max(0.0) / self.face_slope;
+        let penetration = lip.x - face_x;
+        if depth <= 0.0 || penetration <= 0.0 {
+            return Engagement { tool_friction: p.tool_friction, ..Default::default() };
+        }
+        let h = depth.min(p.height_m);
+        let (oversize, touching) = self.oversize_factor(lip);
+        let k = self.factor * self.fluctuation() * (1.0 + p.core_stiffening_per_m * penetration) * oversize;
+        // FEE shape: weight term in h^2, cohesion term in h.
+        let base = k * width_m * h * (self.bulk_density * G * h + 2.0 * p.cohesion_pa);
+        let pen = p.penetration_factor * base;
+        let curl = p.curl_factor * base;
+        Engagement {
+            in_pile: true,
+            depth_m: depth,
+            penetration_m: penetration,
+            penetration_resistance_n: pen,
+            penetration_damping: pen / p.rate_reference_mps,
+            curl_resistance_n: curl,
+            curl_damping: curl / p.rate_reference_mps,
+            tool_friction: p.tool_friction,
+            oversize: touching,
+        }
+    }
+
+    fn capture(&mut self, sweep: &Sweep) -> Capture {
+        let lip = sweep.lip_to;
+        let depth = self.surface(lip.x) - lip.y;
+        let face_x = lip.y.max(0.0) / self.face_slope;
+        let moved = sweep.lip_to - sweep.lip_from;
+        if depth <= 0.0 || lip.x <= face_x {
+            return Capture::default();
+        }
+        self.path_m += moved.norm() + sweep.curl_arc_m;
+        if sweep.room_m3 <= 0.0 {
+            return Capture::default();
+        }
+        // Material above the lip, up to the opening, enters as the lip advances along
+        // the bucket floor or sweeps upward by curling.
+        let h_cap = depth.min(sweep.opening_height_m);
+        let advance = moved.dot(&sweep.floor_dir).max(0.0) + sweep.curl_arc_m;
+        let volume = (self.params.fill_efficiency * sweep.width_m * h_cap * advance).min(sweep.room_m3);
+        let mut mass = volume * self.bulk_density;
+        // Oversize fragments in the captured band that fit the opening are scooped up.
+        for o in &mut self.oversize[..self.oversize_count] {
+            let above = o.centre.y - lip.y;
+            if !o.captured
+                && (o.centre.x - lip.x).abs() < o.radius
+                && above > 0.0
+                && above < h_cap
+                && 2.0 * o.radius < sweep.opening_height_m
+            {
+                o.captured = true;
+                let v = 4.0 / 3.0 * std::f64::consts::PI * o.radius.powi(3);
+                mass += v * (self.rock_density - self.bulk_density);
+            }
+        }
+        Capture { volume_m3: volume, mass_kg: mass }
+    }
+
+    fn bulk_density(&self) -> f64 {
+        self.bulk_density
+    }
+
+    fn floor(&self) -> &FloorParams {
+        &self.params.floor
+    }
+
+    fn settled(&self) -> bool {
+        self.settled
+    }
+}

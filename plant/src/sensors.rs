@@ -1,0 +1,99 @@
+//! Sensors at their real rates: sample-and-hold with Gaussian noise drawn from the
+//! episode's seed, and the machine's sensed-force scale.
+//!
+//! Between samples a reading holds its last value, as a real machine's bus does; each
+//! group carries the time it was sampled so a controller can tell new data from old.
+//! The ST14 reports boom force as a vehicle signal on a scale several times the
+//! physical cylinder force (see the domain brief's force-unit caution); the plant keeps
+//! physical forces inside and multiplies only the sensed force by `force_scale`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::command::Gear;
+use crate::error::ParamError;
+
+/// Sensor rates, noise and scale.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorParams {
+    /// Sample rate of the cylinder extension (and boom angle) sensors [Hz].
+    pub extension_rate_hz: f64,
+    /// Sample rate of the pressure transducers [Hz].
+    pub pressure_rate_hz: f64,
+    /// Sample rate of wheel and engine speed [Hz].
+    pub speed_rate_hz: f64,
+    /// Standard deviation of extension noise [m].
+    pub extension_noise_m: f64,
+    /// Standard deviation of boom angle noise [rad].
+    pub angle_noise_rad: f64,
+    /// Standard deviation of pressure noise [Pa].
+    pub pressure_noise_pa: f64,
+    /// Standard deviation of wheel speed noise [m/s].
+    pub speed_noise_mps: f64,
+    /// Sensed-force units per newton of physical cylinder force [-].
+    pub force_scale: f64,
+}
+
+impl SensorParams {
+    /// Checks ranges.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        check::range(&check::path(prefix, "extension_rate_hz"), self.extension_rate_hz, 1.0, 1000.0)?;
+        check::range(&check::path(prefix, "pressure_rate_hz"), self.pressure_rate_hz, 1.0, 1000.0)?;
+        check::range(&check::path(prefix, "speed_rate_hz"), self.speed_rate_hz, 1.0, 1000.0)?;
+        check::range(&check::path(prefix, "extension_noise_m"), self.extension_noise_m, 0.0, 0.1)?;
+        check::range(&check::path(prefix, "angle_noise_rad"), self.angle_noise_rad, 0.0, 0.1)?;
+        check::range(&check::path(prefix, "pressure_noise_pa"), self.pressure_noise_pa, 0.0, 5e6)?;
+        check::range(&check::path(prefix, "speed_noise_mps"), self.speed_noise_mps, 0.0, 1.0)?;
+        check::positive(&check::path(prefix, "force_scale"), self.force_scale, 1e3)
+    }
+}
+
+/// What the machine's sensors read: all a controller may see.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Readings {
+    /// Simulated time since reset [s].
+    pub time_s: f64,
+    /// Boom cylinder extension [m].
+    pub boom_extension_m: f64,
+    /// Bucket cylinder extension [m].
+    pub bucket_extension_m: f64,
+    /// Boom angle from horizontal [rad].
+    pub boom_angle_rad: f64,
+    /// Time of the last extension/angle sample [s].
+    pub extension_time_s: f64,
+    /// Boom cap-side pressure [Pa].
+    pub boom_cap_pa: f64,
+    /// Boom rod-side pressure [Pa].
+    pub boom_rod_pa: f64,
+    /// Bucket cap-side pressure [Pa].
+    pub bucket_cap_pa: f64,
+    /// Bucket rod-side pressure [Pa].
+    pub bucket_rod_pa: f64,
+    /// Time of the last pressure sample [s].
+    pub pressure_time_s: f64,
+    /// Sensed boom force `force_scale * (Pc Ac - Pr Ar)` [sensed-force units; N on the R520S].
+    pub boom_force: f64,
+    /// Sensed bucket force [sensed-force units].
+    pub bucket_force: f64,
+    /// Wheel speed from the odometer; differs from ground speed when the tyres slip [m/s].
+    pub wheel_speed_mps: f64,
+    /// Engine speed [rad/s].
+    pub engine_speed_rad_s: f64,
+    /// Gear engaged.
+    pub gear: Gear,
+    /// Payload from the weighing calibration applied to the sensed boom force [kg];
+    /// meaningful in the weighing pose at rest only.
+    pub payload_estimate_kg: f64,
+}
+
+/// Next sample times of each sensor group.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SampleClock {
+    /// Next extension sample [s].
+    pub extension: f64,
+    /// Next pressure sample [s].
+    pub pressure: f64,
+    /// Next speed sample [s].
+    pub speed: f64,
+}

@@ -1,0 +1,211 @@
+//! Hydraulic supply: a fixed-displacement pump with open-centre valves (R520S), or a
+//! pressure-compensated variable pump with closed-centre valves (ST14), solved
+//! together with the cylinders it feeds.
+//!
+//! Open centre: the pump's flow, set by engine speed, passes through the valves'
+//! centre bypass until spools open; the pump pressure rises until bypass flow plus
+//! actuator flows equal pump flow, so actuators that move at once share the flow and
+//! a heavy load slows its cylinder. If that pressure would exceed the main relief,
+//! the excess flow dumps over it and a cylinder that still cannot move stalls there.
+//! Closed centre: the compensator holds a set pressure at any flow up to the pump's
+//! maximum; only when the actuators ask for more does the pressure sag.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::error::ParamError;
+use crate::hydraulic_cylinder::{self, CylinderParams, Drive, Load, Solution};
+
+/// Which supply the machine has.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SupplyParams {
+    /// Fixed-displacement pump and open-centre valves.
+    OpenCentre {
+        /// Pump displacement [m^3/rad] (volume per radian of engine shaft).
+        displacement_m3_per_rad: f64,
+        /// Centre-bypass orifice coefficient with all spools centred [m^3 s^-1 Pa^-0.5].
+        bypass_coefficient: f64,
+        /// Main relief valve setting [Pa].
+        relief_pa: f64,
+    },
+    /// Pressure-compensated variable pump and closed-centre valves.
+    ClosedCentre {
+        /// Compensator (standby and working) pressure [Pa].
+        pressure_pa: f64,
+        /// Maximum pump displacement [m^3/rad].
+        max_displacement_m3_per_rad: f64,
+    },
+}
+
+impl SupplyParams {
+    /// Checks ranges; `prefix` is the dotted path.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        match self {
+            SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, relief_pa } => {
+                check::positive(&check::path(prefix, "displacement_m3_per_rad"), *displacement_m3_per_rad, 1e-3)?;
+                check::positive(&check::path(prefix, "bypass_coefficient"), *bypass_coefficient, 1.0)?;
+                check::positive(&check::path(prefix, "relief_pa"), *relief_pa, 1e8)?;
+            }
+            SupplyParams::ClosedCentre { pressure_pa, max_displacement_m3_per_rad } => {
+                check::positive(&check::path(prefix, "pressure_pa"), *pressure_pa, 1e8)?;
+                check::positive(&check::path(prefix, "max_displacement_m3_per_rad"), *max_displacement_m3_per_rad, 1e-3)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The highest pressure the supply can deliver [Pa].
+    pub fn max_pressure(&self) -> f64 {
+        match self {
+            SupplyParams::OpenCentre { relief_pa, .. } => *relief_pa,
+            SupplyParams::ClosedCentre { pressure_pa, .. } => *pressure_pa,
+        }
+    }
+}
+
+/// One actuator the supply feeds.
+#[derive(Debug, Clone, Copy)]
+pub struct Actuator<'a> {
+    /// The cylinder.
+    pub cylinder: &'a CylinderParams,
+    /// Metering opening in [-1, 1].
+    pub opening: f64,
+    /// Valve coefficient at full opening [m^3 s^-1 Pa^-0.5].
+    pub flow_coefficient: f64,
+    /// Load on the rod.
+    pub load: Load,
+    /// Current extension [m].
+    pub extension: f64,
+}
+
+fn solve_all<const N: usize>(acts: &[Actuator; N], supply_pa: f64, tank_pa: f64) -> ([Solution; N], f64) {
+    let mut flow = 0.0;
+    let sols = std::array::from_fn(|i| {
+        let a = &acts[i];
+        let drive = Drive { opening: a.opening, flow_coefficient: a.flow_coefficient, supply_pa, tank_pa };
+        let s = hydraulic_cylinder::solve(a.cylinder, &drive, &a.load, a.extension);
+        flow += s.supply_flow;
+        s
+    });
+    (sols, flow)
+}
+
+/// Supply pressure and the actuators' solutions at the given engine speed [rad/s].
+pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: f64, acts: &[Actuator; N]) -> (f64, [Solution; N]) {
+    match params {
+        SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, relief_pa } => {
+            let q_pump = displacement_m3_per_rad * engine_speed;
+            let max_open = acts.iter().fold(0.0f64, |m, a| m.max(a.opening.abs()));
+            // The centre passage closes faster than the metering edges open (cube law),
+            // so a partly opened spool builds pressure above moderate loads.
+            let k_bypass = bypass_coefficient * (1.0 - max_open).powi(3);
+            let excess = |p: f64| {
+                let (_, q) = solve_all(acts, p, tank_pa);
+                q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump
+            };
+            // Flow delivered rises with pressure; find where it equals pump flow.
+            let p = if excess(*relief_pa) <= 0.0 { *relief_pa } else { bisect(tank_pa, *relief_pa, excess) };
+            let (sols, _) = solve_all(acts, p, tank_pa);
+            (p, sols)
+        }
+        SupplyParams::ClosedCentre { pressure_pa, max_displacement_m3_per_rad } => {
+            let q_max = max_displacement_m3_per_rad * engine_speed;
+            let (sols, q) = solve_all(acts, *pressure_pa, tank_pa);
+            if q <= q_max {
+                return (*pressure_pa, sols);
+            }
+            // Demand beyond the pump's maximum flow: pressure sags until flow matches.
+            let p = bisect(tank_pa, *pressure_pa, |p| solve_all(acts, p, tank_pa).1 - q_max);
+            let (sols, _) = solve_all(acts, p, tank_pa);
+            (p, sols)
+        }
+    }
+}
+
+/// Root of an increasing function on [lo, hi] by the Illinois variant of regula
+/// falsi: superlinear, bracketed, so it cannot leave the interval. Stops when the
+/// bracket is narrower than 1 Pa (pressures here are 1e5-1e7 Pa).
+fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+    if f_lo >= 0.0 {
+        return lo;
+    }
+    if f_hi <= 0.0 {
+        return hi;
+    }
+    let mut side = 0;
+    for _ in 0..40 {
+        let x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        let fx = f(x);
+        if fx > 0.0 {
+            hi = x;
+            f_hi = fx;
+            if side == 1 {
+                f_lo *= 0.5;
+            }
+            side = 1;
+        } else {
+            lo = x;
+            f_lo = fx;
+            if side == -1 {
+                f_hi *= 0.5;
+            }
+            side = -1;
+        }
+        if hi - lo < 1.0 || fx == 0.0 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cyl() -> CylinderParams {
+        CylinderParams { count: 1, bore_m: 0.08, rod_m: 0.045, stroke_m: 0.5, port_relief_pa: 24e6, relief_flow_gain: 1e-11 }
+    }
+
+    fn open_centre() -> SupplyParams {
+        SupplyParams::OpenCentre { displacement_m3_per_rad: 2.4e-6, bypass_coefficient: 1e-6, relief_pa: 21e6 }
+    }
+
+    fn act(c: &CylinderParams, opening: f64, force: f64) -> Actuator<'_> {
+        Actuator { cylinder: c, opening, flow_coefficient: 5e-7, load: Load { force, ..Default::default() }, extension: 0.2 }
+    }
+
+    #[test]
+    fn open_centre_shares_flow_between_actuators() {
+        let c = cyl();
+        let (_, alone) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 0.0, 20e3)]);
+        let (_, both) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 1.0, 20e3)]);
+        assert!(both[0].velocity < 0.7 * alone[0].velocity, "{} vs {}", both[0].velocity, alone[0].velocity);
+        // All pump flow goes to the one open actuator when the bypass is closed.
+        let q_pump = 2.4e-6 * 280.0;
+        assert!((alone[0].supply_flow - q_pump).abs() < 1e-3 * q_pump);
+    }
+
+    #[test]
+    fn open_centre_stalls_at_relief() {
+        let c = cyl();
+        // 110 kN: above what 21 MPa lifts (105 kN), below what the 24 MPa port relief holds.
+        let (p, s) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 110e3)]);
+        assert_eq!(p, 21e6);
+        assert_eq!(s[0].velocity, 0.0);
+        assert!(s[0].stalled);
+    }
+
+    #[test]
+    fn closed_centre_holds_pressure_until_flow_limit() {
+        let c = cyl();
+        let cc = SupplyParams::ClosedCentre { pressure_pa: 25e6, max_displacement_m3_per_rad: 1e-5 };
+        let (p, _) = solve(&cc, 200.0, 0.3e6, &[act(&c, 0.2, 10e3)]);
+        assert_eq!(p, 25e6);
+        let tiny = SupplyParams::ClosedCentre { pressure_pa: 25e6, max_displacement_m3_per_rad: 1e-7 };
+        let (p, s) = solve(&tiny, 200.0, 0.3e6, &[act(&c, 1.0, 10e3)]);
+        assert!(p < 25e6);
+        assert!((s[0].supply_flow - 1e-7 * 200.0).abs() < 1e-3 * 2e-5);
+    }
+}
