@@ -43,9 +43,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, dt = 2 ms");
-    println!("| machine | pile | physics steps | wall ms (median) | wall ms (min) | real-time factor (median) | payload kg |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
+    println!("| machine | pile | dt ms | physics steps | wall ms (median) | wall ms (min) | real-time factor (median) | payload kg |");
+    println!("|---|---|---|---|---|---|---|---|");
     for (machine, pile) in [("st14", "drift165_granite"), ("r520s", "queens_limestone")] {
         let params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
         let steps = (SIM_S / params.dt_s).round() as u64;
@@ -60,7 +60,13 @@ fn main() {
         }
         let med = median(walls.clone());
         let min = walls.iter().cloned().fold(f64::INFINITY, f64::min);
-        println!("| {machine} | {pile} | {steps} | {:.2} | {:.2} | {:.0}x | {payload:.0} |", med * 1e3, min * 1e3, SIM_S / med);
+        println!(
+            "| {machine} | {pile} | {} | {steps} | {:.2} | {:.2} | {:.0}x | {payload:.0} |",
+            plant.params().dt_s * 1e3,
+            med * 1e3,
+            min * 1e3,
+            SIM_S / med
+        );
     }
     let params = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
     let plant = Plant::new(params, 1).unwrap();

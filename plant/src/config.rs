@@ -4,7 +4,7 @@
 //! ```toml
 //! machine = "st14"                 # or a full [machine_params] table
 //! pile = "drift165_granite"        # or a full [pile_params] table
-//! dt_s = 0.002                     # optional
+//! dt_s = 0.002                     # optional (default: see `default_dt`)
 //! [initial]                        # optional
 //! lip_to_toe_m = 1.0
 //! boom_extension_m = 0.2
@@ -34,7 +34,7 @@ pub struct PlantConfig {
     pub pile_params: Option<PileParams>,
     /// Start of each episode; defaults from `PlantParams::new`.
     pub initial: Option<InitialParams>,
-    /// Physics step [s]; default 0.002.
+    /// Physics step [s]; default `default_dt` of the machine.
     pub dt_s: Option<f64>,
 }
 

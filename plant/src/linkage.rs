@@ -54,12 +54,15 @@ impl TriangleParams {
         self.length(angle) - self.retracted_length()
     }
 
-    /// Joint angle and moment arm for a cylinder length, with one inverse cosine and
-    /// one square root (the arm follows from the law of cosines without more trig).
-    fn angle_and_arm(&self, length: f64) -> (f64, f64) {
+    /// Joint angle, its (cos, sin), and the moment arm for a cylinder length, with one
+    /// inverse cosine and one square root: the included angle's sine follows from the
+    /// law of cosines, and the joint angle's direction from rotating it back by the
+    /// offset (`offset_dir` = (cos, sin) of the offset).
+    fn solve_length(&self, length: f64, offset_dir: Vector2<f64>) -> (f64, Vector2<f64>, f64) {
         let c = ((self.a_m * self.a_m + self.b_m * self.b_m - length * length) / (2.0 * self.a_m * self.b_m)).clamp(-1.0, 1.0);
-        let sin_g = (1.0 - c * c).sqrt();
-        (c.acos() - self.gamma_offset_rad, self.a_m * self.b_m * sin_g / length)
+        let s = (1.0 - c * c).sqrt();
+        let dir = Vector2::new(c * offset_dir.x + s * offset_dir.y, s * offset_dir.x - c * offset_dir.y);
+        (c.acos() - self.gamma_offset_rad, dir, self.a_m * self.b_m * s / length)
     }
 
     /// Moment arm dl/dq at a joint angle [m/rad]: joint torque = cylinder force * arm.
@@ -144,6 +147,21 @@ pub struct Pose {
     pub bucket_arm: f64,
 }
 
+/// Constants of a linkage for the stepping hot path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkageCache {
+    /// Boom and bucket cylinder lengths when retracted [m].
+    pub retracted: [f64; 2],
+    boom_offset: Vector2<f64>,
+    bucket_offset: Vector2<f64>,
+    pitch_offset: Vector2<f64>,
+}
+
+/// Product of two unit vectors read as complex numbers: adds their angles.
+fn complex_mul(a: Vector2<f64>, b: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
+}
+
 fn rotate(v: [f64; 2], dir: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(v[0] * dir.x - v[1] * dir.y, v[0] * dir.y + v[1] * dir.x)
 }
@@ -161,30 +179,41 @@ impl LinkageParams {
 
     /// The pose at the given boom and bucket cylinder extensions [m].
     pub fn pose(&self, boom_extension: f64, bucket_extension: f64) -> Pose {
-        self.pose_with(&self.retracted_lengths(), boom_extension, bucket_extension)
+        self.pose_with(&self.cache(), boom_extension, bucket_extension)
     }
 
-    /// Retracted lengths of the boom and bucket cylinders [m], for `pose_with`.
-    pub fn retracted_lengths(&self) -> [f64; 2] {
-        [self.boom_triangle.retracted_length(), self.bucket_triangle.retracted_length()]
+    /// Constants for `pose_with`, computed once.
+    pub fn cache(&self) -> LinkageCache {
+        let dir = |a: f64| Vector2::new(a.cos(), a.sin());
+        LinkageCache {
+            retracted: [self.boom_triangle.retracted_length(), self.bucket_triangle.retracted_length()],
+            boom_offset: dir(self.boom_triangle.gamma_offset_rad),
+            bucket_offset: dir(self.bucket_triangle.gamma_offset_rad),
+            pitch_offset: dir(self.bucket_pitch_offset_rad),
+        }
     }
 
-    /// `pose` with the retracted lengths computed once (the stepping hot path).
-    pub fn pose_with(&self, retracted: &[f64; 2], boom_extension: f64, bucket_extension: f64) -> Pose {
-        let (boom_angle, boom_arm) = self.boom_triangle.angle_and_arm(retracted[0] + boom_extension);
-        let (curl_angle, bucket_arm) = self.bucket_triangle.angle_and_arm(retracted[1] + bucket_extension);
-        Pose { boom_arm, bucket_arm, ..self.pose_from_angles(boom_angle, curl_angle) }
+    /// `pose` with constants from `cache` (the stepping hot path: two inverse cosines,
+    /// no other trigonometry).
+    pub fn pose_with(&self, cache: &LinkageCache, boom_extension: f64, bucket_extension: f64) -> Pose {
+        let (boom_angle, boom_dir, boom_arm) = self.boom_triangle.solve_length(cache.retracted[0] + boom_extension, cache.boom_offset);
+        let (curl_angle, curl_dir, bucket_arm) =
+            self.bucket_triangle.solve_length(cache.retracted[1] + bucket_extension, cache.bucket_offset);
+        let floor_dir = complex_mul(complex_mul(boom_dir, curl_dir), cache.pitch_offset);
+        Pose { boom_arm, bucket_arm, ..self.pose_from_dirs(boom_angle, boom_dir, curl_angle, floor_dir) }
     }
 
     /// The pose at the given joint angles [rad].
     pub fn pose_from_angles(&self, boom_angle: f64, curl_angle: f64) -> Pose {
+        let dir = |a: f64| Vector2::new(a.cos(), a.sin());
+        let pitch = boom_angle + curl_angle + self.bucket_pitch_offset_rad;
+        self.pose_from_dirs(boom_angle, dir(boom_angle), curl_angle, dir(pitch))
+    }
+
+    fn pose_from_dirs(&self, boom_angle: f64, dir: Vector2<f64>, curl_angle: f64, floor_dir: Vector2<f64>) -> Pose {
         let pivot = self.boom_pivot();
-        let (s, c) = boom_angle.sin_cos();
-        let dir = Vector2::new(c, s);
         let bucket_pivot = pivot + dir * self.boom_length_m;
         let bucket_pitch = boom_angle + curl_angle + self.bucket_pitch_offset_rad;
-        let (sp, cp) = bucket_pitch.sin_cos();
-        let floor_dir = Vector2::new(cp, sp);
         Pose {
             boom_angle,
             curl_angle,
@@ -249,6 +278,7 @@ mod tests {
             let fast = l.pose(b, k);
             let slow = l.pose_from_angles(l.boom_triangle.angle(b), l.bucket_triangle.angle(k));
             assert!((fast.lip - slow.lip).norm() < 1e-12);
+            assert!((fast.floor_dir - slow.floor_dir).norm() < 1e-12);
             assert!((fast.boom_arm - slow.boom_arm).abs() < 1e-12 && (fast.bucket_arm - slow.bucket_arm).abs() < 1e-12);
         }
     }

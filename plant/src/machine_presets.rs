@@ -98,11 +98,19 @@ pub fn r520s() -> MachineParams {
             relief_flow_gain: 2e-12,
         },
         // Paper: servo-driven valves, deadband up to about 0.5, poor repeatability.
-        // Estimate: 0.15 s servo lag; flow coefficient passes pump flow at 2 MPa.
-        boom_valve: ValveParams { deadband: 0.45, deadband_sd: 0.03, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
-        bucket_valve: ValveParams { deadband: 0.45, deadband_sd: 0.03, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
-        // Paper: fixed displacement, open centre. Estimate: 40 L/min at 2700 rpm, 21 MPa relief.
-        supply: SupplyParams::OpenCentre { displacement_m3_per_rad: 2.36e-6, bypass_coefficient: 8.6e-7, relief_pa: 21e6 },
+        // Estimates: deadband 0.45 +- 0.015 from episode to episode (at +- 0.03 the
+        // PI ALC's payload spreads as much as saturated digging's); 0.15 s servo lag;
+        // the flow coefficient passes pump flow at 2 MPa.
+        boom_valve: ValveParams { deadband: 0.45, deadband_sd: 0.015, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
+        bucket_valve: ValveParams { deadband: 0.45, deadband_sd: 0.015, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
+        // Paper: fixed displacement, open centre. Estimates: 40 L/min at 2700 rpm,
+        // 0.6 MPa neutral pressure drop, bypass closed at 30 % opening, 21 MPa relief.
+        supply: SupplyParams::OpenCentre {
+            displacement_m3_per_rad: 2.36e-6,
+            bypass_coefficient: 8.6e-7,
+            bypass_closed_at: 0.3,
+            relief_pa: 21e6,
+        },
         tank_pressure_pa: 0.3e6,
         engine: EngineParams { idle_speed_rad_s: 1000.0 * RPM, max_speed_rad_s: 2700.0 * RPM },
         drivetrain: DrivetrainParams {
@@ -232,11 +240,11 @@ pub fn st14() -> MachineParams {
             pressure_noise_pa: 0.15e6,
             speed_noise_mps: 0.02,
             // Brief: the reported boom force is a vehicle signal about 5-10x the physical
-            // force. Estimate: 6x puts the dig's force levels at the paper's 9-11 MN.
-            force_scale: 6.0,
+            // force. Estimate: 5x puts the dig's force levels at the paper's 9-11 MN.
+            force_scale: 5.0,
         },
         // Found with `calibrate_weighing` (known masses 0 and 14 t) at the weighing
         // pose below (pose: estimate); a test checks them against the procedure.
-        weighing: WeighingParams { offset: 1.932e6, slope_per_kg: 291.8, boom_extension_m: 0.5, bucket_extension_m: 0.45 },
+        weighing: WeighingParams { offset: 1.610e6, slope_per_kg: 243.14, boom_extension_m: 0.5, bucket_extension_m: 0.45 },
     }
 }

@@ -16,7 +16,7 @@ use crate::drivetrain::{self, GroundForces};
 use crate::error::{EndReason, ParamError, StepError};
 use crate::hydraulic_cylinder::{Load, Solution};
 use crate::hydraulic_valve::{advance_spool, opening};
-use crate::linkage::{Pose, torque};
+use crate::linkage::{LinkageCache, Pose, torque};
 use crate::machine::MachineParams;
 use crate::pile::{Engagement, Pile, PileParams, ReducedPile, Sweep};
 use crate::rng::Rng;
@@ -57,14 +57,15 @@ pub struct PlantParams {
 
 impl PlantParams {
     /// A machine and a pile with a default start 2 m from the toe, boom and bucket
-    /// at a quarter and a half of their strokes, and a 2 ms step.
+    /// at a quarter and a half of their strokes, and the default step for the machine.
     pub fn new(machine: MachineParams, pile: PileParams) -> Self {
+        let dt_s = default_dt(&machine);
         let initial = InitialParams {
             lip_to_toe_m: 2.0,
             boom_extension_m: 0.25 * machine.boom_cylinder.stroke_m,
             bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
         };
-        PlantParams { machine, pile, initial, dt_s: 0.002 }
+        PlantParams { machine, pile, initial, dt_s }
     }
 
     /// Checks every parameter, naming the field that is out of range.
@@ -81,20 +82,34 @@ impl PlantParams {
 /// Constants derived once from the parameters for the stepping hot path.
 #[derive(Debug, Clone, Copy)]
 struct Derived {
-    /// Boom and bucket cylinder lengths when retracted [m].
-    retracted: [f64; 2],
+    /// Linkage constants.
+    linkage: LinkageCache,
     /// Boom and bucket spool lag per step [-].
     spool_fraction: [f64; 2],
+    /// Bucket pivot to lip [m].
+    lip_radius: f64,
 }
 
 impl Derived {
     fn new(p: &PlantParams) -> Self {
         let m = &p.machine;
         Derived {
-            retracted: m.linkage.retracted_lengths(),
+            linkage: m.linkage.cache(),
+            lip_radius: m.linkage.lip_radius(),
             spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
         }
     }
+}
+
+/// Default physics step: a quarter of the fastest sensor's period, rounded down to
+/// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
+/// 5 ms). The quasi-static model is stable at any of these; the ST14's and R520S's
+/// dig metrics change by under 1 % (td, Md) between 1 ms and 5 ms
+/// (`controllers/examples/dt_check.rs`).
+pub fn default_dt(machine: &MachineParams) -> f64 {
+    let s = &machine.sensors;
+    let fastest = s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
+    ((250.0 / fastest).floor() / 1000.0).clamp(0.001, 0.005)
 }
 
 /// Everything that evolves.
@@ -243,7 +258,7 @@ impl<P: Pile> Plant<P> {
         let floor = self.pile.floor().clone();
 
         // Loads on the cylinders from weights, pile and floor (statics).
-        let loads = cylinder_loads(m, &pose, s, &eng, &floor);
+        let loads = cylinder_loads(m, &pose, s, &eng, &floor, self.derived.lip_radius);
 
         // Supply and cylinders, solved together.
         let engine_speed = m.engine.speed(cmd.throttle);
@@ -294,7 +309,7 @@ impl<P: Pile> Plant<P> {
         s.x += s.speed * dt;
         s.boom_ext = (s.boom_ext + boom_sol.velocity * dt).clamp(0.0, m.boom_cylinder.stroke_m);
         s.bucket_ext = (s.bucket_ext + bucket_sol.velocity * dt).clamp(0.0, m.bucket_cylinder.stroke_m);
-        let next = m.linkage.pose_with(&self.derived.retracted, s.boom_ext, s.bucket_ext);
+        let next = m.linkage.pose_with(&self.derived.linkage, s.boom_ext, s.bucket_ext);
 
         // Bucket contents: capture from the pile, spill over capacity.
         let room = m.bucket.capacity(next.bucket_pitch) - s.volume;
@@ -302,7 +317,7 @@ impl<P: Pile> Plant<P> {
             lip_from: lip_pile,
             lip_to: next.lip + Vector2::new(s.x, 0.0),
             floor_dir: next.floor_dir,
-            curl_arc_m: (next.curl_angle - pose.curl_angle).max(0.0) * m.linkage.lip_radius(),
+            curl_arc_m: (next.curl_angle - pose.curl_angle).max(0.0) * self.derived.lip_radius,
             width_m: m.bucket.width_m,
             opening_height_m: m.bucket.opening_height_m,
             room_m3: room,
@@ -377,7 +392,7 @@ struct Loads {
     front_lifted: bool,
 }
 
-fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, floor: &crate::pile::FloorParams) -> Loads {
+fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, floor: &crate::pile::FloorParams, lip_radius: f64) -> Loads {
     let w_boom = Vector2::new(0.0, -m.body.boom_mass_kg * G);
     let w_bucket = Vector2::new(0.0, -m.body.bucket_mass_kg * G);
     let w_load = Vector2::new(0.0, -s.mass * G);
@@ -394,7 +409,6 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
     let f_floor = Vector2::new(-floor.steel_friction * floor_force * s.speed.signum(), floor_force);
 
     let r_lip = pose.lip - pose.bucket_pivot;
-    let lip_radius = r_lip.norm();
     let curl_tangent = Vector2::new(-r_lip.y, r_lip.x) / lip_radius;
 
     // Bucket: torques about the bucket pivot; the cylinder must supply the opposite.
@@ -540,7 +554,7 @@ fn initial_state<P: Pile>(params: &PlantParams, pile: &P, seed: u64) -> State {
     };
     // Settle the hydraulics at rest so the first readings are the holding pressures.
     let floor = pile.floor().clone();
-    let loads = cylinder_loads(m, &pose, &s, &Engagement::default(), &floor);
+    let loads = cylinder_loads(m, &pose, &s, &Engagement::default(), &floor, m.linkage.lip_radius());
     s.floor_limit = loads.floor_limit;
     s.boom_sol = crate::hydraulic_cylinder::solve(&m.boom_cylinder, &idle_drive(m), &loads.boom, s.boom_ext);
     s.bucket_sol = crate::hydraulic_cylinder::solve(&m.bucket_cylinder, &idle_drive(m), &loads.bucket, s.bucket_ext);

@@ -8,6 +8,7 @@
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rng {
     s: [u64; 4],
+    spare: Option<u64>,
 }
 
 fn splitmix64(x: &mut u64) -> u64 {
@@ -23,7 +24,7 @@ impl Rng {
     pub fn new(seed: u64) -> Self {
         let mut x = seed;
         let s = [splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x)];
-        Rng { s }
+        Rng { s, spare: None }
     }
 
     /// An independent stream derived from this seed and a stream label, so that
@@ -55,12 +56,18 @@ impl Rng {
         lo + (hi - lo) * self.uniform()
     }
 
-    /// Standard normal by the Box-Muller transform (one of the pair is discarded,
-    /// which keeps the stream stateless between calls).
+    /// Standard normal by the Box-Muller transform; the second of each pair is kept
+    /// (as bits, so the generator stays `Eq`) for the next call.
     pub fn normal(&mut self) -> f64 {
+        if let Some(bits) = self.spare.take() {
+            return f64::from_bits(bits);
+        }
         let u1 = 1.0 - self.uniform(); // (0, 1]
         let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some((r * s).to_bits());
+        r * c
     }
 
     /// Poisson-distributed count with mean `lambda` (Knuth's method; `lambda` is small here).

@@ -26,6 +26,9 @@ pub enum SupplyParams {
         displacement_m3_per_rad: f64,
         /// Centre-bypass orifice coefficient with all spools centred [m^3 s^-1 Pa^-0.5].
         bypass_coefficient: f64,
+        /// Metering opening at which the centre bypass has fully closed [-]; it
+        /// closes quadratically up to there.
+        bypass_closed_at: f64,
         /// Main relief valve setting [Pa].
         relief_pa: f64,
     },
@@ -42,8 +45,9 @@ impl SupplyParams {
     /// Checks ranges; `prefix` is the dotted path.
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         match self {
-            SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, relief_pa } => {
+            SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, bypass_closed_at, relief_pa } => {
                 check::positive(&check::path(prefix, "displacement_m3_per_rad"), *displacement_m3_per_rad, 1e-3)?;
+                check::positive(&check::path(prefix, "bypass_closed_at"), *bypass_closed_at, 1.0)?;
                 check::positive(&check::path(prefix, "bypass_coefficient"), *bypass_coefficient, 1.0)?;
                 check::positive(&check::path(prefix, "relief_pa"), *relief_pa, 1e8)?;
             }
@@ -94,12 +98,13 @@ fn solve_all<const N: usize>(acts: &[Actuator; N], supply_pa: f64, tank_pa: f64)
 /// Supply pressure and the actuators' solutions at the given engine speed [rad/s].
 pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: f64, acts: &[Actuator; N]) -> (f64, [Solution; N]) {
     match params {
-        SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, relief_pa } => {
+        SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, bypass_closed_at, relief_pa } => {
             let q_pump = displacement_m3_per_rad * engine_speed;
             let max_open = acts.iter().fold(0.0f64, |m, a| m.max(a.opening.abs()));
-            // The centre passage closes faster than the metering edges open (cube law),
-            // so a partly opened spool builds pressure above moderate loads.
-            let k_bypass = bypass_coefficient * (1.0 - max_open).powi(3);
+            // The centre passage closes over the first part of the metering travel
+            // (fully at `bypass_closed_at`), so pressure builds as the spool opens and
+            // a loaded cylinder starts moving later than a light one.
+            let k_bypass = bypass_coefficient * (1.0 - max_open / bypass_closed_at).max(0.0).powi(2);
             let excess = |p: f64| {
                 let (_, q) = solve_all(acts, p, tank_pa);
                 q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump
@@ -169,7 +174,7 @@ mod tests {
     }
 
     fn open_centre() -> SupplyParams {
-        SupplyParams::OpenCentre { displacement_m3_per_rad: 2.4e-6, bypass_coefficient: 1e-6, relief_pa: 21e6 }
+        SupplyParams::OpenCentre { displacement_m3_per_rad: 2.4e-6, bypass_coefficient: 1e-6, bypass_closed_at: 0.5, relief_pa: 21e6 }
     }
 
     fn act(c: &CylinderParams, opening: f64, force: f64) -> Actuator<'_> {

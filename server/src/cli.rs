@@ -1,10 +1,14 @@
 //! The `loader-gym` command line: parse arguments, call the domain crates, print.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, load_plant_params, machine_preset, pile_preset};
+use loader_gym_controllers::{
+    Alc, AlcParams, DigMetrics, EpisodeOptions, Outcome, Stat, Summary, alc_preset, default_threads, policies_for, run_batch,
+};
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset, pile_preset};
 
 /// loader-gym: a simulated hydraulic wheel loader digging a rock pile.
 #[derive(Debug, Parser)]
@@ -16,10 +20,59 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Cmd {
-    /// Print a machine or pile preset as a full TOML table to edit and load.
+    /// Every built-in policy on both machines and their piles: a summary table each.
+    Baselines {
+        /// Digs per policy.
+        #[arg(long, default_value_t = 20)]
+        episodes: u64,
+        /// First seed; dig i uses seed + i.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// One configuration: a policy on a machine and pile, summarised, optionally as CSV.
+    Run {
+        /// Machine preset (r520s, st14); ignored with --plant.
+        #[arg(long, default_value = "st14")]
+        machine: String,
+        /// Pile preset; ignored with --plant.
+        #[arg(long, default_value = "drift165_granite")]
+        pile: String,
+        /// A plant TOML file (see `loader-gym preset`) instead of --machine and --pile.
+        #[arg(long)]
+        plant: Option<PathBuf>,
+        /// Built-in policy: case1, case2, case3, saturated, operator.
+        #[arg(long, default_value = "case3")]
+        policy: String,
+        /// A policy TOML file (an AlcParams table) instead of --policy.
+        #[arg(long)]
+        policy_file: Option<PathBuf>,
+        /// Digs.
+        #[arg(long, default_value_t = 20)]
+        episodes: u64,
+        /// First seed; dig i uses seed + i.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Write per-dig metrics as CSV here.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
     Preset {
         /// A machine (r520s, st14) or pile (queens_limestone, drift159_limestone, drift165_granite) preset.
         name: String,
+    },
+    /// Print a built-in policy's parameters for a machine as TOML, to edit and load with --policy-file.
+    PolicyPreset {
+        /// Machine preset.
+        machine: String,
+        /// Policy preset.
+        policy: String,
     },
     /// Load and validate a plant TOML file; print the resolved machine and pile.
     CheckConfig {
@@ -32,7 +85,32 @@ enum Cmd {
 pub fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::Baselines { episodes, seed, threads } => {
+            for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
+                let params = plant_params(None, machine, pile)?;
+                println!("\n## {machine} on {pile}, {episodes} digs per policy\n");
+                print_header();
+                for &policy in policies_for(&params.machine) {
+                    let alc = policy_params(None, &params.machine.name, policy)?;
+                    let digs = run(&params, alc, episodes, seed, threads);
+                    print_row(policy, &digs, params.machine.sensors.force_scale);
+                }
+            }
+        }
+        Cmd::Run { machine, pile, plant, policy, policy_file, episodes, seed, threads, csv } => {
+            let params = plant_params(plant.as_ref(), &machine, &pile)?;
+            let alc = policy_params(policy_file.as_ref(), &params.machine.name, &policy)?;
+            let digs = run(&params, alc, episodes, seed, threads);
+            println!("{} on {}, {episodes} digs\n", params.machine.name, params.pile.name);
+            print_header();
+            print_row(&policy, &digs, params.machine.sensors.force_scale);
+            if let Some(path) = csv {
+                std::fs::write(&path, to_csv(&digs)).with_context(|| format!("writing {}", path.display()))?;
+                println!("\nper-dig metrics: {}", path.display());
+            }
+        }
         Cmd::Preset { name } => print!("{}", preset_toml(&name)?),
+        Cmd::PolicyPreset { machine, policy } => print!("{}", toml::to_string(&policy_params(None, &machine, &policy)?)?),
         Cmd::CheckConfig { file } => {
             let p = load_plant_params(&file).with_context(|| format!("loading {}", file.display()))?;
             println!(
@@ -42,6 +120,92 @@ pub fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {
+    let mut p = match file {
+        Some(f) => load_plant_params(f).with_context(|| format!("loading {}", f.display()))?,
+        None => PlantConfig { machine: Some(machine.into()), pile: Some(pile.into()), ..Default::default() }.into_params()?,
+    };
+    if file.is_none() {
+        p.initial.lip_to_toe_m = 1.5;
+    }
+    Ok(Arc::new(p))
+}
+
+fn policy_params(file: Option<&PathBuf>, machine: &str, policy: &str) -> Result<AlcParams> {
+    if let Some(f) = file {
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        return toml::from_str(&text).with_context(|| format!("parsing {}", f.display()));
+    }
+    let m = machine_preset(machine).with_context(|| format!("unknown machine `{machine}`: allowed {}", MACHINE_PRESETS.join(", ")))?;
+    alc_preset(&m, policy).with_context(|| format!("unknown policy `{policy}` for {machine}: allowed {}", policies_for(&m).join(", ")))
+}
+
+fn run(params: &Arc<PlantParams>, alc: AlcParams, episodes: u64, seed: u64, threads: Option<usize>) -> Vec<DigMetrics> {
+    let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s: 120.0, record_trace: false };
+    let seeds: Vec<u64> = (0..episodes).map(|i| seed + i).collect();
+    run_batch(params, &Alc::new(alc), &seeds, threads.unwrap_or_else(default_threads), &opts).into_iter().map(|e| e.metrics).collect()
+}
+
+fn print_header() {
+    println!("| policy | success | td s | Wd (sensed units m) | Md weighed kg | true kg | valve saturated | failures |");
+    println!("|---|---|---|---|---|---|---|---|");
+}
+
+fn print_row(policy: &str, digs: &[DigMetrics], force_scale: f64) {
+    let s = Summary::of(digs);
+    let unit = if force_scale == 1.0 { 1e3 } else { 1e6 };
+    let mut failures = std::collections::BTreeMap::<String, usize>::new();
+    for d in digs {
+        match d.outcome {
+            Outcome::Success => {}
+            Outcome::Failed(f) => *failures.entry(f.to_string()).or_default() += 1,
+            Outcome::TimeLimit => *failures.entry("episode time limit".into()).or_default() += 1,
+        }
+    }
+    let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
+    let stat = |st: Stat, scale: f64, digits: usize| {
+        if st.n == 0 { "-".to_string() } else { format!("{:.*} ± {:.*}", digits, st.mean / scale, digits, st.sd / scale) }
+    };
+    println!(
+        "| {policy} | {:.0} % | {} | {} {} | {} | {} | {:.0} % | {} |",
+        100.0 * s.success_rate,
+        stat(s.dig_time_s, 1.0, 2),
+        stat(s.dig_work, unit, 1),
+        if unit == 1e3 { "kJ" } else { "MJ" },
+        stat(s.payload_weighed_kg, 1.0, 0),
+        stat(s.payload_true_kg, 1.0, 0),
+        100.0 * s.saturation_fraction.mean,
+        if failures.is_empty() { "-".to_string() } else { failures.join(", ") }
+    );
+}
+
+fn to_csv(digs: &[DigMetrics]) -> String {
+    let mut out = String::from(
+        "seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for d in digs {
+        let outcome = match d.outcome {
+            Outcome::Success => "success".to_string(),
+            Outcome::Failed(f) => f.to_string(),
+            Outcome::TimeLimit => "time limit".to_string(),
+        };
+        out += &format!(
+            "{},{outcome},{},{},{},{},{},{},{},{}\n",
+            d.seed,
+            opt(d.dig_time_s),
+            d.digging_s,
+            opt(d.dig_work),
+            opt(d.payload_weighed_kg),
+            d.payload_true_kg,
+            d.saturation_fraction,
+            d.peak_boom_force,
+            d.stuck_loops
+        );
+    }
+    out
 }
 
 /// A preset as a TOML document that `load_plant_params` accepts after the other half is named.

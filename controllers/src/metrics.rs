@@ -1,0 +1,167 @@
+//! Dig efficiency, as the field study defines it: the point d = (td, Wd, Md).
+//!
+//! - td: from entry (entry force reached) to breakout (bucket past the breakout extension);
+//! - Wd: actuator work over the same span by the trapezoid rule over the n samples of
+//!   hoist force Fh, curl force Fc and their extensions dh, dc:
+//!   `Wd = 1/2 sum_{i=1}^{n-1} [(Fh_i + Fh_{i+1}) |dh_i - dh_{i+1}| + (Fc_i + Fc_{i+1}) |dc_i - dc_{i+1}|]`
+//!   (sensed forces, so in vehicle units on the ST14);
+//! - Md: payload weighed in the weighing pose with the machine's calibration; the
+//!   simulator's true mass is reported beside it.
+
+use serde::Serialize;
+
+use crate::policy::Failure;
+
+/// One sample of what the work integral needs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WorkSample {
+    /// Hoist (boom) force [sensed units].
+    pub hoist_force: f64,
+    /// Curl (bucket) force [sensed units].
+    pub curl_force: f64,
+    /// Hoist extension [m].
+    pub hoist_extension: f64,
+    /// Curl extension [m].
+    pub curl_extension: f64,
+}
+
+/// Wd by the paper's trapezoid rule [sensed units * m].
+pub fn dig_work(samples: &[WorkSample]) -> f64 {
+    samples
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            0.5 * ((a.hoist_force + b.hoist_force) * (a.hoist_extension - b.hoist_extension).abs()
+                + (a.curl_force + b.curl_force) * (a.curl_extension - b.curl_extension).abs())
+        })
+        .sum()
+}
+
+/// How a dig ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Outcome {
+    /// Weighed a load.
+    Success,
+    /// Failed, with the reason.
+    Failed(Failure),
+    /// The episode's time limit came first.
+    TimeLimit,
+}
+
+/// One dig's efficiency and outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DigMetrics {
+    /// Seed of the episode.
+    pub seed: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// td [s], when the dig reached breakout.
+    pub dig_time_s: Option<f64>,
+    /// Time spent digging, from entry to breakout or to the dig's failure [s].
+    pub digging_s: f64,
+    /// Wd [sensed units * m], when the dig reached breakout.
+    pub dig_work: Option<f64>,
+    /// Md, weighed [kg], when weighing finished.
+    pub payload_weighed_kg: Option<f64>,
+    /// True mass in the bucket at the end [kg].
+    pub payload_true_kg: f64,
+    /// Fraction of digging time the bucket valve command was saturated [-].
+    pub saturation_fraction: f64,
+    /// Peak sensed boom force while digging [sensed units].
+    pub peak_boom_force: f64,
+    /// Stuck-handling loops used.
+    pub stuck_loops: u32,
+}
+
+impl DigMetrics {
+    /// True for a weighed load.
+    pub fn success(&self) -> bool {
+        self.outcome == Outcome::Success
+    }
+}
+
+/// Mean and standard deviation (sample, n - 1) of some values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Stat {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for fewer than two values).
+    pub sd: f64,
+    /// Number of values.
+    pub n: usize,
+}
+
+impl Stat {
+    /// Statistics of `values`.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Stat {
+        let v: Vec<f64> = values.into_iter().collect();
+        let n = v.len();
+        if n == 0 {
+            return Stat { mean: f64::NAN, sd: f64::NAN, n };
+        }
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let sd = if n > 1 { (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
+        Stat { mean, sd, n }
+    }
+}
+
+/// Summary over a batch of digs: td, Wd, Md over successful digs; success rate and
+/// saturation over all digs that entered the pile.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Digs in the batch.
+    pub digs: usize,
+    /// Fraction that weighed a load.
+    pub success_rate: f64,
+    /// td over successful digs [s].
+    pub dig_time_s: Stat,
+    /// Wd over successful digs.
+    pub dig_work: Stat,
+    /// Md (weighed) over successful digs [kg].
+    pub payload_weighed_kg: Stat,
+    /// True payload over successful digs [kg].
+    pub payload_true_kg: Stat,
+    /// Saturation fraction over all digs.
+    pub saturation_fraction: Stat,
+}
+
+impl Summary {
+    /// Summarises a batch.
+    pub fn of(digs: &[DigMetrics]) -> Summary {
+        let ok: Vec<&DigMetrics> = digs.iter().filter(|d| d.success()).collect();
+        Summary {
+            digs: digs.len(),
+            success_rate: if digs.is_empty() { f64::NAN } else { ok.len() as f64 / digs.len() as f64 },
+            dig_time_s: Stat::of(ok.iter().filter_map(|d| d.dig_time_s)),
+            dig_work: Stat::of(ok.iter().filter_map(|d| d.dig_work)),
+            payload_weighed_kg: Stat::of(ok.iter().filter_map(|d| d.payload_weighed_kg)),
+            payload_true_kg: Stat::of(ok.iter().map(|d| d.payload_true_kg)),
+            saturation_fraction: Stat::of(digs.iter().map(|d| d.saturation_fraction)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_of_a_synthetic_trace_matches_the_hand_computation() {
+        // Hoist force 100 -> 200 over 0.1 m, curl force 50 constant over 0.2 m, then back.
+        let s = [
+            WorkSample { hoist_force: 100.0, curl_force: 50.0, hoist_extension: 0.0, curl_extension: 0.0 },
+            WorkSample { hoist_force: 200.0, curl_force: 50.0, hoist_extension: 0.1, curl_extension: 0.2 },
+            WorkSample { hoist_force: 200.0, curl_force: 50.0, hoist_extension: 0.05, curl_extension: 0.2 },
+        ];
+        // (100+200)*0.1/2 + (50+50)*0.2/2 = 15 + 10; then (200+200)*0.05/2 = 10 (absolute value).
+        assert!((dig_work(&s) - 35.0).abs() < 1e-12);
+        assert_eq!(dig_work(&s[..1]), 0.0);
+    }
+
+    #[test]
+    fn stats_use_the_sample_standard_deviation() {
+        let s = Stat::of([1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(s.mean, 2.5);
+        assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,118 @@
+//! Policy presets for the presets' machines: the field study's gains where it gives
+//! them, estimates (with the reason) where it does not.
+
+use loader_gym_plant::MachineParams;
+
+use crate::admittance::AdmittanceLaw;
+use crate::alc::{AlcParams, Pose, StuckParams};
+use crate::dig_law::DigLaw;
+use crate::pose_control::PoseControl;
+use crate::valve_map::ValveMap;
+
+/// Names of the built-in policies.
+pub const POLICY_PRESETS: [&str; 5] = ["case1", "case2", "case3", "saturated", "operator"];
+
+/// The built-in policies that exist for a machine: the paper ran Cases 1 and 2 on
+/// the R520S (gains in N) and Case 3 on the ST14 (gains in its vehicle units); the
+/// baselines run on both.
+pub fn policies_for(machine: &MachineParams) -> &'static [&'static str] {
+    if is_surface(machine) { &["case1", "case2", "saturated", "operator"] } else { &["case3", "saturated", "operator"] }
+}
+
+/// The presets tell the two machine families apart by their valves: the R520S's
+/// servo-driven valves have a deadband near 0.5, the ST14's proportional valves none.
+fn is_surface(machine: &MachineParams) -> bool {
+    machine.bucket_valve.deadband > 0.3
+}
+
+/// Extensions that put a level bucket's lip `lip_height_m` above the floor: the
+/// entry pose a technician teaches the machine.
+pub fn entry_pose(machine: &MachineParams, lip_height_m: f64) -> Pose {
+    let l = &machine.linkage;
+    let lip_z = |boom: f64| l.pose_from_angles(boom, -boom - l.bucket_pitch_offset_rad).lip.y;
+    let (mut lo, mut hi) = (-1.5, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if lip_z(mid) > lip_height_m {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Pose {
+        boom_extension_m: l.boom_triangle.extension(lo).clamp(0.0, machine.boom_cylinder.stroke_m),
+        bucket_extension_m: l.bucket_triangle.extension(-lo - l.bucket_pitch_offset_rad).clamp(0.0, machine.bucket_cylinder.stroke_m),
+    }
+}
+
+/// The velocity-to-valve map of a machine. Estimates: deadband compensation at the
+/// valve's nominal deadband plus 0.05 (R520S: the paper's 0.5); full scale fitted to
+/// the paper's saturation findings (R520S Case 1 gain sweep; ST14 kA doubling).
+pub fn valve_map(machine: &MachineParams) -> ValveMap {
+    let r520s_like = is_surface(machine);
+    ValveMap {
+        deadband_compensation: (machine.bucket_valve.deadband + 0.05).min(0.95),
+        full_scale_velocity_mps: if r520s_like { 0.05 } else { 0.004 },
+    }
+}
+
+fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
+    let surface = is_surface(machine);
+    let stroke = machine.bucket_cylinder.stroke_m;
+    AlcParams {
+        law,
+        // Paper: dt = 0.099 s on the R520S. Estimate: 20 Hz on the ST14's rig.
+        control_period_s: if surface { 0.099 } else { 0.05 },
+        // Estimate: lip 5 cm over the floor, a margin for the pose tolerance (1 mm of
+        // boom extension moves the lip about 4-5 mm).
+        entry_pose: entry_pose(machine, 0.05),
+        weigh_pose: Pose { boom_extension_m: machine.weighing.boom_extension_m, bucket_extension_m: machine.weighing.bucket_extension_m },
+        // Estimate: slow enough near the pose that the spool lag does not overshoot.
+        pose_control: PoseControl {
+            gain_per_m: 4.0,
+            deadband_compensation: (machine.boom_valve.deadband + 0.1).min(0.95),
+            tolerance_m: 0.003,
+        },
+        pose_timeout_s: 15.0,
+        // Estimates: about twice the empty bucket's holding force at the entry pose.
+        entry_force: if surface { 55e3 } else { 4.0e6 },
+        approach_timeout_s: 20.0,
+        throttle: 1.0,
+        // Paper: R520S full throttle with about 50 % brake; ST14 full throttle, no brake.
+        brake: if surface { 0.5 } else { 0.0 },
+        gear: 1,
+        // Paper: ST14 0.500 m (later 0.520 m). Estimate: R520S at 92 % of its stroke.
+        breakout_extension_m: if surface { 0.92 * stroke } else { 0.520 },
+        // Estimates: a dig over 40 s (R520S) or 30 s (ST14, whose digs take 10-20 s)
+        // has failed in practice.
+        dig_timeout_s: if surface { 40.0 } else { 30.0 },
+        // Paper: neutral, wait, forward, count; more than 5 loops. Estimates: rates and times.
+        stuck: StuckParams { rate_tolerance_mps: 0.004, window_s: 1.0, neutral_wait_s: 1.0, max_loops: 5, stall_time_s: 8.0 },
+        settle_s: 2.0,
+        weigh_s: 1.0,
+    }
+}
+
+/// A policy preset for a machine, one of `policies_for(machine)`: `case1`, `case2`
+/// (R520S), `case3` (ST14), `saturated`, `operator`.
+pub fn alc_preset(machine: &MachineParams, name: &str) -> Option<AlcParams> {
+    if !policies_for(machine).contains(&name) {
+        return None;
+    }
+    let valve = valve_map(machine);
+    let law = match name {
+        // Paper: fT = 80 kN (tuned from 88 kN), kp = 1.1e-7 (tuned from 1e-5, 5e-6).
+        "case1" => DigLaw::Admittance { law: AdmittanceLaw::OneSidedP { target: 80e3, kp: 1.1e-7 }, valve },
+        // Paper: kp = 1.0e-7, ki = 1.2e-7, fT = 178 kN, dt = 0.099 s, Efmax = 1.25e4 dt.
+        "case2" => {
+            DigLaw::Admittance { law: AdmittanceLaw::Pi { target: 178e3, kp: 1.0e-7, ki: 1.2e-7, integral_max: 1.25e4 * 0.099 }, valve }
+        }
+        // Paper: kA = 0.001 (m/s)/MN, fT = 10 MN (vehicle units: 10e6 and 1e-9).
+        "case3" => DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target: 10e6, kp: 1e-9 }, valve },
+        "saturated" => DigLaw::Saturated,
+        // Estimate: a rhythm of about one cycle per 1.5 s, half open.
+        "operator" => DigLaw::Operator { period_s: 1.5, open_fraction: 0.5, open_command: 1.0 },
+        _ => return None,
+    };
+    Some(base(machine, law))
+}

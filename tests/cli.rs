@@ -1,0 +1,50 @@
+//! End-to-end tests of the `loader-gym` binary as a newcomer would use it.
+
+use std::process::Command;
+
+fn loader_gym(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_loader-gym")).args(args).env_remove("RUST_BACKTRACE").output().expect("binary runs");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn run_summarises_digs_and_writes_the_per_dig_csv() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("digs.csv");
+    let (ok, out, err) = loader_gym(&["run", "--machine", "st14", "--pile", "drift165_granite", "--policy", "case3", "--episodes", "4", "--csv", csv.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("| case3 | 100 % |"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5, "{text}");
+    assert!(lines[0].starts_with("seed,outcome,dig_time_s"));
+    assert!(lines[1].starts_with("1,success,"), "{}", lines[1]);
+}
+
+#[test]
+fn a_preset_round_trips_through_a_file_and_a_bad_value_is_named() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-cfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("r520s.toml");
+    let (ok, toml, _) = loader_gym(&["preset", "r520s"]);
+    assert!(ok);
+    std::fs::write(&file, &toml).unwrap();
+    let (ok, out, err) = loader_gym(&["check-config", file.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("machine r520s"));
+    std::fs::write(&file, toml.replace("stroke_m = 0.59", "stroke_m = -1.0")).unwrap();
+    let (ok, _, err) = loader_gym(&["check-config", file.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("machine.boom_cylinder.stroke_m") && err.contains("(0, 5]"), "{err}");
+}
+
+#[test]
+fn unknown_names_list_what_is_allowed() {
+    let (ok, _, err) = loader_gym(&["run", "--machine", "st14", "--policy", "case2", "--episodes", "1"]);
+    assert!(!ok);
+    assert!(err.contains("case3, saturated, operator"), "{err}");
+    let (ok, _, err) = loader_gym(&["preset", "cat950"]);
+    assert!(!ok);
+    assert!(err.contains("r520s, st14"), "{err}");
+}
