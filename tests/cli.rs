@@ -12,7 +12,19 @@ fn run_summarises_digs_and_writes_the_per_dig_csv() {
     let dir = std::env::temp_dir().join(format!("loader-gym-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("digs.csv");
-    let (ok, out, err) = loader_gym(&["run", "--machine", "st14", "--pile", "drift165_granite", "--policy", "case3", "--episodes", "4", "--csv", csv.to_str().unwrap()]);
+    let (ok, out, err) = loader_gym(&[
+        "run",
+        "--machine",
+        "st14",
+        "--pile",
+        "drift165_granite",
+        "--policy",
+        "case3",
+        "--episodes",
+        "4",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert!(ok, "{err}");
     assert!(out.contains("| case3 | 100 % |"), "{out}");
     let text = std::fs::read_to_string(&csv).unwrap();
