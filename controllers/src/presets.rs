@@ -83,9 +83,9 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
         gear: 1,
         // Paper: ST14 0.500 m (later 0.520 m). Estimate: R520S at 92 % of its stroke.
         breakout_extension_m: if surface { 0.92 * stroke } else { 0.520 },
-        // Estimates: a dig over 40 s (R520S) or 30 s (ST14, whose digs take 10-20 s)
-        // has failed in practice.
-        dig_timeout_s: if surface { 40.0 } else { 30.0 },
+        // Estimates: a dig over 40 s (R520S) or 20 s (ST14, about twice its tuned
+        // ALC's dig time) has failed in practice.
+        dig_timeout_s: if surface { 40.0 } else { 20.0 },
         // Paper: neutral, wait, forward, count; more than 5 loops. Estimates: rates and times.
         stuck: StuckParams { rate_tolerance_mps: 0.004, window_s: 1.0, neutral_wait_s: 1.0, max_loops: 5, stall_time_s: 8.0 },
         settle_s: 2.0,

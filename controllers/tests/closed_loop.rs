@@ -52,6 +52,10 @@ fn r520s_one_sided_p_digs_much_longer_than_saturated() {
     };
     let (m1, ms) = (median(&p1), median(&sat));
     assert!(m1 > 3.0 * ms, "Case 1 digs {m1} s vs saturated {ms} s");
+    // The Case 1 digs that reach breakout take several times as long as saturated ones.
+    let ok = Summary::of(&p1);
+    let sat_td = Summary::of(&sat).dig_time_s.mean;
+    assert!(ok.dig_time_s.n >= 3 && ok.dig_time_s.mean > 3.0 * sat_td, "Case 1 {:?} vs saturated {sat_td}", ok.dig_time_s);
     // Its known failure mode: the dig stalls once fS falls to fT (ef -> 0, vA -> 0).
     let stalled = p1.iter().filter(|d| d.outcome == Outcome::Failed(Failure::Stalled)).count();
     assert!(stalled > 0 && sat.iter().all(|d| d.success()), "stalled {stalled}");

@@ -88,6 +88,8 @@ struct Derived {
     spool_fraction: [f64; 2],
     /// Bucket pivot to lip [m].
     lip_radius: f64,
+    /// Lip travel over which the curl resistance mobilises [m].
+    curl_mobilisation: f64,
 }
 
 impl Derived {
@@ -96,6 +98,7 @@ impl Derived {
         Derived {
             linkage: m.linkage.cache(),
             lip_radius: m.linkage.lip_radius(),
+            curl_mobilisation: p.pile.curl_mobilisation_m,
             spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
         }
     }
@@ -131,6 +134,9 @@ struct State {
     pose: Pose,
     pile_force: f64,
     curl_force: Vector2<f64>,
+    /// Mobilised resistance of the material to curl at the lip [N]; positive resists
+    /// curling back. Follows the lip's motion (Dahl model) up to the pile's limit.
+    curl_mobilised: f64,
     floor_limit: f64,
     boom_sol: Solution,
     bucket_sol: Solution,
@@ -250,11 +256,14 @@ impl<P: Pile> Plant<P> {
         let boom_open = opening(s.boom_spool, s.boom_deadband);
         let bucket_open = opening(s.bucket_spool, s.bucket_deadband);
 
-        // Pile engagement at the lip (pile frame = machine frame shifted by x).
+        // Pile engagement at the lip (pile frame = machine frame shifted by x); the
+        // mobilised curl resistance cannot exceed what the material can give here.
         let pose = s.pose;
         let to_pile = Vector2::new(s.x, 0.0);
         let lip_pile = pose.lip + to_pile;
         let eng = self.pile.engagement(lip_pile, m.bucket.width_m);
+        let limit = if eng.in_pile { eng.curl_resistance_n } else { 0.0 };
+        s.curl_mobilised = s.curl_mobilised.clamp(-limit, limit);
         let floor = self.pile.floor().clone();
 
         // Loads on the cylinders from weights, pile and floor (statics).
@@ -280,7 +289,7 @@ impl<P: Pile> Plant<P> {
         ];
         let (supply_pa, [boom_sol, bucket_sol]) = supply::solve(&m.supply, engine_speed, m.tank_pressure_pa, &acts);
         // The pile's share of the bucket cylinder's force is its resistance to curl.
-        let curl_cyl = if eng.in_pile { bucket_sol.force - loads.bucket.force } else { 0.0 };
+        let curl_cyl = if eng.in_pile { bucket_sol.force - loads.bucket_without_pile } else { 0.0 };
         let curl_lip = curl_cyl / loads.lip_lever;
         s.curl_force = -curl_lip * loads.curl_tangent;
 
@@ -310,6 +319,14 @@ impl<P: Pile> Plant<P> {
         s.boom_ext = (s.boom_ext + boom_sol.velocity * dt).clamp(0.0, m.boom_cylinder.stroke_m);
         s.bucket_ext = (s.bucket_ext + bucket_sol.velocity * dt).clamp(0.0, m.bucket_cylinder.stroke_m);
         let next = m.linkage.pose_with(&self.derived.linkage, s.boom_ext, s.bucket_ext);
+        // Dahl model: the resistance follows the lip's travel along its curl arc,
+        // approaching the limit over `curl_mobilisation_m` of travel, so a reversal
+        // unloads the material gradually instead of flipping the force at once.
+        let arc = (next.curl_angle - pose.curl_angle) * self.derived.lip_radius;
+        if arc != 0.0 && limit > 0.0 {
+            let target = limit * arc.signum();
+            s.curl_mobilised = target + (s.curl_mobilised - target) * (-arc.abs() / self.derived.curl_mobilisation).exp();
+        }
 
         // Bucket contents: capture from the pile, spill over capacity.
         let room = m.bucket.capacity(next.bucket_pitch) - s.volume;
@@ -381,6 +398,8 @@ impl<P: Pile> Plant<P> {
 struct Loads {
     boom: Load,
     bucket: Load,
+    /// The bucket cylinder's load without the pile's curl resistance [N].
+    bucket_without_pile: f64,
     /// Lip radius over bucket arm: lip force -> bucket cylinder force [-].
     lip_lever: f64,
     /// Unit direction the lip moves when the bucket curls back.
@@ -418,9 +437,10 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
         + torque(p_pen - kp, f_pen)
         + torque(contact - kp, f_floor);
     let lip_lever = lip_radius / pose.bucket_arm;
+    let bucket_without_pile = -tau_bucket / pose.bucket_arm;
     let bucket = Load {
-        force: -tau_bucket / pose.bucket_arm,
-        resistance: if eng.in_pile { eng.curl_resistance_n * lip_lever } else { 0.0 },
+        force: bucket_without_pile + s.curl_mobilised * lip_lever,
+        resistance: 0.0,
         damping: if eng.in_pile { eng.curl_damping * lip_lever * lip_lever } else { 0.0 },
     };
 
@@ -454,6 +474,7 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
     Loads {
         boom,
         bucket,
+        bucket_without_pile,
         lip_lever,
         curl_tangent,
         floor_force,
@@ -543,6 +564,7 @@ fn initial_state<P: Pile>(params: &PlantParams, pile: &P, seed: u64) -> State {
         pose,
         pile_force: 0.0,
         curl_force: Vector2::zeros(),
+        curl_mobilised: 0.0,
         floor_limit: f64::INFINITY,
         boom_sol: Solution::default(),
         bucket_sol: Solution::default(),

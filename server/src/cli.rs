@@ -9,6 +9,7 @@ use loader_gym_controllers::{
     Alc, AlcParams, DigMetrics, EpisodeOptions, Outcome, Stat, Summary, alc_preset, default_threads, policies_for, run_batch,
 };
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset, pile_preset};
+use loader_gym_report::{CSV_HEADER, Study, csv_row, outcome_name, study, write_report};
 
 /// loader-gym: a simulated hydraulic wheel loader digging a rock pile.
 #[derive(Debug, Parser)]
@@ -20,14 +21,26 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Cmd {
-    /// Every built-in policy on both machines and their piles: a summary table each.
-    Baselines {
-        /// Digs per policy.
-        #[arg(long, default_value_t = 20)]
-        episodes: u64,
-        /// First seed; dig i uses seed + i.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+    /// The field study's experiments: tables, per-dig CSV and figures in a report folder.
+    Reproduce {
+        /// Report folder.
+        #[arg(long, default_value = "reports/latest")]
+        out: PathBuf,
+        /// Digs per variant (overrides the config file's).
+        #[arg(long)]
+        episodes: Option<u64>,
+        /// First seed (overrides the config file's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// A study TOML file (see --print-config) instead of the built-in study.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Run only these experiment ids (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Print the study as TOML and exit.
+        #[arg(long)]
+        print_config: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -85,17 +98,35 @@ enum Cmd {
 pub fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Baselines { episodes, seed, threads } => {
-            for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
-                let params = plant_params(None, machine, pile)?;
-                println!("\n## {machine} on {pile}, {episodes} digs per policy\n");
-                print_header();
-                for &policy in policies_for(&params.machine) {
-                    let alc = policy_params(None, &params.machine.name, policy)?;
-                    let digs = run(&params, alc, episodes, seed, threads);
-                    print_row(policy, &digs, params.machine.sensors.force_scale);
+        Cmd::Reproduce { out, episodes, seed, config, only, print_config, threads } => {
+            let mut st = match &config {
+                Some(f) => {
+                    let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+                    toml::from_str::<Study>(&text).with_context(|| format!("parsing {}", f.display()))?
                 }
+                None => study(20),
+            };
+            if let Some(n) = episodes {
+                st.episodes = n;
             }
+            if let Some(s) = seed {
+                st.seed = s;
+            }
+            if !only.is_empty() {
+                let ids: Vec<String> = st.experiment.iter().map(|e| e.id.clone()).collect();
+                for id in &only {
+                    if !ids.contains(id) {
+                        bail!("--only: unknown experiment `{id}`: allowed {}", ids.join(", "));
+                    }
+                }
+                st.experiment.retain(|e| only.contains(&e.id));
+            }
+            if print_config {
+                print!("{}", toml::to_string(&st)?);
+                return Ok(());
+            }
+            write_report(&st, &out, threads.unwrap_or_else(default_threads))?;
+            println!("\nreport: {}", out.join("report.md").display());
         }
         Cmd::Run { machine, pile, plant, policy, policy_file, episodes, seed, threads, csv } => {
             let params = plant_params(plant.as_ref(), &machine, &pile)?;
@@ -105,7 +136,7 @@ pub fn main() -> Result<()> {
             print_header();
             print_row(&policy, &digs, params.machine.sensors.force_scale);
             if let Some(path) = csv {
-                std::fs::write(&path, to_csv(&digs)).with_context(|| format!("writing {}", path.display()))?;
+                std::fs::write(&path, to_csv(&policy, &digs)).with_context(|| format!("writing {}", path.display()))?;
                 println!("\nper-dig metrics: {}", path.display());
             }
         }
@@ -157,12 +188,8 @@ fn print_row(policy: &str, digs: &[DigMetrics], force_scale: f64) {
     let s = Summary::of(digs);
     let unit = if force_scale == 1.0 { 1e3 } else { 1e6 };
     let mut failures = std::collections::BTreeMap::<String, usize>::new();
-    for d in digs {
-        match d.outcome {
-            Outcome::Success => {}
-            Outcome::Failed(f) => *failures.entry(f.to_string()).or_default() += 1,
-            Outcome::TimeLimit => *failures.entry("episode time limit".into()).or_default() += 1,
-        }
+    for d in digs.iter().filter(|d| d.outcome != Outcome::Success) {
+        *failures.entry(outcome_name(d.outcome)).or_default() += 1;
     }
     let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
     let stat = |st: Stat, scale: f64, digits: usize| {
@@ -181,29 +208,11 @@ fn print_row(policy: &str, digs: &[DigMetrics], force_scale: f64) {
     );
 }
 
-fn to_csv(digs: &[DigMetrics]) -> String {
-    let mut out = String::from(
-        "seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops\n",
-    );
-    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+fn to_csv(policy: &str, digs: &[DigMetrics]) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
     for d in digs {
-        let outcome = match d.outcome {
-            Outcome::Success => "success".to_string(),
-            Outcome::Failed(f) => f.to_string(),
-            Outcome::TimeLimit => "time limit".to_string(),
-        };
-        out += &format!(
-            "{},{outcome},{},{},{},{},{},{},{},{}\n",
-            d.seed,
-            opt(d.dig_time_s),
-            d.digging_s,
-            opt(d.dig_work),
-            opt(d.payload_weighed_kg),
-            d.payload_true_kg,
-            d.saturation_fraction,
-            d.peak_boom_force,
-            d.stuck_loops
-        );
+        out += &csv_row(policy, d);
+        out.push('\n');
     }
     out
 }

@@ -25,7 +25,8 @@ pub struct Engagement {
     pub penetration_resistance_n: f64,
     /// Rate resistance to forward motion [N s/m].
     pub penetration_damping: f64,
-    /// Static resistance at the lip to curling through the material [N].
+    /// Greatest resistance at the lip to curling through the material [N]; the
+    /// plant mobilises it with the lip's travel (Dahl model).
     pub curl_resistance_n: f64,
     /// Rate resistance at the lip to curling [N s/m].
     pub curl_damping: f64,

@@ -58,6 +58,9 @@ pub struct PileParams {
     pub cohesion_log_sd: f64,
     /// Speed at which resistance doubles over its static value [m/s].
     pub rate_reference_mps: f64,
+    /// Lip travel over which the material's resistance to curl mobilises (and
+    /// unloads on a reversal) [m].
+    pub curl_mobilisation_m: f64,
     /// Friction coefficient of rock on steel [-].
     pub tool_friction: f64,
     /// Relative increase of resistance per metre of penetration (fines and moisture in the core) [1/m].
@@ -102,6 +105,7 @@ impl PileParams {
         check::range(&p("cohesion_pa"), self.cohesion_pa, 0.0, 1e6)?;
         check::range(&p("cohesion_log_sd"), self.cohesion_log_sd, 0.0, 1.0)?;
         check::positive(&p("rate_reference_mps"), self.rate_reference_mps, 100.0)?;
+        check::range(&p("curl_mobilisation_m"), self.curl_mobilisation_m, 0.001, 1.0)?;
         check::range(&p("tool_friction"), self.tool_friction, 0.0, 1.5)?;
         check::range(&p("core_stiffening_per_m"), self.core_stiffening_per_m, 0.0, 10.0)?;
         check::range(&p("fill_efficiency"), self.fill_efficiency, 0.0, 1.0)?;

@@ -53,6 +53,9 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             cohesion_pa: 1000.0,
             cohesion_log_sd: 0.15,
             rate_reference_mps: 0.3,
+            // Estimate: granular material mobilises its strength over a few
+            // percent strain of the sheared layer, a few centimetres of lip travel.
+            curl_mobilisation_m: 0.03,
             tool_friction: 0.3,
             core_stiffening_per_m: 0.3,
             fill_efficiency: 0.8,
@@ -80,6 +83,9 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             cohesion_pa: 1500.0,
             cohesion_log_sd: 0.15,
             rate_reference_mps: 0.3,
+            // Estimate: granular material mobilises its strength over a few
+            // percent strain of the sheared layer, a few centimetres of lip travel.
+            curl_mobilisation_m: 0.03,
             tool_friction: 0.3,
             core_stiffening_per_m: 0.3,
             fill_efficiency: 0.8,
@@ -107,6 +113,9 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             cohesion_pa: 800.0,
             cohesion_log_sd: 0.15,
             rate_reference_mps: 0.3,
+            // Estimate: granular material mobilises its strength over a few
+            // percent strain of the sheared layer, a few centimetres of lip travel.
+            curl_mobilisation_m: 0.03,
             tool_friction: 0.3,
             core_stiffening_per_m: 0.3,
             fill_efficiency: 0.8,

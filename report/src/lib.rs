@@ -1,0 +1,14 @@
+//! The field study's experiments on loader-gym: run them with seeded digs, tabulate
+//! them as the paper does, save per-dig CSV and draw the figures.
+
+mod plots;
+mod report;
+mod run;
+mod study;
+mod table;
+
+pub use plots::plot_experiment;
+pub use report::{ReportError, write_report};
+pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};
+pub use study::{Experiment, Study, Variant, study};
+pub use table::{CSV_HEADER, csv, csv_row, markdown, outcome_name, work_unit};

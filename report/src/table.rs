@@ -1,0 +1,91 @@
+//! Tables of an experiment: mean +- standard deviation of td, Wd, Md, success rate
+//! and valve saturation, and the change against the baseline in percent, as the
+//! field study tabulates; and the per-dig CSV.
+
+use loader_gym_controllers::{DigMetrics, Outcome, Stat, Summary};
+
+use crate::run::ExperimentResult;
+
+/// Units of work in tables: kJ on a machine with physical sensed force, MJ of
+/// vehicle units otherwise.
+pub fn work_unit(force_scale: f64) -> (f64, &'static str) {
+    if force_scale == 1.0 { (1e3, "kJ") } else { (1e6, "MJ (vehicle units)") }
+}
+
+fn stat(s: Stat, scale: f64, digits: usize) -> String {
+    if s.n == 0 { "-".into() } else { format!("{:.*} ± {:.*}", digits, s.mean / scale, digits, s.sd / scale) }
+}
+
+fn change(s: Stat, base: Stat) -> String {
+    if s.n == 0 || base.n == 0 || base.mean == 0.0 { "-".into() } else { format!("{:+.0} %", 100.0 * (s.mean - base.mean) / base.mean) }
+}
+
+/// The experiment's table in Markdown.
+pub fn markdown(r: &ExperimentResult) -> String {
+    let (unit, unit_name) = work_unit(r.force_scale);
+    let base = Summary::of(&r.variants[r.experiment.baseline].digs);
+    let mut t = format!(
+        "| variant | digs | success | td [s] | Wd [{unit_name}] | Md weighed [kg] | true payload [kg] | valve saturated | Δtd | ΔWd | ΔMd |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for (i, v) in r.variants.iter().enumerate() {
+        let s = Summary::of(&v.digs);
+        let label = if i == r.experiment.baseline { format!("{} (baseline)", v.variant.label) } else { v.variant.label.clone() };
+        t += &format!(
+            "| {label} | {} | {:.0} % | {} | {} | {} | {} | {:.0} % | {} | {} | {} |\n",
+            s.digs,
+            100.0 * s.success_rate,
+            stat(s.dig_time_s, 1.0, 2),
+            stat(s.dig_work, unit, 2),
+            stat(s.payload_weighed_kg, 1.0, 0),
+            stat(s.payload_true_kg, 1.0, 0),
+            100.0 * s.saturation_fraction.mean,
+            change(s.dig_time_s, base.dig_time_s),
+            change(s.dig_work, base.dig_work),
+            change(s.payload_weighed_kg, base.payload_weighed_kg),
+        );
+    }
+    t
+}
+
+/// How a dig ended, as a word for CSV and tables.
+pub fn outcome_name(o: Outcome) -> String {
+    match o {
+        Outcome::Success => "success".into(),
+        Outcome::Failed(f) => f.to_string(),
+        Outcome::TimeLimit => "time limit".into(),
+    }
+}
+
+/// CSV header of per-dig rows.
+pub const CSV_HEADER: &str =
+    "variant,seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";
+
+/// One CSV row of a dig.
+pub fn csv_row(variant: &str, d: &DigMetrics) -> String {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    format!(
+        "{variant},{},{},{},{},{},{},{},{},{},{}",
+        d.seed,
+        outcome_name(d.outcome),
+        opt(d.dig_time_s),
+        d.digging_s,
+        opt(d.dig_work),
+        opt(d.payload_weighed_kg),
+        d.payload_true_kg,
+        d.saturation_fraction,
+        d.peak_boom_force,
+        d.stuck_loops
+    )
+}
+
+/// Every dig of the experiment as CSV.
+pub fn csv(r: &ExperimentResult) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
+    for v in &r.variants {
+        for d in &v.digs {
+            out += &csv_row(&v.variant.label, d);
+            out.push('\n');
+        }
+    }
+    out
+}

@@ -1,0 +1,82 @@
+//! The report: its numbers are the harness's for the same seeds, and every figure is
+//! written and has something on it.
+
+use std::sync::Arc;
+
+use loader_gym_controllers::{Alc, EpisodeOptions, Summary, run_batch};
+use loader_gym_report::{Study, csv, markdown, plant_params, run_study, study, write_report};
+
+fn small() -> Study {
+    let mut s = study(4);
+    s.experiment.retain(|e| e.id == "r520s_policies" || e.id == "st14_gain");
+    s
+}
+
+#[test]
+fn report_numbers_are_the_harness_numbers_for_the_same_seeds() {
+    let st = small();
+    let results = run_study(&st, 2, |_| {}).unwrap();
+    for r in &results {
+        for v in &r.variants {
+            let params: Arc<_> = plant_params(&st, &r.experiment, &v.variant, "test").unwrap();
+            let opts = EpisodeOptions { control_period_s: v.variant.policy.control_period_s, time_limit_s: 120.0, record_trace: false };
+            let seeds: Vec<u64> = (st.seed..st.seed + st.episodes).collect();
+            let direct: Vec<_> =
+                run_batch(&params, &Alc::new(v.variant.policy.clone()), &seeds, 1, &opts).into_iter().map(|e| e.metrics).collect();
+            assert_eq!(v.digs, direct, "{} / {}", r.experiment.id, v.variant.label);
+            // The table shows the harness's mean payload.
+            let s = Summary::of(&direct);
+            if s.payload_weighed_kg.n > 0 {
+                let cell = format!("{:.0} ± {:.0}", s.payload_weighed_kg.mean, s.payload_weighed_kg.sd);
+                assert!(markdown(r).contains(&cell), "{cell} not in\n{}", markdown(r));
+            }
+        }
+        // One CSV row per dig plus the header.
+        assert_eq!(csv(r).lines().count(), 1 + r.variants.len() * st.episodes as usize);
+    }
+}
+
+fn non_white_fraction(path: &std::path::Path) -> f64 {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
+    let n = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    n as f64 / (img.width() * img.height()) as f64
+}
+
+#[test]
+fn every_figure_is_written_and_non_trivial() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let md = write_report(&small(), &dir, 2).unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), md);
+    for id in ["r520s_policies", "st14_gain"] {
+        assert!(dir.join(format!("{id}.csv")).exists());
+        for kind in ["scatter", "histograms", "traces"] {
+            let png = dir.join(format!("{id}_{kind}.png"));
+            let f = non_white_fraction(&png);
+            assert!(f > 0.02 && f < 0.9, "{}: {f} of pixels drawn", png.display());
+            let svg = std::fs::read_to_string(dir.join(format!("{id}_{kind}.svg"))).unwrap();
+            assert!(svg.starts_with("<svg") && svg.matches("<text").count() > 10, "{id}_{kind}.svg");
+            assert!(md.contains(&format!("{id}_{kind}.png")), "report links {id}_{kind}.png");
+        }
+    }
+}
+
+#[test]
+fn an_invalid_study_names_its_field() {
+    let mut st = small();
+    st.experiment[0].baseline = 7;
+    let err = run_study(&st, 1, |_| {}).unwrap_err().to_string();
+    assert!(err.contains("experiment[0].baseline") && err.contains("allowed 0 to 2"), "{err}");
+    let mut st = small();
+    st.experiment[1].variants[0].pile = "gravel".into();
+    let err = run_study(&st, 1, |_| {}).unwrap_err().to_string();
+    assert!(err.contains("experiment[1].variants[0]") && err.contains("gravel"), "{err}");
+}
+
+#[test]
+fn the_study_round_trips_through_toml() {
+    let st = study(20);
+    let text = toml::to_string(&st).unwrap();
+    let back: Study = toml::from_str(&text).unwrap();
+    assert_eq!(back, st);
+}
