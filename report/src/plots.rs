@@ -161,41 +161,69 @@ impl Figure for Histograms<'_> {
                 })
                 .collect();
             let ymax = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64 * 1.15;
-            let mut chart = ChartBuilder::on(panel)
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(50)
-                .build_cartesian_2d(x0..x1, 0.0..ymax)
-                .map_err(err)?;
-            chart.configure_mesh().x_desc(name).y_desc("digs").label_style(("sans-serif", 14)).draw().map_err(err)?;
-            for (i, v) in r.variants.iter().enumerate() {
-                let c = colour(i);
-                let mut line = vec![(x0, 0.0)];
-                for (b, &n) in counts[i].iter().enumerate() {
-                    let (a, e) = (x0 + b as f64 * w, x0 + (b + 1) as f64 * w);
-                    line.extend([(a, n as f64), (e, n as f64)]);
-                }
-                line.push((x1, 0.0));
-                chart
-                    .draw_series(LineSeries::new(line, c.stroke_width(2)))
-                    .map_err(err)?
-                    .label(v.variant.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(err)?;
+            let lines = r
+                .variants
+                .iter()
+                .zip(&counts)
+                .enumerate()
+                .map(|(i, (v, c))| {
+                    let mut line = vec![(x0, 0.0)];
+                    for (b, &n) in c.iter().enumerate() {
+                        line.extend([(x0 + b as f64 * w, n as f64), (x0 + (b + 1) as f64 * w, n as f64)]);
+                    }
+                    line.push((x1, 0.0));
+                    (v.variant.label.clone(), colour(i), line)
+                })
+                .collect();
+            let axes =
+                Axes { caption: None, x: x0..x1, y: 0.0..ymax, x_desc: name, y_desc: "digs", legend: SeriesLabelPosition::UpperRight };
+            line_panel(panel, &axes, lines)?;
         }
         Ok(())
     }
 }
 
 struct Traces<'a>(&'a ExperimentResult);
+
+/// A labelled line: legend label, colour, points.
+type Line = (String, RGBColor, Vec<(f64, f64)>);
+
+/// Axes of a line panel.
+struct Axes<'a> {
+    caption: Option<&'a str>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: &'a str,
+    y_desc: &'a str,
+    legend: SeriesLabelPosition,
+}
+
+/// One panel of labelled lines with a legend.
+fn line_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, axes: &Axes, lines: Vec<Line>) -> PlotResult {
+    let mut b = ChartBuilder::on(area);
+    if let Some(c) = axes.caption {
+        b.caption(c, ("sans-serif", 16));
+    }
+    let mut chart =
+        b.margin(8).x_label_area_size(40).y_label_area_size(60).build_cartesian_2d(axes.x.clone(), axes.y.clone()).map_err(err)?;
+    chart.configure_mesh().x_desc(axes.x_desc).y_desc(axes.y_desc).label_style(("sans-serif", 13)).draw().map_err(err)?;
+    for (label, c, points) in lines {
+        chart
+            .draw_series(LineSeries::new(points, c.stroke_width(2)))
+            .map_err(err)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(axes.legend.clone())
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
 
 /// Rows of a nominal trace from 1 s before entry to 2 s after breakout, with time
 /// measured from entry.
@@ -233,94 +261,54 @@ impl Figure for Traces<'_> {
             let rows_area = col.split_evenly((3, 1));
             let t = |x: &TraceRow| x.time_s - entry;
             let caption = format!("{} (seed {})", v.variant.label, v.nominal_seed);
+            let series = |f: &dyn Fn(&TraceRow) -> f64| -> Vec<(f64, f64)> { rows.iter().map(|x| (t(x), f(x))).collect() };
             // Forces, with the admittance target.
-            let mut c = ChartBuilder::on(&rows_area[0])
-                .caption(caption, ("sans-serif", 16))
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(55)
-                .build_cartesian_2d(-1.0..t_max, f_min..f_max)
-                .map_err(err)?;
-            c.configure_mesh().y_desc(format!("force [{funit}]")).label_style(("sans-serif", 12)).draw().map_err(err)?;
-            c.draw_series(LineSeries::new(rows.iter().map(|x| (t(x), x.readings.boom_force / fscale)), colour(0).stroke_width(2)))
-                .map_err(err)?
-                .label("boom fS")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(0)));
-            c.draw_series(LineSeries::new(rows.iter().map(|x| (t(x), x.readings.bucket_force / fscale)), colour(1).stroke_width(2)))
-                .map_err(err)?
-                .label("bucket")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(1)));
+            let mut forces = vec![
+                ("boom fS".to_string(), colour(0), series(&|x| x.readings.boom_force / fscale)),
+                ("bucket".to_string(), colour(1), series(&|x| x.readings.bucket_force / fscale)),
+            ];
             if let Some(ft) = v.target() {
-                c.draw_series(LineSeries::new([(-1.0, ft / fscale), (t_max, ft / fscale)], BLACK.stroke_width(1)))
-                    .map_err(err)?
-                    .label("fT")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+                forces.push(("fT".to_string(), BLACK, vec![(-1.0, ft / fscale), (t_max, ft / fscale)]));
             }
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(err)?;
+            let y_desc = format!("force [{funit}]");
+            let axes = Axes {
+                caption: Some(&caption),
+                x: -1.0..t_max,
+                y: f_min..f_max,
+                x_desc: "",
+                y_desc: &y_desc,
+                legend: SeriesLabelPosition::UpperRight,
+            };
+            line_panel(&rows_area[0], &axes, forces)?;
             // Valve commands.
-            let mut c = ChartBuilder::on(&rows_area[1])
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(55)
-                .build_cartesian_2d(-1.0..t_max, -1.1..1.1)
-                .map_err(err)?;
-            c.configure_mesh().y_desc("valve command [-]").label_style(("sans-serif", 12)).draw().map_err(err)?;
-            c.draw_series(LineSeries::new(rows.iter().map(|x| (t(x), x.command.boom)), colour(0).stroke_width(2)))
-                .map_err(err)?
-                .label("boom")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(0)));
-            c.draw_series(LineSeries::new(rows.iter().map(|x| (t(x), x.command.bucket)), colour(1).stroke_width(2)))
-                .map_err(err)?
-                .label("bucket")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(1)));
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(err)?;
+            let commands = vec![
+                ("boom".to_string(), colour(0), series(&|x| x.command.boom)),
+                ("bucket".to_string(), colour(1), series(&|x| x.command.bucket)),
+            ];
+            let axes = Axes {
+                caption: None,
+                x: -1.0..t_max,
+                y: -1.1..1.1,
+                x_desc: "",
+                y_desc: "valve command [-]",
+                legend: SeriesLabelPosition::LowerRight,
+            };
+            line_panel(&rows_area[1], &axes, commands)?;
             // Normalised extensions.
             let (bucket_stroke, boom_stroke) = r.strokes;
-            let mut c = ChartBuilder::on(&rows_area[2])
-                .margin(8)
-                .x_label_area_size(40)
-                .y_label_area_size(55)
-                .build_cartesian_2d(-1.0..t_max, 0.0..1.05)
-                .map_err(err)?;
-            c.configure_mesh()
-                .x_desc("time from entry [s]")
-                .y_desc("extension / stroke [-]")
-                .label_style(("sans-serif", 12))
-                .draw()
-                .map_err(err)?;
-            c.draw_series(LineSeries::new(
-                rows.iter().map(|x| (t(x), x.readings.boom_extension_m / boom_stroke)),
-                colour(0).stroke_width(2),
-            ))
-            .map_err(err)?
-            .label("boom")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(0)));
-            c.draw_series(LineSeries::new(
-                rows.iter().map(|x| (t(x), x.readings.bucket_extension_m / bucket_stroke)),
-                colour(1).stroke_width(2),
-            ))
-            .map_err(err)?
-            .label("bucket")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour(1)));
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(err)?;
+            let extensions = vec![
+                ("boom".to_string(), colour(0), series(&|x| x.readings.boom_extension_m / boom_stroke)),
+                ("bucket".to_string(), colour(1), series(&|x| x.readings.bucket_extension_m / bucket_stroke)),
+            ];
+            let axes = Axes {
+                caption: None,
+                x: -1.0..t_max,
+                y: 0.0..1.05,
+                x_desc: "time from entry [s]",
+                y_desc: "extension / stroke [-]",
+                legend: SeriesLabelPosition::UpperLeft,
+            };
+            line_panel(&rows_area[2], &axes, extensions)?;
         }
         Ok(())
     }
