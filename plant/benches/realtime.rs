@@ -46,8 +46,14 @@ fn main() {
     println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
     println!("| machine | pile | dt ms | physics steps | wall ms (median) | wall ms (min) | real-time factor (median) | payload kg |");
     println!("|---|---|---|---|---|---|---|---|");
-    for (machine, pile) in [("st14", "drift165_granite"), ("r520s", "queens_limestone")] {
-        let params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+    // Each machine at its default step; the ST14 also at 2 ms, like the R520S.
+    for (machine, pile, dt) in
+        [("st14", "drift165_granite", None), ("st14", "drift165_granite", Some(0.002)), ("r520s", "queens_limestone", None)]
+    {
+        let mut params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+        if let Some(dt) = dt {
+            params.dt_s = dt;
+        }
         let steps = (SIM_S / params.dt_s).round() as u64;
         let mut plant = Plant::new(params, 1).unwrap();
         let mut walls = Vec::new();

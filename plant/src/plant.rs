@@ -119,7 +119,8 @@ pub fn default_dt(machine: &MachineParams) -> f64 {
 #[derive(Debug, Clone)]
 struct State {
     time: f64,
-    steps: u64,
+    /// Requested time not yet simulated, carried between calls to `step` [s].
+    time_debt: f64,
     x: f64,
     speed: f64,
     wheel_speed: f64,
@@ -219,9 +220,11 @@ impl<P: Pile> Plant<P> {
         self.state.time
     }
 
-    /// Holds `command` for `duration_s` (rounded to whole physics steps, at least one)
-    /// and returns the sensor readings at the end. An invalid command or duration is
-    /// refused with the state unchanged; a diverging state ends the episode.
+    /// Holds `command` for `duration_s` and returns the sensor readings at the end.
+    /// Time advances in whole physics steps; the part of `duration_s` that does not
+    /// fill a step is carried to the next call, so a 0.099 s control period on a 2 ms
+    /// step averages 0.099 s. An invalid command or duration is refused with the state
+    /// unchanged; a diverging state ends the episode.
     pub fn step(&mut self, command: &Command, duration_s: f64) -> Result<&Readings, StepError> {
         if let Some(reason) = self.state.ended {
             return Err(StepError::Ended(reason));
@@ -234,7 +237,9 @@ impl<P: Pile> Plant<P> {
                 allowed: "a finite number in (0, 60]".into(),
             }));
         }
-        let n = ((duration_s / self.params.dt_s).round() as u64).max(1);
+        let wanted = duration_s + self.state.time_debt;
+        let n = (wanted / self.params.dt_s).round().max(0.0) as u64;
+        self.state.time_debt = wanted - n as f64 * self.params.dt_s;
         for _ in 0..n {
             self.substep(command);
             if self.state.ended.is_some() {
@@ -350,7 +355,6 @@ impl<P: Pile> Plant<P> {
         }
         s.pose = next;
         s.time += dt;
-        s.steps += 1;
         s.boom_sol = boom_sol;
         s.bucket_sol = bucket_sol;
 
@@ -425,7 +429,15 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
     // Floor: the lower of lip and heel presses into it, up to what lifts the front axle.
     let contact = if pose.lip.y <= pose.heel.y { pose.lip } else { pose.heel };
     let floor_force = (-contact.y * floor.stiffness_n_per_m).clamp(0.0, s.floor_limit);
-    let f_floor = Vector2::new(-floor.steel_friction * floor_force * s.speed.signum(), floor_force);
+    // Friction opposes sliding along the floor; none at rest (f64::signum(0) is 1).
+    let sliding = if s.speed > 0.0 {
+        1.0
+    } else if s.speed < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    let f_floor = Vector2::new(-floor.steel_friction * floor_force * sliding, floor_force);
 
     let r_lip = pose.lip - pose.bucket_pivot;
     let curl_tangent = Vector2::new(-r_lip.y, r_lip.x) / lip_radius;
@@ -549,7 +561,7 @@ fn initial_state<P: Pile>(params: &PlantParams, pile: &P, seed: u64) -> State {
     let x = -params.initial.lip_to_toe_m - pose.lip.x;
     let mut s = State {
         time: 0.0,
-        steps: 0,
+        time_debt: 0.0,
         x,
         speed: 0.0,
         wheel_speed: 0.0,

@@ -178,3 +178,13 @@ fn random_commands_never_panic() {
         assert!(t.payload_kg.is_finite() && t.payload_kg >= 0.0);
     }
 }
+
+#[test]
+fn control_periods_that_are_not_whole_steps_average_out() {
+    let mut plant = Plant::new(params("r520s", "queens_limestone"), 1).unwrap();
+    for _ in 0..1000 {
+        plant.step(&Command::default(), 0.099).unwrap();
+    }
+    // 1000 x 0.099 s = 99 s, to within one 2 ms step.
+    assert!((plant.time() - 99.0).abs() <= 0.002 + 1e-9, "{}", plant.time());
+}
