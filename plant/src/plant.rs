@@ -175,14 +175,21 @@ impl<P: Pile> Plant<P> {
     /// A plant with a given pile model; `params` must be valid.
     pub fn with_pile(params: Arc<PlantParams>, mut pile: P, seed: u64) -> Self {
         pile.reset(seed, params.machine.bucket.heaped_volume_m3);
-        let state = initial_state(&params, &pile, seed);
+        let state = initial_state(&params, &params.initial, &pile, seed);
         Plant { derived: Derived::new(&params), params, pile, state }
     }
 
     /// Starts a new episode from `seed`: new pile, new noise, machine at the start.
     pub fn reset(&mut self, seed: u64) {
+        let initial = self.params.initial.clone();
+        self.reset_with(seed, &initial);
+    }
+
+    /// Like `reset`, from another start (domain randomisation of the start);
+    /// extensions are held to the strokes and the distance to [0, 50] m.
+    pub fn reset_with(&mut self, seed: u64, initial: &InitialParams) {
         self.pile.reset(seed, self.params.machine.bucket.heaped_volume_m3);
-        self.state = initial_state(&self.params, &self.pile, seed);
+        self.state = initial_state(&self.params, initial, &self.pile, seed);
     }
 
     /// The parameters.
@@ -551,22 +558,24 @@ fn check_state(s: &State) -> Option<EndReason> {
     None
 }
 
-fn initial_state<P: Pile>(params: &PlantParams, pile: &P, seed: u64) -> State {
+fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialParams, pile: &P, seed: u64) -> State {
     let m = &params.machine;
     let mut rng = Rng::stream(seed, 0xDEAD);
     let mut deadband = |v: &crate::hydraulic_valve::ValveParams| (v.deadband + v.deadband_sd * rng.normal()).clamp(0.0, 0.85);
     let boom_deadband = deadband(&m.boom_valve);
     let bucket_deadband = deadband(&m.bucket_valve);
-    let pose = m.linkage.pose(params.initial.boom_extension_m, params.initial.bucket_extension_m);
-    let x = -params.initial.lip_to_toe_m - pose.lip.x;
+    let boom_ext = initial.boom_extension_m.clamp(0.0, m.boom_cylinder.stroke_m);
+    let bucket_ext = initial.bucket_extension_m.clamp(0.0, m.bucket_cylinder.stroke_m);
+    let pose = m.linkage.pose(boom_ext, bucket_ext);
+    let x = -initial.lip_to_toe_m.clamp(0.0, 50.0) - pose.lip.x;
     let mut s = State {
         time: 0.0,
         time_debt: 0.0,
         x,
         speed: 0.0,
         wheel_speed: 0.0,
-        boom_ext: params.initial.boom_extension_m,
-        bucket_ext: params.initial.bucket_extension_m,
+        boom_ext,
+        bucket_ext,
         boom_spool: 0.0,
         bucket_spool: 0.0,
         boom_deadband,

@@ -11,6 +11,8 @@ use loader_gym_controllers::{
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset, pile_preset};
 use loader_gym_report::{CSV_HEADER, Study, csv_row, outcome_name, study, write_report};
 
+use crate::{Limits, shutdown_signal};
+
 /// loader-gym: a simulated hydraulic wheel loader digging a rock pile.
 #[derive(Debug, Parser)]
 #[command(name = "loader-gym", version, about)]
@@ -44,6 +46,27 @@ enum Cmd {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+    },
+    /// Serve environments over gRPC until SIGINT or SIGTERM.
+    Serve {
+        /// Listen address.
+        #[arg(long, default_value = "127.0.0.1:50051")]
+        listen: String,
+        /// A server TOML file (fields: listen, max_envs, max_batch, max_message_bytes, idle_timeout_s); flags override it.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Envs alive at once, over all handles.
+        #[arg(long)]
+        max_envs: Option<usize>,
+        /// Envs per handle.
+        #[arg(long)]
+        max_batch: Option<usize>,
+        /// Largest gRPC message [bytes].
+        #[arg(long)]
+        max_message_bytes: Option<usize>,
+        /// Free handles unused this long [s].
+        #[arg(long)]
+        idle_timeout_s: Option<f64>,
     },
     /// One configuration: a policy on a machine and pile, summarised, optionally as CSV.
     Run {
@@ -128,6 +151,9 @@ pub fn main() -> Result<()> {
             write_report(&st, &out, threads.unwrap_or_else(default_threads))?;
             println!("\nreport: {}", out.join("report.md").display());
         }
+        Cmd::Serve { listen, config, max_envs, max_batch, max_message_bytes, idle_timeout_s } => {
+            serve(listen, config, max_envs, max_batch, max_message_bytes, idle_timeout_s)?;
+        }
         Cmd::Run { machine, pile, plant, policy, policy_file, episodes, seed, threads, csv } => {
             let params = plant_params(plant.as_ref(), &machine, &pile)?;
             let alc = policy_params(policy_file.as_ref(), &params.machine.name, &policy)?;
@@ -151,6 +177,66 @@ pub fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The server's TOML configuration.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ServeFile {
+    listen: Option<String>,
+    max_envs: Option<usize>,
+    max_batch: Option<usize>,
+    max_message_bytes: Option<usize>,
+    idle_timeout_s: Option<f64>,
+}
+
+fn serve(
+    listen: String,
+    config: Option<PathBuf>,
+    max_envs: Option<usize>,
+    max_batch: Option<usize>,
+    max_message_bytes: Option<usize>,
+    idle_timeout_s: Option<f64>,
+) -> Result<()> {
+    let file: ServeFile = match &config {
+        Some(f) => toml::from_str(&std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?)
+            .with_context(|| format!("parsing {}", f.display()))?,
+        None => ServeFile::default(),
+    };
+    let d = Limits::default();
+    let idle = idle_timeout_s.or(file.idle_timeout_s).unwrap_or(d.idle_timeout.as_secs_f64());
+    if !(idle.is_finite() && idle > 0.0 && idle <= 86_400.0) {
+        bail!("idle_timeout_s = {idle}: allowed (0, 86400]");
+    }
+    let limits = Limits {
+        max_envs: max_envs.or(file.max_envs).unwrap_or(d.max_envs),
+        max_batch: max_batch.or(file.max_batch).unwrap_or(d.max_batch),
+        max_message_bytes: max_message_bytes.or(file.max_message_bytes).unwrap_or(d.max_message_bytes),
+        idle_timeout: std::time::Duration::from_secs_f64(idle),
+    };
+    for (name, v, hi) in [
+        ("max_envs", limits.max_envs, 1 << 20),
+        ("max_batch", limits.max_batch, 1 << 16),
+        ("max_message_bytes", limits.max_message_bytes, 1 << 30),
+    ] {
+        if v == 0 || v > hi {
+            bail!("{name} = {v}: allowed 1 to {hi}");
+        }
+    }
+    let addr = if config.is_some() && listen == "127.0.0.1:50051" { file.listen.unwrap_or(listen) } else { listen };
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .init();
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    rt.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(&addr).await.with_context(|| format!("listening on {addr}"))?;
+        tracing::info!(address = %listener.local_addr()?, ?limits, "serving loader-gym");
+        // The first line on stdout names the bound address (useful with port 0).
+        println!("listening on {}", listener.local_addr()?);
+        crate::run(listener, shutdown_signal(), limits).await?;
+        anyhow::Ok(())
+    })
 }
 
 fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {

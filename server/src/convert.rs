@@ -1,0 +1,198 @@
+//! Conversions between the protobuf types and the domain, in one place; and the
+//! mapping of domain errors to gRPC status codes.
+
+use loader_gym_controllers::{AdmittanceLaw, AlcParams, DigLaw, DigMetrics, Outcome, TraceRow};
+use tonic::Status;
+
+use crate::gym::Component;
+use crate::gym::{
+    AutoresetMode, BatchStep, EnvPhase, GymConfig, GymError, RewardWeights, StepInfo, action_components, observation_components,
+};
+use crate::pb;
+
+impl From<GymError> for Status {
+    fn from(e: GymError) -> Status {
+        match e {
+            GymError::InvalidArgument(m) => Status::invalid_argument(m),
+            GymError::NotFound(m) => Status::not_found(m),
+            GymError::FailedPrecondition(m) => Status::failed_precondition(m),
+            GymError::ResourceExhausted(m) => Status::resource_exhausted(m),
+            GymError::Internal(m) => Status::internal(m),
+        }
+    }
+}
+
+fn autoreset(mode: i32) -> Result<AutoresetMode, GymError> {
+    match pb::AutoresetMode::try_from(mode) {
+        Ok(pb::AutoresetMode::NextStep) => Ok(AutoresetMode::NextStep),
+        Ok(pb::AutoresetMode::SameStep) => Ok(AutoresetMode::SameStep),
+        Ok(pb::AutoresetMode::Disabled) => Ok(AutoresetMode::Disabled),
+        Err(_) => {
+            Err(GymError::InvalidArgument(format!("config.autoreset_mode = {mode}: allowed 0 (next step), 1 (same step), 2 (disabled)")))
+        }
+    }
+}
+
+fn autoreset_pb(mode: AutoresetMode) -> pb::AutoresetMode {
+    match mode {
+        AutoresetMode::NextStep => pb::AutoresetMode::NextStep,
+        AutoresetMode::SameStep => pb::AutoresetMode::SameStep,
+        AutoresetMode::Disabled => pb::AutoresetMode::Disabled,
+    }
+}
+
+impl TryFrom<pb::EnvConfig> for GymConfig {
+    type Error = GymError;
+
+    fn try_from(c: pb::EnvConfig) -> Result<Self, GymError> {
+        GymConfig::from_input(crate::gym::GymConfigInput {
+            machine: c.machine,
+            pile: c.pile,
+            task: c.task,
+            control_period_s: c.control_period_s,
+            episode_time_limit_s: c.episode_time_limit_s,
+            reward: c.reward.map(|r| RewardWeights {
+                payload: r.payload_weight,
+                time: r.time_weight,
+                work: r.work_weight,
+                failure: r.failure_penalty,
+            }),
+            autoreset: Some(autoreset(c.autoreset_mode)?),
+            clip_actions: c.clip_actions,
+            agent_commands_boom: c.agent_commands_boom,
+            baseline_policy: c.baseline_policy,
+            lip_to_toe_range_m: (c.lip_to_toe_min_m, c.lip_to_toe_max_m),
+            observations: c.observations,
+        })
+    }
+}
+
+fn component(c: &Component) -> pb::SpaceComponent {
+    pb::SpaceComponent { name: c.name.into(), unit: c.unit.into(), low: c.low, high: c.high }
+}
+
+/// The spec of a validated config.
+pub fn spec(cfg: &GymConfig) -> pb::EnvSpec {
+    let all = observation_components(&cfg.plant.machine, cfg.time_limit_s);
+    pb::EnvSpec {
+        dtype: "float32".into(),
+        observations: cfg.observations.iter().map(|&i| component(&all[i])).collect(),
+        actions: action_components(cfg.task, cfg.agent_commands_boom).iter().map(component).collect(),
+        control_period_s: cfg.control_period_s,
+        autoreset_mode: autoreset_pb(cfg.autoreset) as i32,
+    }
+}
+
+impl From<&StepInfo> for pb::StepInfo {
+    fn from(i: &StepInfo) -> pb::StepInfo {
+        let phase = match i.phase {
+            EnvPhase::Entry => pb::Phase::Entry,
+            EnvPhase::Dig => pb::Phase::Dig,
+            EnvPhase::Breakout => pb::Phase::Breakout,
+            EnvPhase::Done => pb::Phase::Done,
+            EnvPhase::Failed => pb::Phase::Failed,
+        };
+        pb::StepInfo {
+            phase: phase as i32,
+            failure: i.failure.clone(),
+            dig_time_s: i.dig_time_s,
+            dig_work: i.dig_work,
+            payload_weighed_kg: i.payload_weighed_kg,
+            payload_true_kg: i.payload_true_kg,
+            baseline_action: i.baseline_action.clone(),
+            reward_time: i.reward_time,
+            reward_work: i.reward_work,
+            reward_payload: i.reward_payload,
+            reward_failure: i.reward_failure,
+            time_s: i.time_s,
+            episode: i.episode,
+        }
+    }
+}
+
+impl From<BatchStep> for pb::StepResponse {
+    fn from(s: BatchStep) -> pb::StepResponse {
+        pb::StepResponse {
+            observations: s.observations,
+            rewards: s.rewards,
+            terminated: s.terminated,
+            truncated: s.truncated,
+            infos: s.infos.iter().map(Into::into).collect(),
+            has_final: s.has_final,
+            final_observations: s.final_observations,
+            final_infos: s.final_infos.iter().map(Into::into).collect(),
+        }
+    }
+}
+
+/// A built-in policy's parameters with the request's overrides applied.
+pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMap<String, f64>) -> Result<AlcParams, GymError> {
+    let mut keys: Vec<&String> = params.keys().collect();
+    keys.sort();
+    for k in keys {
+        let v = params[k];
+        if !v.is_finite() {
+            return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed a finite number")));
+        }
+        let law = match &mut p.law {
+            DigLaw::Admittance { law, .. } => Some(law),
+            _ => None,
+        };
+        match (k.as_str(), law) {
+            (
+                "target",
+                Some(AdmittanceLaw::OneSidedP { target, .. } | AdmittanceLaw::Pi { target, .. } | AdmittanceLaw::TwoSidedP { target, .. }),
+            ) => *target = v,
+            ("kp", Some(AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::Pi { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. })) => {
+                *kp = v
+            }
+            ("ki", Some(AdmittanceLaw::Pi { ki, .. })) => *ki = v,
+            ("integral_max", Some(AdmittanceLaw::Pi { integral_max, .. })) => *integral_max = v,
+            ("brake", _) if (0.0..=1.0).contains(&v) => p.brake = v,
+            ("throttle", _) if (0.0..=1.0).contains(&v) => p.throttle = v,
+            ("entry_force", _) => p.entry_force = v,
+            ("breakout_extension_m", _) if v > 0.0 => p.breakout_extension_m = v,
+            ("brake" | "throttle", _) => return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed [0, 1]"))),
+            ("breakout_extension_m", _) => return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed > 0"))),
+            (other, _) => {
+                return Err(GymError::InvalidArgument(format!(
+                    "params[{other:?}]: not a parameter of this policy; allowed target, kp, ki (case2), integral_max (case2), brake, throttle, entry_force, breakout_extension_m"
+                )));
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// One evaluated dig.
+pub fn episode(m: &DigMetrics, trace: &[TraceRow]) -> pb::EvaluateEpisode {
+    let outcome = match m.outcome {
+        Outcome::Success => "success".to_string(),
+        Outcome::Failed(f) => f.to_string(),
+        Outcome::TimeLimit => "time limit".to_string(),
+    };
+    pb::EvaluateEpisode {
+        seed: m.seed,
+        success: m.success(),
+        outcome,
+        dig_time_s: m.dig_time_s,
+        dig_work: m.dig_work,
+        payload_weighed_kg: m.payload_weighed_kg,
+        payload_true_kg: m.payload_true_kg,
+        saturation_fraction: m.saturation_fraction,
+        trace: trace
+            .iter()
+            .flat_map(|r| {
+                [
+                    r.time_s,
+                    r.readings.boom_force,
+                    r.readings.bucket_force,
+                    r.readings.boom_extension_m,
+                    r.readings.bucket_extension_m,
+                    r.command.bucket,
+                ]
+                .map(|x| x as f32)
+            })
+            .collect(),
+    }
+}

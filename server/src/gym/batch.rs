@@ -1,0 +1,252 @@
+//! A batch of N envs under one handle: packed actions in, packed observations out,
+//! seeds `seed + i`, and Gymnasium's three autoreset modes.
+
+use std::sync::Arc;
+
+use crate::gym::config::{AutoresetMode, GymConfig};
+use crate::gym::env::{Env, EnvPhase};
+use crate::gym::error::GymError;
+use crate::gym::spec::action_components;
+
+/// Info of one env after a reset or step (no timestamps: identical for identical
+/// seeds and actions).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepInfo {
+    /// Phase.
+    pub phase: EnvPhase,
+    /// Failure reason, when failed.
+    pub failure: String,
+    /// td at the end of an episode that reached breakout [s].
+    pub dig_time_s: Option<f64>,
+    /// Wd at the end of an episode that reached breakout.
+    pub dig_work: Option<f64>,
+    /// Weighed payload [kg].
+    pub payload_weighed_kg: Option<f64>,
+    /// True payload [kg].
+    pub payload_true_kg: f64,
+    /// The baseline's command in the action layout.
+    pub baseline_action: Vec<f32>,
+    /// Reward components.
+    pub reward_time: f64,
+    /// Reward components.
+    pub reward_work: f64,
+    /// Reward components.
+    pub reward_payload: f64,
+    /// Reward components.
+    pub reward_failure: f64,
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// Episode counter of this env.
+    pub episode: u32,
+}
+
+/// The result of stepping a batch.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BatchStep {
+    /// num_envs * observation size.
+    pub observations: Vec<f32>,
+    /// Rewards.
+    pub rewards: Vec<f32>,
+    /// Terminated flags.
+    pub terminated: Vec<bool>,
+    /// Truncated flags.
+    pub truncated: Vec<bool>,
+    /// Infos.
+    pub infos: Vec<StepInfo>,
+    /// SAME_STEP: which envs ended this step.
+    pub has_final: Vec<bool>,
+    /// SAME_STEP: their last observations (zeros elsewhere).
+    pub final_observations: Vec<f32>,
+    /// SAME_STEP: their last infos (defaults elsewhere).
+    pub final_infos: Vec<StepInfo>,
+}
+
+struct Slot {
+    env: Env,
+    base_seed: u64,
+    episode: u32,
+    started: bool,
+    pending_reset: bool,
+}
+
+/// N envs.
+pub struct EnvBatch {
+    cfg: Arc<GymConfig>,
+    slots: Vec<Slot>,
+    obs_len: usize,
+    act_len: usize,
+}
+
+/// The seed of an env's `episode`-th episode in its stream from `base`.
+fn episode_seed(base: u64, episode: u32) -> u64 {
+    if episode == 0 { base } else { loader_gym_plant::Rng::stream(base, episode as u64).next_u64() }
+}
+
+impl EnvBatch {
+    /// `n` envs of a configuration.
+    pub fn new(cfg: Arc<GymConfig>, n: usize) -> Self {
+        let slots = (0..n)
+            .map(|i| Slot { env: Env::new(cfg.clone()), base_seed: i as u64, episode: 0, started: false, pending_reset: false })
+            .collect();
+        EnvBatch { obs_len: cfg.observations.len(), act_len: action_components(cfg.task, cfg.agent_commands_boom).len(), cfg, slots }
+    }
+
+    /// Number of envs.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// True for an empty batch (never: batches have at least one env).
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    /// Observation size.
+    pub fn observation_len(&self) -> usize {
+        self.obs_len
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Arc<GymConfig> {
+        &self.cfg
+    }
+
+    /// Resets the envs in `mask` (all if empty); env i gets `seed + i`, or continues
+    /// its own stream when `seed` is None.
+    pub fn reset(&mut self, seed: Option<u64>, mask: &[bool]) -> Result<(Vec<f32>, Vec<StepInfo>), GymError> {
+        if !mask.is_empty() && mask.len() != self.slots.len() {
+            return Err(GymError::InvalidArgument(format!(
+                "mask: expected {} booleans (one per env) or none, got {}",
+                self.slots.len(),
+                mask.len()
+            )));
+        }
+        let mut obs = vec![0.0f32; self.slots.len() * self.obs_len];
+        let mut infos = Vec::with_capacity(self.slots.len());
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let selected = mask.is_empty() || mask[i];
+            let info = if selected {
+                match seed {
+                    Some(s) => {
+                        slot.base_seed = s.wrapping_add(i as u64);
+                        slot.episode = 0;
+                    }
+                    None if slot.started => slot.episode += 1,
+                    None => {}
+                }
+                slot.started = true;
+                slot.pending_reset = false;
+                slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode)
+            } else {
+                StepInfo { phase: EnvPhase::Entry, episode: slot.episode, ..Default::default() }
+            };
+            slot.env.observe(&mut obs[i * self.obs_len..(i + 1) * self.obs_len]);
+            infos.push(info);
+        }
+        Ok((obs, infos))
+    }
+
+    /// Checks and, if the config says so, clips the packed actions.
+    fn checked_actions(&self, actions: &[f32]) -> Result<Vec<f32>, GymError> {
+        let want = self.slots.len() * self.act_len;
+        if actions.len() != want {
+            return Err(GymError::InvalidArgument(format!(
+                "actions: expected {} envs x {} components = {want} floats, got {}",
+                self.slots.len(),
+                self.act_len,
+                actions.len()
+            )));
+        }
+        let names = action_components(self.cfg.task, self.cfg.agent_commands_boom);
+        let mut out = actions.to_vec();
+        for (k, a) in out.iter_mut().enumerate() {
+            let (env, c) = (k / self.act_len, &names[k % self.act_len]);
+            if !a.is_finite() {
+                return Err(GymError::InvalidArgument(format!(
+                    "actions[{k}] (env {env}, {}) = {a}: allowed a finite number in [-1, 1]",
+                    c.name
+                )));
+            }
+            if *a < -1.0 || *a > 1.0 {
+                if self.cfg.clip_actions {
+                    *a = a.clamp(-1.0, 1.0);
+                } else {
+                    return Err(GymError::InvalidArgument(format!(
+                        "actions[{k}] (env {env}, {}) = {a}: allowed [-1, 1] (or set clip_actions)",
+                        c.name
+                    )));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Steps every env once with its slice of `actions`.
+    pub fn step(&mut self, actions: &[f32]) -> Result<BatchStep, GymError> {
+        let actions = self.checked_actions(actions)?;
+        for (i, slot) in self.slots.iter().enumerate() {
+            if !slot.started {
+                return Err(GymError::FailedPrecondition(format!("env {i} has not been reset: call Reset before Step")));
+            }
+            if self.cfg.autoreset == AutoresetMode::Disabled && slot.env.ended() {
+                return Err(GymError::FailedPrecondition(format!(
+                    "env {i} has ended and autoreset is disabled: reset it with Reset and a mask"
+                )));
+            }
+        }
+        let n = self.slots.len();
+        let same_step = self.cfg.autoreset == AutoresetMode::SameStep;
+        let mut out = BatchStep {
+            observations: vec![0.0; n * self.obs_len],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            infos: Vec::with_capacity(n),
+            has_final: vec![false; n],
+            final_observations: if same_step { vec![0.0; n * self.obs_len] } else { Vec::new() },
+            final_infos: Vec::new(),
+        };
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let obs = &mut out.observations[i * self.obs_len..(i + 1) * self.obs_len];
+            if slot.pending_reset {
+                // NEXT_STEP: this step resets the env; its action is ignored.
+                slot.episode += 1;
+                slot.pending_reset = false;
+                let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
+                slot.env.observe(obs);
+                out.infos.push(info);
+                if same_step {
+                    out.final_infos.push(StepInfo::default());
+                }
+                continue;
+            }
+            let s = slot.env.step(&actions[i * self.act_len..(i + 1) * self.act_len]);
+            out.rewards[i] = s.reward as f32;
+            out.terminated[i] = s.terminated;
+            out.truncated[i] = s.truncated;
+            slot.env.observe(obs);
+            let ended = s.terminated || s.truncated;
+            match self.cfg.autoreset {
+                AutoresetMode::NextStep => {
+                    slot.pending_reset = ended;
+                    out.infos.push(s.info);
+                }
+                AutoresetMode::SameStep if ended => {
+                    out.has_final[i] = true;
+                    out.final_observations[i * self.obs_len..(i + 1) * self.obs_len].copy_from_slice(obs);
+                    out.final_infos.push(s.info);
+                    slot.episode += 1;
+                    let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
+                    slot.env.observe(obs);
+                    out.infos.push(info);
+                }
+                AutoresetMode::SameStep => {
+                    out.final_infos.push(StepInfo::default());
+                    out.infos.push(s.info);
+                }
+                AutoresetMode::Disabled => out.infos.push(s.info),
+            }
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,190 @@
+//! An env configuration, validated once into typed values: machine, pile, task,
+//! control period, time limit, reward weights, autoreset mode, observations.
+
+use std::sync::Arc;
+
+use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams};
+
+use crate::gym::error::GymError;
+use crate::gym::spec::OBSERVATIONS;
+
+/// The task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Task {
+    /// The agent digs; the ALC enters, breaks out and weighs.
+    Dig,
+    /// The agent does everything from the start position.
+    Full,
+}
+
+/// Gymnasium 1.x autoreset modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AutoresetMode {
+    /// The step after the end resets (its action is ignored).
+    NextStep,
+    /// The ending step resets and reports the final observation separately.
+    SameStep,
+    /// The caller resets.
+    Disabled,
+}
+
+/// Reward weights.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardWeights {
+    /// Per tonne of weighed payload.
+    pub payload: f64,
+    /// Per second.
+    pub time: f64,
+    /// Per unit of actuator work.
+    pub work: f64,
+    /// Per failed dig.
+    pub failure: f64,
+}
+
+/// What a client asks for, before validation (plain values, no gRPC types).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GymConfigInput {
+    /// Machine preset.
+    pub machine: String,
+    /// Pile preset ("" for the machine's study pile).
+    pub pile: String,
+    /// "dig" or "full" ("" for dig).
+    pub task: String,
+    /// Control period (0 for the ALC's).
+    pub control_period_s: f64,
+    /// Time limit (0 for 120 s).
+    pub episode_time_limit_s: f64,
+    /// Reward weights (None for defaults).
+    pub reward: Option<RewardWeights>,
+    /// Autoreset mode.
+    pub autoreset: Option<AutoresetMode>,
+    /// Clip actions instead of rejecting them.
+    pub clip_actions: bool,
+    /// Dig task: the agent also commands the boom.
+    pub agent_commands_boom: bool,
+    /// Baseline policy preset ("" for the ALC's).
+    pub baseline_policy: String,
+    /// Start distance range [m].
+    pub lip_to_toe_range_m: (f64, f64),
+    /// Observation names ("" list for all).
+    pub observations: Vec<String>,
+}
+
+/// A validated env configuration.
+#[derive(Debug, Clone)]
+pub struct GymConfig {
+    /// Machine and pile.
+    pub plant: Arc<PlantParams>,
+    /// Task.
+    pub task: Task,
+    /// The ALC that runs the phases the agent does not (and detects breakout).
+    pub driver: AlcParams,
+    /// The baseline whose command goes into the info.
+    pub baseline: AlcParams,
+    /// Control period [s].
+    pub control_period_s: f64,
+    /// Time limit [s].
+    pub time_limit_s: f64,
+    /// Rewards.
+    pub reward: RewardWeights,
+    /// Autoreset.
+    pub autoreset: AutoresetMode,
+    /// Clip actions.
+    pub clip_actions: bool,
+    /// Dig task: boom commanded by the agent.
+    pub agent_commands_boom: bool,
+    /// Start distance range [m].
+    pub lip_to_toe_range_m: (f64, f64),
+    /// Indices into `OBSERVATIONS`.
+    pub observations: Vec<usize>,
+}
+
+fn invalid(msg: String) -> GymError {
+    GymError::InvalidArgument(msg)
+}
+
+fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), GymError> {
+    if v.is_finite() && v >= lo && v <= hi { Ok(()) } else { Err(invalid(format!("config.{field} = {v}: allowed [{lo}, {hi}]"))) }
+}
+
+impl GymConfig {
+    /// Validates an input, naming the field and the allowed values on error.
+    pub fn from_input(i: GymConfigInput) -> Result<Self, GymError> {
+        if !MACHINE_PRESETS.contains(&i.machine.as_str()) {
+            return Err(invalid(format!("config.machine = {:?}: allowed {}", i.machine, MACHINE_PRESETS.join(", "))));
+        }
+        let pile = if i.pile.is_empty() {
+            if i.machine == "r520s" { "queens_limestone".to_string() } else { "drift165_granite".to_string() }
+        } else {
+            i.pile.clone()
+        };
+        if !PILE_PRESETS.contains(&pile.as_str()) {
+            return Err(invalid(format!("config.pile = {:?}: allowed {}", i.pile, PILE_PRESETS.join(", "))));
+        }
+        let task = match i.task.as_str() {
+            "" | "dig" => Task::Dig,
+            "full" => Task::Full,
+            other => return Err(invalid(format!("config.task = {other:?}: allowed dig, full"))),
+        };
+        let mut plant = PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), ..Default::default() }
+            .into_params()
+            .map_err(|e| invalid(format!("config: {e}")))?;
+        let m = plant.machine.clone();
+        let alc_name = if i.machine == "r520s" { "case2" } else { "case3" };
+        let driver = alc_preset(&m, alc_name).expect("the ALC preset exists for both machines");
+        let baseline_name = if i.baseline_policy.is_empty() { alc_name.to_string() } else { i.baseline_policy.clone() };
+        let baseline = alc_preset(&m, &baseline_name)
+            .ok_or_else(|| invalid(format!("config.baseline_policy = {baseline_name:?}: allowed {}", policies_for(&m).join(", "))))?;
+        let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
+        in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
+        let time_limit_s = if i.episode_time_limit_s == 0.0 { 120.0 } else { i.episode_time_limit_s };
+        in_range("episode_time_limit_s", time_limit_s, control_period_s, 3600.0)?;
+        let reward = i.reward.unwrap_or(RewardWeights { payload: 1.0, time: 0.01, work: 0.0, failure: 1.0 });
+        for (n, v) in [
+            ("payload_weight", reward.payload),
+            ("time_weight", reward.time),
+            ("work_weight", reward.work),
+            ("failure_penalty", reward.failure),
+        ] {
+            in_range(&format!("reward.{n}"), v, -1e6, 1e6)?;
+        }
+        let range = if i.lip_to_toe_range_m == (0.0, 0.0) { (1.5, 1.5) } else { i.lip_to_toe_range_m };
+        in_range("lip_to_toe_min_m", range.0, 0.0, 20.0)?;
+        in_range("lip_to_toe_max_m", range.1, range.0, 20.0)?;
+        plant.initial.lip_to_toe_m = range.0;
+        let observations = if i.observations.is_empty() {
+            (0..OBSERVATIONS.len()).collect()
+        } else {
+            i.observations
+                .iter()
+                .enumerate()
+                .map(|(k, name)| {
+                    OBSERVATIONS
+                        .iter()
+                        .position(|o| o == name)
+                        .ok_or_else(|| invalid(format!("config.observations[{k}] = {name:?}: allowed {}", OBSERVATIONS.join(", "))))
+                })
+                .collect::<Result<Vec<_>, _>>()?
+        };
+        Ok(GymConfig {
+            plant: Arc::new(plant),
+            task,
+            driver,
+            baseline,
+            control_period_s,
+            time_limit_s,
+            reward,
+            autoreset: i.autoreset.unwrap_or(AutoresetMode::NextStep),
+            clip_actions: i.clip_actions,
+            agent_commands_boom: i.agent_commands_boom,
+            lip_to_toe_range_m: range,
+            observations,
+        })
+    }
+
+    /// Number of action components.
+    pub fn action_len(&self) -> usize {
+        crate::gym::spec::action_components(self.task, self.agent_commands_boom).len()
+    }
+}

@@ -1,0 +1,368 @@
+//! End-to-end tests of the gRPC server: the real server on 127.0.0.1:0, driven by a
+//! real tonic client.
+
+use std::time::Duration;
+
+use loader_gym_server::Limits;
+use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
+use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
+use tokio::net::TcpListener;
+use tonic::Code;
+use tonic::transport::Channel;
+
+struct Server {
+    addr: String,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+    }
+}
+
+async fn start(limits: Limits) -> Server {
+    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = format!("http://{}", listener.local_addr().unwrap());
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    tokio::spawn(loader_gym_server::run(
+        listener,
+        async move {
+            let _ = rx.await;
+        },
+        limits,
+    ));
+    Server { addr, stop: Some(tx) }
+}
+
+async fn client(s: &Server) -> LoaderGymClient<Channel> {
+    for _ in 0..50 {
+        if let Ok(c) = LoaderGymClient::connect(s.addr.clone()).await {
+            return c;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    panic!("server did not come up");
+}
+
+fn st14(autoreset: AutoresetMode) -> EnvConfig {
+    EnvConfig { machine: "st14".into(), autoreset_mode: autoreset as i32, ..Default::default() }
+}
+
+async fn create(c: &mut LoaderGymClient<Channel>, config: EnvConfig, n: u32) -> u64 {
+    c.create_envs(pb::CreateEnvsRequest { config: Some(config), num_envs: n }).await.unwrap().into_inner().handle
+}
+
+async fn reset(c: &mut LoaderGymClient<Channel>, handle: u64, seed: Option<u64>) -> pb::ResetResponse {
+    c.reset(pb::ResetRequest { handle, seed, mask: vec![] }).await.unwrap().into_inner()
+}
+
+async fn step(c: &mut LoaderGymClient<Channel>, handle: u64, actions: Vec<f32>) -> Result<pb::StepResponse, tonic::Status> {
+    c.step(pb::StepRequest { handle, actions }).await.map(|r| r.into_inner())
+}
+
+#[tokio::test]
+async fn discovery_names_versions_limits_and_spaces() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let info = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
+    assert_eq!(info.protocol_version, 1);
+    assert_eq!(info.machines, vec!["r520s", "st14"]);
+    assert!(info.tasks.contains(&"dig".to_string()) && info.policies.contains(&"case3".to_string()));
+    let spec = c.get_spec(st14(AutoresetMode::NextStep)).await.unwrap().into_inner();
+    assert_eq!(spec.dtype, "float32");
+    assert_eq!(spec.observations.len(), 14);
+    assert_eq!(spec.actions.len(), 1);
+    assert_eq!(spec.actions[0].name, "bucket_valve");
+    assert_eq!((spec.actions[0].low, spec.actions[0].high), (-1.0, 1.0));
+    let force = spec.observations.iter().find(|o| o.name == "boom_force").unwrap();
+    assert!(force.unit.contains("vehicle") && force.high > 1e7);
+    let full = c.get_spec(EnvConfig { task: "full".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap().into_inner();
+    assert_eq!(
+        full.actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>(),
+        ["boom_valve", "bucket_valve", "throttle", "brake", "gear"]
+    );
+}
+
+#[tokio::test]
+async fn seeded_resets_repeat_and_unseeded_resets_continue_the_stream() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+    let a = reset(&mut c, h, Some(7)).await;
+    let a2 = reset(&mut c, h, None).await;
+    let b = reset(&mut c, h, Some(7)).await;
+    let b2 = reset(&mut c, h, None).await;
+    assert_eq!(a.observations, b.observations);
+    assert_eq!(a2.observations, b2.observations);
+    assert_ne!(a.observations, a2.observations);
+    assert_eq!(a.infos[0].phase, pb::Phase::Dig as i32, "the dig task starts at entry");
+}
+
+#[tokio::test]
+async fn a_batch_steps_bit_for_bit_like_single_envs() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let n = 4;
+    let batch = create(&mut c, st14(AutoresetMode::NextStep), n).await;
+    let r = reset(&mut c, batch, Some(10)).await;
+    let mut singles = Vec::new();
+    let mut single_obs = Vec::new();
+    for i in 0..n {
+        let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+        single_obs.extend(reset(&mut c, h, Some(10 + i as u64)).await.observations);
+        singles.push(h);
+    }
+    assert_eq!(r.observations, single_obs);
+    for k in 0..40 {
+        let actions: Vec<f32> = (0..n).map(|i| ((k + i as i32) % 5) as f32 / 4.0).collect();
+        let b = step(&mut c, batch, actions.clone()).await.unwrap();
+        for (i, &h) in singles.iter().enumerate() {
+            let one = step(&mut c, h, vec![actions[i]]).await.unwrap();
+            let obs = &b.observations[i * 14..(i + 1) * 14];
+            assert!(obs.iter().zip(&one.observations).all(|(x, y)| x.to_bits() == y.to_bits()), "step {k} env {i}");
+            assert_eq!(b.rewards[i].to_bits(), one.rewards[0].to_bits());
+            assert_eq!(b.infos[i], one.infos[0]);
+        }
+    }
+}
+
+/// A config whose episodes end by truncation a few steps after entry.
+fn short(mode: AutoresetMode) -> EnvConfig {
+    EnvConfig { episode_time_limit_s: 9.0, ..st14(mode) }
+}
+
+async fn step_until_end(c: &mut LoaderGymClient<Channel>, h: u64) -> (pb::StepResponse, pb::StepResponse) {
+    let mut prev = step(c, h, vec![0.0]).await.unwrap();
+    for _ in 0..400 {
+        let r = step(c, h, vec![0.0]).await.unwrap();
+        if r.terminated[0] || r.truncated[0] {
+            return (prev, r);
+        }
+        prev = r;
+    }
+    panic!("the episode did not end");
+}
+
+#[tokio::test]
+async fn next_step_autoreset_resets_on_the_step_after_the_end() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, short(AutoresetMode::NextStep), 1).await;
+    reset(&mut c, h, Some(3)).await;
+    let (_, end) = step_until_end(&mut c, h).await;
+    assert!(end.truncated[0] && !end.terminated[0]);
+    assert_eq!(end.infos[0].episode, 0);
+    let next = step(&mut c, h, vec![0.7]).await.unwrap();
+    assert!(!next.terminated[0] && !next.truncated[0]);
+    assert_eq!(next.rewards[0], 0.0);
+    assert_eq!(next.infos[0].episode, 1, "the step after the end is the new episode's reset");
+    assert_ne!(next.observations, end.observations);
+    assert_eq!(next.infos[0].time_s as f32, next.observations[0], "observation 0 is the new episode's time");
+}
+
+#[tokio::test]
+async fn same_step_autoreset_returns_the_final_observation_beside_the_reset_one() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, short(AutoresetMode::SameStep), 1).await;
+    reset(&mut c, h, Some(3)).await;
+    let (_, end) = step_until_end(&mut c, h).await;
+    assert!(end.has_final[0]);
+    assert_eq!(end.final_infos[0].episode, 0);
+    assert_eq!(end.infos[0].episode, 1);
+    assert!(end.final_observations[0] >= 9.0, "final observation is at the time limit: {}", end.final_observations[0]);
+    assert!(end.observations[0] < end.final_observations[0], "the returned observation is the reset one");
+    // The same episode run with NEXT_STEP ends with the same final observation.
+    let h2 = create(&mut c, short(AutoresetMode::NextStep), 1).await;
+    reset(&mut c, h2, Some(3)).await;
+    let (_, end2) = step_until_end(&mut c, h2).await;
+    assert_eq!(end.final_observations, end2.observations);
+}
+
+#[tokio::test]
+async fn disabled_autoreset_refuses_steps_until_a_masked_reset() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, short(AutoresetMode::Disabled), 2).await;
+    reset(&mut c, h, Some(3)).await;
+    let mut ended = None;
+    for _ in 0..400 {
+        let r = step(&mut c, h, vec![0.0, 0.0]).await.unwrap();
+        if let Some(i) = (0..2).find(|&i| r.terminated[i] || r.truncated[i]) {
+            ended = Some(i);
+            break;
+        }
+    }
+    let i = ended.expect("an episode ended");
+    let err = step(&mut c, h, vec![0.0, 0.0]).await.unwrap_err();
+    assert_eq!(err.code(), Code::FailedPrecondition);
+    assert!(err.message().contains(&format!("env {i}")) && err.message().contains("mask"), "{}", err.message());
+    let mask = (0..2).map(|k| k == i).collect();
+    c.reset(pb::ResetRequest { handle: h, seed: None, mask }).await.unwrap();
+    step(&mut c, h, vec![0.0, 0.0]).await.unwrap();
+}
+
+#[tokio::test]
+async fn evaluate_streams_what_the_harness_computes() {
+    use loader_gym_controllers::{Alc, EpisodeOptions, alc_preset, run_batch};
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let mut params = std::collections::HashMap::new();
+    params.insert("target".to_string(), 11e6);
+    let req = pb::EvaluateRequest {
+        machine: "st14".into(),
+        pile: "drift165_granite".into(),
+        policy: "case3".into(),
+        params,
+        seed: 5,
+        episodes: 6,
+        include_traces: false,
+    };
+    let mut stream = c.evaluate(req).await.unwrap().into_inner();
+    let mut got = Vec::new();
+    while let Some(e) = stream.message().await.unwrap() {
+        got.push(e);
+    }
+    let m = loader_gym_plant::st14();
+    let mut p = alc_preset(&m, "case3").unwrap();
+    if let loader_gym_controllers::DigLaw::Admittance { law: loader_gym_controllers::AdmittanceLaw::TwoSidedP { target, .. }, .. } =
+        &mut p.law
+    {
+        *target = 11e6;
+    }
+    let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("drift165_granite").unwrap());
+    plant.initial.lip_to_toe_m = 1.5;
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false };
+    let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[5, 6, 7, 8, 9, 10], 1, &opts);
+    assert_eq!(got.len(), 6);
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.seed, w.metrics.seed);
+        assert_eq!(g.dig_time_s, w.metrics.dig_time_s);
+        assert_eq!(g.payload_weighed_kg, w.metrics.payload_weighed_kg);
+        assert_eq!(g.payload_true_kg, w.metrics.payload_true_kg);
+    }
+}
+
+#[tokio::test]
+async fn bad_input_gets_the_right_code_and_names_the_field() {
+    let s = start(Limits { max_envs: 8, ..Limits::default() }).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, st14(AutoresetMode::NextStep), 2).await;
+    let e = step(&mut c, h, vec![0.0, 0.0]).await.unwrap_err();
+    assert_eq!(e.code(), Code::FailedPrecondition, "step before reset: {}", e.message());
+    reset(&mut c, h, Some(1)).await;
+    let e = step(&mut c, h, vec![0.0, f32::NAN]).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(e.message().contains("actions[1]") && e.message().contains("env 1") && e.message().contains("finite"), "{}", e.message());
+    let e = step(&mut c, h, vec![0.0, 1.5]).await.unwrap_err();
+    assert!(e.code() == Code::InvalidArgument && e.message().contains("[-1, 1]"), "{}", e.message());
+    let e = step(&mut c, h, vec![0.0]).await.unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message().contains("expected 2 envs x 1 components = 2 floats, got 1"),
+        "{}",
+        e.message()
+    );
+    let e = step(&mut c, 999, vec![0.0]).await.unwrap_err();
+    assert!(e.code() == Code::NotFound && e.message().contains("handle = 999"), "{}", e.message());
+    let e = c
+        .create_envs(pb::CreateEnvsRequest { config: Some(EnvConfig { machine: "cat950".into(), ..Default::default() }), num_envs: 1 })
+        .await
+        .unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message().contains("config.machine") && e.message().contains("r520s, st14"),
+        "{}",
+        e.message()
+    );
+    let e = c.get_spec(EnvConfig { control_period_s: 5.0, ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+    assert!(e.code() == Code::InvalidArgument && e.message().contains("config.control_period_s"), "{}", e.message());
+    let e = c.create_envs(pb::CreateEnvsRequest { config: Some(st14(AutoresetMode::NextStep)), num_envs: 7 }).await.unwrap_err();
+    assert_eq!(e.code(), Code::ResourceExhausted, "{}", e.message());
+    // With clipping asked for, the same out-of-range action is accepted.
+    let clip = create(&mut c, EnvConfig { clip_actions: true, ..st14(AutoresetMode::NextStep) }, 1).await;
+    reset(&mut c, clip, Some(1)).await;
+    step(&mut c, clip, vec![1.5]).await.unwrap();
+    // Nothing was lost: the first handle still steps.
+    step(&mut c, h, vec![0.0, 0.5]).await.unwrap();
+}
+
+#[tokio::test]
+async fn a_session_that_disconnects_frees_its_envs() {
+    let s = start(Limits { max_envs: 4, ..Limits::default() }).await;
+    let mut c = client(&s).await;
+    {
+        let (tx, rx) = tokio::sync::mpsc::channel(4);
+        let mut responses = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+        let create = pb::SessionRequest {
+            request: Some(pb::session_request::Request::Create(pb::CreateEnvsRequest {
+                config: Some(st14(AutoresetMode::NextStep)),
+                num_envs: 3,
+            })),
+        };
+        tx.send(create).await.unwrap();
+        let r = responses.message().await.unwrap().unwrap();
+        let Some(pb::session_response::Response::Create(made)) = r.response else { panic!("{r:?}") };
+        let reset = pb::SessionRequest {
+            request: Some(pb::session_request::Request::Reset(pb::ResetRequest { handle: made.handle, seed: Some(1), mask: vec![] })),
+        };
+        tx.send(reset).await.unwrap();
+        assert!(matches!(responses.message().await.unwrap().unwrap().response, Some(pb::session_response::Response::Reset(_))));
+        // While the session lives, its 3 envs count against the limit of 4.
+        let e = c.create_envs(pb::CreateEnvsRequest { config: Some(st14(AutoresetMode::NextStep)), num_envs: 3 }).await.unwrap_err();
+        assert_eq!(e.code(), Code::ResourceExhausted);
+    }
+    // The stream is gone; its envs are freed shortly after.
+    let mut ok = false;
+    for _ in 0..50 {
+        if c.create_envs(pb::CreateEnvsRequest { config: Some(st14(AutoresetMode::NextStep)), num_envs: 3 }).await.is_ok() {
+            ok = true;
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert!(ok, "the session's envs were not freed");
+}
+
+#[tokio::test]
+async fn idle_handles_expire() {
+    let s = start(Limits { idle_timeout: Duration::from_millis(200), ..Limits::default() }).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+    tokio::time::sleep(Duration::from_millis(700)).await;
+    let e = c.reset(pb::ResetRequest { handle: h, seed: Some(1), mask: vec![] }).await.unwrap_err();
+    assert_eq!(e.code(), Code::NotFound);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn thirty_two_concurrent_clients_step_without_error() {
+    let s = start(Limits::default()).await;
+    let mut tasks = Vec::new();
+    for k in 0..32u64 {
+        let addr = s.addr.clone();
+        tasks.push(tokio::spawn(async move {
+            let mut c = LoaderGymClient::connect(addr).await.unwrap();
+            let machine = if k % 2 == 0 { "st14" } else { "r520s" };
+            let h = create(&mut c, EnvConfig { machine: machine.into(), ..Default::default() }, 2).await;
+            reset(&mut c, h, Some(k)).await;
+            for i in 0..20 {
+                step(&mut c, h, vec![0.5, (i % 3) as f32 / 2.0]).await.unwrap();
+            }
+            c.close(pb::CloseRequest { handle: h }).await.unwrap();
+        }));
+    }
+    for t in tasks {
+        t.await.unwrap();
+    }
+}
+
+#[tokio::test]
+async fn health_reports_serving() {
+    let s = start(Limits::default()).await;
+    let _ = client(&s).await;
+    let channel = tonic::transport::Endpoint::from_shared(s.addr.clone()).unwrap().connect().await.unwrap();
+    let mut h = tonic_health::pb::health_client::HealthClient::new(channel);
+    let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v1.LoaderGym".into() }).await.unwrap().into_inner();
+    assert_eq!(r.status, tonic_health::pb::health_check_response::ServingStatus::Serving as i32);
+}
