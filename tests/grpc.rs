@@ -366,3 +366,67 @@ async fn health_reports_serving() {
     let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v1.LoaderGym".into() }).await.unwrap().into_inner();
     assert_eq!(r.status, tonic_health::pb::health_check_response::ServingStatus::Serving as i32);
 }
+
+#[tokio::test]
+async fn reflection_lists_the_service_for_grpcurl() {
+    use tonic_reflection::pb::v1::ServerReflectionRequest;
+    use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
+    use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
+    use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
+    let s = start(Limits::default()).await;
+    let _ = client(&s).await;
+    let channel = tonic::transport::Endpoint::from_shared(s.addr.clone()).unwrap().connect().await.unwrap();
+    let mut r = ServerReflectionClient::new(channel);
+    let req = ServerReflectionRequest { host: String::new(), message_request: Some(MessageRequest::ListServices(String::new())) };
+    let mut resp = r.server_reflection_info(tokio_stream::iter(vec![req])).await.unwrap().into_inner();
+    let msg = resp.message().await.unwrap().unwrap();
+    let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else { panic!("{msg:?}") };
+    assert!(list.service.iter().any(|s| s.name == "loadergym.v1.LoaderGym"), "{list:?}");
+}
+
+#[tokio::test]
+async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+    let r = reset(&mut c, h, Some(2)).await;
+    let mut action = vec![0.0f32];
+    let _ = r;
+    let mut total = 0.0;
+    for _ in 0..2000 {
+        let out = step(&mut c, h, action.clone()).await.unwrap();
+        total += out.rewards[0] as f64;
+        let info = &out.infos[0];
+        if out.terminated[0] {
+            assert_eq!(info.phase, pb::Phase::Done as i32, "{info:?}");
+            let payload = info.payload_weighed_kg.unwrap();
+            assert!(payload > 10_000.0, "{info:?}");
+            assert!(info.dig_time_s.unwrap() > 3.0 && info.dig_work.unwrap() > 0.0);
+            assert!((info.reward_payload - payload / 1000.0).abs() < 1e-9);
+            assert!(total > 0.0);
+            return;
+        }
+        assert!(!out.truncated[0], "{info:?}");
+        action = info.baseline_action.clone();
+        assert_eq!(action.len(), 1);
+    }
+    panic!("the dig did not finish");
+}
+
+#[tokio::test]
+async fn the_full_task_drives_the_machine_with_the_agents_commands() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let cfg = EnvConfig { task: "full".into(), episode_time_limit_s: 5.0, ..st14(AutoresetMode::Disabled) };
+    let h = create(&mut c, cfg, 1).await;
+    let r = reset(&mut c, h, Some(1)).await;
+    assert!(r.observations[11].abs() < 0.1, "wheel speed at rest (sensor noise only): {}", r.observations[11]);
+    // Full throttle, no brake, first gear.
+    let mut last = None;
+    for _ in 0..40 {
+        last = Some(step(&mut c, h, vec![0.0, 0.0, 1.0, -1.0, 1.0]).await.unwrap());
+    }
+    let last = last.unwrap();
+    assert!(last.observations[11] > 0.5, "the machine drives: wheel speed {}", last.observations[11]);
+    assert_eq!(last.infos[0].baseline_action.len(), 5);
+}

@@ -206,3 +206,30 @@ impl LoaderGym for Service {
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::registry::Limits;
+
+    fn config() -> pb::EnvConfig {
+        pb::EnvConfig { machine: "st14".into(), ..Default::default() }
+    }
+
+    #[test]
+    fn a_panic_inside_one_handle_fails_it_with_internal_and_spares_the_others() {
+        let svc = Service::new(Arc::new(Registry::new(Limits::default())));
+        let a = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).unwrap().handle;
+        let b = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).unwrap().handle;
+        svc.reset(pb::ResetRequest { handle: b, seed: Some(1), mask: vec![] }).unwrap();
+        // What a bug inside an env looks like to the service.
+        let err = svc.with_batch::<()>(a, |_| panic!("injected")).unwrap_err();
+        let status: Status = err.into();
+        assert_eq!(status.code(), tonic::Code::Internal);
+        assert!(status.message().contains(&format!("handle = {a}")), "{}", status.message());
+        // The failed handle is gone; the other one still steps.
+        let gone: Status = svc.step(pb::StepRequest { handle: a, actions: vec![0.0] }).unwrap_err().into();
+        assert_eq!(gone.code(), tonic::Code::NotFound);
+        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }).is_ok());
+    }
+}

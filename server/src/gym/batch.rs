@@ -77,6 +77,51 @@ pub struct EnvBatch {
     act_len: usize,
 }
 
+/// Batches at least this large step their envs on several threads.
+const PARALLEL_FROM: usize = 64;
+
+/// One env's part of a batch step.
+struct SlotOut {
+    obs: Vec<f32>,
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+    info: StepInfo,
+    /// SAME_STEP: the ended episode's last observation and info.
+    last: Option<(Vec<f32>, StepInfo)>,
+}
+
+/// Steps (or autoresets) one env.
+fn step_slot(slot: &mut Slot, action: &[f32], obs_len: usize, mode: AutoresetMode) -> SlotOut {
+    let mut obs = vec![0.0; obs_len];
+    if slot.pending_reset {
+        // NEXT_STEP: this step resets the env; its action is ignored.
+        slot.episode += 1;
+        slot.pending_reset = false;
+        let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
+        slot.env.observe(&mut obs);
+        return SlotOut { obs, reward: 0.0, terminated: false, truncated: false, info, last: None };
+    }
+    let s = slot.env.step(action);
+    slot.env.observe(&mut obs);
+    let ended = s.terminated || s.truncated;
+    let mut out = SlotOut { obs, reward: s.reward as f32, terminated: s.terminated, truncated: s.truncated, info: s.info, last: None };
+    match mode {
+        AutoresetMode::NextStep => slot.pending_reset = ended,
+        AutoresetMode::SameStep if ended => {
+            slot.episode += 1;
+            let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
+            let mut reset_obs = vec![0.0; obs_len];
+            slot.env.observe(&mut reset_obs);
+            let last_obs = std::mem::replace(&mut out.obs, reset_obs);
+            let last_info = std::mem::replace(&mut out.info, info);
+            out.last = Some((last_obs, last_info));
+        }
+        _ => {}
+    }
+    out
+}
+
 /// The seed of an env's `episode`-th episode in its stream from `base`.
 fn episode_seed(base: u64, episode: u32) -> u64 {
     if episode == 0 { base } else { loader_gym_plant::Rng::stream(base, episode as u64).next_u64() }
@@ -195,56 +240,52 @@ impl EnvBatch {
             }
         }
         let n = self.slots.len();
-        let same_step = self.cfg.autoreset == AutoresetMode::SameStep;
+        let (obs_len, act_len, mode) = (self.obs_len, self.act_len, self.cfg.autoreset);
+        let run = |slot: &mut Slot, action: &[f32]| step_slot(slot, action, obs_len, mode);
+        // Envs are independent: large batches step on every core, in env order.
+        let threads = if n >= PARALLEL_FROM { std::thread::available_parallelism().map_or(1, |t| t.get()).min(n) } else { 1 };
+        let results: Vec<SlotOut> = if threads > 1 {
+            let chunk = n.div_ceil(threads);
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = self
+                    .slots
+                    .chunks_mut(chunk)
+                    .zip(actions.chunks(chunk * act_len))
+                    .map(|(slots, acts)| {
+                        scope.spawn(move || slots.iter_mut().zip(acts.chunks(act_len)).map(|(s, a)| run(s, a)).collect::<Vec<_>>())
+                    })
+                    .collect();
+                handles.into_iter().flat_map(|h| h.join().expect("env step thread")).collect()
+            })
+        } else {
+            self.slots.iter_mut().zip(actions.chunks(act_len)).map(|(s, a)| run(s, a)).collect()
+        };
+        let same_step = mode == AutoresetMode::SameStep;
         let mut out = BatchStep {
-            observations: vec![0.0; n * self.obs_len],
-            rewards: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
+            observations: Vec::with_capacity(n * obs_len),
+            rewards: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
             infos: Vec::with_capacity(n),
             has_final: vec![false; n],
-            final_observations: if same_step { vec![0.0; n * self.obs_len] } else { Vec::new() },
+            final_observations: if same_step { vec![0.0; n * obs_len] } else { Vec::new() },
             final_infos: Vec::new(),
         };
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            let obs = &mut out.observations[i * self.obs_len..(i + 1) * self.obs_len];
-            if slot.pending_reset {
-                // NEXT_STEP: this step resets the env; its action is ignored.
-                slot.episode += 1;
-                slot.pending_reset = false;
-                let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
-                slot.env.observe(obs);
-                out.infos.push(info);
-                if same_step {
-                    out.final_infos.push(StepInfo::default());
+        for (i, r) in results.into_iter().enumerate() {
+            out.observations.extend_from_slice(&r.obs);
+            out.rewards.push(r.reward);
+            out.terminated.push(r.terminated);
+            out.truncated.push(r.truncated);
+            out.infos.push(r.info);
+            if same_step {
+                match r.last {
+                    Some((obs, info)) => {
+                        out.has_final[i] = true;
+                        out.final_observations[i * obs_len..(i + 1) * obs_len].copy_from_slice(&obs);
+                        out.final_infos.push(info);
+                    }
+                    None => out.final_infos.push(StepInfo::default()),
                 }
-                continue;
-            }
-            let s = slot.env.step(&actions[i * self.act_len..(i + 1) * self.act_len]);
-            out.rewards[i] = s.reward as f32;
-            out.terminated[i] = s.terminated;
-            out.truncated[i] = s.truncated;
-            slot.env.observe(obs);
-            let ended = s.terminated || s.truncated;
-            match self.cfg.autoreset {
-                AutoresetMode::NextStep => {
-                    slot.pending_reset = ended;
-                    out.infos.push(s.info);
-                }
-                AutoresetMode::SameStep if ended => {
-                    out.has_final[i] = true;
-                    out.final_observations[i * self.obs_len..(i + 1) * self.obs_len].copy_from_slice(obs);
-                    out.final_infos.push(s.info);
-                    slot.episode += 1;
-                    let info = slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode);
-                    slot.env.observe(obs);
-                    out.infos.push(info);
-                }
-                AutoresetMode::SameStep => {
-                    out.final_infos.push(StepInfo::default());
-                    out.infos.push(s.info);
-                }
-                AutoresetMode::Disabled => out.infos.push(s.info),
             }
         }
         Ok(out)
