@@ -1,5 +1,38 @@
 //! Gymnasium semantics over the plant and the built-in ALC, free of gRPC: env
 //! configs, spaces, the `dig` and `full` tasks, rewards, batches with autoreset.
+//!
+//! # Description
+//! A hydraulic wheel loader (R520S or ST14) digs a fragmented rock pile. In the
+//! `dig` task the built-in ALC (`case2` on the R520S, `case3` on the ST14) runs
+//! entry, breakout and weighing and the agent sets the bucket (optionally the boom)
+//! while digging; in the `full` task the agent does everything.
+//!
+//! # Action Space
+//! `dig`: `[bucket]` or `[boom, bucket]` in [-1, 1]. `full`: `[boom, bucket,
+//! throttle, brake, gear]` in [-1, 1] (throttle and brake mapped to [0, 1]; gear
+//! below -1/3 reverse, above 1/3 first, else neutral). See `action_components`.
+//!
+//! # Observation Space
+//! The machine's sensor readings, time and time since entry (`OBSERVATIONS`,
+//! `observation_components`), float32, clipped into the stated bounds.
+//!
+//! # Reward
+//! `-time_weight * dt - work_weight * dWd / unit` per step (unit: kJ on the R520S,
+//! MJ of vehicle units on the ST14), `+payload_weight * Md [t]` on a weighed load,
+//! `-failure_penalty` on a failed dig; components in `StepInfo`.
+//!
+//! # Starting State
+//! The machine at a distance from the toe drawn from the configured range, pile and
+//! sensor noise from the episode seed; `dig` starts at entry.
+//!
+//! # Episode End
+//! Terminated when a load is weighed or the dig fails; truncated at the time limit.
+//!
+//! # Arguments
+//! `GymConfigInput` (the proto's `EnvConfig`).
+//!
+//! # Version History
+//! v1: first version.
 
 mod batch;
 mod config;
