@@ -47,6 +47,32 @@ async fn client(s: &Server) -> LoaderGymClient<Channel> {
     panic!("server did not come up");
 }
 
+fn info(i: &Option<pb::BatchInfo>) -> &pb::BatchInfo {
+    i.as_ref().expect("a batch info")
+}
+
+/// Env `i`'s info, every value to the bit, for comparisons.
+fn row(b: &Option<pb::BatchInfo>, i: usize, actions: usize) -> String {
+    let b = info(b);
+    let bits = |v: &[f64]| v[i].to_bits();
+    format!(
+        "{} {} {} {} {} {} {} {} {} {} {} {} {:?}",
+        b.phase[i],
+        b.failure[i],
+        bits(&b.dig_time_s),
+        bits(&b.dig_work),
+        bits(&b.payload_weighed_kg),
+        bits(&b.payload_true_kg),
+        bits(&b.reward_time),
+        bits(&b.reward_work),
+        bits(&b.reward_payload),
+        bits(&b.reward_failure),
+        bits(&b.time_s),
+        b.episode[i],
+        b.baseline_action.get(i * actions..(i + 1) * actions).map(|a| a.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+    )
+}
+
 fn st14(autoreset: AutoresetMode) -> EnvConfig {
     EnvConfig { machine: "st14".into(), autoreset_mode: autoreset as i32, ..Default::default() }
 }
@@ -98,7 +124,7 @@ async fn seeded_resets_repeat_and_unseeded_resets_continue_the_stream() {
     assert_eq!(a.observations, b.observations);
     assert_eq!(a2.observations, b2.observations);
     assert_ne!(a.observations, a2.observations);
-    assert_eq!(a.infos[0].phase, pb::Phase::Dig as i32, "the dig task starts at entry");
+    assert_eq!(info(&a.info).phase[0], pb::Phase::Dig as i32, "the dig task starts at entry");
 }
 
 #[tokio::test]
@@ -124,7 +150,7 @@ async fn a_batch_steps_bit_for_bit_like_single_envs() {
             let obs = &b.observations[i * 14..(i + 1) * 14];
             assert!(obs.iter().zip(&one.observations).all(|(x, y)| x.to_bits() == y.to_bits()), "step {k} env {i}");
             assert_eq!(b.rewards[i].to_bits(), one.rewards[0].to_bits());
-            assert_eq!(b.infos[i], one.infos[0]);
+            assert_eq!(row(&b.info, i, 1), row(&one.info, 0, 1));
         }
     }
 }
@@ -154,13 +180,13 @@ async fn next_step_autoreset_resets_on_the_step_after_the_end() {
     reset(&mut c, h, Some(3)).await;
     let (_, end) = step_until_end(&mut c, h).await;
     assert!(end.truncated[0] && !end.terminated[0]);
-    assert_eq!(end.infos[0].episode, 0);
+    assert_eq!(info(&end.info).episode[0], 0);
     let next = step(&mut c, h, vec![0.7]).await.unwrap();
     assert!(!next.terminated[0] && !next.truncated[0]);
     assert_eq!(next.rewards[0], 0.0);
-    assert_eq!(next.infos[0].episode, 1, "the step after the end is the new episode's reset");
+    assert_eq!(info(&next.info).episode[0], 1, "the step after the end is the new episode's reset");
     assert_ne!(next.observations, end.observations);
-    assert_eq!(next.infos[0].time_s as f32, next.observations[0], "observation 0 is the new episode's time");
+    assert_eq!(info(&next.info).time_s[0] as f32, next.observations[0], "observation 0 is the new episode's time");
 }
 
 #[tokio::test]
@@ -171,8 +197,8 @@ async fn same_step_autoreset_returns_the_final_observation_beside_the_reset_one(
     reset(&mut c, h, Some(3)).await;
     let (_, end) = step_until_end(&mut c, h).await;
     assert!(end.has_final[0]);
-    assert_eq!(end.final_infos[0].episode, 0);
-    assert_eq!(end.infos[0].episode, 1);
+    assert_eq!(info(&end.final_info).episode[0], 0);
+    assert_eq!(info(&end.info).episode[0], 1);
     assert!(end.final_observations[0] >= 9.0, "final observation is at the time limit: {}", end.final_observations[0]);
     assert!(end.observations[0] < end.final_observations[0], "the returned observation is the reset one");
     // The same episode run with NEXT_STEP ends with the same final observation.
@@ -396,18 +422,19 @@ async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
     for _ in 0..2000 {
         let out = step(&mut c, h, action.clone()).await.unwrap();
         total += out.rewards[0] as f64;
-        let info = &out.infos[0];
+        let i = info(&out.info);
         if out.terminated[0] {
-            assert_eq!(info.phase, pb::Phase::Done as i32, "{info:?}");
-            let payload = info.payload_weighed_kg.unwrap();
-            assert!(payload > 10_000.0, "{info:?}");
-            assert!(info.dig_time_s.unwrap() > 3.0 && info.dig_work.unwrap() > 0.0);
-            assert!((info.reward_payload - payload / 1000.0).abs() < 1e-9);
+            assert_eq!(i.phase[0], pb::Phase::Done as i32, "{i:?}");
+            let payload = i.payload_weighed_kg[0];
+            assert!(payload > 10_000.0, "{i:?}");
+            assert!(i.dig_time_s[0] > 3.0 && i.dig_work[0] > 0.0, "{i:?}");
+            assert!((i.reward_payload[0] - payload / 1000.0).abs() < 1e-9);
             assert!(total > 0.0);
             return;
         }
-        assert!(!out.truncated[0], "{info:?}");
-        action = info.baseline_action.clone();
+        assert!(!out.truncated[0], "{i:?}");
+        assert!(i.payload_weighed_kg[0].is_nan() && i.dig_time_s[0].is_nan(), "unset until the end");
+        action = i.baseline_action.clone();
         assert_eq!(action.len(), 1);
     }
     panic!("the dig did not finish");
@@ -428,5 +455,5 @@ async fn the_full_task_drives_the_machine_with_the_agents_commands() {
     }
     let last = last.unwrap();
     assert!(last.observations[11] > 0.5, "the machine drives: wheel speed {}", last.observations[11]);
-    assert_eq!(last.infos[0].baseline_action.len(), 5);
+    assert_eq!(info(&last.info).baseline_action.len(), 5);
 }

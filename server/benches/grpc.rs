@@ -118,30 +118,40 @@ async fn main() {
     println!("| gRPC bidi Session step | {s50:.1} | {s99:.1} | {:.1} |", s50 / e50);
 
     println!();
-    println!("batched env-steps per second (ST14 dig task, one handle, unary Step) vs the same batch in-process");
+    println!(
+        "batched env-steps per second (ST14 dig task, one handle, unary Step) vs the same batch in-process, medians of 5 alternating rounds"
+    );
     println!("| batch | gRPC env-steps/s | in-process env-steps/s | gRPC / in-process |");
     println!("|---|---|---|---|");
     for batch in [1usize, 4, 16, 64, 256, 1024] {
-        let steps = (20_000 / batch).clamp(20, 2000);
+        let steps = (30_000 / batch).clamp(30, 1000);
         let actions = vec![0.5f32; batch];
-        // Over gRPC.
-        let h = c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
-        c.reset(pb::ResetRequest { handle: h, seed: Some(1), mask: vec![] }).await.unwrap();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            c.step(pb::StepRequest { handle: h, actions: actions.clone() }).await.unwrap();
+        let (mut grpc, mut local) = (Vec::new(), Vec::new());
+        // Five alternating rounds, each from the same seeds; medians reported.
+        for _ in 0..5 {
+            let h =
+                c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
+            c.reset(pb::ResetRequest { handle: h, seed: Some(1), mask: vec![] }).await.unwrap();
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                c.step(pb::StepRequest { handle: h, actions: actions.clone() }).await.unwrap();
+            }
+            grpc.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
+            c.close(pb::CloseRequest { handle: h }).await.unwrap();
+            let cfg = Arc::new(GymConfig::try_from(config()).unwrap());
+            let mut b = EnvBatch::new(cfg, batch);
+            b.reset(Some(1), &[]).unwrap();
+            let t0 = Instant::now();
+            for _ in 0..steps {
+                std::hint::black_box(b.step(&actions).unwrap());
+            }
+            local.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
         }
-        let grpc = (steps * batch) as f64 / t0.elapsed().as_secs_f64();
-        c.close(pb::CloseRequest { handle: h }).await.unwrap();
-        // In-process, the same envs and seeds.
-        let cfg = Arc::new(GymConfig::try_from(config()).unwrap());
-        let mut b = EnvBatch::new(cfg, batch);
-        b.reset(Some(1), &[]).unwrap();
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            std::hint::black_box(b.step(&actions).unwrap());
-        }
-        let local = (steps * batch) as f64 / t0.elapsed().as_secs_f64();
-        println!("| {batch} | {grpc:.0} | {local:.0} | {:.2} |", grpc / local);
+        let med = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (g, l) = (med(&mut grpc), med(&mut local));
+        println!("| {batch} | {g:.0} | {l:.0} | {:.2} |", g / l);
     }
 }

@@ -83,44 +83,49 @@ pub fn spec(cfg: &GymConfig) -> pb::EnvSpec {
     }
 }
 
-impl From<&StepInfo> for pb::StepInfo {
-    fn from(i: &StepInfo) -> pb::StepInfo {
-        let phase = match i.phase {
-            EnvPhase::Entry => pb::Phase::Entry,
-            EnvPhase::Dig => pb::Phase::Dig,
-            EnvPhase::Breakout => pb::Phase::Breakout,
-            EnvPhase::Done => pb::Phase::Done,
-            EnvPhase::Failed => pb::Phase::Failed,
-        };
-        pb::StepInfo {
-            phase: phase as i32,
-            failure: i.failure.clone(),
-            dig_time_s: i.dig_time_s,
-            dig_work: i.dig_work,
-            payload_weighed_kg: i.payload_weighed_kg,
-            payload_true_kg: i.payload_true_kg,
-            baseline_action: i.baseline_action.clone(),
-            reward_time: i.reward_time,
-            reward_work: i.reward_work,
-            reward_payload: i.reward_payload,
-            reward_failure: i.reward_failure,
-            time_s: i.time_s,
-            episode: i.episode,
-        }
+fn phase(p: EnvPhase) -> pb::Phase {
+    match p {
+        EnvPhase::Entry => pb::Phase::Entry,
+        EnvPhase::Dig => pb::Phase::Dig,
+        EnvPhase::Breakout => pb::Phase::Breakout,
+        EnvPhase::Done => pb::Phase::Done,
+        EnvPhase::Failed => pb::Phase::Failed,
+    }
+}
+
+/// Infos of a batch as columns.
+pub fn batch_info(infos: &[StepInfo]) -> pb::BatchInfo {
+    let col = |f: &dyn Fn(&StepInfo) -> f64| infos.iter().map(f).collect::<Vec<f64>>();
+    let nan = f64::NAN;
+    pb::BatchInfo {
+        phase: infos.iter().map(|i| phase(i.phase) as i32).collect(),
+        failure: infos.iter().map(|i| i.failure.clone()).collect(),
+        dig_time_s: col(&|i| i.dig_time_s.unwrap_or(nan)),
+        dig_work: col(&|i| i.dig_work.unwrap_or(nan)),
+        payload_weighed_kg: col(&|i| i.payload_weighed_kg.unwrap_or(nan)),
+        payload_true_kg: col(&|i| i.payload_true_kg),
+        baseline_action: infos.iter().flat_map(|i| i.baseline_action.iter().copied()).collect(),
+        reward_time: col(&|i| i.reward_time),
+        reward_work: col(&|i| i.reward_work),
+        reward_payload: col(&|i| i.reward_payload),
+        reward_failure: col(&|i| i.reward_failure),
+        time_s: col(&|i| i.time_s),
+        episode: infos.iter().map(|i| i.episode).collect(),
     }
 }
 
 impl From<BatchStep> for pb::StepResponse {
     fn from(s: BatchStep) -> pb::StepResponse {
+        let final_info = if s.final_infos.is_empty() { None } else { Some(batch_info(&s.final_infos)) };
         pb::StepResponse {
+            info: Some(batch_info(&s.infos)),
             observations: s.observations,
             rewards: s.rewards,
             terminated: s.terminated,
             truncated: s.truncated,
-            infos: s.infos.iter().map(Into::into).collect(),
             has_final: s.has_final,
             final_observations: s.final_observations,
-            final_infos: s.final_infos.iter().map(Into::into).collect(),
+            final_info,
         }
     }
 }

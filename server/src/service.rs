@@ -61,7 +61,7 @@ impl Service {
     fn reset(&self, r: pb::ResetRequest) -> Result<pb::ResetResponse, GymError> {
         self.with_batch(r.handle, |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
-            Ok(pb::ResetResponse { observations, infos: infos.iter().map(Into::into).collect() })
+            Ok(pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)) })
         })
     }
 

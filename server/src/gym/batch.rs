@@ -247,15 +247,19 @@ impl EnvBatch {
         let results: Vec<SlotOut> = if threads > 1 {
             let chunk = n.div_ceil(threads);
             std::thread::scope(|scope| {
-                let handles: Vec<_> = self
-                    .slots
-                    .chunks_mut(chunk)
-                    .zip(actions.chunks(chunk * act_len))
+                let mut parts = self.slots.chunks_mut(chunk).zip(actions.chunks(chunk * act_len));
+                let first = parts.next().expect("a non-empty batch");
+                let others: Vec<_> = parts
                     .map(|(slots, acts)| {
                         scope.spawn(move || slots.iter_mut().zip(acts.chunks(act_len)).map(|(s, a)| run(s, a)).collect::<Vec<_>>())
                     })
                     .collect();
-                handles.into_iter().flat_map(|h| h.join().expect("env step thread")).collect()
+                // The calling thread steps the first chunk itself.
+                let mut all: Vec<SlotOut> = first.0.iter_mut().zip(first.1.chunks(act_len)).map(|(s, a)| run(s, a)).collect();
+                for h in others {
+                    all.extend(h.join().expect("env step thread"));
+                }
+                all
             })
         } else {
             self.slots.iter_mut().zip(actions.chunks(act_len)).map(|(s, a)| run(s, a)).collect()
