@@ -135,7 +135,12 @@ impl Env {
                 }
             }
         }
-        self.info(0.0, 0.0, 0.0, 0.0)
+        // What the baseline would command now, without advancing its state.
+        let r = *self.plant.readings();
+        let cmd = self.baseline.act(&mut self.baseline_state.clone(), &r);
+        let mut info = self.info(0.0, 0.0, 0.0, 0.0);
+        info.baseline_action = self.baseline_action(&cmd);
+        info
     }
 
     /// The current observation, clipped into the space's bounds, into `out`.

@@ -1,0 +1,39 @@
+"""Tuning helpers over the Evaluate RPC: many seeded digs server-side, one call."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from loadergym.v1 import loadergym_pb2 as pb
+
+from .connection import Connection, LoaderGymError
+
+
+def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, connection: Connection | None = None) -> dict:
+    """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
+    brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
+    returns arrays: seed, success, dig_time_s, dig_work, payload_weighed_kg,
+    payload_true_kg, saturation_fraction (NaN where a dig did not get that far)."""
+    own = connection is None
+    conn = connection or Connection()
+    try:
+        req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes)
+        rows = []
+        try:
+            for e in conn.stub.Evaluate(req):
+                rows.append(e)
+        except Exception as e:  # grpc.RpcError
+            raise LoaderGymError(e.code(), e.details()) from None
+        opt = lambda m, f: getattr(m, f) if m.HasField(f) else np.nan  # noqa: E731
+        return {
+            "seed": np.array([r.seed for r in rows]),
+            "success": np.array([r.success for r in rows]),
+            "dig_time_s": np.array([opt(r, "dig_time_s") for r in rows]),
+            "dig_work": np.array([opt(r, "dig_work") for r in rows]),
+            "payload_weighed_kg": np.array([opt(r, "payload_weighed_kg") for r in rows]),
+            "payload_true_kg": np.array([r.payload_true_kg for r in rows]),
+            "saturation_fraction": np.array([r.saturation_fraction for r in rows]),
+        }
+    finally:
+        if own:
+            conn.close()

@@ -1,0 +1,92 @@
+"""The Gymnasium env against a real server."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import loader_gym
+from loader_gym import LoaderGymEnv, LoaderGymError
+
+
+def test_check_env_passes_without_warnings(address):
+    env = LoaderGymEnv("st14", address=address)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        check_env(env, skip_render_check=True)
+    assert not [x for x in w if issubclass(x.category, UserWarning)], [str(x.message) for x in w]
+    env.close()
+    env.close()  # safe twice
+
+
+def test_gymnasium_make_with_registered_ids(address):
+    env = gym.make("LoaderGym/R520S-Dig-v0", address=address)
+    obs, info = env.reset(seed=3)
+    assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
+    assert info["phase"] == "dig"
+    env.close()
+
+
+def test_seeded_resets_repeat_and_unseeded_resets_continue(address):
+    env = LoaderGymEnv("st14", address=address)
+    a, _ = env.reset(seed=123)
+    a2, _ = env.reset()
+    b, _ = env.reset(seed=123)
+    b2, _ = env.reset()
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a2, b2)
+    assert not np.array_equal(a, a2)
+    env.close()
+
+
+def test_an_episode_ends_with_dig_efficiency_in_the_info(address):
+    env = LoaderGymEnv("st14", address=address)
+    obs, info = env.reset(seed=5)
+    action = info["baseline_action"]
+    for _ in range(2000):
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert isinstance(reward, float) and terminated is not None
+        if terminated or truncated:
+            break
+        action = info["baseline_action"]
+    assert terminated and info["phase"] == "done"
+    assert info["payload_weighed_kg"] > 10_000 and info["dig_time_s"] > 3
+    env.close()
+
+
+def test_server_errors_surface_with_the_servers_message(address):
+    env = LoaderGymEnv("st14", address=address)
+    env.reset(seed=1)
+    with pytest.raises(LoaderGymError) as e:
+        env.step(np.array([1.5], dtype=np.float32))
+    assert e.value.code.name == "INVALID_ARGUMENT"
+    assert "actions[0]" in e.value.message and "[-1, 1]" in e.value.message
+    env.close()
+    with pytest.raises(LoaderGymError) as e:
+        LoaderGymEnv("cat950", address=address)
+    assert "config.machine" in e.value.message and "r520s, st14" in e.value.message
+
+
+def test_missing_unreachable_and_foreign_servers_raise_clear_exceptions(monkeypatch):
+    with pytest.raises(loader_gym.ServerUnavailable) as e:
+        loader_gym.Connection("127.0.0.1:9", connect_timeout_s=0.5)
+    assert "127.0.0.1:9" in str(e.value)
+    monkeypatch.setenv("LOADER_GYM_BIN", "/nonexistent/loader-gym")
+    with pytest.raises(loader_gym.ServerNotFound):
+        loader_gym.Connection()
+    monkeypatch.undo()
+    monkeypatch.setattr(loader_gym.connection, "PROTOCOL_VERSION", 99)
+    with pytest.raises(loader_gym.ProtocolMismatch) as e:
+        loader_gym.Connection()
+    assert "protocol 1" in str(e.value)
+
+
+def test_the_embedded_server_starts_and_stops_with_the_env():
+    env = LoaderGymEnv("r520s")
+    proc = env._conn.process
+    assert proc is not None and proc.poll() is None
+    env.reset(seed=1)
+    env.close()
+    assert proc.poll() is not None

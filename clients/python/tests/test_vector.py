@@ -1,0 +1,68 @@
+"""Vector env and SB3 adapter autoreset semantics at an episode boundary."""
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+from loader_gym import LoaderGymVectorEnv, SB3VecEnv
+
+SHORT = {"episode_time_limit_s": 9.0}
+
+
+def run_to_end(step, n_envs):
+    for _ in range(400):
+        out = step()
+        term, trunc = out[2], out[3]
+        if np.any(term | trunc):
+            return out
+    raise AssertionError("no episode ended")
+
+
+def test_next_step_autoreset_resets_on_the_following_step(address):
+    env = LoaderGymVectorEnv(2, "st14", address=address, autoreset="next_step", **SHORT)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, info = env.reset(seed=3)
+    assert obs.shape == (2, 14)
+    actions = np.zeros((2, 1), dtype=np.float32)
+    obs, rew, term, trunc, info = run_to_end(lambda: env.step(actions), 2)
+    ended = np.flatnonzero(term | trunc)
+    assert (info["episode"][ended] == 0).all()
+    obs2, rew2, term2, trunc2, info2 = env.step(actions)
+    assert (info2["episode"][ended] == 1).all(), "the step after the end resets"
+    assert (rew2[ended] == 0).all() and not (term2[ended] | trunc2[ended]).any()
+    env.close()
+
+
+def test_same_step_autoreset_reports_final_observations(address):
+    env = LoaderGymVectorEnv(2, "st14", address=address, autoreset="same_step", **SHORT)
+    env.reset(seed=3)
+    actions = np.zeros((2, 1), dtype=np.float32)
+    obs, rew, term, trunc, info = run_to_end(lambda: env.step(actions), 2)
+    ended = np.flatnonzero(term | trunc)
+    for i in ended:
+        assert info["_final_obs"][i]
+        assert info["final_info"][i]["episode"] == 0 and info["episode"][i] == 1
+        assert info["final_obs"][i][0] >= 9.0 > obs[i][0], "final obs at the limit; returned obs is the reset one"
+    env.close()
+
+
+def test_sb3_adapter_terminal_observation_is_the_true_last_observation(address):
+    sb3 = SB3VecEnv(2, "st14", address=address, seed=3, **SHORT)
+    ref = LoaderGymVectorEnv(2, "st14", address=address, autoreset="next_step", **SHORT)
+    sb3.reset()
+    ref.reset(seed=3)
+    actions = np.zeros((2, 1), dtype=np.float32)
+    for _ in range(400):
+        sb3.step_async(actions)
+        obs, rew, done, infos = sb3.step_wait()
+        r_obs, r_rew, r_term, r_trunc, _ = ref.step(actions)
+        if done.any():
+            i = int(np.flatnonzero(done)[0])
+            np.testing.assert_array_equal(infos[i]["terminal_observation"], r_obs[i])
+            assert infos[i]["TimeLimit.truncated"] == bool(r_trunc[i] and not r_term[i])
+            assert not np.array_equal(obs[i], r_obs[i]), "SB3 gets the reset observation in the same step"
+            break
+        np.testing.assert_array_equal(obs, r_obs)
+    else:
+        raise AssertionError("no episode ended")
+    sb3.close()
+    ref.close()
