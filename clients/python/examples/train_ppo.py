@@ -7,22 +7,25 @@ import sys
 
 import numpy as np
 from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecNormalize
 
 from loader_gym import Connection, LoaderGymEnv, SB3VecEnv
 
 
 def main():
-    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 200_000
+    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
     conn = Connection()
-    venv = SB3VecEnv(16, "st14", address=conn.address, seed=1)
-    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=1024, verbose=1, seed=1)
+    # Observations span pascals to metres: normalise them (rewards are already O(1)).
+    venv = VecNormalize(SB3VecEnv(16, "st14", address=conn.address, seed=1), norm_reward=False)
+    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=1024, verbose=0, seed=1)
     model.learn(total_timesteps=steps)
+    venv.training = False
     env = LoaderGymEnv("st14", address=conn.address)
     payload_agent, payload_alc = [], []
     for seed in range(100, 110):
         obs, info = env.reset(seed=seed)
         while True:
-            action, _ = model.predict(obs, deterministic=True)
+            action, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
             obs, _, term, trunc, info = env.step(action)
             if term or trunc:
                 payload_agent.append(info["payload_weighed_kg"] or 0.0)

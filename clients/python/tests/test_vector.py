@@ -25,9 +25,9 @@ def test_next_step_autoreset_resets_on_the_following_step(address):
     actions = np.zeros((2, 1), dtype=np.float32)
     obs, rew, term, trunc, info = run_to_end(lambda: env.step(actions), 2)
     ended = np.flatnonzero(term | trunc)
-    assert (info["episode"][ended] == 0).all()
+    assert (info["episode_index"][ended] == 0).all()
     obs2, rew2, term2, trunc2, info2 = env.step(actions)
-    assert (info2["episode"][ended] == 1).all(), "the step after the end resets"
+    assert (info2["episode_index"][ended] == 1).all(), "the step after the end resets"
     assert (rew2[ended] == 0).all() and not (term2[ended] | trunc2[ended]).any()
     env.close()
 
@@ -40,7 +40,7 @@ def test_same_step_autoreset_reports_final_observations(address):
     ended = np.flatnonzero(term | trunc)
     for i in ended:
         assert info["_final_obs"][i]
-        assert info["final_info"][i]["episode"] == 0 and info["episode"][i] == 1
+        assert info["final_info"][i]["episode_index"] == 0 and info["episode_index"][i] == 1
         assert info["final_obs"][i][0] >= 9.0 > obs[i][0], "final obs at the limit; returned obs is the reset one"
     env.close()
 
@@ -59,6 +59,7 @@ def test_sb3_adapter_terminal_observation_is_the_true_last_observation(address):
             i = int(np.flatnonzero(done)[0])
             np.testing.assert_array_equal(infos[i]["terminal_observation"], r_obs[i])
             assert infos[i]["TimeLimit.truncated"] == bool(r_trunc[i] and not r_term[i])
+            assert infos[i]["episode"]["l"] > 0, "Monitor-style episode statistics for SB3"
             assert not np.array_equal(obs[i], r_obs[i]), "SB3 gets the reset observation in the same step"
             break
         np.testing.assert_array_equal(obs, r_obs)

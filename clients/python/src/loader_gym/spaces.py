@@ -50,7 +50,8 @@ def info_dict(info: pb.BatchInfo, i: int, action_len: int) -> dict:
         "reward_payload": info.reward_payload[i],
         "reward_failure": info.reward_failure[i],
         "time_s": info.time_s[i],
-        "episode": info.episode[i],
+        # Not "episode": that key belongs to Monitor / RecordEpisodeStatistics.
+        "episode_index": info.episode[i],
     }
 
 
@@ -68,7 +69,7 @@ def info_arrays(info: pb.BatchInfo, n: int, action_len: int) -> dict:
         "reward_payload": np.array(info.reward_payload),
         "reward_failure": np.array(info.reward_failure),
         "time_s": np.array(info.time_s),
-        "episode": np.array(info.episode, dtype=np.int64),
+        "episode_index": np.array(info.episode, dtype=np.int64),
     }
     if len(info.baseline_action) == n * action_len:
         out["baseline_action"] = np.array(info.baseline_action, dtype=np.float32).reshape(n, action_len)

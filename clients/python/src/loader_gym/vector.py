@@ -3,6 +3,8 @@ stable-baselines3-compatible VecEnv adapter (same-step reset, terminal_observati
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -101,9 +103,14 @@ class SB3VecEnv(_SB3Base):
         super().__init__(num_envs, box(self._b.spec.observations), box(self._b.spec.actions))
         self._seed = seed
         self._actions = None
+        self._returns = np.zeros(num_envs)
+        self._lengths = np.zeros(num_envs, dtype=np.int64)
+        self._t0 = time.time()
 
     def reset(self):
         r = self._b.reset(self._seed)
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
         return self._b.obs(r.observations)
 
     def step_async(self, actions):
@@ -113,12 +120,17 @@ class SB3VecEnv(_SB3Base):
         r = self._b.step(self._actions)
         obs = self._b.obs(r.observations)
         final = self._b.obs(r.final_observations) if any(r.has_final) else None
+        self._returns += np.array(r.rewards)
+        self._lengths += 1
         infos = []
         for i in range(self.num_envs):
             if r.has_final[i]:
                 info = info_dict(r.final_info, i, self._b.act_len)
                 info["terminal_observation"] = final[i]
                 info["TimeLimit.truncated"] = bool(r.truncated[i]) and not bool(r.terminated[i])
+                # What SB3's Monitor would report, for its episode statistics.
+                info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._t0, 6)}
+                self._returns[i], self._lengths[i] = 0.0, 0
             else:
                 info = info_dict(r.info, i, self._b.act_len)
             infos.append(info)
