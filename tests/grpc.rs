@@ -457,3 +457,36 @@ async fn the_full_task_drives_the_machine_with_the_agents_commands() {
     assert!(last.observations[11] > 0.5, "the machine drives: wheel speed {}", last.observations[11]);
     assert_eq!(info(&last.info).baseline_action.len(), 5);
 }
+
+#[tokio::test]
+async fn pile_randomisation_changes_the_dig_and_bad_ranges_are_named() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    async fn baseline_payload(c: &mut LoaderGymClient<Channel>, cfg: EnvConfig) -> f64 {
+        let h = create(c, cfg, 1).await;
+        let r = reset(c, h, Some(4)).await;
+        let mut action = info(&r.info).baseline_action.clone();
+        for _ in 0..2000 {
+            let out = step(c, h, action.clone()).await.unwrap();
+            if out.terminated[0] {
+                return info(&out.info).payload_true_kg[0];
+            }
+            action = info(&out.info).baseline_action.clone();
+        }
+        panic!("no end");
+    }
+    let plain = baseline_payload(&mut c, st14(AutoresetMode::NextStep)).await;
+    let dense =
+        baseline_payload(&mut c, EnvConfig { rock_density_scale_min: 1.3, rock_density_scale_max: 1.3, ..st14(AutoresetMode::NextStep) })
+            .await;
+    assert!(dense > 1.15 * plain, "denser rock, heavier load: {dense} vs {plain}");
+    let e = c
+        .get_spec(EnvConfig { pile_resistance_scale_min: 3.0, pile_resistance_scale_max: 3.0, ..st14(AutoresetMode::NextStep) })
+        .await
+        .unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message().contains("config.pile_resistance_scale_min") && e.message().contains("[0.5, 2]"),
+        "{}",
+        e.message()
+    );
+}

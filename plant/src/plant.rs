@@ -18,7 +18,7 @@ use crate::hydraulic_cylinder::{Load, Solution};
 use crate::hydraulic_valve::{advance_spool, opening};
 use crate::linkage::{LinkageCache, Pose, torque};
 use crate::machine::MachineParams;
-use crate::pile::{Engagement, Pile, PileParams, ReducedPile, Sweep};
+use crate::pile::{Engagement, Pile, PileParams, PileVariation, ReducedPile, Sweep};
 use crate::rng::Rng;
 use crate::sensors::{Readings, SampleClock};
 use crate::supply::{self, Actuator};
@@ -174,7 +174,7 @@ impl Plant<ReducedPile> {
 impl<P: Pile> Plant<P> {
     /// A plant with a given pile model; `params` must be valid.
     pub fn with_pile(params: Arc<PlantParams>, mut pile: P, seed: u64) -> Self {
-        pile.reset(seed, params.machine.bucket.heaped_volume_m3);
+        pile.reset(seed, params.machine.bucket.heaped_volume_m3, &PileVariation::default());
         let state = initial_state(&params, &params.initial, &pile, seed);
         Plant { derived: Derived::new(&params), params, pile, state }
     }
@@ -188,7 +188,12 @@ impl<P: Pile> Plant<P> {
     /// Like `reset`, from another start (domain randomisation of the start);
     /// extensions are held to the strokes and the distance to [0, 50] m.
     pub fn reset_with(&mut self, seed: u64, initial: &InitialParams) {
-        self.pile.reset(seed, self.params.machine.bucket.heaped_volume_m3);
+        self.reset_varied(seed, initial, &PileVariation::default());
+    }
+
+    /// Like `reset_with`, with the pile's parameters scaled for this episode.
+    pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &PileVariation) {
+        self.pile.reset(seed, self.params.machine.bucket.heaped_volume_m3, variation);
         self.state = initial_state(&self.params, initial, &self.pile, seed);
     }
 

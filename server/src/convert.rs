@@ -62,6 +62,8 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             agent_commands_boom: c.agent_commands_boom,
             baseline_policy: c.baseline_policy,
             lip_to_toe_range_m: (c.lip_to_toe_min_m, c.lip_to_toe_max_m),
+            resistance_scale_range: (c.pile_resistance_scale_min, c.pile_resistance_scale_max),
+            density_scale_range: (c.rock_density_scale_min, c.rock_density_scale_max),
             observations: c.observations,
         })
     }

@@ -65,13 +65,29 @@ pub struct Sweep {
     pub room_m3: f64,
 }
 
+/// Per-episode scaling of a pile's parameters, for domain randomisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PileVariation {
+    /// Multiplies every resistance of the pile [-].
+    pub resistance_scale: f64,
+    /// Multiplies the rock density [-].
+    pub density_scale: f64,
+}
+
+impl Default for PileVariation {
+    fn default() -> Self {
+        PileVariation { resistance_scale: 1.0, density_scale: 1.0 }
+    }
+}
+
 /// A pile the plant can dig. Frame: x along the ground from the pile's toe into the
 /// pile, z up from the floor. Implementors keep their parameters apart from their
 /// state, and `reset` rebuilds the state from the parameters and a seed.
 pub trait Pile {
     /// Draws a fresh pile for an episode. `sample_volume_m3` is the volume over which
-    /// rock density averages (the bucket's heaped volume).
-    fn reset(&mut self, seed: u64, sample_volume_m3: f64);
+    /// rock density averages (the bucket's heaped volume); `variation` scales the
+    /// pile's parameters for this episode.
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation);
     /// Resistance to a bucket with its lip at `lip` and cutting width `width_m`.
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement;
     /// Moves material into the bucket as it sweeps.

@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use super::{Capture, Engagement, FloorParams, Pile, PileParams, Sweep};
+use super::{Capture, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep};
 use crate::rng::Rng;
 
 const NOISE_NODES: usize = 64;
@@ -61,7 +61,7 @@ impl ReducedPile {
             oversize_count: 0,
             path_m: 0.0,
         };
-        pile.reset(seed, sample_volume_m3);
+        pile.reset(seed, sample_volume_m3, &PileVariation::default());
         pile
     }
 
@@ -108,22 +108,22 @@ impl ReducedPile {
 }
 
 impl Pile for ReducedPile {
-    fn reset(&mut self, seed: u64, sample_volume_m3: f64) {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation) {
         let p = self.params.clone();
         let mut rng = Rng::stream(seed, 0x5011);
         // Density of a bucketful averages over its fragments: the sd shrinks as 1/sqrt(n).
         let fragment_volume = std::f64::consts::PI / 6.0 * p.fragment_size_m.powi(3);
         let n = (sample_volume_m3 * (1.0 - p.porosity) / fragment_volume).max(1.0);
         let density_sd = p.rock_density_sd_kg_m3 / n.sqrt();
-        self.rock_density =
-            (p.rock_density_kg_m3 + density_sd * rng.normal()).clamp(0.6 * p.rock_density_kg_m3, 1.4 * p.rock_density_kg_m3);
+        self.rock_density = variation.density_scale
+            * (p.rock_density_kg_m3 + density_sd * rng.normal()).clamp(0.6 * p.rock_density_kg_m3, 1.4 * p.rock_density_kg_m3);
         let size_sd = p.fragment_size_sd_m / n.sqrt();
         self.fragment_size = (p.fragment_size_m + size_sd * rng.normal()).max(0.3 * p.fragment_size_m);
         self.settled = rng.uniform() < p.settled_probability;
         let packing = if self.settled { 1.0 } else { p.unsettled_density_factor };
         self.bulk_density = self.rock_density * (1.0 - p.porosity) * packing;
         let cohesion = (p.cohesion_log_sd * rng.normal() - 0.5 * p.cohesion_log_sd.powi(2)).exp();
-        self.factor = cohesion * if self.settled { p.settled_factor } else { 1.0 };
+        self.factor = variation.resistance_scale * cohesion * if self.settled { p.settled_factor } else { 1.0 };
         for v in &mut self.noise {
             *v = rng.normal();
         }

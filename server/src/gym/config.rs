@@ -67,6 +67,10 @@ pub struct GymConfigInput {
     pub baseline_policy: String,
     /// Start distance range [m].
     pub lip_to_toe_range_m: (f64, f64),
+    /// Pile resistance scale range ((0, 0) for 1).
+    pub resistance_scale_range: (f64, f64),
+    /// Rock density scale range ((0, 0) for 1).
+    pub density_scale_range: (f64, f64),
     /// Observation names ("" list for all).
     pub observations: Vec<String>,
 }
@@ -96,6 +100,10 @@ pub struct GymConfig {
     pub agent_commands_boom: bool,
     /// Start distance range [m].
     pub lip_to_toe_range_m: (f64, f64),
+    /// Pile resistance scale range [-].
+    pub resistance_scale_range: (f64, f64),
+    /// Rock density scale range [-].
+    pub density_scale_range: (f64, f64),
     /// Indices into `OBSERVATIONS`.
     pub observations: Vec<usize>,
 }
@@ -153,6 +161,14 @@ impl GymConfig {
         in_range("lip_to_toe_min_m", range.0, 0.0, 20.0)?;
         in_range("lip_to_toe_max_m", range.1, range.0, 20.0)?;
         plant.initial.lip_to_toe_m = range.0;
+        let scale_range = |name: &str, r: (f64, f64)| -> Result<(f64, f64), GymError> {
+            let r = if r == (0.0, 0.0) { (1.0, 1.0) } else { r };
+            in_range(&format!("{name}_min"), r.0, 0.5, 2.0)?;
+            in_range(&format!("{name}_max"), r.1, r.0, 2.0)?;
+            Ok(r)
+        };
+        let resistance_scale_range = scale_range("pile_resistance_scale", i.resistance_scale_range)?;
+        let density_scale_range = scale_range("rock_density_scale", i.density_scale_range)?;
         let observations = if i.observations.is_empty() {
             (0..OBSERVATIONS.len()).collect()
         } else {
@@ -179,6 +195,8 @@ impl GymConfig {
             clip_actions: i.clip_actions,
             agent_commands_boom: i.agent_commands_boom,
             lip_to_toe_range_m: range,
+            resistance_scale_range,
+            density_scale_range,
             observations,
         })
     }

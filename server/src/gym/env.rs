@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, AlcState, Phase, Policy, WorkSample, dig_work};
-use loader_gym_plant::{Command, Gear, InitialParams, Plant, Readings, Rng};
+use loader_gym_plant::{Command, Gear, InitialParams, PileVariation, Plant, Readings, Rng};
 
 use crate::gym::batch::StepInfo;
 use crate::gym::config::{GymConfig, Task};
@@ -100,10 +100,14 @@ impl Env {
     /// entry first.
     pub fn reset(&mut self, seed: u64, episode: u32) -> StepInfo {
         let cfg = self.cfg.clone();
-        let (lo, hi) = cfg.lip_to_toe_range_m;
-        let distance = if hi > lo { Rng::stream(seed, 0x5717).range(lo, hi) } else { lo };
-        let initial = InitialParams { lip_to_toe_m: distance, ..cfg.plant.initial.clone() };
-        self.plant.reset_with(seed, &initial);
+        // Domain randomisation, each from its own stream of the episode seed.
+        let draw = |(lo, hi): (f64, f64), label: u64| if hi > lo { Rng::stream(seed, label).range(lo, hi) } else { lo };
+        let initial = InitialParams { lip_to_toe_m: draw(cfg.lip_to_toe_range_m, 0x5717), ..cfg.plant.initial.clone() };
+        let variation = PileVariation {
+            resistance_scale: draw(cfg.resistance_scale_range, 0x5718),
+            density_scale: draw(cfg.density_scale_range, 0x5719),
+        };
+        self.plant.reset_varied(seed, &initial, &variation);
         self.driver_state = self.driver.initial_state();
         self.baseline_state = self.baseline.initial_state();
         self.entry_time = None;
