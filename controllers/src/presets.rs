@@ -28,20 +28,10 @@ fn is_surface(machine: &MachineParams) -> bool {
 /// Extensions that put a level bucket's lip `lip_height_m` above the floor: the
 /// entry pose a technician teaches the machine.
 pub fn entry_pose(machine: &MachineParams, lip_height_m: f64) -> Pose {
-    let l = &machine.linkage;
-    let lip_z = |boom: f64| l.pose_from_angles(boom, -boom - l.bucket_pitch_offset_rad).lip.y;
-    let (mut lo, mut hi) = (-1.5, 1.0);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if lip_z(mid) > lip_height_m {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
+    let (boom, bucket) = machine.linkage.level_bucket_extensions(lip_height_m);
     Pose {
-        boom_extension_m: l.boom_triangle.extension(lo).clamp(0.0, machine.boom_cylinder.stroke_m),
-        bucket_extension_m: l.bucket_triangle.extension(-lo - l.bucket_pitch_offset_rad).clamp(0.0, machine.bucket_cylinder.stroke_m),
+        boom_extension_m: boom.clamp(0.0, machine.boom_cylinder.stroke_m),
+        bucket_extension_m: bucket.clamp(0.0, machine.bucket_cylinder.stroke_m),
     }
 }
 

@@ -84,17 +84,6 @@ fn main() {
 }
 
 fn entry_pose(p: &PlantParams) -> (f64, f64) {
-    let l = &p.machine.linkage;
-    // Boom angle putting the lip 3 cm up with a level bucket, by bisection.
-    let lip_z = |boom_angle: f64| {
-        let curl = -boom_angle - l.bucket_pitch_offset_rad;
-        l.pose_from_angles(boom_angle, curl).lip.y
-    };
-    let (mut lo, mut hi) = (-1.2, 0.5);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if lip_z(mid) > 0.03 { hi = mid } else { lo = mid }
-    }
-    let curl = -lo - l.bucket_pitch_offset_rad;
-    (l.boom_triangle.extension(lo), l.bucket_triangle.extension(curl))
+    // Lip 3 cm above the floor, bucket level.
+    p.machine.linkage.level_bucket_extensions(0.03)
 }

@@ -230,6 +230,23 @@ impl LinkageParams {
         }
     }
 
+    /// Boom and bucket cylinder extensions [m] that hold the bucket level with its lip
+    /// `lip_height_m` above the floor (the entry pose a technician teaches), found by
+    /// bisection on the boom angle; not clamped to the strokes.
+    pub fn level_bucket_extensions(&self, lip_height_m: f64) -> (f64, f64) {
+        let lip_z = |boom: f64| self.pose_from_angles(boom, -boom - self.bucket_pitch_offset_rad).lip.y;
+        let (mut lo, mut hi) = (-1.5, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if lip_z(mid) > lip_height_m {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        (self.boom_triangle.extension(lo), self.bucket_triangle.extension(-lo - self.bucket_pitch_offset_rad))
+    }
+
     /// Distance from the bucket pivot to the lip [m].
     pub fn lip_radius(&self) -> f64 {
         self.lip_m[0].hypot(self.lip_m[1])

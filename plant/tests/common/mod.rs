@@ -16,14 +16,7 @@ pub fn params(machine: &str, pile: &str) -> PlantParams {
 
 /// Boom and bucket extensions that put a level bucket's lip `lip_z` above the floor.
 pub fn entry_pose(p: &PlantParams, lip_z: f64) -> (f64, f64) {
-    let l = &p.machine.linkage;
-    let z = |boom: f64| l.pose_from_angles(boom, -boom - l.bucket_pitch_offset_rad).lip.y;
-    let (mut lo, mut hi) = (-1.2, 0.5);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if z(mid) > lip_z { hi = mid } else { lo = mid }
-    }
-    (l.boom_triangle.extension(lo), l.bucket_triangle.extension(-lo - l.bucket_pitch_offset_rad))
+    p.machine.linkage.level_bucket_extensions(lip_z)
 }
 
 /// Valve command that moves an extension towards a target, compensating the deadband.
