@@ -416,8 +416,9 @@ async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
     let mut c = client(&s).await;
     let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
     let r = reset(&mut c, h, Some(2)).await;
-    let mut action = vec![0.0f32];
-    let _ = r;
+    // The reset info already carries the ALC's command for the first step.
+    let mut action = info(&r.info).baseline_action.clone();
+    assert_eq!(action.len(), 1);
     let mut total = 0.0;
     for _ in 0..2000 {
         let out = step(&mut c, h, action.clone()).await.unwrap();

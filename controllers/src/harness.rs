@@ -124,10 +124,10 @@ pub fn run_on<P: Policy>(plant: &mut Plant, policy: &P, seed: u64, opts: &Episod
 /// Runs one episode per seed on `threads` threads; results in the order of `seeds`.
 pub fn run_batch<P: Policy>(params: &Arc<PlantParams>, policy: &P, seeds: &[u64], threads: usize, opts: &EpisodeOptions) -> Vec<Episode> {
     let threads = threads.clamp(1, seeds.len().max(1));
+    let chunk = seeds.len().div_ceil(threads).max(1);
     let mut out: Vec<Option<Episode>> = vec![None; seeds.len()];
     std::thread::scope(|scope| {
-        let chunks: Vec<_> =
-            out.chunks_mut(seeds.len().div_ceil(threads).max(1)).zip(seeds.chunks(seeds.len().div_ceil(threads).max(1))).collect();
+        let chunks: Vec<_> = out.chunks_mut(chunk).zip(seeds.chunks(chunk)).collect();
         for (slots, chunk) in chunks {
             scope.spawn(move || {
                 let mut plant = Plant::from_shared(params.clone(), chunk[0]).expect("plant parameters are validated before running");

@@ -20,7 +20,7 @@ pub use admittance::{AdmittanceLaw, AdmittanceState};
 pub use alc::{Alc, AlcParams, AlcState, Pose, StuckParams};
 pub use dig_law::DigLaw;
 pub use harness::{Episode, EpisodeOptions, TraceRow, default_threads, run_batch, run_episode, run_on};
-pub use metrics::{DigMetrics, Outcome, Stat, Summary, WorkSample, dig_work};
+pub use metrics::{DigMetrics, Outcome, Stat, Summary, WorkSample, dig_work, work_unit};
 pub use policy::{Failure, Phase, Policy};
 pub use pose_control::PoseControl;
 pub use presets::{POLICY_PRESETS, alc_preset, entry_pose, policies_for, valve_map};

@@ -25,6 +25,12 @@ pub struct WorkSample {
     pub curl_extension: f64,
 }
 
+/// The unit Wd is reported in: kJ on a machine whose sensed force is physical,
+/// MJ of vehicle units otherwise (the ST14). Returns (divisor, name).
+pub fn work_unit(force_scale: f64) -> (f64, &'static str) {
+    if force_scale == 1.0 { (1e3, "kJ") } else { (1e6, "MJ (vehicle units)") }
+}
+
 /// Wd by the paper's trapezoid rule [sensed units * m].
 pub fn dig_work(samples: &[WorkSample]) -> f64 {
     samples
@@ -71,6 +77,17 @@ pub struct DigMetrics {
     pub peak_boom_force: f64,
     /// Stuck-handling loops used.
     pub stuck_loops: u32,
+}
+
+impl std::fmt::Display for Outcome {
+    /// "success", the failure's words, or "time limit" (as in tables and CSV).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Outcome::Success => f.write_str("success"),
+            Outcome::Failed(failure) => write!(f, "{failure}"),
+            Outcome::TimeLimit => f.write_str("time limit"),
+        }
+    }
 }
 
 impl DigMetrics {

@@ -110,7 +110,7 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
                 q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump
             };
             // Flow delivered rises with pressure; find where it equals pump flow.
-            let p = if excess(*relief_pa) <= 0.0 { *relief_pa } else { bisect(tank_pa, *relief_pa, excess) };
+            let p = if excess(*relief_pa) <= 0.0 { *relief_pa } else { find_root(tank_pa, *relief_pa, excess) };
             let (sols, _) = solve_all(acts, p, tank_pa);
             (p, sols)
         }
@@ -121,7 +121,7 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
                 return (*pressure_pa, sols);
             }
             // Demand beyond the pump's maximum flow: pressure sags until flow matches.
-            let p = bisect(tank_pa, *pressure_pa, |p| solve_all(acts, p, tank_pa).1 - q_max);
+            let p = find_root(tank_pa, *pressure_pa, |p| solve_all(acts, p, tank_pa).1 - q_max);
             let (sols, _) = solve_all(acts, p, tank_pa);
             (p, sols)
         }
@@ -131,7 +131,7 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
 /// Root of an increasing function on [lo, hi] by the Illinois variant of regula
 /// falsi: superlinear, bracketed, so it cannot leave the interval. Stops when the
 /// bracket is narrower than 1 Pa (pressures here are 1e5-1e7 Pa).
-fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+fn find_root(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     let (mut f_lo, mut f_hi) = (f(lo), f(hi));
     if f_lo >= 0.0 {
         return lo;

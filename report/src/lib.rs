@@ -11,4 +11,4 @@ pub use plots::plot_experiment;
 pub use report::{ReportError, write_report};
 pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};
 pub use study::{Experiment, Study, Variant, study};
-pub use table::{CSV_HEADER, csv, csv_row, markdown, outcome_name, work_unit};
+pub use table::{CSV_HEADER, csv, csv_row, markdown};

@@ -6,12 +6,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use loader_gym_controllers::{DigMetrics, Phase, TraceRow};
+use loader_gym_controllers::{DigMetrics, Phase, TraceRow, work_unit};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::run::ExperimentResult;
-use crate::table::work_unit;
 
 type PlotResult = Result<(), String>;
 

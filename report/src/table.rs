@@ -2,15 +2,9 @@
 //! and valve saturation, and the change against the baseline in percent, as the
 //! field study tabulates; and the per-dig CSV.
 
-use loader_gym_controllers::{DigMetrics, Outcome, Stat, Summary};
+use loader_gym_controllers::{DigMetrics, Stat, Summary, work_unit};
 
 use crate::run::ExperimentResult;
-
-/// Units of work in tables: kJ on a machine with physical sensed force, MJ of
-/// vehicle units otherwise.
-pub fn work_unit(force_scale: f64) -> (f64, &'static str) {
-    if force_scale == 1.0 { (1e3, "kJ") } else { (1e6, "MJ (vehicle units)") }
-}
 
 fn stat(s: Stat, scale: f64, digits: usize) -> String {
     if s.n == 0 { "-".into() } else { format!("{:.*} ± {:.*}", digits, s.mean / scale, digits, s.sd / scale) }
@@ -47,15 +41,6 @@ pub fn markdown(r: &ExperimentResult) -> String {
     t
 }
 
-/// How a dig ended, as a word for CSV and tables.
-pub fn outcome_name(o: Outcome) -> String {
-    match o {
-        Outcome::Success => "success".into(),
-        Outcome::Failed(f) => f.to_string(),
-        Outcome::TimeLimit => "time limit".into(),
-    }
-}
-
 /// CSV header of per-dig rows.
 pub const CSV_HEADER: &str =
     "variant,seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";
@@ -66,7 +51,7 @@ pub fn csv_row(variant: &str, d: &DigMetrics) -> String {
     format!(
         "{variant},{},{},{},{},{},{},{},{},{},{}",
         d.seed,
-        outcome_name(d.outcome),
+        d.outcome,
         opt(d.dig_time_s),
         d.digging_s,
         opt(d.dig_work),

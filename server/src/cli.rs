@@ -9,7 +9,7 @@ use loader_gym_controllers::{
     Alc, AlcParams, DigMetrics, EpisodeOptions, Outcome, Stat, Summary, alc_preset, default_threads, policies_for, run_batch,
 };
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset, pile_preset};
-use loader_gym_report::{CSV_HEADER, Study, csv_row, outcome_name, study, write_report};
+use loader_gym_report::{CSV_HEADER, Study, csv_row, study, write_report};
 
 use crate::{Limits, shutdown_signal};
 
@@ -275,7 +275,7 @@ fn print_row(policy: &str, digs: &[DigMetrics], force_scale: f64) {
     let unit = if force_scale == 1.0 { 1e3 } else { 1e6 };
     let mut failures = std::collections::BTreeMap::<String, usize>::new();
     for d in digs.iter().filter(|d| d.outcome != Outcome::Success) {
-        *failures.entry(outcome_name(d.outcome)).or_default() += 1;
+        *failures.entry(d.outcome.to_string()).or_default() += 1;
     }
     let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
     let stat = |st: Stat, scale: f64, digits: usize| {

@@ -1,7 +1,7 @@
 //! Conversions between the protobuf types and the domain, in one place; and the
 //! mapping of domain errors to gRPC status codes.
 
-use loader_gym_controllers::{AdmittanceLaw, AlcParams, DigLaw, DigMetrics, Outcome, TraceRow};
+use loader_gym_controllers::{AdmittanceLaw, AlcParams, DigLaw, DigMetrics, TraceRow};
 use tonic::Status;
 
 use crate::gym::Component;
@@ -173,15 +173,10 @@ pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMa
 
 /// One evaluated dig.
 pub fn episode(m: &DigMetrics, trace: &[TraceRow]) -> pb::EvaluateEpisode {
-    let outcome = match m.outcome {
-        Outcome::Success => "success".to_string(),
-        Outcome::Failed(f) => f.to_string(),
-        Outcome::TimeLimit => "time limit".to_string(),
-    };
     pb::EvaluateEpisode {
         seed: m.seed,
         success: m.success(),
-        outcome,
+        outcome: m.outcome.to_string(),
         dig_time_s: m.dig_time_s,
         dig_work: m.dig_work,
         payload_weighed_kg: m.payload_weighed_kg,

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, AlcState, Phase, Policy, WorkSample, dig_work};
+use loader_gym_controllers::{Alc, AlcState, Phase, Policy, WorkSample, dig_work, work_unit};
 use loader_gym_plant::{Command, Gear, InitialParams, PileVariation, Plant, Readings, Rng};
 
 use crate::gym::batch::StepInfo;
@@ -236,10 +236,6 @@ impl Env {
         }
     }
 
-    fn work_unit(&self) -> f64 {
-        if self.cfg.plant.machine.sensors.force_scale == 1.0 { 1e3 } else { 1e6 }
-    }
-
     /// One control period with `action` (already validated and clipped).
     pub fn step(&mut self, action: &[f32]) -> EnvStep {
         let cfg = self.cfg.clone();
@@ -282,7 +278,7 @@ impl Env {
             if let Some(prev) = self.last_sample {
                 let dw = dig_work(&[prev, sample(&r)]);
                 self.work += dw;
-                r_work = -w.work * dw / self.work_unit();
+                r_work = -w.work * dw / work_unit(cfg.plant.machine.sensors.force_scale).0;
             }
             self.last_sample = Some(sample(&r));
         }
