@@ -1,11 +1,12 @@
 //! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
 //! dig on one core (drive in, curl at full valve once the boom force rises, lift),
 //! for both presets, with the median over repeated runs. Also the memory one plant
-//! instance takes. Run: `cargo bench -p loader-gym-plant --bench realtime`.
+//! instance takes. Run: `cargo bench -p loader-gym-plant --bench realtime`; the rock
+//! pile has its own bench, `rocks`.
 
 use std::time::Instant;
 
-use loader_gym_plant::{Command, Gear, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{AnyPile, Command, Gear, Plant, PlantParams, machine_preset, pile_preset};
 
 const SIM_S: f64 = 30.0;
 const CONTROL_DT: f64 = 0.02;
@@ -80,7 +81,8 @@ fn main() {
     // Heap: the shared PlantParams (one per configuration, shared by every plant of it)
     // and the pile's copy of its parameters.
     let params_heap = std::mem::size_of_val(&**plant.shared_params()) + plant.params().machine.drivetrain.forward_gears.len() * 16 + 64;
-    let pile_heap = std::mem::size_of_val(plant.pile().params()) + plant.pile().params().name.len();
+    let AnyPile::Reduced(pile) = plant.pile() else { unreachable!("the default pile model is the reduced pile") };
+    let pile_heap = std::mem::size_of_val(pile.params()) + pile.params().name.len();
     println!();
     println!("memory per plant: {inline} B inline + {pile_heap} B pile parameters; shared parameters {params_heap} B per configuration");
 }

@@ -5,6 +5,9 @@
 //! machine = "st14"                 # or a full [machine_params] table
 //! pile = "drift165_granite"        # or a full [pile_params] table
 //! dt_s = 0.002                     # optional (default: see `default_dt`)
+//! pile_model = "rocks"             # optional: "reduced" (default) or "rocks"
+//! [rocks]                          # optional: how the rock pile is built (`RockParams`)
+//! families = 1
 //! [initial]                        # optional
 //! lip_to_toe_m = 1.0
 //! boom_extension_m = 0.2
@@ -17,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ConfigError, ParamError};
 use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
-use crate::pile::{PILE_PRESETS, PileParams, pile_preset};
+use crate::pile::{PILE_PRESETS, PileModel, PileParams, RockParams, pile_preset};
 use crate::plant::{InitialParams, PlantParams};
 
 /// The TOML form of a plant.
@@ -36,6 +39,10 @@ pub struct PlantConfig {
     pub initial: Option<InitialParams>,
     /// Physics step [s]; default `default_dt` of the machine.
     pub dt_s: Option<f64>,
+    /// Pile model: "reduced" (default) or "rocks" (rigid fragments in rapier3d).
+    pub pile_model: Option<String>,
+    /// Rock-pile building and stepping; defaults from `RockParams::default`.
+    pub rocks: Option<RockParams>,
 }
 
 fn one_of<T>(
@@ -80,6 +87,16 @@ impl PlantConfig {
         if let Some(dt) = self.dt_s {
             params.dt_s = dt;
         }
+        if let Some(name) = self.pile_model.as_deref() {
+            params.pile_model = PileModel::from_name(name).ok_or_else(|| ParamError {
+                field: "pile_model".into(),
+                value: format!("{name:?}"),
+                allowed: PileModel::NAMES.join(", "),
+            })?;
+        }
+        if let Some(rocks) = self.rocks {
+            params.rocks = rocks;
+        }
         params.validate()?;
         Ok(params)
     }
@@ -122,5 +139,22 @@ mod tests {
         assert!(err.contains("cat950") && err.contains("r520s, st14"), "{err}");
         let err = PlantConfig::from_toml_str("machine = \"st14\"\npile = \"drift165_granite\"\nbogus = 1\n").unwrap_err().to_string();
         assert!(err.contains("bogus"), "{err}");
+    }
+
+    #[test]
+    fn the_pile_model_is_chosen_by_name_and_its_parameters_are_checked() {
+        let base = "machine = \"st14\"\npile = \"drift165_granite\"\n";
+        let p =
+            PlantConfig::from_toml_str(&format!("{base}pile_model = \"rocks\"\n[rocks]\nfamilies = 1\n")).unwrap().into_params().unwrap();
+        assert_eq!(p.pile_model, PileModel::Rocks);
+        assert_eq!(p.rocks.families, 1);
+        let err = PlantConfig::from_toml_str(&format!("{base}pile_model = \"sand\"\n")).unwrap().into_params().unwrap_err().to_string();
+        assert!(err.contains("pile_model") && err.contains("reduced, rocks"), "{err}");
+        let err = PlantConfig::from_toml_str(&format!("{base}pile_model = \"rocks\"\n[rocks]\nsubsteps = 0\n"))
+            .unwrap()
+            .into_params()
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("rocks.substeps") && err.contains("[1, 16]"), "{err}");
     }
 }

@@ -38,7 +38,7 @@ pub use hydraulic_valve::ValveParams;
 pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
-pub use pile::{PILE_PRESETS, PileParams, PileVariation, pile_preset};
+pub use pile::{AnyPile, PILE_PRESETS, PileModel, PileParams, PileVariation, RockParams, RockPile, pile_preset};
 pub use plant::{InitialParams, Plant, PlantParams, calibrate_weighing, default_dt, static_boom_force};
 pub use rng::Rng;
 pub use sensors::{Readings, SensorParams};

@@ -18,7 +18,8 @@ use crate::hydraulic_cylinder::{Load, Solution};
 use crate::hydraulic_valve::{advance_spool, opening};
 use crate::linkage::{LinkageCache, Pose, torque};
 use crate::machine::MachineParams;
-use crate::pile::{Engagement, Pile, PileParams, PileVariation, ReducedPile, Sweep};
+use crate::pile::rocks::BucketShape;
+use crate::pile::{AnyPile, Engagement, Pile, PileModel, PileParams, PileVariation, ReducedPile, RockParams, RockPile, Sweep};
 use crate::rng::Rng;
 use crate::sensors::{Readings, SampleClock};
 use crate::supply::{self, Actuator};
@@ -53,6 +54,12 @@ pub struct PlantParams {
     pub initial: InitialParams,
     /// Physics time step [s].
     pub dt_s: f64,
+    /// Which pile model the plant digs (default: the reduced pile).
+    #[serde(default)]
+    pub pile_model: PileModel,
+    /// How the rigid-fragment pile is built and stepped (used when `pile_model` is rocks).
+    #[serde(default)]
+    pub rocks: RockParams,
 }
 
 impl PlantParams {
@@ -65,7 +72,22 @@ impl PlantParams {
             boom_extension_m: 0.25 * machine.boom_cylinder.stroke_m,
             bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
         };
-        PlantParams { machine, pile, initial, dt_s }
+        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks: RockParams::default() }
+    }
+
+    /// The bucket as the rock world sees it: plates from the lip to the heel, the
+    /// opening's height, the bucket's mass and the pile's rock-on-steel friction.
+    pub fn rock_bucket(&self) -> BucketShape {
+        let l = &self.machine.linkage;
+        let floor = ((l.lip_m[0] - l.heel_m[0]).powi(2) + (l.lip_m[1] - l.heel_m[1]).powi(2)).sqrt();
+        BucketShape {
+            floor_length_m: floor,
+            width_m: self.machine.bucket.width_m,
+            height_m: self.machine.bucket.opening_height_m,
+            plate_m: self.rocks.plate_thickness_m,
+            mass_kg: self.machine.body.bucket_mass_kg,
+            friction: self.pile.tool_friction,
+        }
     }
 
     /// Checks every parameter, naming the field that is out of range.
@@ -75,7 +97,8 @@ impl PlantParams {
         check::range("initial.lip_to_toe_m", self.initial.lip_to_toe_m, 0.0, 50.0)?;
         check::range("initial.boom_extension_m", self.initial.boom_extension_m, 0.0, self.machine.boom_cylinder.stroke_m)?;
         check::range("initial.bucket_extension_m", self.initial.bucket_extension_m, 0.0, self.machine.bucket_cylinder.stroke_m)?;
-        check::range("dt_s", self.dt_s, 1e-4, 0.01)
+        check::range("dt_s", self.dt_s, 1e-4, 0.01)?;
+        self.rocks.validate("rocks")
     }
 }
 
@@ -148,17 +171,20 @@ struct State {
     ended: Option<EndReason>,
 }
 
-/// A loader and a pile. Generic over the pile model; the reduced pile is the default.
+/// A loader and a pile. Generic over the pile model; `AnyPile` (the model named by
+/// `PlantParams::pile_model`) is the default.
 #[derive(Debug, Clone)]
-pub struct Plant<P: Pile = ReducedPile> {
+pub struct Plant<P: Pile = AnyPile> {
     params: Arc<PlantParams>,
     derived: Derived,
     pile: P,
     state: State,
 }
 
-impl Plant<ReducedPile> {
-    /// A plant with the reduced-order pile, validated, reset to `seed`.
+impl Plant<AnyPile> {
+    /// A plant with the pile model its parameters name, validated, reset to `seed`.
+    /// The first rock-pile plant of a process pours its piles (seconds); later ones
+    /// clone the shared snapshots.
     pub fn new(params: PlantParams, seed: u64) -> Result<Self, ParamError> {
         Self::from_shared(Arc::new(params), seed)
     }
@@ -166,7 +192,17 @@ impl Plant<ReducedPile> {
     /// Like `new`, sharing parameters already validated elsewhere or not yet.
     pub fn from_shared(params: Arc<PlantParams>, seed: u64) -> Result<Self, ParamError> {
         params.validate()?;
-        let pile = ReducedPile::new(Arc::new(params.pile.clone()), seed, params.machine.bucket.heaped_volume_m3);
+        let pile_params = Arc::new(params.pile.clone());
+        let pile = match params.pile_model {
+            PileModel::Reduced => AnyPile::Reduced(ReducedPile::new(pile_params, seed, params.machine.bucket.heaped_volume_m3)),
+            PileModel::Rocks => AnyPile::Rocks(Box::new(RockPile::new(
+                pile_params,
+                Arc::new(params.rocks.clone()),
+                params.rock_bucket(),
+                params.dt_s,
+                seed,
+            ))),
+        };
         Ok(Self::with_pile(params, pile, seed))
     }
 }
@@ -220,6 +256,11 @@ impl<P: Pile> Plant<P> {
     /// The pile.
     pub fn pile(&self) -> &P {
         &self.pile
+    }
+
+    /// The pile, mutably (to advance or inspect a simulated pile between steps).
+    pub fn pile_mut(&mut self) -> &mut P {
+        &mut self.pile
     }
 
     /// Why the episode ended, if it has.
@@ -279,12 +320,13 @@ impl<P: Pile> Plant<P> {
         let to_pile = Vector2::new(s.x, 0.0);
         let lip_pile = pose.lip + to_pile;
         let eng = self.pile.engagement(lip_pile, m.bucket.width_m);
-        let limit = if eng.in_pile { eng.curl_resistance_n } else { 0.0 };
+        let limit = if eng.in_pile && eng.measured.is_none() { eng.curl_resistance_n } else { 0.0 };
         s.curl_mobilised = s.curl_mobilised.clamp(-limit, limit);
         let floor = self.pile.floor().clone();
 
         // Loads on the cylinders from weights, pile and floor (statics).
-        let loads = cylinder_loads(m, &pose, s, &eng, &floor, self.derived.lip_radius);
+        let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass };
+        let loads = cylinder_loads(m, &pose, s, carried, &eng, &floor, self.derived.lip_radius);
 
         // Supply and cylinders, solved together.
         let engine_speed = m.engine.speed(cmd.throttle);
@@ -308,7 +350,7 @@ impl<P: Pile> Plant<P> {
         // The pile's share of the bucket cylinder's force is its resistance to curl.
         let curl_cyl = if eng.in_pile { bucket_sol.force - loads.bucket_without_pile } else { 0.0 };
         let curl_lip = curl_cyl / loads.lip_lever;
-        s.curl_force = -curl_lip * loads.curl_tangent;
+        s.curl_force = if eng.measured.is_some() { Vector2::zeros() } else { -curl_lip * loads.curl_tangent };
 
         // Axle loads and the drive along the ground.
         let ratio = engine_speed / m.engine.max_speed_rad_s;
@@ -320,8 +362,13 @@ impl<P: Pile> Plant<P> {
             traction_peak: floor.tyre_friction_peak * (loads.front_axle + loads.rear_axle),
             traction_slide: floor.tyre_friction_slide * (loads.front_axle + loads.rear_axle),
             rolling: floor.rolling_resistance * (loads.front_axle + loads.rear_axle),
-            pile_static: if eng.in_pile { eng.penetration_resistance_n } else { 0.0 },
-            pile_damping: if eng.in_pile { eng.penetration_damping } else { 0.0 },
+            // A measured reaction resists forward motion with its rearward part.
+            pile_static: match eng.measured {
+                Some(w) => (-w.force.x).max(0.0),
+                None if eng.in_pile => eng.penetration_resistance_n,
+                None => 0.0,
+            },
+            pile_damping: if eng.in_pile && eng.measured.is_none() { eng.penetration_damping } else { 0.0 },
             floor_friction: floor.steel_friction * loads.floor_force,
             mass: m.total_mass() + s.mass,
         };
@@ -360,7 +407,7 @@ impl<P: Pile> Plant<P> {
         s.volume += got.volume_m3;
         s.mass += got.mass_kg;
         let capacity = m.bucket.capacity(next.bucket_pitch);
-        if s.volume > capacity {
+        if s.volume > capacity && !self.pile.simulates_contents() {
             let spill = (s.volume - capacity) * (dt / SPILL_TIME_S).min(1.0);
             s.mass -= spill * s.mass / s.volume;
             s.volume -= spill;
@@ -427,14 +474,26 @@ struct Loads {
     front_lifted: bool,
 }
 
-fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, floor: &crate::pile::FloorParams, lip_radius: f64) -> Loads {
+/// `carried_kg` is the payload whose weight the plant adds (zero when the pile
+/// simulates the bucket's contents: their weight is in the measured reaction).
+fn cylinder_loads(
+    m: &MachineParams,
+    pose: &Pose,
+    s: &State,
+    carried_kg: f64,
+    eng: &Engagement,
+    floor: &crate::pile::FloorParams,
+    lip_radius: f64,
+) -> Loads {
     let w_boom = Vector2::new(0.0, -m.body.boom_mass_kg * G);
     let w_bucket = Vector2::new(0.0, -m.body.bucket_mass_kg * G);
-    let w_load = Vector2::new(0.0, -s.mass * G);
+    let w_load = Vector2::new(0.0, -carried_kg * G);
 
     // Pile reaction to penetration: back, and down by rock-on-steel friction, acting
-    // at the centre of pressure on the floor, a third of the engaged height up.
-    let f_pen = Vector2::new(-s.pile_force, -eng.tool_friction * s.pile_force);
+    // at the centre of pressure on the floor, a third of the engaged height up. A
+    // measured reaction replaces it (force at the lip plus a moment).
+    let measured = eng.measured.unwrap_or_default();
+    let f_pen = if eng.measured.is_some() { Vector2::zeros() } else { Vector2::new(-s.pile_force, -eng.tool_friction * s.pile_force) };
     let up = Vector2::new(-pose.floor_dir.y, pose.floor_dir.x);
     let engaged = eng.depth_m.clamp(0.0, m.bucket.opening_height_m);
     let p_pen = pose.lip + (pose.heel - pose.lip) * m.bucket.pressure_centre_fraction + up * (engaged / 3.0);
@@ -459,7 +518,9 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
     let tau_bucket = torque(pose.bucket_cg - kp, w_bucket)
         + torque(pose.load_cg - kp, w_load)
         + torque(p_pen - kp, f_pen)
-        + torque(contact - kp, f_floor);
+        + torque(contact - kp, f_floor)
+        + measured.moment_at_lip
+        + torque(pose.lip - kp, measured.force);
     let lip_lever = lip_radius / pose.bucket_arm;
     let bucket_without_pile = -tau_bucket / pose.bucket_arm;
     let bucket = Load {
@@ -476,7 +537,9 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
         + torque(pose.load_cg - bp, w_load)
         + torque(p_pen - bp, f_pen)
         + torque(pose.lip - bp, s.curl_force)
-        + torque(contact - bp, f_floor);
+        + torque(contact - bp, f_floor)
+        + measured.moment_at_lip
+        + torque(pose.lip - bp, measured.force);
     let boom = Load { force: -tau_boom / pose.boom_arm, resistance: 0.0, damping: 0.0 };
 
     // Axle loads: moments about the rear tyre contact.
@@ -485,11 +548,15 @@ fn cylinder_loads(m: &MachineParams, pose: &Pose, s: &State, eng: &Engagement, f
     let weights = m.body.mass_kg * G * (m.body.cg_x_m - xr)
         + m.body.boom_mass_kg * G * (pose.boom_cg.x - xr)
         + m.body.bucket_mass_kg * G * (pose.bucket_cg.x - xr)
-        + s.mass * G * (pose.load_cg.x - xr);
-    let total_weight = (m.total_mass() + s.mass) * G;
+        + carried_kg * G * (pose.load_cg.x - xr);
+    let total_weight = (m.total_mass() + carried_kg) * G - measured.force.y;
     let f_lip = s.curl_force;
-    let front_without_floor =
-        (weights - (pose.lip.x - xr) * f_lip.y + pose.lip.y * f_lip.x - (p_pen.x - xr) * f_pen.y + p_pen.y * f_pen.x) / wb;
+    let rear = Vector2::new(xr, 0.0);
+    let front_without_floor = (weights - (pose.lip.x - xr) * f_lip.y + pose.lip.y * f_lip.x - (p_pen.x - xr) * f_pen.y
+        + p_pen.y * f_pen.x
+        + measured.moment_at_lip
+        + torque(pose.lip - rear, measured.force))
+        / wb;
     // The floor can push up only until the front wheels leave the ground.
     let floor_limit = (front_without_floor * wb / (contact.x - xr)).max(0.0);
     let front_raw = front_without_floor - (contact.x - xr) * f_floor.y / wb + contact.y * f_floor.x / wb;
@@ -602,7 +669,7 @@ fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialParams, pile: &
     };
     // Settle the hydraulics at rest so the first readings are the holding pressures.
     let floor = pile.floor().clone();
-    let loads = cylinder_loads(m, &pose, &s, &Engagement::default(), &floor, m.linkage.lip_radius());
+    let loads = cylinder_loads(m, &pose, &s, 0.0, &Engagement::default(), &floor, m.linkage.lip_radius());
     s.floor_limit = loads.floor_limit;
     s.boom_sol = crate::hydraulic_cylinder::solve(&m.boom_cylinder, &idle_drive(m), &loads.boom, s.boom_ext);
     s.bucket_sol = crate::hydraulic_cylinder::solve(&m.bucket_cylinder, &idle_drive(m), &loads.bucket, s.bucket_ext);

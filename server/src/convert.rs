@@ -48,6 +48,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
         GymConfig::from_input(crate::gym::GymConfigInput {
             machine: c.machine,
             pile: c.pile,
+            pile_model: c.pile_model,
             task: c.task,
             control_period_s: c.control_period_s,
             episode_time_limit_s: c.episode_time_limit_s,

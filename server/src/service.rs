@@ -113,6 +113,7 @@ impl LoaderGym for Service {
             idle_timeout_s: l.idle_timeout.as_secs_f64(),
             machines: MACHINE_PRESETS.iter().map(|s| s.to_string()).collect(),
             piles: PILE_PRESETS.iter().map(|s| s.to_string()).collect(),
+            pile_models: loader_gym_plant::PileModel::NAMES.iter().map(|s| s.to_string()).collect(),
             tasks: vec!["dig".into(), "full".into()],
             policies: POLICY_PRESETS.iter().map(|s| s.to_string()).collect(),
         }))

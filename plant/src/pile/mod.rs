@@ -1,13 +1,17 @@
 //! Piles: what the bucket digs. One interface, `Pile`, so the fast reduced-order pile
-//! and a rigid-fragment pile can stand behind the same plant.
+//! and the rigid-fragment pile (rapier3d) stand behind the same plant.
 
+mod model;
 mod params;
 mod presets;
 mod reduced;
+pub mod rocks;
 
+pub use model::{AnyPile, PileModel};
 pub use params::{FloorParams, PileParams};
 pub use presets::{PILE_PRESETS, pile_preset};
 pub use reduced::ReducedPile;
+pub use rocks::{RockParams, RockPile};
 
 use nalgebra::Vector2;
 
@@ -35,6 +39,18 @@ pub struct Engagement {
     pub tool_friction: f64,
     /// True when the lip presses on an oversize fragment.
     pub oversize: bool,
+    /// A simulated pile's measured reaction on the bucket. When present the plant
+    /// uses it instead of the resistance laws above (which are then zero).
+    pub measured: Option<Wrench>,
+}
+
+/// The reaction of a simulated pile on the bucket, pile frame (x into the pile, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Wrench {
+    /// Force on the bucket [N].
+    pub force: Vector2<f64>,
+    /// Moment on the bucket about the lip, positive from x towards z [N m].
+    pub moment_at_lip: f64,
 }
 
 /// Material moved into the bucket during one step.
@@ -98,4 +114,10 @@ pub trait Pile {
     fn floor(&self) -> &FloorParams;
     /// True when this episode's pile is settled (compacted), false when freshly disturbed.
     fn settled(&self) -> bool;
+    /// True when the pile simulates what the bucket holds (its weight is in the
+    /// measured reaction, and material leaves only by falling out); false when the
+    /// plant adds the payload's weight and spills it by the bucket's capacity.
+    fn simulates_contents(&self) -> bool {
+        false
+    }
 }

@@ -164,6 +164,7 @@ impl Pile for ReducedPile {
             curl_damping: curl / p.rate_reference_mps,
             tool_friction: p.tool_friction,
             oversize: touching,
+            measured: None,
         }
     }
 

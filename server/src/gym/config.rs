@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, PlantParams};
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams};
 
 use crate::gym::error::GymError;
 use crate::gym::spec::OBSERVATIONS;
@@ -49,6 +49,8 @@ pub struct GymConfigInput {
     pub machine: String,
     /// Pile preset ("" for the machine's study pile).
     pub pile: String,
+    /// Pile model: "reduced" or "rocks" ("" for reduced).
+    pub pile_model: String,
     /// "dig" or "full" ("" for dig).
     pub task: String,
     /// Control period (0 for the ALC's).
@@ -135,9 +137,14 @@ impl GymConfig {
             "full" => Task::Full,
             other => return Err(invalid(format!("config.task = {other:?}: allowed dig, full"))),
         };
-        let mut plant = PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), ..Default::default() }
-            .into_params()
-            .map_err(|e| invalid(format!("config: {e}")))?;
+        let pile_model = if i.pile_model.is_empty() { "reduced".to_string() } else { i.pile_model.clone() };
+        if PileModel::from_name(&pile_model).is_none() {
+            return Err(invalid(format!("config.pile_model = {:?}: allowed {}", i.pile_model, PileModel::NAMES.join(", "))));
+        }
+        let mut plant =
+            PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
+                .into_params()
+                .map_err(|e| invalid(format!("config: {e}")))?;
         let m = plant.machine.clone();
         let alc_name = if i.machine == "r520s" { "case2" } else { "case3" };
         let driver = alc_preset(&m, alc_name).expect("the ALC preset exists for both machines");

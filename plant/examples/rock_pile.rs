@@ -1,0 +1,106 @@
+//! Builds a rock pile for a machine and pile preset, then runs the open-loop dig of
+//! `open_loop_dig` on it: prints the pile (fragments, coarse-graining, height, awake
+//! count) and the force and payload as the bucket goes in.
+//!
+//! `cargo run --release -p loader-gym-plant --example rock_pile -- st14 drift165_granite`
+
+use std::time::Instant;
+
+use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let machine = args.get(1).map(String::as_str).unwrap_or("st14");
+    let pile = args.get(2).map(String::as_str).unwrap_or("drift165_granite");
+    let mut params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+    params.pile_model = PileModel::Rocks;
+    let (boom, bucket) = params.machine.linkage.level_bucket_extensions(0.05);
+    params.initial.boom_extension_m = boom;
+    params.initial.bucket_extension_m = bucket;
+    params.initial.lip_to_toe_m = 1.0;
+    let t0 = Instant::now();
+    let mut plant = Plant::new(params.clone(), 1).unwrap();
+    #[allow(unused_mut)]
+    let rocks = plant.pile().rocks().unwrap();
+    println!(
+        "built in {:.2} s: {} fragments, coarse-grain x{:.2}, height {:.2} m, awake {}, max speed {:.3} m/s",
+        t0.elapsed().as_secs_f64(),
+        rocks.fragment_count(),
+        rocks.coarse_grain(),
+        rocks.height_m(),
+        rocks.awake_fragments(),
+        rocks.max_fragment_speed()
+    );
+    probe(&plant);
+    if std::env::var("SETTLE").is_ok() {
+        let rp = plant.pile_mut().rocks_mut().unwrap();
+        for _ in 0..5 {
+            let before = rp.fragment_positions();
+            rp.settle(1.0);
+            let after = rp.fragment_positions();
+            let mut d: Vec<f64> = before
+                .iter()
+                .zip(&after)
+                .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt())
+                .collect();
+            d.sort_by(f64::total_cmp);
+            println!(
+                "after +1 s: displacement median {:.4} p99 {:.4} max {:.4} m; max speed {:.3}",
+                d[d.len() / 2],
+                d[d.len() * 99 / 100],
+                d[d.len() - 1],
+                rp.max_fragment_speed()
+            );
+        }
+    }
+    let t1 = Instant::now();
+    let gear = Gear::Forward(1);
+    let mut sim = 0.0;
+    for i in 0..120 {
+        let cmd = if i < 60 {
+            Command { throttle: 1.0, gear, ..Command::default() }
+        } else {
+            Command { throttle: 1.0, gear, bucket: 1.0, boom: 0.3, ..Command::default() }
+        };
+        let r = plant.step(&cmd, 0.1).unwrap().clone();
+        sim += 0.1;
+        let t = plant.truth();
+        let rp = plant.pile().rocks().unwrap();
+        if i % 5 == 4 {
+            println!(
+                "t {:5.1} x {:6.2} lip ({:5.2},{:5.2}) v {:5.2} pile {:9.0} N boom {:9.0} bucket {:9.0} fS {:9.0} payload {:7.0} kg ({} frags) awake {} weighed {:7.0}",
+                r.time_s,
+                t.machine_x_m,
+                t.lip_x_m,
+                t.lip_z_m,
+                t.machine_speed_mps,
+                t.pile_force_n,
+                t.boom_force_n,
+                t.bucket_force_n,
+                r.boom_force,
+                t.payload_kg,
+                rp.contents().0,
+                rp.awake_fragments(),
+                r.payload_estimate_kg
+            );
+        }
+    }
+    let wall = t1.elapsed().as_secs_f64();
+    println!("{sim:.1} s simulated in {wall:.2} s: {:.1}x real time", sim / wall);
+}
+
+#[allow(dead_code)]
+fn probe(plant: &Plant) {
+    let rp = plant.pile().rocks().unwrap();
+    let pos = rp.fragment_positions();
+    let mut zs: Vec<f64> = pos.iter().map(|p| p[2]).collect();
+    zs.sort_by(f64::total_cmp);
+    let xs: Vec<f64> = pos.iter().map(|p| p[0]).collect();
+    println!(
+        "z min {:.2} max {:.2}; x min {:.2} max {:.2}",
+        zs[0],
+        zs[zs.len() - 1],
+        xs.iter().cloned().fold(f64::MAX, f64::min),
+        xs.iter().cloned().fold(f64::MIN, f64::max)
+    );
+}

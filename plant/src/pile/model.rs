@@ -1,0 +1,101 @@
+//! Which pile model a plant digs: the reduced-order pile (fast, laws) or the
+//! rigid-fragment pile (rapier3d, measured reactions), chosen per plant by
+//! `PlantParams::pile_model`.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use super::{Capture, Engagement, FloorParams, Pile, PileVariation, ReducedPile, RockPile, Sweep};
+
+/// The pile model, as named in configs (`pile_model = "reduced"` or `"rocks"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PileModel {
+    /// Reduced-order pile: FEE-shaped resistance laws.
+    #[default]
+    Reduced,
+    /// Rigid fragments in rapier3d.
+    Rocks,
+}
+
+impl PileModel {
+    /// Every model's config name.
+    pub const NAMES: [&'static str; 2] = ["reduced", "rocks"];
+
+    /// The config name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PileModel::Reduced => "reduced",
+            PileModel::Rocks => "rocks",
+        }
+    }
+
+    /// The model for a config name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "reduced" => Some(PileModel::Reduced),
+            "rocks" => Some(PileModel::Rocks),
+            _ => None,
+        }
+    }
+}
+
+/// Either pile, so one plant type serves both models.
+#[derive(Debug, Clone)]
+pub enum AnyPile {
+    /// The reduced-order pile.
+    Reduced(ReducedPile),
+    /// The rigid-fragment pile (boxed: its world is large).
+    Rocks(Box<RockPile>),
+}
+
+impl AnyPile {
+    /// The rock pile, when this is one.
+    pub fn rocks(&self) -> Option<&RockPile> {
+        match self {
+            AnyPile::Rocks(r) => Some(r),
+            AnyPile::Reduced(_) => None,
+        }
+    }
+
+    /// The rock pile, mutably, when this is one.
+    pub fn rocks_mut(&mut self) -> Option<&mut RockPile> {
+        match self {
+            AnyPile::Rocks(r) => Some(r),
+            AnyPile::Reduced(_) => None,
+        }
+    }
+}
+
+macro_rules! each {
+    ($self:ident, $p:ident => $e:expr) => {
+        match $self {
+            AnyPile::Reduced($p) => $e,
+            AnyPile::Rocks($p) => $e,
+        }
+    };
+}
+
+impl Pile for AnyPile {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation) {
+        each!(self, p => p.reset(seed, sample_volume_m3, variation))
+    }
+    fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
+        each!(self, p => p.engagement(lip, width_m))
+    }
+    fn capture(&mut self, sweep: &Sweep) -> Capture {
+        each!(self, p => p.capture(sweep))
+    }
+    fn bulk_density(&self) -> f64 {
+        each!(self, p => p.bulk_density())
+    }
+    fn floor(&self) -> &FloorParams {
+        each!(self, p => p.floor())
+    }
+    fn settled(&self) -> bool {
+        each!(self, p => p.settled())
+    }
+    fn simulates_contents(&self) -> bool {
+        each!(self, p => p.simulates_contents())
+    }
+}

@@ -1,0 +1,135 @@
+//! The bucket in the rock world and its load cell.
+//!
+//! The bucket is a dynamic body with the machine's bucket mass, no gravity and no
+//! damping, made of plates (floor, back, top guard, two tapered sides). Before every
+//! physics step its velocity is set to carry it exactly onto the pose the hydraulic
+//! model gives; whatever the rocks do to it during the step (normal and friction
+//! impulses alike) changes that velocity. The load cell reads the change:
+//! `F = m dv / dt`, `M = I dw / dt` about the centre of mass. This is exact for every
+//! impulse the solver applies to the bucket and does not rely on joint impulses
+//! (which hold the last substep only, and whose angular part rapier 0.36.1 reports
+//! accumulated) nor on contact-pair totals (normal only).
+//!
+//! Bucket frame: origin at the lip, x along the floor out of the lip, z normal to the
+//! floor into the bucket, y across.
+
+use rapier3d::prelude::*;
+
+use super::world::{BUCKET, ROCKS, RockWorld};
+
+/// Shape of the bucket in the rock world.
+#[derive(Debug, Clone, Copy)]
+pub struct BucketShape {
+    /// Lip to heel along the floor [m].
+    pub floor_length_m: f64,
+    /// Inside width [m].
+    pub width_m: f64,
+    /// Height of the back plate above the floor (the opening) [m].
+    pub height_m: f64,
+    /// Plate thickness [m].
+    pub plate_m: f64,
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Rock-on-steel friction [-].
+    pub friction: f64,
+}
+
+/// The bucket's body and its reading.
+#[derive(Debug, Clone, Copy)]
+pub struct LoadCell {
+    /// The bucket body.
+    pub body: RigidBodyHandle,
+    /// Velocities set before the last step (linear, angular).
+    commanded: (Vector, Vector),
+    /// Reaction of the rocks on the bucket, world frame: force [N].
+    pub force: Vector,
+    /// Moment of the rocks about the bucket's centre of mass [N m].
+    pub moment: Vector,
+}
+
+impl BucketShape {
+    /// Inserts the bucket at `pose` (bucket frame in the world).
+    pub fn insert(&self, world: &mut RockWorld, pose: Pose) -> LoadCell {
+        let body = world
+            .bodies
+            .insert(RigidBodyBuilder::dynamic().pose(pose).gravity_scale(0.0).linear_damping(0.0).angular_damping(0.0).can_sleep(false));
+        let (l, w, h, t) = (self.floor_length_m as f32, self.width_m as f32, self.height_m as f32, self.plate_m as f32);
+        let steel = |c: ColliderBuilder| {
+            c.friction(self.friction as f32).restitution(0.0).collision_groups(InteractionGroups::new(
+                BUCKET,
+                ROCKS,
+                InteractionTestMode::And,
+            ))
+        };
+        let half_w = 0.5 * w + t;
+        let mut plates = vec![
+            // Floor, below the floor line, from the lip to the heel.
+            ColliderBuilder::cuboid(0.5 * l, half_w, 0.5 * t).translation(Vector::new(-0.5 * l, 0.0, -0.5 * t)),
+            // Back, behind the heel, up to the opening height.
+            ColliderBuilder::cuboid(0.5 * t, half_w, 0.5 * h + t).translation(Vector::new(-l - 0.5 * t, 0.0, 0.5 * h)),
+            // Top guard, a third of the floor's length forward from the back.
+            ColliderBuilder::cuboid(l / 6.0, half_w, 0.5 * t).translation(Vector::new(-l + l / 6.0, 0.0, h + 0.5 * t)),
+        ];
+        // Sides: tapered from the lip up to the top guard's front edge.
+        for side in [-1.0f32, 1.0] {
+            let y0 = side * 0.5 * w;
+            let y1 = side * (0.5 * w + t);
+            let mut pts = Vec::new();
+            for y in [y0, y1] {
+                pts.extend([Vector::new(0.0, y, -t), Vector::new(-l, y, -t), Vector::new(-l, y, h), Vector::new(-l + l / 3.0, y, h)]);
+            }
+            plates.push(ColliderBuilder::convex_hull(&pts).expect("a side plate spans a hull"));
+        }
+        // Mass split by plate volume so the total is the bucket's mass.
+        let volumes: Vec<f32> = plates.iter().map(|p| p.shape.mass_properties(1.0).mass()).collect();
+        let total: f32 = volumes.iter().sum();
+        for p in plates {
+            world.colliders.insert_with_parent(steel(p).density(self.mass_kg as f32 / total), body, &mut world.bodies);
+        }
+        LoadCell { body, commanded: (Vector::ZERO, Vector::ZERO), force: Vector::ZERO, moment: Vector::ZERO }
+    }
+
+    /// True when a world point lies in the space the bucket holds (between the
+    /// sides, above the floor, behind the lip, up to 1.5 opening heights to count
+    /// a heaped load).
+    pub fn holds(&self, bucket_pose: &Pose, point: Vector) -> bool {
+        let p = bucket_pose.inverse() * point;
+        let (l, w, h) = (self.floor_length_m as f32, self.width_m as f32, self.height_m as f32);
+        p.x <= 0.0 && p.x >= -l && p.y.abs() <= 0.5 * w && p.z >= 0.0 && p.z <= 1.5 * h
+    }
+}
+
+impl LoadCell {
+    /// Sets the bucket's velocity to reach `target` (bucket frame in the world) at the
+    /// end of a step of `dt` seconds.
+    pub fn drive(&mut self, world: &mut RockWorld, target: Pose, dt: f32) {
+        let body = &mut world.bodies[self.body];
+        let local_com = body.mass_properties().local_mprops.local_com;
+        let com = body.mass_properties().world_com;
+        let target_com = target * local_com;
+        let linvel = (target_com - com) / dt;
+        let dq = target.rotation * body.rotation().inverse();
+        let (axis, angle) = dq.to_axis_angle();
+        let angle = if angle > std::f32::consts::PI { angle - 2.0 * std::f32::consts::PI } else { angle };
+        let angvel = axis * (angle / dt);
+        body.set_linvel(linvel, true);
+        body.set_angvel(angvel, true);
+        self.commanded = (linvel, angvel);
+    }
+
+    /// Reads the rocks' reaction after a step of `dt` seconds.
+    pub fn read(&mut self, world: &RockWorld, dt: f32) {
+        let body = &world.bodies[self.body];
+        let mp = body.mass_properties();
+        let mass = mp.local_mprops.mass();
+        self.force = (body.linvel() - self.commanded.0) * (mass / dt);
+        let r = Matrix::from_quat(*body.rotation());
+        let inertia = r * mp.local_mprops.reconstruct_inertia_matrix() * r.transpose();
+        self.moment = inertia * ((body.angvel() - self.commanded.1) / dt);
+    }
+
+    /// The bucket's centre of mass, world frame [m].
+    pub fn centre_of_mass(&self, world: &RockWorld) -> Vector {
+        world.bodies[self.body].mass_properties().world_com
+    }
+}

@@ -1,0 +1,289 @@
+//! The rigid-fragment pile: a muck pile of convex-hull fragments simulated with
+//! rapier3d, behind the same `Pile` interface as the reduced pile.
+//!
+//! The bucket moves in the rock world along the pose the machine model computes
+//! (lip and floor direction, from the hydraulic cylinders and the drive), and the
+//! rocks' reaction on it, friction included, is measured as a load cell
+//! (`bucket.rs`) and handed back to the machine model as a wrench; the plant maps it
+//! onto the cylinders and the drive (explicit coupling, one physics step behind).
+//! The payload is the fragments the bucket holds, with their true masses.
+//!
+//! Per episode: a snapshot (poured once per family and settled state, `pour.rs`) is
+//! cloned; fragment densities are drawn from the pile's density distribution,
+//! friction scaled by the episode's resistance scale, and every fragment jittered
+//! and resettled so force chains differ between seeds.
+
+mod bucket;
+mod fragments;
+mod params;
+mod pour;
+mod world;
+
+use std::sync::Arc;
+
+use nalgebra::Vector2;
+use rapier3d::prelude::*;
+
+pub use bucket::BucketShape;
+pub use params::RockParams;
+pub use pour::{PourSpec, Snapshot, snapshot};
+
+use super::{Capture, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep, Wrench};
+use crate::rng::Rng;
+use bucket::LoadCell;
+use world::RockWorld;
+
+/// Where the bucket waits before the machine first places it [m].
+const PARK: Vector = Vector::new(-50.0, 0.0, 20.0);
+
+/// A pile of rigid fragments for one plant.
+#[derive(Debug, Clone)]
+pub struct RockPile {
+    pile: Arc<PileParams>,
+    rocks: Arc<RockParams>,
+    shape: BucketShape,
+    /// Plant steps per physics step [-].
+    stride: u32,
+    /// Physics step [s].
+    dt: f64,
+    counter: u32,
+    world: RockWorld,
+    cell: Option<LoadCell>,
+    placed: bool,
+    settled: bool,
+    height_m: f64,
+    coarse_grain: f64,
+    bulk_density: f64,
+    reaction: Wrench,
+    in_contact: bool,
+    reported_mass: f64,
+    contents_mass: f64,
+    contents_count: usize,
+}
+
+impl RockPile {
+    /// A rock pile for these pile and rock parameters and this bucket, stepped by a
+    /// plant with step `plant_dt_s`; reset to `seed`.
+    pub fn new(pile: Arc<PileParams>, rocks: Arc<RockParams>, shape: BucketShape, plant_dt_s: f64, seed: u64) -> Self {
+        let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
+        let dt = stride as f64 * plant_dt_s;
+        let mut p = RockPile {
+            pile,
+            rocks,
+            shape,
+            stride,
+            dt,
+            counter: 0,
+            world: RockWorld::new(dt, 1),
+            cell: None,
+            placed: false,
+            settled: true,
+            height_m: 0.0,
+            coarse_grain: 1.0,
+            bulk_density: 0.0,
+            reaction: Wrench::default(),
+            in_contact: false,
+            reported_mass: 0.0,
+            contents_mass: 0.0,
+            contents_count: 0,
+        };
+        p.reset(seed, 0.0, &PileVariation::default());
+        p
+    }
+
+    /// The snapshot spec for a family and settled state.
+    fn spec(&self, family: u32, settled: bool) -> PourSpec {
+        let mut rocks = (*self.rocks).clone();
+        rocks.physics_dt_s = self.dt;
+        PourSpec { pile: (*self.pile).clone(), rocks, bucket_width_m: self.shape.width_m, family, settled }
+    }
+
+    /// Factor the fragment sizes were scaled by (1 = the pile's own sizes) [-].
+    pub fn coarse_grain(&self) -> f64 {
+        self.coarse_grain
+    }
+
+    /// Number of fragments.
+    pub fn fragment_count(&self) -> usize {
+        self.world.fragments.len()
+    }
+
+    /// Number of fragments that are dynamic and awake now.
+    pub fn awake_fragments(&self) -> usize {
+        self.world.awake_fragments()
+    }
+
+    /// Fragments in the bucket now and their true mass [kg].
+    pub fn contents(&self) -> (usize, f64) {
+        (self.contents_count, self.contents_mass)
+    }
+
+    /// Largest fragment speed [m/s] (a pile at rest is near zero).
+    pub fn max_fragment_speed(&self) -> f64 {
+        self.world.max_fragment_speed()
+    }
+
+    /// Centre positions of every fragment, world frame [m] (for tests and plots).
+    pub fn fragment_positions(&self) -> Vec<[f64; 3]> {
+        self.world.fragments.iter().map(|f| self.world.bodies[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).collect()
+    }
+
+    /// Advances the rock world by `seconds` with the bucket where it is.
+    pub fn settle(&mut self, seconds: f64) {
+        for _ in 0..(seconds / self.dt).round() as usize {
+            if let Some(cell) = &mut self.cell {
+                let pose = *self.world.bodies[cell.body].position();
+                cell.drive(&mut self.world, pose, self.dt as f32);
+            }
+            self.world.step();
+        }
+    }
+
+    /// The fastest fragments: (speed [m/s], size [m], position [m]), fastest first.
+    pub fn fastest_fragments(&self, n: usize) -> Vec<(f64, f64, [f64; 3])> {
+        let mut v: Vec<(f64, f64, [f64; 3])> = self
+            .world
+            .fragments
+            .iter()
+            .map(|f| {
+                let b = &self.world.bodies[f.body];
+                let t = b.translation();
+                (b.linvel().length() as f64, f.size_m, [t.x as f64, t.y as f64, t.z as f64])
+            })
+            .collect();
+        v.sort_by(|a, b| b.0.total_cmp(&a.0));
+        v.truncate(n);
+        v
+    }
+
+    /// Height of this episode's pile as settled [m].
+    pub fn height_m(&self) -> f64 {
+        self.height_m
+    }
+
+    fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
+        let angle = (-floor_dir.y).atan2(floor_dir.x);
+        Pose::from_parts(Vector::new(lip.x as f32, 0.0, lip.y as f32), Rotation::from_rotation_y(angle as f32))
+    }
+
+    fn physics_step(&mut self, target: Pose) {
+        let dt = self.dt as f32;
+        let Some(cell) = &mut self.cell else { return };
+        cell.drive(&mut self.world, target, dt);
+        self.world.step();
+        cell.read(&self.world, dt);
+        let lip = Vector2::new(target.translation.x as f64, target.translation.z as f64);
+        let com = cell.centre_of_mass(&self.world);
+        let com = Vector2::new(com.x as f64, com.z as f64);
+        let force = Vector2::new(cell.force.x as f64, cell.force.z as f64);
+        // In-plane moment: rotation from x towards z is about -y.
+        let r = com - lip;
+        let moment_at_lip = -cell.moment.y as f64 + (r.x * force.y - r.y * force.x);
+        self.reaction = Wrench { force, moment_at_lip };
+        self.in_contact = force.norm() > 1e-3 * self.shape.mass_kg * 9.81;
+        let pose = *self.world.bodies[cell.body].position();
+        let (mut count, mut mass) = (0, 0.0);
+        for f in &self.world.fragments {
+            let b = &self.world.bodies[f.body];
+            if self.shape.holds(&pose, b.mass_properties().world_com) {
+                count += 1;
+                mass += b.mass() as f64;
+            }
+        }
+        self.contents_count = count;
+        self.contents_mass = mass;
+    }
+}
+
+impl Pile for RockPile {
+    fn reset(&mut self, seed: u64, _sample_volume_m3: f64, variation: &PileVariation) {
+        let p = self.pile.clone();
+        let mut rng = Rng::stream(seed, 0x60C5);
+        let family = (rng.next_u64() % self.rocks.families as u64) as u32;
+        self.settled = rng.uniform() < p.settled_probability;
+        let snap = snapshot(&self.spec(family, self.settled));
+        self.world = snap.world.clone();
+        self.height_m = snap.height_m;
+        self.coarse_grain = snap.coarse_grain;
+        // Per-fragment density (bounded to 0.4-1.6 of the mean), friction scaled by the
+        // episode's resistance scale, and a small jitter of every awake fragment.
+        let rho = p.rock_density_kg_m3;
+        let friction = (self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32;
+        let jitter = self.rocks.jitter_m;
+        for f in &self.world.fragments {
+            let d = variation.density_scale * (rho + p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
+            let c = &mut self.world.colliders[f.collider];
+            c.set_density(d as f32);
+            c.set_friction(friction);
+            if !f.frozen {
+                let b = &mut self.world.bodies[f.body];
+                let t = b.translation()
+                    + Vector::new(rng.range(-jitter, jitter) as f32, rng.range(-jitter, jitter) as f32, rng.range(0.0, jitter) as f32);
+                b.set_translation(t, true);
+            }
+        }
+        let packing = if self.settled { 1.0 } else { p.unsettled_density_factor };
+        self.bulk_density = variation.density_scale * rho * (1.0 - p.porosity) * packing;
+        let mut shape = self.shape;
+        shape.friction = (p.tool_friction * variation.resistance_scale).min(1.5);
+        self.cell = Some(shape.insert(&mut self.world, Pose::from_translation(PARK)));
+        self.placed = false;
+        self.counter = 0;
+        self.reaction = Wrench::default();
+        self.in_contact = false;
+        self.reported_mass = 0.0;
+        self.contents_mass = 0.0;
+        self.contents_count = 0;
+        self.settle(self.rocks.resettle_s);
+    }
+
+    fn engagement(&self, lip: Vector2<f64>, _width_m: f64) -> Engagement {
+        // Depth and penetration against the settled pile's envelope, for the record;
+        // the forces are the measured ones.
+        let slope = self.pile.face_angle_rad.tan();
+        let surface = (lip.x * slope).clamp(0.0, self.height_m);
+        let depth = surface - lip.y;
+        let penetration = lip.x - lip.y.max(0.0) / slope;
+        Engagement {
+            in_pile: self.in_contact,
+            depth_m: depth.max(0.0),
+            penetration_m: penetration.max(0.0),
+            tool_friction: self.pile.tool_friction,
+            measured: Some(self.reaction),
+            ..Default::default()
+        }
+    }
+
+    fn capture(&mut self, sweep: &Sweep) -> Capture {
+        let target = Self::bucket_pose(sweep.lip_to, sweep.floor_dir);
+        if !self.placed {
+            if let Some(cell) = &self.cell {
+                self.world.bodies[cell.body].set_position(target, true);
+            }
+            self.placed = true;
+        }
+        self.counter += 1;
+        if self.counter % self.stride == 0 {
+            self.physics_step(target);
+        }
+        let delta = self.contents_mass - self.reported_mass;
+        self.reported_mass = self.contents_mass;
+        Capture { volume_m3: delta / self.bulk_density.max(1.0), mass_kg: delta }
+    }
+
+    fn bulk_density(&self) -> f64 {
+        self.bulk_density
+    }
+
+    fn floor(&self) -> &FloorParams {
+        &self.pile.floor
+    }
+
+    fn settled(&self) -> bool {
+        self.settled
+    }
+
+    fn simulates_contents(&self) -> bool {
+        true
+    }
+}

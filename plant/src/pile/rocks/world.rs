@@ -1,0 +1,144 @@
+//! The rapier3d world of a rock pile: fragments, floor, walls, and the bucket, with
+//! the collision groups that keep the bucket out of the floor (the machine model
+//! owns bucket-floor contact). Frame: x from the pile's toe into the pile, y across,
+//! z up; the plant's 2-D pile frame is its x-z plane.
+
+use rapier3d::prelude::*;
+
+/// Fragments.
+pub const ROCKS: Group = Group::GROUP_1;
+/// Floor and walls.
+pub const GROUND: Group = Group::GROUP_2;
+/// The bucket.
+pub const BUCKET: Group = Group::GROUP_3;
+
+/// One fragment's handles and what is fixed about it.
+#[derive(Debug, Clone, Copy)]
+pub struct FragmentRecord {
+    /// Its body.
+    pub body: RigidBodyHandle,
+    /// Its collider.
+    pub collider: ColliderHandle,
+    /// Equivalent diameter [m].
+    pub size_m: f64,
+    /// True for the preset's oversize fragments.
+    pub oversize: bool,
+    /// True when frozen (fixed) because it lies beyond the dig zone.
+    pub frozen: bool,
+}
+
+/// All rapier state of one pile, clonable so a settled pile is its own snapshot.
+pub struct RockWorld {
+    /// Gravity [m/s^2].
+    pub gravity: Vector,
+    /// Step and solver settings.
+    pub integration: IntegrationParameters,
+    /// rapier's islands.
+    pub islands: IslandManager,
+    /// Broad phase.
+    pub broad_phase: BroadPhaseBvh,
+    /// Narrow phase (contacts, warm-start impulses).
+    pub narrow_phase: NarrowPhase,
+    /// Bodies.
+    pub bodies: RigidBodySet,
+    /// Colliders.
+    pub colliders: ColliderSet,
+    /// Joints (none are used; rapier's step needs the set).
+    pub impulse_joints: ImpulseJointSet,
+    /// Multibody joints (none).
+    pub multibody_joints: MultibodyJointSet,
+    /// Soft bodies (none).
+    pub soft_bodies: SoftBodySet,
+    /// Fragments in insertion order.
+    pub fragments: Vec<FragmentRecord>,
+    pipeline: PhysicsPipeline,
+    ccd: CCDSolver,
+}
+
+impl RockWorld {
+    /// An empty world with gravity along -z, stepping `dt_s` in `substeps`.
+    pub fn new(dt_s: f64, substeps: usize) -> Self {
+        let integration = IntegrationParameters { dt: dt_s as f32, num_solver_iterations: substeps, ..IntegrationParameters::default() };
+        RockWorld {
+            gravity: Vector::new(0.0, 0.0, -9.81),
+            integration,
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::default(),
+            narrow_phase: NarrowPhase::new(),
+            bodies: RigidBodySet::new(),
+            colliders: ColliderSet::new(),
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            fragments: Vec::new(),
+            pipeline: PhysicsPipeline::new(),
+            ccd: CCDSolver::new(),
+        }
+    }
+
+    /// Advances one physics step.
+    pub fn step(&mut self) {
+        self.pipeline.step(
+            self.gravity,
+            &self.integration,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+    }
+
+    /// Adds a fixed cuboid of the ground group (floor or wall) centred at `centre`.
+    pub fn add_ground_box(&mut self, centre: Vector, half: Vector, friction: f64) {
+        let body = self.bodies.insert(RigidBodyBuilder::fixed().translation(centre));
+        let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
+            .friction(friction as f32)
+            .restitution(0.0)
+            .collision_groups(InteractionGroups::new(GROUND, ROCKS, InteractionTestMode::And));
+        self.colliders.insert_with_parent(collider, body, &mut self.bodies);
+    }
+
+    /// Number of fragments that are dynamic and awake.
+    pub fn awake_fragments(&self) -> usize {
+        self.fragments.iter().filter(|f| self.bodies[f.body].is_dynamic() && !self.bodies[f.body].is_sleeping()).count()
+    }
+
+    /// Largest speed of any fragment [m/s].
+    pub fn max_fragment_speed(&self) -> f64 {
+        self.fragments.iter().map(|f| self.bodies[f.body].linvel().length() as f64).fold(0.0, f64::max)
+    }
+}
+
+impl Clone for RockWorld {
+    fn clone(&self) -> Self {
+        RockWorld {
+            gravity: self.gravity,
+            integration: self.integration,
+            islands: self.islands.clone(),
+            broad_phase: self.broad_phase.clone(),
+            narrow_phase: self.narrow_phase.clone(),
+            bodies: self.bodies.clone(),
+            colliders: self.colliders.clone(),
+            impulse_joints: self.impulse_joints.clone(),
+            multibody_joints: self.multibody_joints.clone(),
+            soft_bodies: self.soft_bodies.clone(),
+            fragments: self.fragments.clone(),
+            // Workspaces only: rebuilt empty, they hold no state between steps.
+            pipeline: PhysicsPipeline::new(),
+            ccd: CCDSolver::new(),
+        }
+    }
+}
+
+impl std::fmt::Debug for RockWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RockWorld").field("fragments", &self.fragments.len()).field("bodies", &self.bodies.len()).finish()
+    }
+}
