@@ -1,8 +1,8 @@
 //! Real-time factor of the rigid-fragment pile on one core: the ST14 digging Drift 165
 //! granite (rapier3d), a scripted 12 s dig (drive in, curl at full valve once the
-//! boom force rises, lift), median over runs, with fragments allowed to sleep (the
-//! default) and with every fragment kept awake; the reduced pile on the same dig for
-//! the ratio. Also memory per env, from the resident set of the process.
+//! boom force rises, lift), median over runs: with the defaults (fragments beyond 8 m
+//! frozen, resting fragments may sleep), with every fragment awake and unfrozen, and
+//! that with one solver substep; the reduced pile on the same dig for comparison. Also memory per env, from the resident set of the process.
 //! Run: `cargo bench -p loader-gym-plant --bench rocks`.
 
 use std::time::Instant;
@@ -54,10 +54,15 @@ fn resident_bytes() -> f64 {
     statm.split_whitespace().nth(1).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0) * 4096.0
 }
 
-fn params(model: PileModel, sleep: bool) -> PlantParams {
+fn params(model: PileModel, all_awake: bool, substeps: usize) -> PlantParams {
     let mut p = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
     p.pile_model = model;
-    p.rocks.sleep = sleep;
+    p.rocks.substeps = substeps;
+    if all_awake {
+        // No sleeping and nothing frozen: every fragment is simulated all the time.
+        p.rocks.sleep = false;
+        p.rocks.freeze_beyond_m = 100.0;
+    }
     let (boom, bucket) = p.machine.linkage.level_bucket_extensions(0.05);
     p.initial = loader_gym_plant::InitialParams { lip_to_toe_m: 1.0, boom_extension_m: boom, bucket_extension_m: bucket };
     p
@@ -70,10 +75,13 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     let mut reduced_wall = 0.0;
-    for (name, model, sleep) in
-        [("reduced", PileModel::Reduced, true), ("rocks", PileModel::Rocks, true), ("rocks, all awake", PileModel::Rocks, false)]
-    {
-        let p = params(model, sleep);
+    for (name, model, all_awake, substeps) in [
+        ("reduced", PileModel::Reduced, false, 2),
+        ("rocks (defaults)", PileModel::Rocks, false, 2),
+        ("rocks, all awake", PileModel::Rocks, true, 2),
+        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 1),
+    ] {
+        let p = params(model, all_awake, substeps);
         let mut plant = Plant::new(p.clone(), 0).unwrap();
         let mut walls = Vec::new();
         let (mut payload, mut awake) = (0.0, 0);
@@ -101,7 +109,7 @@ fn main() {
     }
     let _ = reduced_wall;
     // Memory per env: resident growth per additional rock-pile plant (snapshots already built).
-    let p = params(PileModel::Rocks, true);
+    let p = params(PileModel::Rocks, false, 2);
     let first = Plant::new(p.clone(), 0).unwrap();
     let before = resident_bytes();
     let n = 8;

@@ -1,12 +1,14 @@
 //! The field study's experiments on loader-gym: run them with seeded digs, tabulate
 //! them as the paper does, save per-dig CSV and draw the figures.
 
+mod calibrate;
 mod plots;
 mod report;
 mod run;
 mod study;
 mod table;
 
+pub use calibrate::{Calibration, FILL_GRID, PolicyRun, RESISTANCE_GRID, calibrate, write_calibration};
 pub use plots::plot_experiment;
 pub use report::{ReportError, write_report};
 pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};

@@ -115,6 +115,25 @@ enum Cmd {
         /// The TOML file.
         file: PathBuf,
     },
+    /// Calibrate the reduced pile against the rock pile: the same digs on both, the
+    /// reduced pile refitted, a Markdown report with a force-profile figure.
+    Calibrate {
+        /// Machine preset (its field-study pile unless --pile).
+        #[arg(long, default_value = "st14")]
+        machine: String,
+        /// Pile preset.
+        #[arg(long)]
+        pile: Option<String>,
+        /// Digs per policy (seeds 1..=N).
+        #[arg(long, default_value_t = 6)]
+        episodes: u64,
+        /// Report folder.
+        #[arg(long, default_value = "docs/calibration")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 /// Runs the command line.
@@ -171,9 +190,24 @@ pub fn main() -> Result<()> {
         Cmd::CheckConfig { file } => {
             let p = load_plant_params(&file).with_context(|| format!("loading {}", file.display()))?;
             println!(
-                "ok: machine {} on pile {}, start {} m from the toe, dt {} s",
-                p.machine.name, p.pile.name, p.initial.lip_to_toe_m, p.dt_s
+                "ok: machine {} on pile {} ({} model), start {} m from the toe, dt {} s",
+                p.machine.name,
+                p.pile.name,
+                p.pile_model.name(),
+                p.initial.lip_to_toe_m,
+                p.dt_s
             );
+        }
+        Cmd::Calibrate { machine, pile, episodes, out, threads } => {
+            let m =
+                machine_preset(&machine).with_context(|| format!("unknown machine `{machine}`: allowed {}", MACHINE_PRESETS.join(", ")))?;
+            let pile = pile.unwrap_or_else(|| if machine == "r520s" { "queens_limestone".into() } else { "drift165_granite".into() });
+            let pp = pile_preset(&pile).with_context(|| format!("unknown pile `{pile}`: allowed {}", PILE_PRESETS.join(", ")))?;
+            let base = PlantParams::new(m, pp);
+            let policies: &[&str] = if machine == "r520s" { &["case2", "saturated"] } else { &["case3", "saturated"] };
+            let seeds: Vec<u64> = (1..=episodes.max(1)).collect();
+            let c = loader_gym_report::calibrate(&base, policies, &seeds, threads.unwrap_or_else(default_threads));
+            print!("{}", loader_gym_report::write_calibration(&c, &base, &out).map_err(anyhow::Error::msg)?);
         }
     }
     Ok(())

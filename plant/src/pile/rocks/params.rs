@@ -81,7 +81,7 @@ impl Default for RockParams {
             settle_s: 9.0,
             families: 2,
             jitter_m: 0.002,
-            resettle_s: 0.1,
+            resettle_s: 0.3,
             freeze_beyond_m: 8.0,
             sleep: true,
             plate_thickness_m: 0.06,

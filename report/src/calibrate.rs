@@ -1,0 +1,226 @@
+//! Calibration of the reduced pile against the rock pile: the same digs (same
+//! seeds, same policies) on both, the reduced pile's resistance and fill refitted by
+//! grid search so that mean td, Wd and Md agree as closely as the reduced model
+//! allows, and a Markdown report with the residual gap and a force-profile figure.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use loader_gym_controllers::{Alc, DigMetrics, Episode, EpisodeOptions, Phase, Summary, alc_preset, run_batch, work_unit};
+use loader_gym_plant::{PileModel, PlantParams};
+use plotters::prelude::*;
+
+/// Multipliers of the reduced pile's penetration and curl factors searched [-].
+pub const RESISTANCE_GRID: [f64; 8] = [0.15, 0.2, 0.3, 0.4, 0.55, 0.75, 1.0, 1.3];
+/// Fill efficiencies searched [-].
+pub const FILL_GRID: [f64; 8] = [0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.65, 0.8];
+
+/// One policy's digs on one pile.
+#[derive(Debug, Clone)]
+pub struct PolicyRun {
+    /// Policy preset.
+    pub policy: String,
+    /// Digs in seed order.
+    pub episodes: Vec<Episode>,
+}
+
+/// The calibration of one machine and pile.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// Machine preset.
+    pub machine: String,
+    /// Pile preset.
+    pub pile: String,
+    /// Seeds of the digs.
+    pub seeds: Vec<u64>,
+    /// Rock pile digs per policy.
+    pub rocks: Vec<PolicyRun>,
+    /// Reduced pile, preset parameters.
+    pub reduced: Vec<PolicyRun>,
+    /// Reduced pile, refitted parameters.
+    pub refitted: Vec<PolicyRun>,
+    /// Best resistance multiplier and fill efficiency.
+    pub fit: (f64, f64),
+    /// Objective at the fit (sum of squared relative errors of mean td, Wd, Md).
+    pub objective: f64,
+}
+
+fn runs(params: &Arc<PlantParams>, policies: &[&str], seeds: &[u64], threads: usize, trace: bool) -> Vec<PolicyRun> {
+    policies
+        .iter()
+        .map(|name| {
+            let p = alc_preset(&params.machine, name).expect("policy preset exists for the machine");
+            let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: trace };
+            PolicyRun { policy: name.to_string(), episodes: run_batch(params, &Alc::new(p), seeds, threads, &opts) }
+        })
+        .collect()
+}
+
+fn means(run: &PolicyRun) -> [f64; 3] {
+    let s = Summary::of(&run.episodes.iter().map(|e| e.metrics.clone()).collect::<Vec<DigMetrics>>());
+    [s.dig_time_s.mean, s.dig_work.mean, s.payload_weighed_kg.mean]
+}
+
+fn objective(target: &[PolicyRun], candidate: &[PolicyRun]) -> f64 {
+    target.iter().zip(candidate).map(|(t, c)| means(t).iter().zip(means(c)).map(|(a, b)| ((b - a) / a).powi(2)).sum::<f64>()).sum()
+}
+
+fn with(base: &PlantParams, resistance: f64, fill: f64) -> Arc<PlantParams> {
+    let mut p = base.clone();
+    p.pile_model = PileModel::Reduced;
+    p.pile.penetration_factor *= resistance;
+    p.pile.curl_factor *= resistance;
+    p.pile.fill_efficiency = fill;
+    Arc::new(p)
+}
+
+/// Runs the calibration for `base` (any pile model; both are run) with `policies`.
+pub fn calibrate(base: &PlantParams, policies: &[&str], seeds: &[u64], threads: usize) -> Calibration {
+    let mut rocks = base.clone();
+    rocks.pile_model = PileModel::Rocks;
+    let rocks = runs(&Arc::new(rocks), policies, seeds, threads, true);
+    let reduced = runs(&with(base, 1.0, base.pile.fill_efficiency), policies, seeds, threads, true);
+    let mut best = (f64::INFINITY, 1.0, base.pile.fill_efficiency);
+    for &k in &RESISTANCE_GRID {
+        for &f in &FILL_GRID {
+            let o = objective(&rocks, &runs(&with(base, k, f), policies, seeds, threads, false));
+            if o < best.0 {
+                best = (o, k, f);
+            }
+        }
+    }
+    let refitted = runs(&with(base, best.1, best.2), policies, seeds, threads, true);
+    Calibration {
+        machine: base.machine.name.clone(),
+        pile: base.pile.name.clone(),
+        seeds: seeds.to_vec(),
+        rocks,
+        reduced,
+        refitted,
+        fit: (best.1, best.2),
+        objective: best.0,
+    }
+}
+
+/// Writes `<machine>.md` and `<machine>_force.png` into `dir`; returns the Markdown.
+pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Result<String, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    let (wu, wname) = work_unit(base.machine.sensors.force_scale);
+    let mut md = String::new();
+    let _ = writeln!(md, "# Reduced pile vs rock pile: {} on {}\n", c.machine, c.pile);
+    let _ = writeln!(
+        md,
+        "Same seeds ({} digs per policy: seeds {}..={}), same policies, same machine. Rock pile: rigid convex-hull fragments in rapier3d \
+         (`pile_model = \"rocks\"`, default `RockParams`). Refit: grid search over a multiplier on the reduced pile's penetration and curl \
+         factors ({:?}) and its fill efficiency ({:?}), minimising the sum over policies of squared relative errors of mean td, Wd and Md.\n",
+        c.seeds.len(),
+        c.seeds.first().unwrap_or(&0),
+        c.seeds.last().unwrap_or(&0),
+        RESISTANCE_GRID,
+        FILL_GRID
+    );
+    let _ = writeln!(
+        md,
+        "Best fit: resistance x{:.2} (penetration factor {:.2} -> {:.2}, curl factor {:.2} -> {:.2}), fill efficiency {:.2} -> {:.2}; objective {:.3}.\n",
+        c.fit.0,
+        base.pile.penetration_factor,
+        base.pile.penetration_factor * c.fit.0,
+        base.pile.curl_factor,
+        base.pile.curl_factor * c.fit.0,
+        base.pile.fill_efficiency,
+        c.fit.1,
+        c.objective
+    );
+    let _ =
+        writeln!(md, "| policy | pile | success | td s | Wd {wname} | Md kg | (Md - true) / true (mean abs) | gap to rocks td / Wd / Md |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for (i, r) in c.rocks.iter().enumerate() {
+        let target = means(r);
+        for (label, run) in [("rocks", r), ("reduced (preset)", &c.reduced[i]), ("reduced (refitted)", &c.refitted[i])] {
+            let ms: Vec<DigMetrics> = run.episodes.iter().map(|e| e.metrics.clone()).collect();
+            let s = Summary::of(&ms);
+            let m = means(run);
+            let weigh: Vec<f64> =
+                ms.iter().filter_map(|d| Some((d.payload_weighed_kg? - d.payload_true_kg).abs() / d.payload_true_kg.max(1.0))).collect();
+            let weigh_err = weigh.iter().sum::<f64>() / weigh.len().max(1) as f64;
+            let gap = if label == "rocks" {
+                "-".to_string()
+            } else {
+                format!(
+                    "{:+.0} % / {:+.0} % / {:+.0} %",
+                    100.0 * (m[0] / target[0] - 1.0),
+                    100.0 * (m[1] / target[1] - 1.0),
+                    100.0 * (m[2] / target[2] - 1.0)
+                )
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {label} | {:.0} % | {:.2} +- {:.2} | {:.3} +- {:.3} | {:.0} +- {:.0} | {:.1} % | {gap} |",
+                r.policy,
+                100.0 * s.success_rate,
+                s.dig_time_s.mean,
+                s.dig_time_s.sd,
+                s.dig_work.mean / wu,
+                s.dig_work.sd / wu,
+                s.payload_weighed_kg.mean,
+                s.payload_weighed_kg.sd,
+                100.0 * weigh_err
+            );
+        }
+    }
+    let png = dir.join(format!("{}_force.png", c.machine));
+    force_figure(c, &png)?;
+    let _ = writeln!(
+        md,
+        "\n![sensed boom force from entry, first seed]({}_force.png)\n\nSensed boom force (the ALC's fS) against time from entry for the first seed, each policy, on the rock pile and on the reduced pile before and after the refit.",
+        c.machine
+    );
+    std::fs::write(dir.join(format!("{}.md", c.machine)), &md).map_err(|e| format!("writing: {e}"))?;
+    Ok(md)
+}
+
+fn force_figure(c: &Calibration, png: &Path) -> Result<(), String> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    let root = BitMapBackend::new(png, (1000, 360 * c.rocks.len() as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| format!("{e:?}"))?;
+    let areas = root.split_evenly((c.rocks.len(), 1));
+    for (i, area) in areas.iter().enumerate() {
+        let series: Vec<(&str, RGBColor, Vec<(f64, f64)>)> =
+            [("rocks", RED, &c.rocks[i]), ("reduced (preset)", BLUE, &c.reduced[i]), ("reduced (refitted)", GREEN, &c.refitted[i])]
+                .into_iter()
+                .map(|(l, col, run)| (l, col, profile(&run.episodes[0])))
+                .collect();
+        let tmax = series.iter().flat_map(|s| s.2.iter().map(|p| p.0)).fold(1.0, f64::max);
+        let (fmin, fmax) =
+            series.iter().flat_map(|s| s.2.iter().map(|p| p.1)).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{} on {}: {}", c.machine, c.pile, c.rocks[i].policy), ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..tmax, fmin.min(0.0)..fmax.max(1.0) * 1.05)
+            .map_err(|e| format!("{e:?}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("time from entry [s]")
+            .y_desc("sensed boom force [sensor units, N]")
+            .draw()
+            .map_err(|e| format!("{e:?}"))?;
+        for (label, col, pts) in series {
+            chart
+                .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                .map_err(|e| format!("{e:?}"))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| format!("{e:?}"))?;
+    }
+    root.present().map_err(|e| format!("{e:?}"))
+}
+
+/// (time from entry, sensed boom force) over the dig, to breakout.
+fn profile(e: &Episode) -> Vec<(f64, f64)> {
+    let start = e.trace.iter().find(|r| r.phase == Phase::Dig).map(|r| r.time_s).unwrap_or(0.0);
+    e.trace.iter().filter(|r| matches!(r.phase, Phase::Dig | Phase::StuckWait)).map(|r| (r.time_s - start, r.readings.boom_force)).collect()
+}
