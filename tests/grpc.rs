@@ -491,3 +491,32 @@ async fn pile_randomisation_changes_the_dig_and_bad_ranges_are_named() {
         e.message()
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let server = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
+    assert_eq!(server.pile_models, vec!["reduced".to_string(), "rocks".to_string()]);
+    let rocks = EnvConfig { pile_model: "rocks".into(), ..st14(AutoresetMode::NextStep) };
+    let h = create(&mut c, rocks.clone(), 1).await;
+    let a = reset(&mut c, h, Some(4)).await;
+    let mut action = info(&a.info).baseline_action.clone();
+    let mut forces = Vec::new();
+    for _ in 0..40 {
+        let out = step(&mut c, h, action.clone()).await.unwrap();
+        assert!(out.observations.iter().all(|v| v.is_finite()));
+        forces.push(out.observations.clone());
+        action = info(&out.info).baseline_action.clone();
+    }
+    // Same seed on the reduced pile: another pile model, another trajectory.
+    let hr = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+    let b = reset(&mut c, hr, Some(4)).await;
+    assert_ne!(a.observations, b.observations, "the ALC's entry ends elsewhere on the rock pile");
+    let e = c.get_spec(EnvConfig { pile_model: "sand".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message().contains("config.pile_model") && e.message().contains("reduced, rocks"),
+        "{}",
+        e.message()
+    );
+}

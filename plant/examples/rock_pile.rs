@@ -62,7 +62,7 @@ fn main() {
         } else {
             Command { throttle: 1.0, gear, bucket: 1.0, boom: 0.3, ..Command::default() }
         };
-        let r = plant.step(&cmd, 0.1).unwrap().clone();
+        let r = *plant.step(&cmd, 0.1).unwrap();
         sim += 0.1;
         let t = plant.truth();
         let rp = plant.pile().rocks().unwrap();

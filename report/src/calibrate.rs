@@ -180,13 +180,16 @@ pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Res
     Ok(md)
 }
 
+/// A labelled, coloured line of (time, force) points.
+type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+
 fn force_figure(c: &Calibration, png: &Path) -> Result<(), String> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     let root = BitMapBackend::new(png, (1000, 360 * c.rocks.len() as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| format!("{e:?}"))?;
     let areas = root.split_evenly((c.rocks.len(), 1));
     for (i, area) in areas.iter().enumerate() {
-        let series: Vec<(&str, RGBColor, Vec<(f64, f64)>)> =
+        let series: Vec<Series> =
             [("rocks", RED, &c.rocks[i]), ("reduced (preset)", BLUE, &c.reduced[i]), ("reduced (refitted)", GREEN, &c.refitted[i])]
                 .into_iter()
                 .map(|(l, col, run)| (l, col, profile(&run.episodes[0])))

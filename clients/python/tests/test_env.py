@@ -90,3 +90,21 @@ def test_the_embedded_server_starts_and_stops_with_the_env():
     env.reset(seed=1)
     env.close()
     assert proc.poll() is not None
+
+
+def test_the_rock_pile_is_selectable_and_seeded_like_the_reduced_pile(address):
+    env = gym.make("LoaderGym/ST14-Rocks-Dig-v0", address=address)
+
+    def run():
+        obs, info = env.reset(seed=3)
+        trajectory = [obs]
+        for _ in range(30):
+            obs, reward, terminated, truncated, info = env.step(info["baseline_action"])
+            assert np.all(np.isfinite(obs)) and not truncated
+            trajectory.append(obs)
+        return np.array(trajectory)
+
+    np.testing.assert_array_equal(run(), run())
+    env.close()
+    with pytest.raises(LoaderGymError, match="pile_model"):
+        LoaderGymEnv("st14", address=address, pile_model="sand")

@@ -40,8 +40,11 @@ impl PileModel {
     }
 }
 
-/// Either pile, so one plant type serves both models.
+/// Either pile, so one plant type serves both models. The reduced pile stays inline:
+/// it is the fast path, stepped millions of times a second, and should not pay an
+/// indirection; the rock pile's world is boxed.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 pub enum AnyPile {
     /// The reduced-order pile.
     Reduced(ReducedPile),

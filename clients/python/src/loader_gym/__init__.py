@@ -15,5 +15,11 @@ from .vector import LoaderGymVectorEnv, SB3VecEnv
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
         register(id=f"LoaderGym/{_name}-{_tname}-v0", entry_point="loader_gym.env:LoaderGymEnv", kwargs={"machine": _machine, "task": _task})
+        # The same on the rigid-fragment pile (rapier3d; about 3x real time per env).
+        register(
+            id=f"LoaderGym/{_name}-Rocks-{_tname}-v0",
+            entry_point="loader_gym.env:LoaderGymEnv",
+            kwargs={"machine": _machine, "task": _task, "pile_model": "rocks"},
+        )
 
 __all__ = ["Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "evaluate"]

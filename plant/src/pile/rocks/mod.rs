@@ -263,7 +263,7 @@ impl Pile for RockPile {
             self.placed = true;
         }
         self.counter += 1;
-        if self.counter % self.stride == 0 {
+        if self.counter.is_multiple_of(self.stride) {
             self.physics_step(target);
         }
         let delta = self.contents_mass - self.reported_mass;

@@ -51,9 +51,12 @@ pub struct Snapshot {
     pub mass_kg: f64,
 }
 
+/// One cache entry: built once, by whichever thread asks first.
+type Slot = Arc<OnceLock<Arc<Snapshot>>>;
+
 /// The shared snapshot for `spec`, built on first use.
 pub fn snapshot(spec: &PourSpec) -> Arc<Snapshot> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Arc<OnceLock<Arc<Snapshot>>>>>> = OnceLock::new();
+    static CACHE: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
     let key = format!("{spec:?}");
     let cell = {
         let mut map = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());

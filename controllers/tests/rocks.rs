@@ -1,0 +1,31 @@
+//! The ALC on the rigid-fragment pile, both machines: digs complete (entry, dig,
+//! breakout, weighed), the pile's reaction is what the boom feels, and the weighed
+//! payload matches the true mass of the fragments in the bucket within the weighing
+//! calibration's error on this pile (measured: under 5 % for the ALC digs of the
+//! calibration report; asserted: 8 %).
+
+use std::sync::Arc;
+
+use loader_gym_controllers::{Alc, EpisodeOptions, Outcome, alc_preset, run_batch};
+use loader_gym_plant::{PileModel, PlantParams, machine_preset, pile_preset};
+
+#[test]
+fn the_alc_completes_digs_on_the_rock_pile_for_both_machines() {
+    for (machine, pile, policy) in [("st14", "drift165_granite", "case3"), ("r520s", "queens_limestone", "case2")] {
+        let mut p = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+        p.pile_model = PileModel::Rocks;
+        p.rocks.families = 1;
+        let alc = alc_preset(&p.machine, policy).unwrap();
+        let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s: 60.0, record_trace: false };
+        let eps = run_batch(&Arc::new(p), &Alc::new(alc), &[1, 2], 2, &opts);
+        for e in &eps {
+            let m = &e.metrics;
+            assert_eq!(m.outcome, Outcome::Success, "{machine}: {}", m.outcome);
+            let weighed = m.payload_weighed_kg.unwrap();
+            assert!(m.payload_true_kg > 50.0, "{machine}: the bucket came out empty ({} kg)", m.payload_true_kg);
+            let err = (weighed - m.payload_true_kg).abs() / m.payload_true_kg;
+            assert!(err < 0.08, "{machine}: weighed {weighed:.0} kg vs true {:.0} kg", m.payload_true_kg);
+            assert!(m.dig_time_s.unwrap() > 0.5, "{machine}: td {:?}", m.dig_time_s);
+        }
+    }
+}
