@@ -502,11 +502,9 @@ async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
     let h = create(&mut c, rocks.clone(), 1).await;
     let a = reset(&mut c, h, Some(4)).await;
     let mut action = info(&a.info).baseline_action.clone();
-    let mut forces = Vec::new();
     for _ in 0..40 {
         let out = step(&mut c, h, action.clone()).await.unwrap();
         assert!(out.observations.iter().all(|v| v.is_finite()));
-        forces.push(out.observations.clone());
         action = info(&out.info).baseline_action.clone();
     }
     // Same seed on the reduced pile: another pile model, another trajectory.

@@ -6,42 +6,14 @@
 
 use std::time::Instant;
 
-use loader_gym_plant::{AnyPile, Command, Gear, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{AnyPile, Plant, PlantParams, machine_preset, pile_preset};
 
 const SIM_S: f64 = 30.0;
 const CONTROL_DT: f64 = 0.02;
 const RUNS: usize = 21;
 
-fn scripted_dig(plant: &mut Plant) -> f64 {
-    let threshold = plant.readings().boom_force * 1.8;
-    let stroke = plant.params().machine.bucket_cylinder.stroke_m;
-    let mut phase = 0;
-    let steps = (SIM_S / CONTROL_DT) as usize;
-    for _ in 0..steps {
-        let r = *plant.readings();
-        let drive = Command { throttle: 1.0, gear: Gear::Forward(1), ..Default::default() };
-        let cmd = match phase {
-            0 if r.boom_force > threshold => {
-                phase = 1;
-                drive
-            }
-            0 => drive,
-            1 if r.bucket_extension_m > 0.92 * stroke => {
-                phase = 2;
-                drive
-            }
-            1 => Command { bucket: 1.0, ..drive },
-            _ => Command { boom: 1.0, throttle: 1.0, ..Default::default() },
-        };
-        plant.step(&cmd, CONTROL_DT).expect("valid command");
-    }
-    plant.truth().payload_kg
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+mod common;
+use common::{median, scripted_dig};
 
 fn main() {
     println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
@@ -62,7 +34,7 @@ fn main() {
         for run in 0..RUNS {
             plant.reset(run as u64);
             let t0 = Instant::now();
-            payload = std::hint::black_box(scripted_dig(&mut plant));
+            payload = std::hint::black_box(scripted_dig(&mut plant, SIM_S, CONTROL_DT, |_| {}));
             walls.push(t0.elapsed().as_secs_f64());
         }
         let med = median(walls.clone());

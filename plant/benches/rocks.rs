@@ -7,46 +7,25 @@
 
 use std::time::Instant;
 
-use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{PileModel, Plant, PlantParams, machine_preset, pile_preset};
 
 const SIM_S: f64 = 12.0;
 const CONTROL_DT: f64 = 0.05;
 const RUNS: usize = 5;
 
-/// Drives the dig; returns (payload kg, median awake fragments over the dig).
-fn scripted_dig(plant: &mut Plant) -> (f64, usize) {
-    let threshold = plant.readings().boom_force * 1.8;
-    let stroke = plant.params().machine.bucket_cylinder.stroke_m;
-    let mut phase = 0;
+mod common;
+use common::{median, scripted_dig};
+
+/// Runs the scripted dig; returns (payload kg, median awake fragments over the dig).
+fn dig(plant: &mut Plant) -> (f64, usize) {
     let mut awake = Vec::new();
-    for _ in 0..(SIM_S / CONTROL_DT) as usize {
-        let r = *plant.readings();
-        let drive = Command { throttle: 1.0, gear: Gear::Forward(1), ..Default::default() };
-        let cmd = match phase {
-            0 if r.boom_force > threshold => {
-                phase = 1;
-                drive
-            }
-            0 => drive,
-            1 if r.bucket_extension_m > 0.92 * stroke => {
-                phase = 2;
-                drive
-            }
-            1 => Command { bucket: 1.0, ..drive },
-            _ => Command { boom: 1.0, throttle: 1.0, ..Default::default() },
-        };
-        plant.step(&cmd, CONTROL_DT).expect("valid command");
-        if let Some(rocks) = plant.pile().rocks() {
+    let payload = scripted_dig(plant, SIM_S, CONTROL_DT, |p| {
+        if let Some(rocks) = p.pile().rocks() {
             awake.push(rocks.awake_fragments());
         }
-    }
+    });
     awake.sort();
-    (plant.truth().payload_kg, awake.get(awake.len() / 2).copied().unwrap_or(0))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    (payload, awake.get(awake.len() / 2).copied().unwrap_or(0))
 }
 
 fn resident_bytes() -> f64 {
@@ -74,7 +53,6 @@ fn main() {
         "| pile | fragments | awake (median over the dig) | plant dt ms | physics dt ms x substeps | wall ms (median) | real-time factor (median) | payload kg (last run) |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    let mut reduced_wall = 0.0;
     for (name, model, all_awake, substeps) in [
         ("reduced", PileModel::Reduced, false, 2),
         ("rocks (defaults)", PileModel::Rocks, false, 2),
@@ -88,13 +66,10 @@ fn main() {
         for run in 0..RUNS {
             plant.reset(run as u64);
             let t0 = Instant::now();
-            (payload, awake) = std::hint::black_box(scripted_dig(&mut plant));
+            (payload, awake) = std::hint::black_box(dig(&mut plant));
             walls.push(t0.elapsed().as_secs_f64());
         }
         let med = median(walls);
-        if model == PileModel::Reduced {
-            reduced_wall = med;
-        }
         let (frags, physics) = match plant.pile().rocks() {
             Some(r) => (r.fragment_count().to_string(), format!("{:.0} x {}", p.rocks.physics_dt_s * 1e3, p.rocks.substeps)),
             None => ("-".into(), "-".into()),
@@ -107,7 +82,6 @@ fn main() {
             SIM_S / med
         );
     }
-    let _ = reduced_wall;
     // Memory per env: resident growth per additional rock-pile plant (snapshots already built).
     let p = params(PileModel::Rocks, false, 2);
     let first = Plant::new(p.clone(), 0).unwrap();

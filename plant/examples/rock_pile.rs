@@ -19,8 +19,7 @@ fn main() {
     params.initial.bucket_extension_m = bucket;
     params.initial.lip_to_toe_m = 1.0;
     let t0 = Instant::now();
-    let mut plant = Plant::new(params.clone(), 1).unwrap();
-    #[allow(unused_mut)]
+    let mut plant = Plant::new(params, 1).unwrap();
     let rocks = plant.pile().rocks().unwrap();
     println!(
         "built in {:.2} s: {} fragments, coarse-grain x{:.2}, height {:.2} m, awake {}, max speed {:.3} m/s",
@@ -31,28 +30,6 @@ fn main() {
         rocks.awake_fragments(),
         rocks.max_fragment_speed()
     );
-    probe(&plant);
-    if std::env::var("SETTLE").is_ok() {
-        let rp = plant.pile_mut().rocks_mut().unwrap();
-        for _ in 0..5 {
-            let before = rp.fragment_positions();
-            rp.settle(1.0);
-            let after = rp.fragment_positions();
-            let mut d: Vec<f64> = before
-                .iter()
-                .zip(&after)
-                .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt())
-                .collect();
-            d.sort_by(f64::total_cmp);
-            println!(
-                "after +1 s: displacement median {:.4} p99 {:.4} max {:.4} m; max speed {:.3}",
-                d[d.len() / 2],
-                d[d.len() * 99 / 100],
-                d[d.len() - 1],
-                rp.max_fragment_speed()
-            );
-        }
-    }
     let t1 = Instant::now();
     let gear = Gear::Forward(1);
     let mut sim = 0.0;
@@ -87,20 +64,4 @@ fn main() {
     }
     let wall = t1.elapsed().as_secs_f64();
     println!("{sim:.1} s simulated in {wall:.2} s: {:.1}x real time", sim / wall);
-}
-
-#[allow(dead_code)]
-fn probe(plant: &Plant) {
-    let rp = plant.pile().rocks().unwrap();
-    let pos = rp.fragment_positions();
-    let mut zs: Vec<f64> = pos.iter().map(|p| p[2]).collect();
-    zs.sort_by(f64::total_cmp);
-    let xs: Vec<f64> = pos.iter().map(|p| p[0]).collect();
-    println!(
-        "z min {:.2} max {:.2}; x min {:.2} max {:.2}",
-        zs[0],
-        zs[zs.len() - 1],
-        xs.iter().cloned().fold(f64::MAX, f64::min),
-        xs.iter().cloned().fold(f64::MIN, f64::max)
-    );
 }

@@ -518,13 +518,13 @@ fn cylinder_loads(
     let tau_bucket = torque(pose.bucket_cg - kp, w_bucket)
         + torque(pose.load_cg - kp, w_load)
         + torque(p_pen - kp, f_pen)
-        + torque(contact - kp, f_floor)
-        + measured.moment_at_lip
-        + torque(pose.lip - kp, measured.force);
+        + torque(contact - kp, f_floor);
     let lip_lever = lip_radius / pose.bucket_arm;
     let bucket_without_pile = -tau_bucket / pose.bucket_arm;
+    // The pile's resistance to curl: mobilised (laws) or measured, as a cylinder force.
+    let curl_load = s.curl_mobilised * lip_lever - (measured.moment_at_lip + torque(pose.lip - kp, measured.force)) / pose.bucket_arm;
     let bucket = Load {
-        force: bucket_without_pile + s.curl_mobilised * lip_lever,
+        force: bucket_without_pile + curl_load,
         resistance: 0.0,
         damping: if eng.in_pile { eng.curl_damping * lip_lever * lip_lever } else { 0.0 },
     };

@@ -91,9 +91,9 @@ impl BucketShape {
 
     /// True when a world point lies in the space the bucket holds (between the
     /// sides, above the floor, behind the lip, up to 1.5 opening heights to count
-    /// a heaped load).
-    pub fn holds(&self, bucket_pose: &Pose, point: Vector) -> bool {
-        let p = bucket_pose.inverse() * point;
+    /// a heaped load). `world_to_bucket` is the inverse of the bucket's pose.
+    pub fn holds(&self, world_to_bucket: &Pose, point: Vector) -> bool {
+        let p = *world_to_bucket * point;
         let (l, w, h) = (self.floor_length_m as f32, self.width_m as f32, self.height_m as f32);
         p.x <= 0.0 && p.x >= -l && p.y.abs() <= 0.5 * w && p.z >= 0.0 && p.z <= 1.5 * h
     }

@@ -42,6 +42,8 @@ pub struct RockPile {
     pile: Arc<PileParams>,
     rocks: Arc<RockParams>,
     shape: BucketShape,
+    /// tan of the face angle, derived once.
+    face_slope: f64,
     /// Plant steps per physics step [-].
     stride: u32,
     /// Physics step [s].
@@ -68,6 +70,7 @@ impl RockPile {
         let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
         let dt = stride as f64 * plant_dt_s;
         let mut p = RockPile {
+            face_slope: pile.face_angle_rad.tan(),
             pile,
             rocks,
             shape,
@@ -139,23 +142,6 @@ impl RockPile {
         }
     }
 
-    /// The fastest fragments: (speed [m/s], size [m], position [m]), fastest first.
-    pub fn fastest_fragments(&self, n: usize) -> Vec<(f64, f64, [f64; 3])> {
-        let mut v: Vec<(f64, f64, [f64; 3])> = self
-            .world
-            .fragments
-            .iter()
-            .map(|f| {
-                let b = &self.world.bodies[f.body];
-                let t = b.translation();
-                (b.linvel().length() as f64, f.size_m, [t.x as f64, t.y as f64, t.z as f64])
-            })
-            .collect();
-        v.sort_by(|a, b| b.0.total_cmp(&a.0));
-        v.truncate(n);
-        v
-    }
-
     /// Height of this episode's pile as settled [m].
     pub fn height_m(&self) -> f64 {
         self.height_m
@@ -181,11 +167,11 @@ impl RockPile {
         let moment_at_lip = -cell.moment.y as f64 + (r.x * force.y - r.y * force.x);
         self.reaction = Wrench { force, moment_at_lip };
         self.in_contact = force.norm() > 1e-3 * self.shape.mass_kg * 9.81;
-        let pose = *self.world.bodies[cell.body].position();
+        let to_bucket = self.world.bodies[cell.body].position().inverse();
         let (mut count, mut mass) = (0, 0.0);
         for f in &self.world.fragments {
             let b = &self.world.bodies[f.body];
-            if self.shape.holds(&pose, b.mass_properties().world_com) {
+            if self.shape.holds(&to_bucket, b.mass_properties().world_com) {
                 count += 1;
                 mass += b.mass() as f64;
             }
@@ -240,7 +226,7 @@ impl Pile for RockPile {
     fn engagement(&self, lip: Vector2<f64>, _width_m: f64) -> Engagement {
         // Depth and penetration against the settled pile's envelope, for the record;
         // the forces are the measured ones.
-        let slope = self.pile.face_angle_rad.tan();
+        let slope = self.face_slope;
         let surface = (lip.x * slope).clamp(0.0, self.height_m);
         let depth = surface - lip.y;
         let penetration = lip.x - lip.y.max(0.0) / slope;

@@ -11,7 +11,7 @@ use rapier3d::prelude::*;
 
 use super::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use super::params::RockParams;
-use super::world::{FragmentRecord, GROUND, ROCKS, RockWorld};
+use super::world::{FragmentRecord, ROCKS, RockWorld};
 use crate::pile::PileParams;
 use crate::rng::Rng;
 
@@ -176,7 +176,6 @@ fn pour(spec: &PourSpec) -> Snapshot {
         let handle = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
         world.fragments.push(FragmentRecord { body, collider: handle, size_m: frag.size_m, oversize: big, frozen: false });
     }
-    let _ = GROUND;
 
     // Collapse and settle; a settled pile gets its friction back and settles again.
     let steps = (r.settle_s / r.physics_dt_s).ceil() as usize;
