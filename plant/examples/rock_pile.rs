@@ -8,6 +8,10 @@ use std::time::Instant;
 
 use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
 
+fn params_width(plant: &Plant) -> f64 {
+    plant.params().machine.bucket.width_m
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let machine = args.get(1).map(String::as_str).unwrap_or("st14");
@@ -22,14 +26,29 @@ fn main() {
     let mut plant = Plant::new(params, 1).unwrap();
     let rocks = plant.pile().rocks().unwrap();
     println!(
-        "built in {:.2} s: {} fragments, coarse-grain x{:.2}, height {:.2} m, awake {}, max speed {:.3} m/s",
+        "built in {:.2} s: {} fragments, coarse-grain x{:.2}, height {:.2} m, face {:.1} deg, porosity {:.2}, awake {}, max speed {:.3} m/s",
         t0.elapsed().as_secs_f64(),
         rocks.fragment_count(),
         rocks.coarse_grain(),
         rocks.height_m(),
+        rocks.face_angle_rad().to_degrees(),
+        rocks.porosity(),
         rocks.awake_fragments(),
         rocks.max_fragment_speed()
     );
+    println!(
+        "oversize fragments at {:?}",
+        rocks.oversize_positions().iter().map(|p| p.map(|v| (v * 100.0).round() / 100.0)).collect::<Vec<_>>()
+    );
+    // Surface profile over the bucket's width: highest fragment centre per 0.1 m of x.
+    let half = 0.5 * params_width(&plant);
+    let pos = rocks.fragment_positions();
+    for b in -2..120 {
+        let (x0, x1) = (b as f64 * 0.1, (b + 1) as f64 * 0.1);
+        let zs: Vec<f64> = pos.iter().filter(|p| p[0] >= x0 && p[0] < x1 && p[1].abs() < half).map(|p| p[2]).collect();
+        let top = zs.iter().cloned().fold(f64::NAN, f64::max);
+        println!("x {x0:5.2}: {:4} centres, highest {top:5.2} m", zs.len());
+    }
     let t1 = Instant::now();
     let gear = Gear::Forward(1);
     let mut sim = 0.0;

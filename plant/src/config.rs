@@ -41,8 +41,9 @@ pub struct PlantConfig {
     pub dt_s: Option<f64>,
     /// Pile model: "reduced" (default) or "rocks" (rigid fragments in rapier3d).
     pub pile_model: Option<String>,
-    /// Rock-pile building and stepping; defaults from `RockParams::default`.
-    pub rocks: Option<RockParams>,
+    /// Rock-pile building and stepping: the fields given here replace those of
+    /// `RockParams::for_bucket` of the machine; the rest keep the machine's defaults.
+    pub rocks: Option<toml::Table>,
 }
 
 fn one_of<T>(
@@ -94,12 +95,34 @@ impl PlantConfig {
                 allowed: PileModel::NAMES.join(", "),
             })?;
         }
-        if let Some(rocks) = self.rocks {
-            params.rocks = rocks;
+        if let Some(fields) = self.rocks {
+            params.rocks = overlay(&params.rocks, fields)?;
         }
         params.validate()?;
         Ok(params)
     }
+}
+
+/// `base` with the fields of `fields` replaced; an unknown field or a value of the
+/// wrong type is an error naming `rocks.<field>`.
+fn overlay(base: &RockParams, fields: toml::Table) -> Result<RockParams, ConfigError> {
+    let mut table = toml::Table::try_from(base).expect("rock parameters serialise to a table");
+    for (key, value) in fields {
+        let Some(slot) = table.get_mut(&key) else {
+            let allowed: Vec<&str> = table.keys().map(String::as_str).collect();
+            return Err(ParamError { field: format!("rocks.{key}"), value: "unknown field".into(), allowed: allowed.join(", ") }.into());
+        };
+        let expected = slot.type_str();
+        if value.type_str() != expected && !(expected == "float" && value.is_integer()) {
+            return Err(ParamError { field: format!("rocks.{key}"), value: value.to_string(), allowed: format!("a {expected}") }.into());
+        }
+        *slot = if expected == "float" {
+            value.as_float().or(value.as_integer().map(|i| i as f64)).map(toml::Value::Float).unwrap_or(value)
+        } else {
+            value
+        };
+    }
+    Ok(table.try_into().expect("a table of the right keys and types deserialises"))
 }
 
 /// Reads, resolves and validates a plant TOML file.
@@ -156,5 +179,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("rocks.substeps") && err.contains("[1, 16]"), "{err}");
+        let err = PlantConfig::from_toml_str(&format!("{base}[rocks]\nsubstep = 1\n")).unwrap().into_params().unwrap_err().to_string();
+        assert!(err.contains("rocks.substep") && err.contains("substeps"), "{err}");
+        let err = PlantConfig::from_toml_str(&format!("{base}[rocks]\nsleep = 1\n")).unwrap().into_params().unwrap_err().to_string();
+        assert!(err.contains("rocks.sleep") && err.contains("boolean"), "{err}");
+    }
+
+    #[test]
+    fn a_rocks_table_overrides_only_the_fields_it_names() {
+        let text = "machine = \"r520s\"\npile = \"queens_limestone\"\n[rocks]\nfamilies = 3\nrock_friction = 1\n";
+        let p = PlantConfig::from_toml_str(text).unwrap().into_params().unwrap();
+        let compact = RockParams::for_bucket(&p.machine.bucket);
+        assert_ne!(compact, RockParams::default(), "the R520S's bucket gets the compact pile");
+        assert_eq!(p.rocks, RockParams { families: 3, rock_friction: 1.0, ..compact });
     }
 }

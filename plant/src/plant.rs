@@ -57,7 +57,8 @@ pub struct PlantParams {
     /// Which pile model the plant digs (default: the reduced pile).
     #[serde(default)]
     pub pile_model: PileModel,
-    /// How the rigid-fragment pile is built and stepped (used when `pile_model` is rocks).
+    /// How the rigid-fragment pile is built and stepped (used when `pile_model` is rocks);
+    /// `PlantParams::new` takes `RockParams::for_bucket` of the machine.
     #[serde(default)]
     pub rocks: RockParams,
 }
@@ -72,7 +73,8 @@ impl PlantParams {
             boom_extension_m: 0.25 * machine.boom_cylinder.stroke_m,
             bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
         };
-        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks: RockParams::default() }
+        let rocks = RockParams::for_bucket(&machine.bucket);
+        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks }
     }
 
     /// The bucket as the rock world sees it: plates from the lip to the heel, the

@@ -42,7 +42,7 @@ pub struct RockPile {
     pile: Arc<PileParams>,
     rocks: Arc<RockParams>,
     shape: BucketShape,
-    /// tan of the face angle, derived once.
+    /// Rise per metre of this episode's settled face (fitted) [-].
     face_slope: f64,
     /// Plant steps per physics step [-].
     stride: u32,
@@ -54,10 +54,12 @@ pub struct RockPile {
     placed: bool,
     settled: bool,
     height_m: f64,
+    porosity: f64,
     coarse_grain: f64,
     bulk_density: f64,
     reaction: Wrench,
     in_contact: bool,
+    oversize_contact: bool,
     reported_mass: f64,
     contents_mass: f64,
     contents_count: usize,
@@ -70,7 +72,7 @@ impl RockPile {
         let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
         let dt = stride as f64 * plant_dt_s;
         let mut p = RockPile {
-            face_slope: pile.face_angle_rad.tan(),
+            face_slope: 1.0,
             pile,
             rocks,
             shape,
@@ -82,10 +84,12 @@ impl RockPile {
             placed: false,
             settled: true,
             height_m: 0.0,
+            porosity: 0.0,
             coarse_grain: 1.0,
             bulk_density: 0.0,
             reaction: Wrench::default(),
             in_contact: false,
+            oversize_contact: false,
             reported_mass: 0.0,
             contents_mass: 0.0,
             contents_count: 0,
@@ -131,6 +135,18 @@ impl RockPile {
         self.world.fragments.iter().map(|f| self.world.bodies[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).collect()
     }
 
+    /// Centre positions of the oversize fragments, world frame [m].
+    pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
+        let b = &self.world.bodies;
+        self.world
+            .fragments
+            .iter()
+            .filter(|f| f.oversize)
+            .map(|f| b[f.body].translation())
+            .map(|t| [t.x as f64, t.y as f64, t.z as f64])
+            .collect()
+    }
+
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
         for _ in 0..(seconds / self.dt).round() as usize {
@@ -140,6 +156,17 @@ impl RockPile {
             }
             self.world.step();
         }
+    }
+
+    /// Angle of this episode's settled face, fitted to its surface [rad].
+    pub fn face_angle_rad(&self) -> f64 {
+        self.face_slope.atan()
+    }
+
+    /// Porosity of this episode's pile as settled (1 - fragment volume / volume under
+    /// its surface) [-].
+    pub fn porosity(&self) -> f64 {
+        self.porosity
     }
 
     /// Height of this episode's pile as settled [m].
@@ -167,6 +194,15 @@ impl RockPile {
         let moment_at_lip = -cell.moment.y as f64 + (r.x * force.y - r.y * force.x);
         self.reaction = Wrench { force, moment_at_lip };
         self.in_contact = force.norm() > 1e-3 * self.shape.mass_kg * 9.81;
+        let bucket = cell.body;
+        let np = &self.world.narrow_phase;
+        let colliders = &self.world.colliders;
+        self.oversize_contact = self.world.fragments.iter().filter(|f| f.oversize).any(|f| {
+            np.contact_pairs_with(f.collider).any(|pair| {
+                let other = if pair.collider1 == f.collider { pair.collider2 } else { pair.collider1 };
+                pair.has_any_active_contact() && colliders.get(other).and_then(|c| c.parent()) == Some(bucket)
+            })
+        });
         let to_bucket = self.world.bodies[cell.body].position().inverse();
         let (mut count, mut mass) = (0, 0.0);
         for f in &self.world.fragments {
@@ -190,6 +226,8 @@ impl Pile for RockPile {
         let snap = snapshot(&self.spec(family, self.settled));
         self.world = snap.world.clone();
         self.height_m = snap.height_m;
+        self.face_slope = snap.face_slope;
+        self.porosity = snap.porosity;
         self.coarse_grain = snap.coarse_grain;
         // Per-fragment density (bounded to 0.4-1.6 of the mean), friction scaled by the
         // episode's resistance scale, and a small jitter of every awake fragment.
@@ -217,6 +255,7 @@ impl Pile for RockPile {
         self.counter = 0;
         self.reaction = Wrench::default();
         self.in_contact = false;
+        self.oversize_contact = false;
         self.reported_mass = 0.0;
         self.contents_mass = 0.0;
         self.contents_count = 0;
@@ -235,6 +274,7 @@ impl Pile for RockPile {
             depth_m: depth.max(0.0),
             penetration_m: penetration.max(0.0),
             tool_friction: self.pile.tool_friction,
+            oversize: self.oversize_contact,
             measured: Some(self.reaction),
             ..Default::default()
         }

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::bucket::BucketParams;
 use crate::check;
 use crate::error::ParamError;
 
@@ -89,7 +90,25 @@ impl Default for RockParams {
     }
 }
 
+/// Heaped capacity below which a bucket gets the compact pile [m^3].
+const COMPACT_BUCKET_M3: f64 = 2.0;
+
 impl RockParams {
+    /// The defaults for a machine with this bucket. A bucket of 2 m^3 heaped or more
+    /// (the ST14's) gets `Default`. A compact loader's bucket (the R520S's 0.5 m^3)
+    /// digs a pile that must be coarse-grained, and fragments only flow into a bucket
+    /// when they are small against it: its pile is built narrower and shorter (side
+    /// clearance 0.25, flat top 0.6 bucket widths) from up to 2,500 fragments, which
+    /// puts the Queen's pile at a mean size of 0.13 m (coarse-grained about 2x)
+    /// against a 0.55 m opening; with 1,500 fragments over the full zone it was 0.19 m
+    /// and the ALC broke out nearly empty.
+    pub fn for_bucket(bucket: &BucketParams) -> Self {
+        if bucket.heaped_volume_m3 >= COMPACT_BUCKET_M3 {
+            return RockParams::default();
+        }
+        RockParams { max_fragments: 2500, side_clearance_widths: 0.25, top_length_widths: 0.6, ..RockParams::default() }
+    }
+
     /// Checks every field; `prefix` is the dotted path (e.g. `rocks`).
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let p = |f: &str| check::path(prefix, f);

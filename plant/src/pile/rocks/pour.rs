@@ -45,6 +45,10 @@ pub struct Snapshot {
     pub mean_size_m: f64,
     /// Height of the settled pile (95th percentile of fragment tops) [m].
     pub height_m: f64,
+    /// Rise per metre of the settled face, fitted to its surface [-].
+    pub face_slope: f64,
+    /// Porosity of the settled pile: 1 - fragment volume / volume under its surface [-].
+    pub porosity: f64,
     /// Lateral distance between the side walls [m].
     pub width_m: f64,
     /// Mass of all fragments at the nominal density [kg].
@@ -196,7 +200,9 @@ fn pour(spec: &PourSpec) -> Snapshot {
         b.set_angular_damping(r.rolling_damping_per_s as f32);
     }
 
-    // Toe: the 2nd percentile of the front edges of fragments on the floor.
+    // Toe: the 2nd percentile of the front edges of fragments on the floor (a few
+    // strays roll out in front of it). The face's slope and the pile's section are
+    // measured from its surface.
     let mut fronts: Vec<f64> = world
         .fragments
         .iter()
@@ -207,6 +213,18 @@ fn pour(spec: &PourSpec) -> Snapshot {
         .collect();
     fronts.sort_by(f64::total_cmp);
     let toe = fronts.get(fronts.len() / 50).copied().unwrap_or(0.0);
+    let tops: Vec<(f64, f64, f64)> = world
+        .fragments
+        .iter()
+        .map(|f| {
+            let t = world.bodies[f.body].translation();
+            (t.x as f64, t.y as f64, t.z as f64 + 0.5 * f.size_m)
+        })
+        .collect();
+    let mut heights: Vec<f64> = tops.iter().map(|t| t.2).collect();
+    heights.sort_by(f64::total_cmp);
+    let height_m = heights.get(heights.len() * 95 / 100).copied().unwrap_or(0.0);
+    let face = fit_face(&tops, lay.mean, 0.5 * lay.width - lay.mean, height_m);
     let shift = Vector::new(-toe as f32, 0.0, 0.0);
     let handles: Vec<RigidBodyHandle> = world.bodies.iter().map(|(h, _)| h).collect();
     for hdl in handles {
@@ -214,15 +232,63 @@ fn pour(spec: &PourSpec) -> Snapshot {
         let t = b.translation() + shift;
         b.set_translation(t, false);
     }
-    let mut tops: Vec<f64> = world.fragments.iter().map(|f| world.bodies[f.body].translation().z as f64 + 0.5 * f.size_m).collect();
-    tops.sort_by(f64::total_cmp);
-    let height_m = tops.get(tops.len() * 95 / 100).copied().unwrap_or(0.0);
     for f in &mut world.fragments {
         if world.bodies[f.body].translation().x as f64 > r.freeze_beyond_m {
             world.bodies[f.body].set_body_type(RigidBodyType::Fixed, false);
             f.frozen = true;
         }
     }
-    let mass_kg = world.fragments.iter().map(|f| world.colliders[f.collider].mass() as f64).sum();
-    Snapshot { world, coarse_grain: lay.coarse_grain, mean_size_m: lay.mean, height_m, width_m: lay.width, mass_kg }
+    let mass_kg = world.fragments.iter().map(|f| world.colliders[f.collider].mass() as f64).sum::<f64>();
+    let porosity = 1.0 - mass_kg / p.rock_density_kg_m3 / (face.section_m2 * lay.width);
+    Snapshot {
+        world,
+        coarse_grain: lay.coarse_grain,
+        mean_size_m: lay.mean,
+        height_m,
+        face_slope: face.slope,
+        porosity,
+        width_m: lay.width,
+        mass_kg,
+    }
+}
+
+/// The pile's face as measured from its surface.
+struct Face {
+    /// Rise of the face per metre [-].
+    slope: f64,
+    /// Area under the surface in the x-z plane [m^2].
+    section_m2: f64,
+}
+
+/// The pile's face from its surface (the highest fragment top in every bin of
+/// `bin_m` along x, over fragments within `half_width_m` of the centre line): the
+/// slope is a line fitted where the surface rises from 20 % to 80 % of `height_m`,
+/// in front of the flat top; the section is the area under the surface. `tops` are
+/// (x, y, top z).
+fn fit_face(tops: &[(f64, f64, f64)], bin_m: f64, half_width_m: f64, height_m: f64) -> Face {
+    let x0 = tops.iter().map(|t| t.0).fold(f64::INFINITY, f64::min);
+    let x1 = tops.iter().map(|t| t.0).fold(f64::NEG_INFINITY, f64::max);
+    let bins = (((x1 - x0) / bin_m).ceil() as usize).max(1);
+    let mut surface = vec![0.0f64; bins];
+    for &(x, _, z) in tops.iter().filter(|t| t.1.abs() <= half_width_m) {
+        let i = (((x - x0) / bin_m) as usize).min(bins - 1);
+        surface[i] = surface[i].max(z);
+    }
+    let mut points = Vec::new();
+    for (i, &z) in surface.iter().enumerate() {
+        if z > 0.8 * height_m {
+            break;
+        }
+        if z >= 0.2 * height_m {
+            points.push((x0 + (i as f64 + 0.5) * bin_m, z));
+        }
+    }
+    let n = points.len() as f64;
+    let (mx, mz) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxz: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - mz)).sum();
+    let fitted = sxz / sxx;
+    let slope = if points.len() >= 3 && fitted > 0.05 { fitted } else { height_m / (x1 - x0).max(bin_m) };
+    let section_m2 = surface.iter().sum::<f64>() * bin_m;
+    Face { slope, section_m2 }
 }
