@@ -43,6 +43,13 @@ fn main() {
     // Surface profile over the bucket's width: highest fragment centre per 0.1 m of x.
     let half = 0.5 * params_width(&plant);
     let pos = rocks.fragment_positions();
+    // Packing in the core: a box a quarter to three quarters of the way up, from the
+    // face's middle to near the back, over the bucket's width.
+    let h = rocks.height_m();
+    let x0 = 0.5 * h / rocks.face_angle_rad().tan();
+    let core = rocks.solid_fraction_in([x0 + 0.5, -half, 0.25 * h], [x0 + 0.5 + 2.0 * half, half, 0.6 * h]);
+    println!("core solid fraction {core:.2} (porosity {:.2})", 1.0 - core);
+
     for b in -2..120 {
         let (x0, x1) = (b as f64 * 0.1, (b + 1) as f64 * 0.1);
         let zs: Vec<f64> = pos.iter().filter(|p| p[0] >= x0 && p[0] < x1 && p[1].abs() < half).map(|p| p[2]).collect();

@@ -8,8 +8,39 @@ use std::path::Path;
 use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, DigMetrics, Episode, EpisodeOptions, Phase, Summary, alc_preset, run_batch, work_unit};
-use loader_gym_plant::{PileModel, PlantParams};
+use loader_gym_plant::{PileModel, Plant, PlantParams};
 use plotters::prelude::*;
+
+/// One line on the rock pile as built for seed 1 (the report's first dig).
+fn rock_pile_facts(base: &PlantParams) -> String {
+    let mut params = base.clone();
+    params.pile_model = PileModel::Rocks;
+    let r = &params.rocks;
+    let Ok(plant) = Plant::new(params.clone(), 1) else { return String::new() };
+    let Some(pile) = plant.pile().rocks() else { return String::new() };
+    let (l, c) = (base.machine.bucket.width_m, pile.coarse_grain());
+    format!(
+        "Rock pile as built (seed 1): {} fragments, sizes scaled x{c:.2} from the pile's {:.3} +- {:.3} m (coarse-graining aims at {} fragments); \
+         {:.1} m wide between walls ({:.2} bucket widths of clearance a side), flat top {:.1} m; settled height {:.2} m (preset {:.2} m), \
+         face {:.1} deg (preset {:.1} deg), porosity {:.2} (preset {:.2}); physics step {} ms, {} solver substeps, fragments beyond {} m frozen.",
+        pile.fragment_count(),
+        base.pile.fragment_size_m,
+        base.pile.fragment_size_sd_m,
+        r.max_fragments,
+        l * (1.0 + 2.0 * r.side_clearance_widths),
+        r.side_clearance_widths,
+        r.top_length_widths * l,
+        pile.height_m(),
+        base.pile.height_m,
+        pile.face_angle_rad().to_degrees(),
+        base.pile.face_angle_rad.to_degrees(),
+        pile.porosity(),
+        base.pile.porosity,
+        r.physics_dt_s * 1e3,
+        r.substeps,
+        r.freeze_beyond_m
+    )
+}
 
 /// Multipliers of the reduced pile's penetration and curl factors searched [-].
 pub const RESISTANCE_GRID: [f64; 8] = [0.15, 0.2, 0.3, 0.4, 0.55, 0.75, 1.0, 1.3];
@@ -112,7 +143,7 @@ pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Res
     let _ = writeln!(
         md,
         "Same seeds ({} digs per policy: seeds {}..={}), same policies, same machine. Rock pile: rigid convex-hull fragments in rapier3d \
-         (`pile_model = \"rocks\"`, default `RockParams`). Refit: grid search over a multiplier on the reduced pile's penetration and curl \
+         (`pile_model = \"rocks\"`, the machine's default `RockParams`). Refit: grid search over a multiplier on the reduced pile's penetration and curl \
          factors ({:?}) and its fill efficiency ({:?}), minimising the sum over policies of squared relative errors of mean td, Wd and Md.\n",
         c.seeds.len(),
         c.seeds.first().unwrap_or(&0),
@@ -120,6 +151,7 @@ pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Res
         RESISTANCE_GRID,
         FILL_GRID
     );
+    let _ = writeln!(md, "{}\n", rock_pile_facts(base));
     let _ = writeln!(
         md,
         "Best fit: resistance x{:.2} (penetration factor {:.2} -> {:.2}, curl factor {:.2} -> {:.2}), fill efficiency {:.2} -> {:.2}; objective {:.3}.\n",

@@ -135,6 +135,22 @@ impl RockPile {
         self.world.fragments.iter().map(|f| self.world.bodies[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).collect()
     }
 
+    /// Solid fraction of the box from `lo` to `hi` (world frame): the volume of the
+    /// fragments whose centres lie in it over its volume [-]; fragments cut by the
+    /// box's faces are counted whole or not at all, which evens out over a box several
+    /// fragments across.
+    pub fn solid_fraction_in(&self, lo: [f64; 3], hi: [f64; 3]) -> f64 {
+        let inside = |t: Vector| (0..3).all(|i| (t[i] as f64) >= lo[i] && (t[i] as f64) <= hi[i]);
+        let solid: f64 = self
+            .world
+            .fragments
+            .iter()
+            .filter(|f| inside(self.world.bodies[f.body].translation()))
+            .map(|f| self.world.colliders[f.collider].shape().mass_properties(1.0).mass() as f64)
+            .sum();
+        solid / (0..3).map(|i| (hi[i] - lo[i]).max(0.0)).product::<f64>().max(1e-12)
+    }
+
     /// Centre positions of the oversize fragments, world frame [m].
     pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
         let b = &self.world.bodies;
