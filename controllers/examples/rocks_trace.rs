@@ -1,5 +1,8 @@
 //! Prints one ALC episode on the rock pile, every quarter second: phase, lip, pitch,
-//! pile reaction and payload. `cargo run --release -p loader-gym-controllers --example rocks_trace -- r520s queens_limestone 1`
+//! pile reaction, oversize contact and payload; extra `key=value` arguments override
+//! rock parameters (max_fragments, side, top, friction, rolling, substeps, settling,
+//! settle_s).
+//! `cargo run --release -p loader-gym-controllers --example rocks_trace -- r520s queens_limestone SEED [rocks|reduced] [POLICY] [key=value ...]`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
@@ -26,7 +29,7 @@ fn main() {
             _ => panic!("unknown key {k}"),
         }
     }
-    let p = alc_preset(&m, a.get(5).map(|s| s.as_str()).unwrap_or(policies_for(&m)[0])).unwrap();
+    let p = alc_preset(&m, a.get(5).map(|s| s.as_str()).unwrap_or(if m.name == "r520s" { "case2" } else { "case3" })).unwrap();
     let dt = p.control_period_s;
     let alc = Alc::new(p);
     let mut plant = Plant::from_shared(Arc::new(pp), seed).unwrap();

@@ -1,16 +1,13 @@
 //! Builds a rock pile for a machine and pile preset, then runs the open-loop dig of
-//! `open_loop_dig` on it: prints the pile (fragments, coarse-graining, height, awake
-//! count) and the force and payload as the bucket goes in.
+//! `open_loop_dig` on it: prints the pile (fragments, coarse-graining, height, face,
+//! porosity, awake count, surface profile) and the force and payload as the bucket
+//! goes in.
 //!
 //! `cargo run --release -p loader-gym-plant --example rock_pile -- st14 drift165_granite`
 
 use std::time::Instant;
 
 use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
-
-fn params_width(plant: &Plant) -> f64 {
-    plant.params().machine.bucket.width_m
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -23,6 +20,7 @@ fn main() {
     params.initial.bucket_extension_m = bucket;
     params.initial.lip_to_toe_m = 1.0;
     let t0 = Instant::now();
+    let half = 0.5 * params.machine.bucket.width_m;
     let mut plant = Plant::new(params, 1).unwrap();
     let rocks = plant.pile().rocks().unwrap();
     println!(
@@ -40,18 +38,16 @@ fn main() {
         "oversize fragments at {:?}",
         rocks.oversize_positions().iter().map(|p| p.map(|v| (v * 100.0).round() / 100.0)).collect::<Vec<_>>()
     );
-    // Surface profile over the bucket's width: highest fragment centre per 0.1 m of x.
-    let half = 0.5 * params_width(&plant);
-    let pos = rocks.fragment_positions();
-    // Packing in the core: a box a quarter to three quarters of the way up, from the
-    // face's middle to near the back, over the bucket's width.
+    // Packing in the core: a box from a quarter to 0.6 of the height, starting half a
+    // metre behind the face's middle, a bucket width long and wide.
     let h = rocks.height_m();
     let x0 = 0.5 * h / rocks.face_angle_rad().tan();
     let core = rocks.solid_fraction_in([x0 + 0.5, -half, 0.25 * h], [x0 + 0.5 + 2.0 * half, half, 0.6 * h]);
     println!("core solid fraction {core:.2} (porosity {:.2})", 1.0 - core);
-
-    for b in -2..120 {
-        let (x0, x1) = (b as f64 * 0.1, (b + 1) as f64 * 0.1);
+    // Surface profile over the bucket's width: highest fragment centre per 0.25 m of x.
+    let pos = rocks.fragment_positions();
+    for b in -2..48 {
+        let (x0, x1) = (b as f64 * 0.25, (b + 1) as f64 * 0.25);
         let zs: Vec<f64> = pos.iter().filter(|p| p[0] >= x0 && p[0] < x1 && p[1].abs() < half).map(|p| p[2]).collect();
         let top = zs.iter().cloned().fold(f64::NAN, f64::max);
         println!("x {x0:5.2}: {:4} centres, highest {top:5.2} m", zs.len());

@@ -19,10 +19,15 @@ fn rock_pile_facts(base: &PlantParams) -> String {
     let Ok(plant) = Plant::new(params.clone(), 1) else { return String::new() };
     let Some(pile) = plant.pile().rocks() else { return String::new() };
     let (l, c) = (base.machine.bucket.width_m, pile.coarse_grain());
+    // Core packing: a box from a quarter to 0.6 of the height, half a metre behind the
+    // face's middle, a bucket width long and wide.
+    let h = pile.height_m();
+    let x0 = 0.5 * h / pile.face_angle_rad().tan() + 0.5;
+    let core = 1.0 - pile.solid_fraction_in([x0, -0.5 * l, 0.25 * h], [x0 + l, 0.5 * l, 0.6 * h]);
     format!(
         "Rock pile as built (seed 1): {} fragments, sizes scaled x{c:.2} from the pile's {:.3} +- {:.3} m (coarse-graining aims at {} fragments); \
          {:.1} m wide between walls ({:.2} bucket widths of clearance a side), flat top {:.1} m; settled height {:.2} m (preset {:.2} m), \
-         face {:.1} deg (preset {:.1} deg), porosity {:.2} (preset {:.2}); physics step {} ms, {} solver substeps, fragments beyond {} m frozen.",
+         face {:.1} deg (preset {:.1} deg), porosity {:.2} in its core and {:.2} under its surface (preset {:.2}); physics step {} ms, {} solver substeps, fragments beyond {} m frozen.",
         pile.fragment_count(),
         base.pile.fragment_size_m,
         base.pile.fragment_size_sd_m,
@@ -34,6 +39,7 @@ fn rock_pile_facts(base: &PlantParams) -> String {
         base.pile.height_m,
         pile.face_angle_rad().to_degrees(),
         base.pile.face_angle_rad.to_degrees(),
+        core,
         pile.porosity(),
         base.pile.porosity,
         r.physics_dt_s * 1e3,

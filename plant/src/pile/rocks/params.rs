@@ -21,9 +21,10 @@ pub struct RockParams {
     /// Most fragments a pile is built from [-]. A pile that would need more at its
     /// real sizes is coarse-grained: every size (mean and sd) is scaled up by the one
     /// factor that brings the count to this, so the size distribution keeps its shape
-    /// and the pile its mass and bulk density. With the defaults: Drift 165 granite at
-    /// its own sizes (about 1,100 fragments); Drift 159 limestone and the Queen's pile
-    /// coarse-grained (the factor is in `RockPile::coarse_grain`).
+    /// and the pile its mass. With the ST14's defaults: Drift 165 granite at its own
+    /// sizes (1,034 fragments), Drift 159 limestone coarse-grained; with the R520S's
+    /// (`for_bucket`, 2,500): the Queen's pile coarse-grained 2.0x (the factor is in
+    /// `RockPile::coarse_grain`).
     pub max_fragments: usize,
     /// Largest ordinary fragment, in standard deviations above the mean [-]; the
     /// preset's oversize fragments come on top.
