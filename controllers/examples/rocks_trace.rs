@@ -35,8 +35,9 @@ fn main() {
     let mut plant = Plant::from_shared(Arc::new(pp), seed).unwrap();
     plant.reset(seed);
     if let Some(r) = plant.pile().rocks() {
+        let core = r.core_porosity();
         println!(
-            "pile: {} fragments x{:.2}, height {:.2} m, face {:.1} deg, porosity {:.2}, settled {}",
+            "pile: {} fragments x{:.2}, height {:.2} m, face {:.1} deg, porosity {core:.2} (core) {:.2} (surface), settled {}",
             r.fragment_count(),
             r.coarse_grain(),
             r.height_m(),
@@ -51,6 +52,9 @@ fn main() {
         let r = *plant.readings();
         let cmd = alc.act(&mut state, &r);
         let phase = alc.phase(&state);
+        if std::env::var("PILE_ONLY").is_ok() {
+            break;
+        }
         if plant.time() >= next {
             next += 0.25;
             let t = plant.truth();

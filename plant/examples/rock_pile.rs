@@ -38,14 +38,11 @@ fn main() {
         "oversize fragments at {:?}",
         rocks.oversize_positions().iter().map(|p| p.map(|v| (v * 100.0).round() / 100.0)).collect::<Vec<_>>()
     );
-    // Packing in the core: a box from a quarter to 0.6 of the height, starting half a
-    // metre behind the face's middle, a bucket width long and wide.
-    let h = rocks.height_m();
-    let x0 = 0.5 * h / rocks.face_angle_rad().tan();
-    let core = rocks.solid_fraction_in([x0 + 0.5, -half, 0.25 * h], [x0 + 0.5 + 2.0 * half, half, 0.6 * h]);
-    println!("core solid fraction {core:.2} (porosity {:.2})", 1.0 - core);
-    // Surface profile over the bucket's width: highest fragment centre per 0.25 m of x.
+    println!("core porosity {:.2}", rocks.core_porosity());
     let pos = rocks.fragment_positions();
+    let centre_band = pos.iter().filter(|p| p[1].abs() < half).count();
+    println!("{centre_band} of {} centres within the bucket's width of the centre line", pos.len());
+    // Surface profile over the bucket's width: highest fragment centre per 0.25 m of x.
     for b in -2..48 {
         let (x0, x1) = (b as f64 * 0.25, (b + 1) as f64 * 0.25);
         let zs: Vec<f64> = pos.iter().filter(|p| p[0] >= x0 && p[0] < x1 && p[1].abs() < half).map(|p| p[2]).collect();

@@ -19,11 +19,7 @@ fn rock_pile_facts(base: &PlantParams) -> String {
     let Ok(plant) = Plant::new(params.clone(), 1) else { return String::new() };
     let Some(pile) = plant.pile().rocks() else { return String::new() };
     let (l, c) = (base.machine.bucket.width_m, pile.coarse_grain());
-    // Core packing: a box from a quarter to 0.6 of the height, half a metre behind the
-    // face's middle, a bucket width long and wide.
-    let h = pile.height_m();
-    let x0 = 0.5 * h / pile.face_angle_rad().tan() + 0.5;
-    let core = 1.0 - pile.solid_fraction_in([x0, -0.5 * l, 0.25 * h], [x0 + l, 0.5 * l, 0.6 * h]);
+    let core = pile.core_porosity();
     format!(
         "Rock pile as built (seed 1): {} fragments, sizes scaled x{c:.2} from the pile's {:.3} +- {:.3} m (coarse-graining aims at {} fragments); \
          {:.1} m wide between walls ({:.2} bucket widths of clearance a side), flat top {:.1} m; settled height {:.2} m (preset {:.2} m), \

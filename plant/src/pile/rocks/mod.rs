@@ -135,6 +135,15 @@ impl RockPile {
         self.world.fragments.iter().map(|f| self.world.bodies[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).collect()
     }
 
+    /// Porosity of the settled pile's core: 1 - `solid_fraction_in` a box from a
+    /// quarter to 0.6 of the height, starting a tenth of a bucket width behind the
+    /// face's middle, three quarters of a bucket width long and half of one wide [-].
+    pub fn core_porosity(&self) -> f64 {
+        let (h, l) = (self.height_m, self.shape.width_m);
+        let x0 = 0.5 * h / self.face_slope + 0.1 * l;
+        1.0 - self.solid_fraction_in([x0, -0.25 * l, 0.25 * h], [x0 + 0.75 * l, 0.25 * l, 0.6 * h])
+    }
+
     /// Solid fraction of the box from `lo` to `hi` (world frame): the volume of the
     /// fragments whose centres lie in it over its volume [-]; fragments cut by the
     /// box's faces are counted whole or not at all, which evens out over a box several
@@ -327,5 +336,54 @@ impl Pile for RockPile {
 
     fn simulates_contents(&self) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{PlantParams, machine_preset, pile_preset};
+
+    /// Drives the bucket, level, lip `height_m` above the floor, from `from_x` to
+    /// `to_x` at 0.5 m/s; returns (lip x, oversize contact) after every step.
+    fn sweep(pile: &mut RockPile, height_m: f64, from_x: f64, to_x: f64, dt: f64) -> Vec<(f64, bool)> {
+        let shape = pile.shape;
+        let steps = ((to_x - from_x) / (0.5 * dt)).ceil() as usize;
+        (0..steps)
+            .map(|i| {
+                let x = |k: usize| from_x + 0.5 * dt * k as f64;
+                pile.capture(&Sweep {
+                    lip_from: Vector2::new(x(i), height_m),
+                    lip_to: Vector2::new(x(i + 1), height_m),
+                    floor_dir: Vector2::new(1.0, 0.0),
+                    curl_arc_m: 0.0,
+                    width_m: shape.width_m,
+                    opening_height_m: shape.height_m,
+                    room_m3: 10.0,
+                });
+                (x(i + 1), pile.engagement(Vector2::new(x(i + 1), height_m), shape.width_m).oversize)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn oversize_contact_is_flagged_when_and_only_when_the_bucket_touches_an_oversize_fragment() {
+        let mut params = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
+        params.rocks.families = 1;
+        let (pile, rocks, shape) = (Arc::new(params.pile.clone()), Arc::new(params.rocks.clone()), params.rock_bucket());
+        let dt = params.rocks.physics_dt_s;
+        // A seed whose pile has an oversize fragment within the bucket's width of the
+        // centre line (the bucket digs along it).
+        let (mut rock_pile, target) = (1..20)
+            .find_map(|seed| {
+                let p = RockPile::new(pile.clone(), rocks.clone(), shape, dt, seed);
+                let t = p.oversize_positions().into_iter().find(|o| o[1].abs() < 0.3 * shape.width_m)?;
+                Some((p, t))
+            })
+            .expect("a pile with an oversize fragment in the bucket's path");
+        let trace = sweep(&mut rock_pile, (target[2] - 0.3).max(0.05), -2.0, target[0] + 0.5, dt);
+        assert!(trace.iter().filter(|(x, _)| *x < -0.5).all(|(_, c)| !c), "flagged before the bucket reached the pile");
+        let first = trace.iter().find(|(_, c)| *c).map(|(x, _)| *x);
+        assert!(first.is_some(), "the bucket ploughed to the oversize fragment at {target:?} without touching it");
     }
 }
