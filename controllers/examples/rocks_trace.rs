@@ -52,9 +52,6 @@ fn main() {
         let r = *plant.readings();
         let cmd = alc.act(&mut state, &r);
         let phase = alc.phase(&state);
-        if std::env::var("PILE_ONLY").is_ok() {
-            break;
-        }
         if plant.time() >= next {
             next += 0.25;
             let t = plant.truth();

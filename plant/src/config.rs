@@ -116,10 +116,9 @@ fn overlay(base: &RockParams, fields: toml::Table) -> Result<RockParams, ConfigE
         if value.type_str() != expected && !(expected == "float" && value.is_integer()) {
             return Err(ParamError { field: format!("rocks.{key}"), value: value.to_string(), allowed: format!("a {expected}") }.into());
         }
-        *slot = if expected == "float" {
-            value.as_float().or(value.as_integer().map(|i| i as f64)).map(toml::Value::Float).unwrap_or(value)
-        } else {
-            value
+        *slot = match value {
+            toml::Value::Integer(i) if expected == "float" => toml::Value::Float(i as f64),
+            v => v,
         };
     }
     Ok(table.try_into().expect("a table of the right keys and types deserialises"))

@@ -31,7 +31,7 @@ pub use pour::{PourSpec, Snapshot, snapshot};
 use super::{Capture, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep, Wrench};
 use crate::rng::Rng;
 use bucket::LoadCell;
-use world::RockWorld;
+use world::{FragmentRecord, RockWorld};
 
 /// Where the bucket waits before the machine first places it [m].
 const PARK: Vector = Vector::new(-50.0, 0.0, 20.0);
@@ -42,20 +42,17 @@ pub struct RockPile {
     pile: Arc<PileParams>,
     rocks: Arc<RockParams>,
     shape: BucketShape,
-    /// Rise per metre of this episode's settled face (fitted) [-].
-    face_slope: f64,
     /// Plant steps per physics step [-].
     stride: u32,
     /// Physics step [s].
     dt: f64,
     counter: u32,
+    /// This episode's poured pile (shared, never changed); `world` starts as its copy.
+    snapshot: Arc<Snapshot>,
     world: RockWorld,
     cell: Option<LoadCell>,
     placed: bool,
     settled: bool,
-    height_m: f64,
-    porosity: f64,
-    coarse_grain: f64,
     bulk_density: f64,
     reaction: Wrench,
     in_contact: bool,
@@ -71,21 +68,19 @@ impl RockPile {
     pub fn new(pile: Arc<PileParams>, rocks: Arc<RockParams>, shape: BucketShape, plant_dt_s: f64, seed: u64) -> Self {
         let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
         let dt = stride as f64 * plant_dt_s;
+        let (_, settled, snapshot) = pick(&pile, &rocks, shape.width_m, dt, seed);
         let mut p = RockPile {
-            face_slope: 1.0,
+            world: snapshot.world.clone(),
+            snapshot,
             pile,
             rocks,
             shape,
             stride,
             dt,
             counter: 0,
-            world: RockWorld::new(dt, 1),
             cell: None,
             placed: false,
-            settled: true,
-            height_m: 0.0,
-            porosity: 0.0,
-            coarse_grain: 1.0,
+            settled,
             bulk_density: 0.0,
             reaction: Wrench::default(),
             in_contact: false,
@@ -98,16 +93,9 @@ impl RockPile {
         p
     }
 
-    /// The snapshot spec for a family and settled state.
-    fn spec(&self, family: u32, settled: bool) -> PourSpec {
-        let mut rocks = (*self.rocks).clone();
-        rocks.physics_dt_s = self.dt;
-        PourSpec { pile: (*self.pile).clone(), rocks, bucket_width_m: self.shape.width_m, family, settled }
-    }
-
     /// Factor the fragment sizes were scaled by (1 = the pile's own sizes) [-].
     pub fn coarse_grain(&self) -> f64 {
-        self.coarse_grain
+        self.snapshot.coarse_grain
     }
 
     /// Number of fragments.
@@ -132,15 +120,31 @@ impl RockPile {
 
     /// Centre positions of every fragment, world frame [m] (for tests and plots).
     pub fn fragment_positions(&self) -> Vec<[f64; 3]> {
-        self.world.fragments.iter().map(|f| self.world.bodies[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).collect()
+        self.positions(|_| true)
+    }
+
+    /// Centre positions of the oversize fragments, world frame [m].
+    pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
+        self.positions(|f| f.oversize)
+    }
+
+    fn positions(&self, keep: impl Fn(&FragmentRecord) -> bool) -> Vec<[f64; 3]> {
+        let b = &self.world.bodies;
+        self.world
+            .fragments
+            .iter()
+            .filter(|f| keep(f))
+            .map(|f| b[f.body].translation())
+            .map(|t| [t.x as f64, t.y as f64, t.z as f64])
+            .collect()
     }
 
     /// Porosity of the settled pile's core: 1 - `solid_fraction_in` a box from a
     /// quarter to 0.6 of the height, starting a tenth of a bucket width behind the
     /// face's middle, three quarters of a bucket width long and half of one wide [-].
     pub fn core_porosity(&self) -> f64 {
-        let (h, l) = (self.height_m, self.shape.width_m);
-        let x0 = 0.5 * h / self.face_slope + 0.1 * l;
+        let (h, l) = (self.snapshot.height_m, self.shape.width_m);
+        let x0 = 0.5 * h / self.snapshot.face_slope + 0.1 * l;
         1.0 - self.solid_fraction_in([x0, -0.25 * l, 0.25 * h], [x0 + 0.75 * l, 0.25 * l, 0.6 * h])
     }
 
@@ -160,18 +164,6 @@ impl RockPile {
         solid / (0..3).map(|i| (hi[i] - lo[i]).max(0.0)).product::<f64>().max(1e-12)
     }
 
-    /// Centre positions of the oversize fragments, world frame [m].
-    pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
-        let b = &self.world.bodies;
-        self.world
-            .fragments
-            .iter()
-            .filter(|f| f.oversize)
-            .map(|f| b[f.body].translation())
-            .map(|t| [t.x as f64, t.y as f64, t.z as f64])
-            .collect()
-    }
-
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
         for _ in 0..(seconds / self.dt).round() as usize {
@@ -185,18 +177,18 @@ impl RockPile {
 
     /// Angle of this episode's settled face, fitted to its surface [rad].
     pub fn face_angle_rad(&self) -> f64 {
-        self.face_slope.atan()
+        self.snapshot.face_slope.atan()
     }
 
     /// Porosity of this episode's pile as settled (1 - fragment volume / volume under
     /// its surface) [-].
     pub fn porosity(&self) -> f64 {
-        self.porosity
+        self.snapshot.porosity
     }
 
     /// Height of this episode's pile as settled [m].
     pub fn height_m(&self) -> f64 {
-        self.height_m
+        self.snapshot.height_m
     }
 
     fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
@@ -242,18 +234,25 @@ impl RockPile {
     }
 }
 
+/// The snapshot an episode's seed picks (its family and settled state; physics step
+/// `dt`), with the episode's random stream after the pick.
+fn pick(pile: &PileParams, rocks: &RockParams, bucket_width_m: f64, dt: f64, seed: u64) -> (Rng, bool, Arc<Snapshot>) {
+    let mut rng = Rng::stream(seed, 0x60C5);
+    let family = (rng.next_u64() % rocks.families as u64) as u32;
+    let settled = rng.uniform() < pile.settled_probability;
+    let mut rocks = rocks.clone();
+    rocks.physics_dt_s = dt;
+    let spec = PourSpec { pile: pile.clone(), rocks, bucket_width_m, family, settled };
+    (rng, settled, snapshot(&spec))
+}
+
 impl Pile for RockPile {
     fn reset(&mut self, seed: u64, _sample_volume_m3: f64, variation: &PileVariation) {
         let p = self.pile.clone();
-        let mut rng = Rng::stream(seed, 0x60C5);
-        let family = (rng.next_u64() % self.rocks.families as u64) as u32;
-        self.settled = rng.uniform() < p.settled_probability;
-        let snap = snapshot(&self.spec(family, self.settled));
+        let (mut rng, settled, snap) = pick(&p, &self.rocks, self.shape.width_m, self.dt, seed);
+        self.settled = settled;
         self.world = snap.world.clone();
-        self.height_m = snap.height_m;
-        self.face_slope = snap.face_slope;
-        self.porosity = snap.porosity;
-        self.coarse_grain = snap.coarse_grain;
+        self.snapshot = snap;
         // Per-fragment density (bounded to 0.4-1.6 of the mean), friction scaled by the
         // episode's resistance scale, and a small jitter of every awake fragment.
         let rho = p.rock_density_kg_m3;
@@ -290,8 +289,8 @@ impl Pile for RockPile {
     fn engagement(&self, lip: Vector2<f64>, _width_m: f64) -> Engagement {
         // Depth and penetration against the settled pile's envelope, for the record;
         // the forces are the measured ones.
-        let slope = self.face_slope;
-        let surface = (lip.x * slope).clamp(0.0, self.height_m);
+        let slope = self.snapshot.face_slope;
+        let surface = (lip.x * slope).clamp(0.0, self.snapshot.height_m);
         let depth = surface - lip.y;
         let penetration = lip.x - lip.y.max(0.0) / slope;
         Engagement {

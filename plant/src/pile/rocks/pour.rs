@@ -41,18 +41,12 @@ pub struct Snapshot {
     pub world: RockWorld,
     /// Factor every fragment size was scaled by (1: the pile's own sizes) [-].
     pub coarse_grain: f64,
-    /// Simulated mean fragment size [m].
-    pub mean_size_m: f64,
     /// Height of the settled pile (95th percentile of fragment tops) [m].
     pub height_m: f64,
     /// Rise per metre of the settled face, fitted to its surface [-].
     pub face_slope: f64,
     /// Porosity of the settled pile: 1 - fragment volume / volume under its surface [-].
     pub porosity: f64,
-    /// Lateral distance between the side walls [m].
-    pub width_m: f64,
-    /// Mass of all fragments at the nominal density [kg].
-    pub mass_kg: f64,
 }
 
 /// One cache entry: built once, by whichever thread asks first.
@@ -240,16 +234,7 @@ fn pour(spec: &PourSpec) -> Snapshot {
     }
     let mass_kg = world.fragments.iter().map(|f| world.colliders[f.collider].mass() as f64).sum::<f64>();
     let porosity = 1.0 - mass_kg / p.rock_density_kg_m3 / (face.section_m2 * lay.width);
-    Snapshot {
-        world,
-        coarse_grain: lay.coarse_grain,
-        mean_size_m: lay.mean,
-        height_m,
-        face_slope: face.slope,
-        porosity,
-        width_m: lay.width,
-        mass_kg,
-    }
+    Snapshot { world, coarse_grain: lay.coarse_grain, height_m, face_slope: face.slope, porosity }
 }
 
 /// The pile's face as measured from its surface.
