@@ -1,5 +1,103 @@
-//! The `loader-gym` binary: parses the command line and hands over to the server crate.
+//! The `loader-gym` command line: parse the arguments, call the domain crates, print.
+//! One file per command; this one holds the argument definitions and the dispatch.
 
-fn main() -> anyhow::Result<()> {
-    loader_gym_server::cli::main()
+mod calibrate;
+mod presets;
+mod reproduce;
+mod run;
+mod serve;
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+/// loader-gym: a simulated hydraulic wheel loader digging a rock pile.
+#[derive(Debug, Parser)]
+#[command(name = "loader-gym", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// The field study's experiments: tables, per-dig CSV and figures in a report folder.
+    Reproduce {
+        /// Report folder.
+        #[arg(long, default_value = "reports/latest")]
+        out: PathBuf,
+        /// Digs per variant (overrides the config file's).
+        #[arg(long)]
+        episodes: Option<u64>,
+        /// First seed (overrides the config file's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// A study TOML file (see --print-config) instead of the built-in study.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Run only these experiment ids (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Print the study as TOML and exit.
+        #[arg(long)]
+        print_config: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Serve environments over gRPC until SIGINT or SIGTERM.
+    Serve(serve::ServeArgs),
+    /// One configuration: a policy on a machine and pile, summarised, optionally as CSV.
+    Run(run::RunArgs),
+    /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
+    Preset {
+        /// A machine (r520s, st14) or pile (queens_limestone, drift159_limestone, drift165_granite) preset.
+        name: String,
+    },
+    /// Print a built-in policy's parameters for a machine as TOML, to edit and load with --policy-file.
+    PolicyPreset {
+        /// Machine preset.
+        machine: String,
+        /// Policy preset.
+        policy: String,
+    },
+    /// Load and validate a plant TOML file; print the resolved machine and pile.
+    CheckConfig {
+        /// The TOML file.
+        file: PathBuf,
+    },
+    /// Calibrate the reduced pile against the rock pile: the same digs on both, the
+    /// reduced pile refitted, a Markdown report with a force-profile figure.
+    Calibrate {
+        /// Machine preset (its field-study pile unless --pile).
+        #[arg(long, default_value = "st14")]
+        machine: String,
+        /// Pile preset.
+        #[arg(long)]
+        pile: Option<String>,
+        /// Digs per policy (seeds 1..=N).
+        #[arg(long, default_value_t = 6)]
+        episodes: u64,
+        /// Report folder.
+        #[arg(long, default_value = "docs/calibration")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Cmd::Reproduce { out, episodes, seed, config, only, print_config, threads } => {
+            reproduce::reproduce(out, episodes, seed, config, only, print_config, threads)
+        }
+        Cmd::Serve(args) => serve::serve(args),
+        Cmd::Run(args) => run::run(args),
+        Cmd::Preset { name } => presets::preset(&name),
+        Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),
+        Cmd::CheckConfig { file } => presets::check_config(&file),
+        Cmd::Calibrate { machine, pile, episodes, out, threads } => calibrate::calibrate(&machine, pile, episodes, out, threads),
+    }
 }

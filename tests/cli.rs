@@ -60,3 +60,41 @@ fn unknown_names_list_what_is_allowed() {
     assert!(!ok);
     assert!(err.contains("r520s, st14"), "{err}");
 }
+
+#[test]
+fn run_sets_policy_parameters_by_name_and_names_a_bad_one() {
+    let (ok, out, err) = loader_gym(&[
+        "run",
+        "--machine",
+        "r520s",
+        "--pile",
+        "queens_limestone",
+        "--policy",
+        "case2",
+        "--episodes",
+        "2",
+        "--param",
+        "stuck.max_loops=2",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("| case2 |"), "{out}");
+    let (ok, _, err) = loader_gym(&["run", "--machine", "r520s", "--policy", "case2", "--episodes", "1", "--param", "integral_max=-1"]);
+    assert!(!ok);
+    assert!(err.contains("law.law.integral_max") && err.contains("[0, 1000000000000]"), "{err}");
+    let (ok, _, err) = loader_gym(&["run", "--machine", "r520s", "--policy", "case2", "--episodes", "1", "--param", "kp"]);
+    assert!(!ok);
+    assert!(err.contains("NAME=VALUE"), "{err}");
+}
+
+#[test]
+fn a_policy_file_out_of_range_is_refused_with_its_field() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-policy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("case3.toml");
+    let (ok, toml, _) = loader_gym(&["policy-preset", "st14", "case3"]);
+    assert!(ok);
+    std::fs::write(&file, toml.replace("brake = 0.0", "brake = 2.0")).unwrap();
+    let (ok, _, err) = loader_gym(&["run", "--policy-file", file.to_str().unwrap(), "--episodes", "1"]);
+    assert!(!ok);
+    assert!(err.contains("brake") && err.contains("[0, 1]"), "{err}");
+}

@@ -233,7 +233,8 @@ async fn disabled_autoreset_refuses_steps_until_a_masked_reset() {
 
 #[tokio::test]
 async fn evaluate_streams_what_the_harness_computes() {
-    use loader_gym_controllers::{Alc, EpisodeOptions, alc_preset, run_batch};
+    use loader_gym_controllers::{Alc, alc_preset};
+    use loader_gym_episode::{EpisodeOptions, run_batch};
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let mut params = std::collections::HashMap::new();
@@ -269,6 +270,50 @@ async fn evaluate_streams_what_the_harness_computes() {
         assert_eq!(g.dig_time_s, w.metrics.dig_time_s);
         assert_eq!(g.payload_weighed_kg, w.metrics.payload_weighed_kg);
         assert_eq!(g.payload_true_kg, w.metrics.payload_true_kg);
+    }
+}
+
+#[tokio::test]
+async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_running() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let eval = |params: &[(&str, f64)]| pb::EvaluateRequest {
+        machine: "r520s".into(),
+        pile: "queens_limestone".into(),
+        policy: "case2".into(),
+        params: params.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+        seed: 1,
+        episodes: 2,
+        include_traces: false,
+    };
+    async fn run(c: &mut LoaderGymClient<Channel>, r: pb::EvaluateRequest) -> Result<Vec<pb::EvaluateEpisode>, tonic::Status> {
+        let mut stream = c.evaluate(r).await?.into_inner();
+        let mut out = Vec::new();
+        while let Some(e) = stream.message().await? {
+            out.push(e);
+        }
+        Ok(out)
+    }
+    // A deep field by its dotted path and by its tail: both change the digs alike.
+    let base = run(&mut c, eval(&[])).await.unwrap();
+    let by_path = run(&mut c, eval(&[("law.valve.full_scale_velocity_mps", 0.02)])).await.unwrap();
+    let by_tail = run(&mut c, eval(&[("full_scale_velocity_mps", 0.02)])).await.unwrap();
+    assert_eq!(by_path.len(), 2);
+    assert_eq!(by_path, by_tail);
+    assert_ne!(by_path[0].dig_time_s, base[0].dig_time_s);
+    // Out of range, not a number, unknown, ambiguous: refused up front with the field and the allowed range.
+    for (params, needles) in [
+        (vec![("integral_max", -1.0)], vec!["law.law.integral_max", "[0, 1000000000000]"]),
+        (vec![("kp", f64::NAN)], vec!["law.law.kp", "finite"]),
+        (vec![("stuck.max_loops", 1.5)], vec!["stuck.max_loops", "whole number"]),
+        (vec![("bogus", 1.0)], vec!["bogus", "unknown parameter", "law.law.ki"]),
+        (vec![("deadband_compensation", 0.5)], vec!["ambiguous", "pose_control.deadband_compensation"]),
+    ] {
+        let e = run(&mut c, eval(&params)).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{params:?}: {}", e.message());
+        for n in needles {
+            assert!(e.message().contains(n), "{params:?}: {n} not in {}", e.message());
+        }
     }
 }
 

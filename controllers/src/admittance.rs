@@ -11,6 +11,7 @@
 //! the ST14, so its paper values fT = 10 MN and kA = 0.001 (m/s)/MN are typed as
 //! `target = 10e6`, `kp = 1e-9`).
 
+use loader_gym_plant::{ParamError, check};
 use serde::{Deserialize, Serialize};
 
 /// One admittance law with its gains.
@@ -58,6 +59,22 @@ impl AdmittanceLaw {
     pub fn target(&self) -> f64 {
         match self {
             AdmittanceLaw::OneSidedP { target, .. } | AdmittanceLaw::Pi { target, .. } | AdmittanceLaw::TwoSidedP { target, .. } => *target,
+        }
+    }
+
+    /// Checks the gains; `prefix` is the dotted path. Gains are non-negative (a
+    /// negative gain reverses the sign rule that makes every case finish) and at most
+    /// 1 (m/s) per sensed-force unit; the target is any finite force up to 1e12 units.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        let p = |f: &str| check::path(prefix, f);
+        check::range(&p("target"), self.target(), -1e12, 1e12)?;
+        match *self {
+            AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. } => check::range(&p("kp"), kp, 0.0, 1.0),
+            AdmittanceLaw::Pi { kp, ki, integral_max, .. } => {
+                check::range(&p("kp"), kp, 0.0, 1.0)?;
+                check::range(&p("ki"), ki, 0.0, 1.0)?;
+                check::range(&p("integral_max"), integral_max, 0.0, 1e12)
+            }
         }
     }
 

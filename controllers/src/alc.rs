@@ -12,76 +12,10 @@
 //! wait for steady state, average the payload estimate.
 
 use loader_gym_plant::{Command, Gear, Readings};
-use serde::{Deserialize, Serialize};
 
 use crate::admittance::AdmittanceState;
-use crate::dig_law::DigLaw;
+use crate::alc_params::{AlcParams, Pose};
 use crate::policy::{Failure, Phase, Policy};
-use crate::pose_control::PoseControl;
-
-/// A boom/bucket pose by cylinder extensions.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Pose {
-    /// Boom cylinder extension [m].
-    pub boom_extension_m: f64,
-    /// Bucket cylinder extension [m].
-    pub bucket_extension_m: f64,
-}
-
-/// Stuck handling.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StuckParams {
-    /// Bucket extension rate below which the bucket counts as stuck [m/s].
-    pub rate_tolerance_mps: f64,
-    /// Window over which the rate is measured [s].
-    pub window_s: f64,
-    /// Time in neutral per loop [s].
-    pub neutral_wait_s: f64,
-    /// Loops before digging on regardless (paper: more than 5) [-].
-    pub max_loops: u32,
-    /// With loops exhausted, no bucket progress (1 cm) for this long is a stall [s].
-    pub stall_time_s: f64,
-}
-
-/// Everything fixed about an ALC (or a baseline run through the ALC's phases).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AlcParams {
-    /// The dig law.
-    pub law: DigLaw,
-    /// Control period [s] (paper, R520S: 0.099 s).
-    pub control_period_s: f64,
-    /// Entry pose.
-    pub entry_pose: Pose,
-    /// Weighing pose.
-    pub weigh_pose: Pose,
-    /// Pose controller.
-    pub pose_control: PoseControl,
-    /// Time allowed to reach a pose [s].
-    pub pose_timeout_s: f64,
-    /// Sensed boom force that marks entry into the pile [sensed-force units].
-    pub entry_force: f64,
-    /// Time allowed from the start of the approach to entry [s].
-    pub approach_timeout_s: f64,
-    /// Throttle during approach and dig [-].
-    pub throttle: f64,
-    /// Brake during approach and dig [-] (paper, R520S: about 0.5).
-    pub brake: f64,
-    /// Forward gear during approach and dig.
-    pub gear: u8,
-    /// Bucket extension that marks breakout [m] (paper, ST14: 0.500 m, later 0.520 m).
-    pub breakout_extension_m: f64,
-    /// Time allowed from entry to breakout [s].
-    pub dig_timeout_s: f64,
-    /// Stuck handling.
-    pub stuck: StuckParams,
-    /// Time in the weighing pose before weighing [s].
-    pub settle_s: f64,
-    /// Time the payload estimate is averaged over [s].
-    pub weigh_s: f64,
-}
 
 /// Everything about an ALC that evolves during a cycle.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,6 +1,7 @@
 //! What sets the bucket during the dig phase: an admittance law, the saturated
 //! baseline, or a model of a skilled human operator.
 
+use loader_gym_plant::{ParamError, check};
 use serde::{Deserialize, Serialize};
 
 use crate::admittance::{AdmittanceLaw, AdmittanceState};
@@ -33,6 +34,22 @@ pub enum DigLaw {
 }
 
 impl DigLaw {
+    /// Checks the law's parameters; `prefix` is the dotted path.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        match self {
+            DigLaw::Admittance { law, valve } => {
+                law.validate(&check::path(prefix, "law"))?;
+                valve.validate(&check::path(prefix, "valve"))
+            }
+            DigLaw::Saturated => Ok(()),
+            DigLaw::Operator { period_s, open_fraction, open_command } => {
+                check::positive(&check::path(prefix, "period_s"), *period_s, 60.0)?;
+                check::range(&check::path(prefix, "open_fraction"), *open_fraction, 0.0, 1.0)?;
+                check::range(&check::path(prefix, "open_command"), *open_command, -1.0, 1.0)
+            }
+        }
+    }
+
     /// Bucket valve command for sensed boom force `fs`, `dt` after the previous
     /// call and `since_entry` seconds into the dig.
     pub fn command(&self, state: &mut AdmittanceState, fs: f64, dt: f64, since_entry: f64) -> f64 {

@@ -1,15 +1,17 @@
 //! Loading controllers for loader-gym: the field study's admittance-based autonomous
 //! loading controller (ALC) with its three admittance laws, the saturated and
-//! operator baselines, dig-efficiency metrics, and a parallel experiment harness.
+//! operator baselines, and the dig-efficiency metrics.
 //!
 //! A policy maps `Readings` (what a real machine's sensors give) plus its own state
 //! to a `Command`; gains are immutable, phase, integrators and timers live in the
-//! state. Policies know nothing of gRPC, and never read the plant's `Truth`.
+//! state. Policies know nothing of gRPC, never read the plant's `Truth`, and never
+//! hold a plant: the episode layer (`loader-gym-episode`) connects the two.
 
 mod admittance;
 mod alc;
+mod alc_params;
+mod by_name;
 mod dig_law;
-mod harness;
 mod metrics;
 mod policy;
 mod pose_control;
@@ -17,9 +19,10 @@ mod presets;
 mod valve_map;
 
 pub use admittance::{AdmittanceLaw, AdmittanceState};
-pub use alc::{Alc, AlcParams, AlcState, Pose, StuckParams};
+pub use alc::{Alc, AlcState};
+pub use alc_params::{AlcParams, Pose, StuckParams};
+pub use by_name::param_names;
 pub use dig_law::DigLaw;
-pub use harness::{Episode, EpisodeOptions, TraceRow, default_threads, run_batch, run_episode, run_on};
 pub use metrics::{DigMetrics, Outcome, Stat, Summary, WorkSample, dig_work, work_unit};
 pub use policy::{Failure, Phase, Policy};
 pub use pose_control::PoseControl;

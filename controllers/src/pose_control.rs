@@ -1,6 +1,7 @@
 //! Proportional pose control of a cylinder with deadband compensation, as the ALC
 //! uses to reach its entry and weighing poses.
 
+use loader_gym_plant::{ParamError, check};
 use serde::{Deserialize, Serialize};
 
 /// Pose controller gains.
@@ -20,6 +21,13 @@ impl PoseControl {
     pub fn command(&self, target: f64, now: f64) -> f64 {
         let e = target - now;
         if e.abs() <= self.tolerance_m { 0.0 } else { e.signum() * (self.deadband_compensation + self.gain_per_m * e.abs()).min(1.0) }
+    }
+
+    /// Checks ranges; `prefix` is the dotted path.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        check::range(&check::path(prefix, "gain_per_m"), self.gain_per_m, 0.0, 1e4)?;
+        check::range(&check::path(prefix, "deadband_compensation"), self.deadband_compensation, 0.0, 0.99)?;
+        check::positive(&check::path(prefix, "tolerance_m"), self.tolerance_m, 1.0)
     }
 
     /// True when `now` is within tolerance of `target`.

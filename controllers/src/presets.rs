@@ -1,10 +1,10 @@
 //! Policy presets for the presets' machines: the field study's gains where it gives
 //! them, estimates (with the reason) where it does not.
 
-use loader_gym_plant::MachineParams;
+use loader_gym_plant::{MachineParams, SupplyParams};
 
 use crate::admittance::AdmittanceLaw;
-use crate::alc::{AlcParams, Pose, StuckParams};
+use crate::alc_params::{AlcParams, Pose, StuckParams};
 use crate::dig_law::DigLaw;
 use crate::pose_control::PoseControl;
 use crate::valve_map::ValveMap;
@@ -19,10 +19,13 @@ pub fn policies_for(machine: &MachineParams) -> &'static [&'static str] {
     if is_surface(machine) { &["case1", "case2", "saturated", "operator"] } else { &["case3", "saturated", "operator"] }
 }
 
-/// The presets tell the two machine families apart by their valves: the R520S's
-/// servo-driven valves have a deadband near 0.5, the ST14's proportional valves none.
+/// The one place the presets tell the study's two machine families apart, by their
+/// hydraulics: the R520S's fixed pump and open-centre valves (servo-driven, deadband
+/// near 0.5, gains in N) against the ST14's closed-centre constant-pressure supply
+/// (proportional valves, gains in its vehicle units). A machine edited from a preset
+/// keeps its family's controller presets.
 fn is_surface(machine: &MachineParams) -> bool {
-    machine.bucket_valve.deadband > 0.3
+    matches!(machine.supply, SupplyParams::OpenCentre { .. })
 }
 
 /// Extensions that put a level bucket's lip `lip_height_m` above the floor: the

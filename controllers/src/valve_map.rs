@@ -9,6 +9,7 @@
 //! R520S and 0.005 m/s on the ST14 (estimates, fitted to the paper's saturation
 //! findings; see the presets).
 
+use loader_gym_plant::{ParamError, check};
 use serde::{Deserialize, Serialize};
 
 /// Velocity-to-valve mapping.
@@ -22,6 +23,12 @@ pub struct ValveMap {
 }
 
 impl ValveMap {
+    /// Checks ranges; `prefix` is the dotted path.
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        check::range(&check::path(prefix, "deadband_compensation"), self.deadband_compensation, 0.0, 0.99)?;
+        check::positive(&check::path(prefix, "full_scale_velocity_mps"), self.full_scale_velocity_mps, 10.0)
+    }
+
     /// Valve command in [-1, 1] for a velocity command [m/s].
     pub fn command(&self, velocity: f64) -> f64 {
         if velocity == 0.0 || !velocity.is_finite() {

@@ -21,7 +21,7 @@ use crate::error::{ConfigError, ParamError};
 use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
 use crate::pile::{PILE_PRESETS, PileModel, PileParams, RockParams, pile_preset};
-use crate::plant::{InitialParams, PlantParams};
+use crate::plant_params::{InitialParams, PlantParams};
 
 /// The TOML form of a plant.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

@@ -10,25 +10,34 @@
 //! force of a machine whose `sensors.force_scale` is not 1 (the ST14's vehicle signal).
 
 mod bucket;
-mod check;
+mod calibration;
+pub mod check;
 mod command;
 mod config;
+mod coupling;
+mod divergence;
 mod drivetrain;
 mod error;
 mod hydraulic_cylinder;
 mod hydraulic_valve;
 mod linkage;
+mod loads;
 mod machine;
 mod machine_presets;
 pub mod pile;
 mod plant;
+mod plant_params;
 mod rng;
 mod sensors;
+mod state;
+pub mod streams;
+mod substep;
 mod supply;
 mod truth;
 mod weighing;
 
 pub use bucket::BucketParams;
+pub use calibration::{calibrate_weighing, static_boom_force};
 pub use command::{Command, Gear};
 pub use config::{PlantConfig, load_plant_params};
 pub use drivetrain::{DrivetrainParams, EngineParams, GearParams};
@@ -39,7 +48,8 @@ pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
 pub use pile::{AnyPile, PILE_PRESETS, PileModel, PileParams, PileVariation, RockParams, RockPile, pile_preset};
-pub use plant::{InitialParams, Plant, PlantParams, calibrate_weighing, default_dt, static_boom_force};
+pub use plant::Plant;
+pub use plant_params::{InitialParams, PlantParams, default_dt};
 pub use rng::Rng;
 pub use sensors::{Readings, SensorParams};
 pub use supply::SupplyParams;

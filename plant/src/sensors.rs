@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::check;
 use crate::command::Gear;
 use crate::error::ParamError;
+use crate::hydraulic_cylinder::{CylinderParams, Solution};
+use crate::rng::Rng;
+use crate::weighing::WeighingParams;
 
 /// Sensor rates, noise and scale.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -96,4 +99,70 @@ pub struct SampleClock {
     pub pressure: f64,
     /// Next speed sample [s].
     pub speed: f64,
+}
+
+/// The physical quantities the sensors measure at one instant.
+pub(crate) struct Physical<'a> {
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// Boom cylinder extension [m].
+    pub boom_extension_m: f64,
+    /// Bucket cylinder extension [m].
+    pub bucket_extension_m: f64,
+    /// Boom angle [rad].
+    pub boom_angle_rad: f64,
+    /// Boom cylinder pressures.
+    pub boom: &'a Solution,
+    /// Bucket cylinder pressures.
+    pub bucket: &'a Solution,
+    /// Wheel speed [m/s].
+    pub wheel_speed_mps: f64,
+    /// Engine speed [rad/s].
+    pub engine_speed_rad_s: f64,
+    /// Gear engaged.
+    pub gear: Gear,
+}
+
+/// What the sensed forces and the payload estimate are computed from.
+pub(crate) struct Instruments<'a> {
+    /// Rates, noise and scale.
+    pub sensors: &'a SensorParams,
+    /// The boom cylinder (areas).
+    pub boom_cylinder: &'a CylinderParams,
+    /// The bucket cylinder (areas).
+    pub bucket_cylinder: &'a CylinderParams,
+    /// The weighing calibration.
+    pub weighing: &'a WeighingParams,
+}
+
+/// Samples every sensor group whose next sample time has come, adding noise, and
+/// computes the sensed forces and the payload estimate from the sampled pressures.
+pub(crate) fn sample(m: &Instruments<'_>, x: &Physical<'_>, noise: &mut Rng, clock: &mut SampleClock, r: &mut Readings) {
+    let sp = m.sensors;
+    let t = x.time_s;
+    r.time_s = t;
+    r.gear = x.gear;
+    if t + 1e-9 >= clock.extension {
+        r.boom_extension_m = x.boom_extension_m + sp.extension_noise_m * noise.normal();
+        r.bucket_extension_m = x.bucket_extension_m + sp.extension_noise_m * noise.normal();
+        r.boom_angle_rad = x.boom_angle_rad + sp.angle_noise_rad * noise.normal();
+        r.extension_time_s = t;
+        clock.extension += 1.0 / sp.extension_rate_hz;
+    }
+    if t + 1e-9 >= clock.pressure {
+        r.boom_cap_pa = x.boom.cap_pa + sp.pressure_noise_pa * noise.normal();
+        r.boom_rod_pa = x.boom.rod_pa + sp.pressure_noise_pa * noise.normal();
+        r.bucket_cap_pa = x.bucket.cap_pa + sp.pressure_noise_pa * noise.normal();
+        r.bucket_rod_pa = x.bucket.rod_pa + sp.pressure_noise_pa * noise.normal();
+        r.boom_force = sp.force_scale * (r.boom_cap_pa * m.boom_cylinder.cap_area() - r.boom_rod_pa * m.boom_cylinder.rod_area());
+        r.bucket_force = sp.force_scale * (r.bucket_cap_pa * m.bucket_cylinder.cap_area() - r.bucket_rod_pa * m.bucket_cylinder.rod_area());
+        r.payload_estimate_kg = m.weighing.payload(r.boom_force);
+        r.pressure_time_s = t;
+        clock.pressure += 1.0 / sp.pressure_rate_hz;
+    }
+    if t + 1e-9 >= clock.speed {
+        r.wheel_speed_mps = x.wheel_speed_mps + sp.speed_noise_mps * noise.normal();
+        r.engine_speed_rad_s = x.engine_speed_rad_s;
+        clock.speed += 1.0 / sp.speed_rate_hz;
+    }
 }

@@ -7,7 +7,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, DigMetrics, Episode, EpisodeOptions, Phase, Summary, alc_preset, run_batch, work_unit};
+use loader_gym_controllers::{Alc, DigMetrics, Phase, Summary, alc_preset, work_unit};
+use loader_gym_episode::{Episode, EpisodeOptions, run_batch};
 use loader_gym_plant::{PileModel, Plant, PlantParams};
 use plotters::prelude::*;
 

@@ -13,4 +13,4 @@ pub use plots::plot_experiment;
 pub use report::{ReportError, write_report};
 pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};
 pub use study::{Experiment, Study, Variant, study};
-pub use table::{CSV_HEADER, csv, csv_row, markdown};
+pub use table::{CSV_HEADER, SUMMARY_HEADER, csv, csv_row, markdown, summary_row};

@@ -6,7 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use loader_gym_controllers::{DigMetrics, Phase, TraceRow, work_unit};
+use loader_gym_controllers::{DigMetrics, Phase, work_unit};
+use loader_gym_episode::TraceRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

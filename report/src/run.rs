@@ -4,7 +4,8 @@
 use std::sync::Arc;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use loader_gym_controllers::{Alc, DigLaw, DigMetrics, EpisodeOptions, TraceRow, run_batch, run_episode};
+use loader_gym_controllers::{Alc, DigLaw, DigMetrics};
+use loader_gym_episode::{EpisodeOptions, TraceRow, run_batch, run_episode};
 use loader_gym_plant::{PlantConfig, PlantParams};
 
 use crate::study::{Experiment, Study, Variant};
@@ -95,14 +96,11 @@ pub fn validate(study: &Study) -> Result<(), StudyError> {
             ));
         }
         for (j, v) in e.variants.iter().enumerate() {
-            plant_params(study, e, v, &format!("experiment[{i}].variants[{j}]"))?;
-            let p = &v.policy;
-            if !(p.control_period_s > 0.0 && p.control_period_s <= 1.0) {
-                return Err(invalid(
-                    format!("experiment[{i}].variants[{j}].policy.control_period_s"),
-                    format!("{} is out of range: allowed (0, 1]", p.control_period_s),
-                ));
-            }
+            let field = format!("experiment[{i}].variants[{j}]");
+            let params = plant_params(study, e, v, &field)?;
+            v.policy
+                .validate_for(&format!("{field}.policy"), &params.machine)
+                .map_err(|e| invalid(e.field.clone(), format!("{} is invalid: allowed {}", e.value, e.allowed)))?;
         }
     }
     Ok(())

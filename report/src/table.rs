@@ -41,6 +41,32 @@ pub fn markdown(r: &ExperimentResult) -> String {
     t
 }
 
+/// Header of `summary_row`'s one-line summaries (the command line's `run`).
+pub const SUMMARY_HEADER: &str = "| policy | success | td s | Wd (sensed units m) | Md weighed kg | true kg | valve saturated | failures |\n|---|---|---|---|---|---|---|---|";
+
+/// One line summarising a policy's digs: success rate, td, Wd, Md weighed and true
+/// (mean ± sd over successful digs), valve saturation, and the failures by outcome.
+pub fn summary_row(label: &str, digs: &[DigMetrics], force_scale: f64) -> String {
+    let s = Summary::of(digs);
+    let (unit, unit_name) = work_unit(force_scale);
+    let unit_name = unit_name.split(' ').next().unwrap_or(unit_name);
+    let mut failures = std::collections::BTreeMap::<String, usize>::new();
+    for d in digs.iter().filter(|d| !d.success()) {
+        *failures.entry(d.outcome.to_string()).or_default() += 1;
+    }
+    let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
+    format!(
+        "| {label} | {:.0} % | {} | {} {unit_name} | {} | {} | {:.0} % | {} |",
+        100.0 * s.success_rate,
+        stat(s.dig_time_s, 1.0, 2),
+        stat(s.dig_work, unit, 1),
+        stat(s.payload_weighed_kg, 1.0, 0),
+        stat(s.payload_true_kg, 1.0, 0),
+        100.0 * s.saturation_fraction.mean,
+        if failures.is_empty() { "-".to_string() } else { failures.join(", ") }
+    )
+}
+
 /// CSV header of per-dig rows.
 pub const CSV_HEADER: &str =
     "variant,seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";

@@ -3,7 +3,8 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, EpisodeOptions, Summary, run_batch};
+use loader_gym_controllers::{Alc, Summary};
+use loader_gym_episode::{EpisodeOptions, run_batch};
 use loader_gym_report::{Study, csv, markdown, plant_params, run_study, study, write_report};
 
 fn small() -> Study {

@@ -1,13 +1,11 @@
 //! Conversions between the protobuf types and the domain, in one place; and the
 //! mapping of domain errors to gRPC status codes.
 
-use loader_gym_controllers::{AdmittanceLaw, AlcParams, DigLaw, DigMetrics, TraceRow};
+use loader_gym_controllers::{AlcParams, DigMetrics};
+use loader_gym_episode::TraceRow;
 use tonic::Status;
 
-use crate::gym::Component;
-use crate::gym::{
-    AutoresetMode, BatchStep, EnvPhase, GymConfig, GymError, RewardWeights, StepInfo, action_components, observation_components,
-};
+use crate::gym::{AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo};
 use crate::pb;
 
 impl From<GymError> for Status {
@@ -76,11 +74,11 @@ fn component(c: &Component) -> pb::SpaceComponent {
 
 /// The spec of a validated config.
 pub fn spec(cfg: &GymConfig) -> pb::EnvSpec {
-    let all = observation_components(&cfg.plant.machine, cfg.time_limit_s);
+    let scales = Scales::of(&cfg.plant.machine, cfg.time_limit_s);
     pb::EnvSpec {
         dtype: "float32".into(),
-        observations: cfg.observations.iter().map(|&i| component(&all[i])).collect(),
-        actions: action_components(cfg.task, cfg.agent_commands_boom).iter().map(component).collect(),
+        observations: cfg.observations.iter().map(|&i| component(&OBSERVATIONS[i].component(&scales))).collect(),
+        actions: cfg.actions.components().iter().map(component).collect(),
         control_period_s: cfg.control_period_s,
         autoreset_mode: autoreset_pb(cfg.autoreset) as i32,
     }
@@ -133,41 +131,13 @@ impl From<BatchStep> for pb::StepResponse {
     }
 }
 
-/// A built-in policy's parameters with the request's overrides applied.
+/// A built-in policy's parameters with the request's overrides applied, in name
+/// order; each is any of the policy's parameters by name (`AlcParams::with`).
 pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMap<String, f64>) -> Result<AlcParams, GymError> {
     let mut keys: Vec<&String> = params.keys().collect();
     keys.sort();
     for k in keys {
-        let v = params[k];
-        if !v.is_finite() {
-            return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed a finite number")));
-        }
-        let law = match &mut p.law {
-            DigLaw::Admittance { law, .. } => Some(law),
-            _ => None,
-        };
-        match (k.as_str(), law) {
-            (
-                "target",
-                Some(AdmittanceLaw::OneSidedP { target, .. } | AdmittanceLaw::Pi { target, .. } | AdmittanceLaw::TwoSidedP { target, .. }),
-            ) => *target = v,
-            ("kp", Some(AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::Pi { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. })) => {
-                *kp = v
-            }
-            ("ki", Some(AdmittanceLaw::Pi { ki, .. })) => *ki = v,
-            ("integral_max", Some(AdmittanceLaw::Pi { integral_max, .. })) => *integral_max = v,
-            ("brake", _) if (0.0..=1.0).contains(&v) => p.brake = v,
-            ("throttle", _) if (0.0..=1.0).contains(&v) => p.throttle = v,
-            ("entry_force", _) => p.entry_force = v,
-            ("breakout_extension_m", _) if v > 0.0 => p.breakout_extension_m = v,
-            ("brake" | "throttle", _) => return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed [0, 1]"))),
-            ("breakout_extension_m", _) => return Err(GymError::InvalidArgument(format!("params[{k:?}] = {v}: allowed > 0"))),
-            (other, _) => {
-                return Err(GymError::InvalidArgument(format!(
-                    "params[{other:?}]: not a parameter of this policy; allowed target, kp, ki (case2), integral_max (case2), brake, throttle, entry_force, breakout_extension_m"
-                )));
-            }
-        }
+        p = p.with(k, params[k]).map_err(|e| GymError::InvalidArgument(format!("params[{k:?}]: {e}")))?;
     }
     Ok(p)
 }

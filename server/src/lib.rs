@@ -1,7 +1,8 @@
-//! The loader-gym server crate: the `loader-gym` command line and the gRPC
-//! environment server. The only crate that knows gRPC.
+//! The loader-gym gRPC environment server: Gymnasium semantics over the episode
+//! layer (`gym`), the registry of env batches, thin tonic handlers, and
+//! `run(listener, shutdown, limits)`. The only crate that knows gRPC; the command
+//! line that starts it lives in the root binary.
 
-pub mod cli;
 mod convert;
 pub mod gym;
 pub mod pb;

@@ -4,7 +4,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::pin::Pin;
 use std::sync::{Arc, Mutex};
 
-use loader_gym_controllers::{Alc, EpisodeOptions, POLICY_PRESETS, alc_preset, default_threads, policies_for, run_batch};
+use loader_gym_controllers::{Alc, POLICY_PRESETS, alc_preset, policies_for};
+use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch};
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig};
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
@@ -159,11 +160,16 @@ impl LoaderGym for Service {
         if r.episodes == 0 || r.episodes > 100_000 {
             return Err(Status::invalid_argument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
         }
+        let setup = StudySetup::of(&plant.machine).expect("every machine preset has a study setup");
         let mut plant = plant;
-        plant.initial.lip_to_toe_m = 1.5;
+        plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
         let params = Arc::new(plant);
         let (tx, rx) = mpsc::channel(256);
-        let opts = EpisodeOptions { control_period_s: policy.control_period_s, time_limit_s: 120.0, record_trace: r.include_traces };
+        let opts = EpisodeOptions {
+            control_period_s: policy.control_period_s,
+            time_limit_s: setup.episode_time_limit_s,
+            record_trace: r.include_traces,
+        };
         tokio::task::spawn_blocking(move || {
             let alc = Alc::new(policy);
             let threads = default_threads();

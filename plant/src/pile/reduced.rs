@@ -14,8 +14,9 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use super::{Capture, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep};
+use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, PileVariation, ResistanceLaws, Sweep};
 use crate::rng::Rng;
+use crate::streams;
 
 const NOISE_NODES: usize = 64;
 const MAX_OVERSIZE: usize = 8;
@@ -110,7 +111,7 @@ impl ReducedPile {
 impl Pile for ReducedPile {
     fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation) {
         let p = self.params.clone();
-        let mut rng = Rng::stream(seed, 0x5011);
+        let mut rng = Rng::stream(seed, streams::REDUCED_PILE);
         // Density of a bucketful averages over its fragments: the sd shrinks as 1/sqrt(n).
         let fragment_volume = std::f64::consts::PI / 6.0 * p.fragment_size_m.powi(3);
         let n = (sample_volume_m3 * (1.0 - p.porosity) / fragment_volume).max(1.0);
@@ -158,13 +159,14 @@ impl Pile for ReducedPile {
             in_pile: true,
             depth_m: depth,
             penetration_m: penetration,
-            penetration_resistance_n: pen,
-            penetration_damping: pen / p.rate_reference_mps,
-            curl_resistance_n: curl,
-            curl_damping: curl / p.rate_reference_mps,
             tool_friction: p.tool_friction,
             oversize: touching,
-            measured: None,
+            coupling: Coupling::Laws(ResistanceLaws {
+                penetration_resistance_n: pen,
+                penetration_damping: pen / p.rate_reference_mps,
+                curl_resistance_n: curl,
+                curl_damping: curl / p.rate_reference_mps,
+            }),
         }
     }
 

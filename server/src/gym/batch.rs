@@ -4,41 +4,9 @@
 use std::sync::Arc;
 
 use crate::gym::config::{AutoresetMode, GymConfig};
-use crate::gym::env::{Env, EnvPhase};
+use crate::gym::env::Env;
 use crate::gym::error::GymError;
-use crate::gym::spec::action_components;
-
-/// Info of one env after a reset or step (no timestamps: identical for identical
-/// seeds and actions).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct StepInfo {
-    /// Phase.
-    pub phase: EnvPhase,
-    /// Failure reason, when failed.
-    pub failure: String,
-    /// td at the end of an episode that reached breakout [s].
-    pub dig_time_s: Option<f64>,
-    /// Wd at the end of an episode that reached breakout.
-    pub dig_work: Option<f64>,
-    /// Weighed payload [kg].
-    pub payload_weighed_kg: Option<f64>,
-    /// True payload [kg].
-    pub payload_true_kg: f64,
-    /// The baseline's command in the action layout.
-    pub baseline_action: Vec<f32>,
-    /// Reward components.
-    pub reward_time: f64,
-    /// Reward components.
-    pub reward_work: f64,
-    /// Reward components.
-    pub reward_payload: f64,
-    /// Reward components.
-    pub reward_failure: f64,
-    /// Simulated time [s].
-    pub time_s: f64,
-    /// Episode counter of this env.
-    pub episode: u32,
-}
+use crate::gym::info::{EnvPhase, StepInfo};
 
 /// The result of stepping a batch.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -133,7 +101,7 @@ impl EnvBatch {
         let slots = (0..n)
             .map(|i| Slot { env: Env::new(cfg.clone()), base_seed: i as u64, episode: 0, started: false, pending_reset: false })
             .collect();
-        EnvBatch { obs_len: cfg.observations.len(), act_len: action_components(cfg.task, cfg.agent_commands_boom).len(), cfg, slots }
+        EnvBatch { obs_len: cfg.observations.len(), act_len: cfg.actions.size(), cfg, slots }
     }
 
     /// Number of envs.
@@ -202,7 +170,7 @@ impl EnvBatch {
                 actions.len()
             )));
         }
-        let names = action_components(self.cfg.task, self.cfg.agent_commands_boom);
+        let names = self.cfg.actions.components();
         let mut out = actions.to_vec();
         for (k, a) in out.iter_mut().enumerate() {
             let (env, c) = (k / self.act_len, &names[k % self.act_len]);

@@ -4,19 +4,13 @@
 use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
+use loader_gym_episode::{Randomisation, StudySetup};
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams};
 
+use crate::gym::action::ActionLayout;
 use crate::gym::error::GymError;
-use crate::gym::spec::OBSERVATIONS;
-
-/// The task.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Task {
-    /// The agent digs; the ALC enters, breaks out and weighs.
-    Dig,
-    /// The agent does everything from the start position.
-    Full,
-}
+use crate::gym::observation::{observation_index, observation_names};
+use crate::gym::task::Task;
 
 /// Gymnasium 1.x autoreset modes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,14 +94,12 @@ pub struct GymConfig {
     pub clip_actions: bool,
     /// Dig task: boom commanded by the agent.
     pub agent_commands_boom: bool,
-    /// Start distance range [m].
-    pub lip_to_toe_range_m: (f64, f64),
-    /// Pile resistance scale range [-].
-    pub resistance_scale_range: (f64, f64),
-    /// Rock density scale range [-].
-    pub density_scale_range: (f64, f64),
+    /// The per-episode randomisation of start and pile.
+    pub randomisation: Randomisation,
     /// Indices into `OBSERVATIONS`.
     pub observations: Vec<usize>,
+    /// The action layout.
+    pub actions: ActionLayout,
 }
 
 fn invalid(msg: String) -> GymError {
@@ -121,14 +113,10 @@ fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), GymError> {
 impl GymConfig {
     /// Validates an input, naming the field and the allowed values on error.
     pub fn from_input(i: GymConfigInput) -> Result<Self, GymError> {
-        if !MACHINE_PRESETS.contains(&i.machine.as_str()) {
+        let Some(setup) = StudySetup::named(&i.machine) else {
             return Err(invalid(format!("config.machine = {:?}: allowed {}", i.machine, MACHINE_PRESETS.join(", "))));
-        }
-        let pile = if i.pile.is_empty() {
-            if i.machine == "r520s" { "queens_limestone".to_string() } else { "drift165_granite".to_string() }
-        } else {
-            i.pile.clone()
         };
+        let pile = if i.pile.is_empty() { setup.pile.to_string() } else { i.pile.clone() };
         if !PILE_PRESETS.contains(&pile.as_str()) {
             return Err(invalid(format!("config.pile = {:?}: allowed {}", i.pile, PILE_PRESETS.join(", "))));
         }
@@ -146,14 +134,13 @@ impl GymConfig {
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
         let m = plant.machine.clone();
-        let alc_name = if i.machine == "r520s" { "case2" } else { "case3" };
-        let driver = alc_preset(&m, alc_name).expect("the ALC preset exists for both machines");
-        let baseline_name = if i.baseline_policy.is_empty() { alc_name.to_string() } else { i.baseline_policy.clone() };
+        let driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
+        let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
         let baseline = alc_preset(&m, &baseline_name)
             .ok_or_else(|| invalid(format!("config.baseline_policy = {baseline_name:?}: allowed {}", policies_for(&m).join(", "))))?;
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
         in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
-        let time_limit_s = if i.episode_time_limit_s == 0.0 { 120.0 } else { i.episode_time_limit_s };
+        let time_limit_s = if i.episode_time_limit_s == 0.0 { setup.episode_time_limit_s } else { i.episode_time_limit_s };
         in_range("episode_time_limit_s", time_limit_s, control_period_s, 3600.0)?;
         let reward = i.reward.unwrap_or(RewardWeights { payload: 1.0, time: 0.01, work: 0.0, failure: 1.0 });
         for (n, v) in [
@@ -164,7 +151,7 @@ impl GymConfig {
         ] {
             in_range(&format!("reward.{n}"), v, -1e6, 1e6)?;
         }
-        let range = if i.lip_to_toe_range_m == (0.0, 0.0) { (1.5, 1.5) } else { i.lip_to_toe_range_m };
+        let range = if i.lip_to_toe_range_m == (0.0, 0.0) { (setup.lip_to_toe_m, setup.lip_to_toe_m) } else { i.lip_to_toe_range_m };
         in_range("lip_to_toe_min_m", range.0, 0.0, 20.0)?;
         in_range("lip_to_toe_max_m", range.1, range.0, 20.0)?;
         plant.initial.lip_to_toe_m = range.0;
@@ -177,16 +164,14 @@ impl GymConfig {
         let resistance_scale_range = scale_range("pile_resistance_scale", i.resistance_scale_range)?;
         let density_scale_range = scale_range("rock_density_scale", i.density_scale_range)?;
         let observations = if i.observations.is_empty() {
-            (0..OBSERVATIONS.len()).collect()
+            (0..observation_names().len()).collect()
         } else {
             i.observations
                 .iter()
                 .enumerate()
                 .map(|(k, name)| {
-                    OBSERVATIONS
-                        .iter()
-                        .position(|o| o == name)
-                        .ok_or_else(|| invalid(format!("config.observations[{k}] = {name:?}: allowed {}", OBSERVATIONS.join(", "))))
+                    observation_index(name)
+                        .ok_or_else(|| invalid(format!("config.observations[{k}] = {name:?}: allowed {}", observation_names().join(", "))))
                 })
                 .collect::<Result<Vec<_>, _>>()?
         };
@@ -201,15 +186,14 @@ impl GymConfig {
             autoreset: i.autoreset.unwrap_or(AutoresetMode::NextStep),
             clip_actions: i.clip_actions,
             agent_commands_boom: i.agent_commands_boom,
-            lip_to_toe_range_m: range,
-            resistance_scale_range,
-            density_scale_range,
+            randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range },
             observations,
+            actions: ActionLayout::of(task, i.agent_commands_boom),
         })
     }
 
     /// Number of action components.
     pub fn action_len(&self) -> usize {
-        crate::gym::spec::action_components(self.task, self.agent_commands_boom).len()
+        self.actions.size()
     }
 }

@@ -1,47 +1,34 @@
-//! One environment: a plant, the ALC that drives the phases the agent does not, the
-//! baseline whose command goes into the info, and the episode's bookkeeping.
+//! One environment: a `Simulator` of the plant and the ALC that drives the phases
+//! the agent does not, the baseline whose command goes into the info, and the
+//! reward. In the `dig` task the ALC's own phases and dig recorder are the episode's;
+//! in the `full` task the agent drives everything and a `DigDetector` judges entry
+//! and breakout from the readings as the ALC would, into a recorder of its own.
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, AlcState, Phase, Policy, WorkSample, dig_work, work_unit};
-use loader_gym_plant::{Command, Gear, InitialParams, PileVariation, Plant, Readings, Rng};
+use loader_gym_controllers::{Alc, AlcState, Failure, Outcome, Phase, Policy, work_unit};
+use loader_gym_episode::{DigDetector, DigRecorder, Simulator};
+use loader_gym_plant::Command;
 
-use crate::gym::batch::StepInfo;
-use crate::gym::config::{GymConfig, Task};
-use crate::gym::spec::{observation_components, observation_value};
-
-/// Where an env's episode is, as clients see it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum EnvPhase {
-    /// Before the boom force crosses the entry threshold.
-    #[default]
-    Entry,
-    /// Digging.
-    Dig,
-    /// After breakout, moving to the weighing pose and weighing.
-    Breakout,
-    /// A load was weighed.
-    Done,
-    /// The dig failed.
-    Failed,
-}
+use crate::gym::config::GymConfig;
+use crate::gym::info::{EnvPhase, StepInfo};
+use crate::gym::observation::OBSERVATIONS;
+use crate::gym::observation::Scales;
+use crate::gym::task::Task;
 
 /// One env.
 pub struct Env {
     cfg: Arc<GymConfig>,
-    plant: Plant,
-    driver: Alc,
-    driver_state: AlcState,
+    sim: Simulator<Alc>,
     baseline: Alc,
     baseline_state: AlcState,
+    /// Full task: entry and breakout judged from the readings, and the agent's dig.
+    watch: Option<(DigDetector, DigRecorder)>,
     low: Vec<f64>,
     high: Vec<f64>,
-    entry_time: Option<f64>,
-    breakout_time: Option<f64>,
-    last_sample: Option<WorkSample>,
-    work: f64,
     weighed: Option<f64>,
-    failure: Option<String>,
+    /// How the episode ended early, when it did (a failure, or weighing out of time).
+    failure: Option<Outcome>,
     ended: bool,
     episode: u32,
 }
@@ -59,35 +46,27 @@ pub struct EnvStep {
     pub info: StepInfo,
 }
 
-fn sample(r: &Readings) -> WorkSample {
-    WorkSample {
-        hoist_force: r.boom_force,
-        curl_force: r.bucket_force,
-        hoist_extension: r.boom_extension_m,
-        curl_extension: r.bucket_extension_m,
-    }
-}
-
 impl Env {
     /// A new env (reset it before use).
     pub fn new(cfg: Arc<GymConfig>) -> Self {
-        let plant = Plant::from_shared(cfg.plant.clone(), 0).expect("validated parameters");
-        let comps = observation_components(&cfg.plant.machine, cfg.time_limit_s);
-        let (low, high) = cfg.observations.iter().map(|&i| (comps[i].low, comps[i].high)).unzip();
-        let driver = Alc::new(cfg.driver.clone());
+        let sim = Simulator::new(cfg.plant.clone(), Alc::new(cfg.driver.clone()), cfg.control_period_s, 0).expect("validated parameters");
+        let scales = Scales::of(&cfg.plant.machine, cfg.time_limit_s);
+        let (low, high) = cfg
+            .observations
+            .iter()
+            .map(|&i| {
+                let c = OBSERVATIONS[i].component(&scales);
+                (c.low, c.high)
+            })
+            .unzip();
         let baseline = Alc::new(cfg.baseline.clone());
         Env {
-            driver_state: driver.initial_state(),
             baseline_state: baseline.initial_state(),
-            driver,
             baseline,
-            plant,
+            sim,
+            watch: None,
             low,
             high,
-            entry_time: None,
-            breakout_time: None,
-            last_sample: None,
-            work: 0.0,
             weighed: None,
             failure: None,
             ended: false,
@@ -96,63 +75,62 @@ impl Env {
         }
     }
 
+    fn dig(&self) -> &DigRecorder {
+        match &self.watch {
+            Some((_, recorder)) => recorder,
+            None => self.sim.recorder(),
+        }
+    }
+
     /// Starts an episode from `seed`; returns its info. The dig task runs the ALC to
     /// entry first.
     pub fn reset(&mut self, seed: u64, episode: u32) -> StepInfo {
         let cfg = self.cfg.clone();
         // Domain randomisation, each from its own stream of the episode seed.
-        let draw = |(lo, hi): (f64, f64), label: u64| if hi > lo { Rng::stream(seed, label).range(lo, hi) } else { lo };
-        let initial = InitialParams { lip_to_toe_m: draw(cfg.lip_to_toe_range_m, 0x5717), ..cfg.plant.initial.clone() };
-        let variation = PileVariation {
-            resistance_scale: draw(cfg.resistance_scale_range, 0x5718),
-            density_scale: draw(cfg.density_scale_range, 0x5719),
-        };
-        self.plant.reset_varied(seed, &initial, &variation);
-        self.driver_state = self.driver.initial_state();
+        let (initial, variation) = cfg.randomisation.draw(seed, &cfg.plant.initial);
+        self.sim.reset_varied(seed, &initial, &variation);
         self.baseline_state = self.baseline.initial_state();
-        self.entry_time = None;
-        self.breakout_time = None;
-        self.last_sample = None;
-        self.work = 0.0;
+        self.watch = match cfg.task {
+            Task::Dig => None,
+            Task::Full => Some((DigDetector::new(cfg.driver.entry_force, cfg.driver.breakout_extension_m), DigRecorder::default())),
+        };
         self.weighed = None;
         self.failure = None;
         self.ended = false;
         self.episode = episode;
         if cfg.task == Task::Dig {
             // The ALC's entry pose and approach, until it starts digging.
-            while self.plant.time() < cfg.time_limit_s {
-                let r = *self.plant.readings();
-                let cmd = self.driver.act(&mut self.driver_state, &r);
+            while self.sim.time() < cfg.time_limit_s {
+                let cmd = self.sim.act();
+                let r = *self.sim.readings();
                 self.baseline.act(&mut self.baseline_state, &r);
-                if self.driver.phase(&self.driver_state).is_digging() {
-                    self.entry_time = Some(r.time_s);
-                    self.last_sample = Some(sample(&r));
+                if self.sim.phase().is_digging() {
                     break;
                 }
-                if let Some(f) = self.driver.failure(&self.driver_state) {
-                    self.failure = Some(f.to_string());
+                if let Some(f) = self.sim.failure() {
+                    self.failure = Some(Outcome::Failed(f));
                     break;
                 }
-                if self.plant.step(&cmd, cfg.control_period_s).is_err() {
-                    self.failure = Some("plant ended the episode".into());
+                if self.sim.step(&cmd).is_err() {
+                    self.failure = Some(Outcome::Failed(Failure::PlantEnded));
                     break;
                 }
             }
         }
         // What the baseline would command now, without advancing its state.
-        let r = *self.plant.readings();
+        let r = *self.sim.readings();
         let cmd = self.baseline.act(&mut self.baseline_state.clone(), &r);
         let mut info = self.info(0.0, 0.0, 0.0, 0.0);
-        info.baseline_action = self.baseline_action(&cmd);
+        info.baseline_action = cfg.actions.encode(&cmd);
         info
     }
 
     /// The current observation, clipped into the space's bounds, into `out`.
     pub fn observe(&self, out: &mut [f32]) {
-        let r = self.plant.readings();
-        let since = self.entry_time.map_or(0.0, |t| (r.time_s - t).max(0.0));
+        let r = self.sim.readings();
+        let since = self.dig().entry_time().map_or(0.0, |t| (r.time_s - t).max(0.0));
         for (k, &i) in self.cfg.observations.iter().enumerate() {
-            out[k] = observation_value(i, r, since).clamp(self.low[k], self.high[k]) as f32;
+            out[k] = (OBSERVATIONS[i].read)(r, since).clamp(self.low[k], self.high[k]) as f32;
         }
     }
 
@@ -167,13 +145,14 @@ impl Env {
     }
 
     fn phase(&self) -> EnvPhase {
+        let dig = self.dig();
         if self.failure.is_some() {
             EnvPhase::Failed
         } else if self.weighed.is_some() {
             EnvPhase::Done
-        } else if self.breakout_time.is_some() {
+        } else if dig.breakout_time().is_some() {
             EnvPhase::Breakout
-        } else if self.entry_time.is_some() {
+        } else if dig.entry_time().is_some() {
             EnvPhase::Dig
         } else {
             EnvPhase::Entry
@@ -182,57 +161,22 @@ impl Env {
 
     fn info(&self, r_time: f64, r_work: f64, r_payload: f64, r_failure: f64) -> StepInfo {
         let ended = self.ended || self.failure.is_some() || self.weighed.is_some();
-        let reached = self.breakout_time.is_some();
+        let dig = self.dig();
+        let reached = dig.breakout_time().is_some();
         StepInfo {
             phase: self.phase(),
-            failure: self.failure.clone().unwrap_or_default(),
-            dig_time_s: if ended { self.entry_time.zip(self.breakout_time).map(|(a, b)| b - a) } else { None },
-            dig_work: if ended && reached { Some(self.work) } else { None },
+            failure: self.failure.map(|o| o.to_string()).unwrap_or_default(),
+            dig_time_s: if ended { dig.entry_time().zip(dig.breakout_time()).map(|(a, b)| b - a) } else { None },
+            dig_work: if ended && reached { Some(dig.work()) } else { None },
             payload_weighed_kg: self.weighed,
-            payload_true_kg: self.plant.truth().payload_kg,
+            payload_true_kg: self.sim.truth().payload_kg,
             baseline_action: Vec::new(),
             reward_time: r_time,
             reward_work: r_work,
             reward_payload: r_payload,
             reward_failure: r_failure,
-            time_s: self.plant.time(),
+            time_s: self.sim.time(),
             episode: self.episode,
-        }
-    }
-
-    fn baseline_action(&self, cmd: &Command) -> Vec<f32> {
-        match self.cfg.task {
-            Task::Dig if self.cfg.agent_commands_boom => vec![cmd.boom as f32, cmd.bucket as f32],
-            Task::Dig => vec![cmd.bucket as f32],
-            Task::Full => {
-                let gear = match cmd.gear {
-                    Gear::Reverse => -1.0,
-                    Gear::Neutral => 0.0,
-                    Gear::Forward(_) => 1.0,
-                };
-                vec![cmd.boom as f32, cmd.bucket as f32, (2.0 * cmd.throttle - 1.0) as f32, (2.0 * cmd.brake - 1.0) as f32, gear]
-            }
-        }
-    }
-
-    fn agent_command(&self, driver: Command, a: &[f32]) -> Command {
-        let a: Vec<f64> = a.iter().map(|&x| x as f64).collect();
-        match self.cfg.task {
-            Task::Dig if self.cfg.agent_commands_boom => Command { boom: a[0], bucket: a[1], ..driver },
-            Task::Dig => Command { bucket: a[0], ..driver },
-            Task::Full => Command {
-                boom: a[0],
-                bucket: a[1],
-                throttle: 0.5 * (a[2] + 1.0),
-                brake: 0.5 * (a[3] + 1.0),
-                gear: if a[4] < -1.0 / 3.0 {
-                    Gear::Reverse
-                } else if a[4] > 1.0 / 3.0 {
-                    Gear::Forward(1)
-                } else {
-                    Gear::Neutral
-                },
-            },
         }
     }
 
@@ -240,62 +184,48 @@ impl Env {
     pub fn step(&mut self, action: &[f32]) -> EnvStep {
         let cfg = self.cfg.clone();
         let w = cfg.reward;
-        let dt = cfg.control_period_s;
         if self.failure.is_some() {
             // The dig failed before the agent could act (e.g. at entry).
             self.ended = true;
             return EnvStep { reward: -w.failure, terminated: true, truncated: false, info: self.info(0.0, 0.0, 0.0, -w.failure) };
         }
-        let r = *self.plant.readings();
-        let driver_cmd = self.driver.act(&mut self.driver_state, &r);
+        let driver_cmd = self.sim.act();
+        let r = *self.sim.readings();
         let baseline_cmd = self.baseline.act(&mut self.baseline_state, &r);
+        let driver_phase = self.sim.phase();
         let digging = match cfg.task {
-            Task::Dig => self.driver.phase(&self.driver_state).is_digging(),
+            Task::Dig => driver_phase.is_digging(),
             Task::Full => true,
         };
-        let cmd = if digging { self.agent_command(driver_cmd, action) } else { driver_cmd };
-        let mut stepped = self.plant.step(&cmd, dt).is_ok();
-        let r = *self.plant.readings();
-        // Work and entry/breakout bookkeeping.
-        match cfg.task {
-            Task::Dig => {
-                if self.breakout_time.is_none() && r.bucket_extension_m >= cfg.driver.breakout_extension_m {
-                    self.breakout_time = Some(r.time_s);
-                }
-            }
-            Task::Full => {
-                if self.entry_time.is_none() && r.boom_force > cfg.driver.entry_force {
-                    self.entry_time = Some(r.time_s);
-                    self.last_sample = Some(sample(&r));
-                }
-                if self.entry_time.is_some() && self.breakout_time.is_none() && r.bucket_extension_m >= cfg.driver.breakout_extension_m {
-                    self.breakout_time = Some(r.time_s);
-                }
-            }
-        }
-        let mut r_work = 0.0;
-        if self.entry_time.is_some() && (self.breakout_time.is_none() || self.breakout_time == Some(r.time_s)) {
-            if let Some(prev) = self.last_sample {
-                let dw = dig_work(&[prev, sample(&r)]);
-                self.work += dw;
-                r_work = -w.work * dw / work_unit(cfg.plant.machine.sensors.force_scale).0;
-            }
-            self.last_sample = Some(sample(&r));
-        }
-        let r_time = -w.time * dt;
+        let cmd = if digging { cfg.actions.decode(action, driver_cmd) } else { driver_cmd };
+        let mut stepped = self.sim.step(&cmd).is_ok();
+        // The dig's bookkeeping on the new readings: the ALC's own (dig task) or the
+        // detector's (full task).
+        let increment = if !stepped {
+            None
+        } else if let Some((detector, recorder)) = &mut self.watch {
+            let r = *self.sim.readings();
+            recorder.record(detector.observe(&r), &r, false)
+        } else {
+            self.sim.act();
+            self.sim.work_increment()
+        };
+        let r_work = increment.map_or(0.0, |dw| -w.work * dw / work_unit(cfg.plant.machine.sensors.force_scale).0);
+        let r_time = -w.time * cfg.control_period_s;
         // After breakout the ALC finishes the cycle: weighing pose, settle, weigh.
+        let broke_out = self.dig().breakout_time().is_some();
         let finished = match cfg.task {
-            Task::Dig => self.breakout_time.is_some() || self.driver.phase(&self.driver_state).is_terminal(),
+            Task::Dig => broke_out || driver_phase.is_terminal(),
             Task::Full => {
-                self.breakout_time.is_some()
-                    && r.boom_extension_m >= cfg.driver.weigh_pose.boom_extension_m - cfg.driver.pose_control.tolerance_m
+                let boom = self.sim.readings().boom_extension_m;
+                broke_out && boom >= cfg.driver.weigh_pose.boom_extension_m - cfg.driver.pose_control.tolerance_m
             }
         };
         if finished && stepped {
             stepped = self.finish_cycle();
         }
         if !stepped && self.failure.is_none() {
-            self.failure = Some("plant ended the episode".into());
+            self.failure = Some(Outcome::Failed(Failure::PlantEnded));
         }
         let mut r_payload = 0.0;
         let mut r_failure = 0.0;
@@ -306,10 +236,10 @@ impl Env {
         if self.failure.is_some() {
             r_failure = -w.failure;
         }
-        let truncated = !terminated && self.plant.time() >= cfg.time_limit_s;
+        let truncated = !terminated && self.sim.time() >= cfg.time_limit_s;
         self.ended = terminated || truncated;
         let mut info = self.info(r_time, r_work, r_payload, r_failure);
-        info.baseline_action = self.baseline_action(&baseline_cmd);
+        info.baseline_action = cfg.actions.encode(&baseline_cmd);
         EnvStep { reward: r_time + r_work + r_payload + r_failure, terminated, truncated, info }
     }
 
@@ -318,40 +248,40 @@ impl Env {
         let cfg = self.cfg.clone();
         match cfg.task {
             Task::Dig => {
-                while self.plant.time() < cfg.time_limit_s + 60.0 {
-                    let r = *self.plant.readings();
-                    let cmd = self.driver.act(&mut self.driver_state, &r);
-                    match self.driver.phase(&self.driver_state) {
+                while self.sim.time() < cfg.time_limit_s + 60.0 {
+                    let cmd = self.sim.act();
+                    match self.sim.phase() {
                         Phase::Done => {
-                            self.weighed = self.driver.weighed_payload(&self.driver_state);
+                            self.weighed = self.sim.weighed_payload();
                             return true;
                         }
                         Phase::Failed => {
-                            self.failure = self.driver.failure(&self.driver_state).map(|f| f.to_string());
+                            self.failure = self.sim.failure().map(Outcome::Failed);
                             return true;
                         }
                         _ => {}
                     }
-                    if self.plant.step(&cmd, cfg.control_period_s).is_err() {
+                    if self.sim.step(&cmd).is_err() {
                         return false;
                     }
                 }
-                self.failure = Some("weighing did not finish".into());
+                self.failure = Some(Outcome::TimeLimit);
                 true
             }
             Task::Full => {
-                // Hold still, settle, then average the payload estimate.
+                // The agent holds the machine at the weighing height: settle, then
+                // average the payload estimate.
                 let hold = Command { throttle: 1.0, brake: 1.0, ..Default::default() };
-                if self.plant.step(&hold, cfg.driver.settle_s).is_err() {
+                if self.sim.hold(&hold, cfg.driver.settle_s).is_err() {
                     return false;
                 }
                 let (mut sum, mut n) = (0.0, 0);
-                let t_end = self.plant.time() + cfg.driver.weigh_s;
-                while self.plant.time() < t_end {
-                    if self.plant.step(&hold, cfg.control_period_s).is_err() {
+                let t_end = self.sim.time() + cfg.driver.weigh_s;
+                while self.sim.time() < t_end {
+                    if self.sim.hold(&hold, cfg.control_period_s).is_err() {
                         return false;
                     }
-                    sum += self.plant.readings().payload_estimate_kg;
+                    sum += self.sim.readings().payload_estimate_kg;
                     n += 1;
                 }
                 self.weighed = Some(sum / n.max(1) as f64);

@@ -10,11 +10,11 @@
 //! # Action Space
 //! `dig`: `[bucket]` or `[boom, bucket]` in [-1, 1]. `full`: `[boom, bucket,
 //! throttle, brake, gear]` in [-1, 1] (throttle and brake mapped to [0, 1]; gear
-//! below -1/3 reverse, above 1/3 first, else neutral). See `action_components`.
+//! below -1/3 reverse, above 1/3 first, else neutral). See `ActionLayout`.
 //!
 //! # Observation Space
-//! The machine's sensor readings, time and time since entry (`OBSERVATIONS`,
-//! `observation_components`), float32, clipped into the stated bounds.
+//! The machine's sensor readings, time and time since entry (the `OBSERVATIONS`
+//! table), float32, clipped into the stated bounds.
 //!
 //! # Reward
 //! `-time_weight * dt - work_weight * dWd / unit` per step (unit: kJ on the R520S,
@@ -34,14 +34,22 @@
 //! # Version History
 //! v1: first version.
 
+mod action;
 mod batch;
 mod config;
 mod env;
 mod error;
-mod spec;
+mod info;
+mod observation;
+mod space;
+mod task;
 
-pub use batch::{BatchStep, EnvBatch, StepInfo};
-pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, Task};
-pub use env::{Env, EnvPhase};
+pub use action::ActionLayout;
+pub use batch::{BatchStep, EnvBatch};
+pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights};
+pub use env::Env;
 pub use error::GymError;
-pub use spec::{Component, OBSERVATIONS, action_components, observation_components};
+pub use info::{EnvPhase, StepInfo};
+pub use observation::{OBSERVATIONS, Observation, Scales, observation_index, observation_names};
+pub use space::Component;
+pub use task::Task;

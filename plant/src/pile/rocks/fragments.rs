@@ -5,6 +5,7 @@
 use rapier3d::prelude::{SharedShape, Vector};
 
 use crate::rng::Rng;
+use crate::streams;
 
 /// Points on each fragment's hull [-].
 const HULL_POINTS: usize = 10;
@@ -65,7 +66,7 @@ pub fn ordinary_size(rng: &mut Rng, mean_m: f64, sd_m: f64, max_sd: f64) -> f64 
 
 /// Mean volume of a fragment of the truncated distribution, by sampling [m^3].
 pub fn mean_volume(mean_m: f64, sd_m: f64, max_sd: f64) -> f64 {
-    let mut rng = Rng::stream(7, 0xF00D);
+    let mut rng = Rng::stream(7, streams::FRAGMENT_SHAPES);
     let n = 4000;
     let sum: f64 = (0..n).map(|_| ordinary_size(&mut rng, mean_m, sd_m, max_sd).powi(3)).sum();
     std::f64::consts::PI / 6.0 * sum / n as f64

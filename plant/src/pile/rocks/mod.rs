@@ -28,8 +28,9 @@ pub use bucket::BucketShape;
 pub use params::RockParams;
 pub use pour::{PourSpec, Snapshot, snapshot};
 
-use super::{Capture, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep, Wrench};
+use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep, Wrench};
 use crate::rng::Rng;
+use crate::streams;
 use bucket::LoadCell;
 use world::{FragmentRecord, RockWorld};
 
@@ -237,7 +238,7 @@ impl RockPile {
 /// The snapshot an episode's seed picks (its family and settled state; physics step
 /// `dt`), with the episode's random stream after the pick.
 fn pick(pile: &PileParams, rocks: &RockParams, bucket_width_m: f64, dt: f64, seed: u64) -> (Rng, bool, Arc<Snapshot>) {
-    let mut rng = Rng::stream(seed, 0x60C5);
+    let mut rng = Rng::stream(seed, streams::ROCK_PILE);
     let family = (rng.next_u64() % rocks.families as u64) as u32;
     let settled = rng.uniform() < pile.settled_probability;
     let mut rocks = rocks.clone();
@@ -299,8 +300,7 @@ impl Pile for RockPile {
             penetration_m: penetration.max(0.0),
             tool_friction: self.pile.tool_friction,
             oversize: self.oversize_contact,
-            measured: Some(self.reaction),
-            ..Default::default()
+            coupling: Coupling::Measured(self.reaction),
         }
     }
 

@@ -14,6 +14,7 @@ use super::params::RockParams;
 use super::world::{FragmentRecord, ROCKS, RockWorld};
 use crate::pile::PileParams;
 use crate::rng::Rng;
+use crate::streams;
 
 /// Linear and angular damping of fragments while a pile is poured [1/s]; removed
 /// once it has settled.
@@ -91,7 +92,7 @@ fn layout(spec: &PourSpec) -> Layout {
 fn pour(spec: &PourSpec) -> Snapshot {
     let (p, r) = (&spec.pile, &spec.rocks);
     let lay = layout(spec);
-    let mut rng = Rng::stream(spec.family as u64 ^ if spec.settled { 0x5E77 } else { 0 }, 0x9001);
+    let mut rng = Rng::stream(spec.family as u64 ^ if spec.settled { streams::ROCK_POUR_SETTLED } else { 0 }, streams::ROCK_POUR);
     let mut world = RockWorld::new(r.physics_dt_s, r.substeps);
     let h = p.height_m;
     let reach = lay.back_x + 30.0;

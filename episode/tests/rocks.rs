@@ -5,7 +5,8 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, EpisodeOptions, Outcome, alc_preset, run_batch};
+use loader_gym_controllers::{Alc, Outcome, alc_preset};
+use loader_gym_episode::{EpisodeOptions, run_batch};
 use loader_gym_plant::{PileModel, PlantParams, machine_preset, pile_preset};
 
 #[test]

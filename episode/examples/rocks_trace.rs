@@ -2,11 +2,12 @@
 //! pile reaction, oversize contact and payload; extra `key=value` arguments override
 //! rock parameters (max_fragments, side, top, friction, rolling, substeps, settling,
 //! settle_s).
-//! `cargo run --release -p loader-gym-controllers --example rocks_trace -- r520s queens_limestone SEED [rocks|reduced] [POLICY] [key=value ...]`
+//! `cargo run --release -p loader-gym-episode --example rocks_trace -- r520s queens_limestone SEED [rocks|reduced] [POLICY] [key=value ...]`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
-use loader_gym_plant::{PileModel, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_episode::*;
+use loader_gym_plant::{PileModel, PlantParams, machine_preset, pile_preset};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -31,10 +32,9 @@ fn main() {
     }
     let p = alc_preset(&m, a.get(5).map(|s| s.as_str()).unwrap_or(if m.name == "r520s" { "case2" } else { "case3" })).unwrap();
     let dt = p.control_period_s;
-    let alc = Alc::new(p);
-    let mut plant = Plant::from_shared(Arc::new(pp), seed).unwrap();
-    plant.reset(seed);
-    if let Some(r) = plant.pile().rocks() {
+    let mut sim = Simulator::new(Arc::new(pp), Alc::new(p), dt, seed).unwrap();
+    sim.reset(seed);
+    if let Some(r) = sim.plant().pile().rocks() {
         let core = r.core_porosity();
         println!(
             "pile: {} fragments x{:.2}, height {:.2} m, face {:.1} deg, porosity {core:.2} (core) {:.2} (surface), settled {}",
@@ -43,22 +43,20 @@ fn main() {
             r.height_m(),
             r.face_angle_rad().to_degrees(),
             r.porosity(),
-            plant.truth().settled
+            sim.truth().settled
         );
     }
-    let mut state = alc.initial_state();
     let mut next = 0.0;
-    while plant.time() < 40.0 {
-        let r = *plant.readings();
-        let cmd = alc.act(&mut state, &r);
-        let phase = alc.phase(&state);
-        if plant.time() >= next {
+    while sim.time() < 40.0 {
+        let cmd = sim.act();
+        let phase = sim.phase();
+        if sim.time() >= next {
             next += 0.25;
-            let t = plant.truth();
-            let (n, kg) = plant.pile().rocks().map(|p| p.contents()).unwrap_or((0, t.payload_kg));
+            let t = sim.truth();
+            let (n, kg) = sim.plant().pile().rocks().map(|p| p.contents()).unwrap_or((0, t.payload_kg));
             println!(
                 "{:5.2} {:?} x {:6.2} lip ({:5.2},{:5.2}) pitch {:5.1} fS {:8.0} curl {:8.0} in {:5} os {:5} n {:3} kg {:6.0} boomF {:8.0} lift {:5.2} curl {:5.2} thr {:5.2}",
-                plant.time(),
+                sim.time(),
                 phase,
                 t.machine_x_m,
                 t.lip_x_m,
@@ -79,7 +77,7 @@ fn main() {
         if phase == Phase::Done {
             break;
         }
-        if plant.step(&cmd, dt).is_err() {
+        if sim.step(&cmd).is_err() {
             break;
         }
     }

@@ -1,8 +1,9 @@
 //! The ALC and the saturated baseline on the rock pile and the reduced pile, same
-//! seeds. `cargo run --release -p loader-gym-controllers --example rocks_alc -- st14 drift165_granite 4`
+//! seeds. `cargo run --release -p loader-gym-episode --example rocks_alc -- st14 drift165_granite 4`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
+use loader_gym_episode::*;
 use loader_gym_plant::{PileModel, PlantParams, machine_preset, pile_preset};
 
 fn main() {

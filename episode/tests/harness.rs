@@ -3,7 +3,8 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, EpisodeOptions, Phase, WorkSample, alc_preset, dig_work, run_batch, run_episode};
+use loader_gym_controllers::{Alc, Phase, WorkSample, alc_preset, dig_work};
+use loader_gym_episode::{EpisodeOptions, run_batch, run_episode};
 use loader_gym_plant::{PlantParams, pile_preset, st14};
 
 fn setup() -> (Arc<PlantParams>, Alc, EpisodeOptions) {

@@ -1,11 +1,12 @@
 //! Calibration sweep for the R520S (how the presets' valve full scale, bypass closure
 //! and deadband spread were chosen): valve full scale and bypass closure against the
 //! field study's qualitative findings. Prints one line per setting.
-//! `cargo run --release -p loader-gym-controllers --example sweep_r520s -- VFULL CLOSED N [DEADBAND_SD [ENTRY_LIP_M]]`
+//! `cargo run --release -p loader-gym-episode --example sweep_r520s -- VFULL CLOSED N [DEADBAND_SD [ENTRY_LIP_M]]`
 
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
+use loader_gym_episode::*;
 use loader_gym_plant::{PlantParams, SupplyParams, pile_preset, r520s};
 
 fn run(params: &Arc<PlantParams>, p: AlcParams, n: u64) -> Summary {

@@ -1,8 +1,9 @@
 //! Compares dig metrics at physics steps of 1, 2, 4 and 5 ms, same seeds: the
-//! evidence for `default_dt`. `cargo run --release -p loader-gym-controllers --example dt_check -- st14 drift165_granite`
+//! evidence for `default_dt`. `cargo run --release -p loader-gym-episode --example dt_check -- st14 drift165_granite`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
+use loader_gym_episode::*;
 use loader_gym_plant::{PlantParams, machine_preset, pile_preset};
 
 fn main() {

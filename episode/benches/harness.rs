@@ -1,11 +1,12 @@
 //! Harness throughput: full ALC digs (entry pose to weighing) per second, ST14 Case 3
 //! on the reduced Drift 165 granite pile, on 1 and 2 threads, median of 5 runs of
-//! 1,000 digs each. Run: `cargo bench -p loader-gym-controllers --bench harness`.
+//! 1,000 digs each. Run: `cargo bench -p loader-gym-episode --bench harness`.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use loader_gym_controllers::{Alc, EpisodeOptions, Summary, alc_preset, run_batch};
+use loader_gym_controllers::{Alc, Summary, alc_preset};
+use loader_gym_episode::{EpisodeOptions, run_batch};
 use loader_gym_plant::{PlantParams, pile_preset, st14};
 
 fn main() {

@@ -1,9 +1,12 @@
 //! Prints a summary table of each built-in policy on a machine and pile over N seeds.
-//! `cargo run --release -p loader-gym-controllers --example explore -- st14 drift165_granite 20 [policy [key=value ...]]`
+//! `cargo run --release -p loader-gym-episode --example explore -- st14 drift165_granite 20 [policy [key=value ...]]`;
+//! a key is any policy parameter by name (`kp`, `stuck.max_loops`, ...), or `lip`, the
+//! entry pose's lip height [m].
 
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
+use loader_gym_episode::*;
 use loader_gym_plant::{PlantParams, machine_preset, pile_preset};
 
 fn main() {
@@ -21,27 +24,11 @@ fn main() {
         for kv in a.iter().skip(5) {
             let (k, v) = kv.split_once('=').unwrap();
             let v: f64 = v.parse().unwrap();
-            match (k, &mut p.law) {
-                (
-                    "target",
-                    DigLaw::Admittance {
-                        law:
-                            AdmittanceLaw::OneSidedP { target, .. } | AdmittanceLaw::Pi { target, .. } | AdmittanceLaw::TwoSidedP { target, .. },
-                        ..
-                    },
-                ) => *target = v,
-                (
-                    "kp",
-                    DigLaw::Admittance {
-                        law: AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::Pi { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. },
-                        ..
-                    },
-                ) => *kp = v,
-                ("ki", DigLaw::Admittance { law: AdmittanceLaw::Pi { ki, .. }, .. }) => *ki = v,
-                ("brake", _) => p.brake = v,
-                ("lip", _) => p.entry_pose = entry_pose(&machine, v),
-                _ => panic!("unknown key {k}"),
-            }
+            p = if k == "lip" {
+                AlcParams { entry_pose: entry_pose(&machine, v), ..p }
+            } else {
+                p.with(k, v).unwrap_or_else(|e| panic!("{e}"))
+            };
         }
         let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false };
         let alc = Alc::new(p);

@@ -3,9 +3,8 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{
-    AdmittanceLaw, Alc, AlcParams, DigLaw, DigMetrics, EpisodeOptions, Failure, Outcome, Summary, alc_preset, entry_pose, run_batch,
-};
+use loader_gym_controllers::{AdmittanceLaw, Alc, AlcParams, DigLaw, DigMetrics, Failure, Outcome, Summary, alc_preset, entry_pose};
+use loader_gym_episode::{EpisodeOptions, run_batch};
 use loader_gym_plant::{MachineParams, PlantParams, machine_preset, pile_preset};
 
 fn plant(machine: &MachineParams, pile: &str) -> Arc<PlantParams> {

@@ -1,0 +1,75 @@
+//! What a pile model offers the plant: the `Pile` trait, the bucket's sweep through
+//! the material in one step, what it captured, and the per-episode variation.
+
+use nalgebra::Vector2;
+
+use super::{Engagement, FloorParams};
+
+/// Material moved into the bucket during one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Capture {
+    /// Bulk volume captured [m^3].
+    pub volume_m3: f64,
+    /// Mass captured [kg].
+    pub mass_kg: f64,
+}
+
+/// The bucket's motion over one step, as the pile needs it to move material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sweep {
+    /// Lip position at the start of the step, pile frame [m].
+    pub lip_from: Vector2<f64>,
+    /// Lip position at the end of the step [m].
+    pub lip_to: Vector2<f64>,
+    /// Unit vector along the bucket floor towards the lip at the end of the step.
+    pub floor_dir: Vector2<f64>,
+    /// Arc length the lip travelled by curling back during the step (>= 0) [m].
+    pub curl_arc_m: f64,
+    /// Cutting width [m].
+    pub width_m: f64,
+    /// Opening height of the bucket [m].
+    pub opening_height_m: f64,
+    /// Room left in the bucket [m^3].
+    pub room_m3: f64,
+}
+
+/// Per-episode scaling of a pile's parameters, for domain randomisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PileVariation {
+    /// Multiplies every resistance of the pile [-].
+    pub resistance_scale: f64,
+    /// Multiplies the rock density [-].
+    pub density_scale: f64,
+}
+
+impl Default for PileVariation {
+    fn default() -> Self {
+        PileVariation { resistance_scale: 1.0, density_scale: 1.0 }
+    }
+}
+
+/// A pile the plant can dig. Frame: x along the ground from the pile's toe into the
+/// pile, z up from the floor. Implementors keep their parameters apart from their
+/// state, and `reset` rebuilds the state from the parameters and a seed.
+pub trait Pile {
+    /// Draws a fresh pile for an episode. `sample_volume_m3` is the volume over which
+    /// rock density averages (the bucket's heaped volume); `variation` scales the
+    /// pile's parameters for this episode.
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation);
+    /// Resistance to a bucket with its lip at `lip` and cutting width `width_m`.
+    fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement;
+    /// Moves material into the bucket as it sweeps.
+    fn capture(&mut self, sweep: &Sweep) -> Capture;
+    /// Bulk density of the material this episode [kg/m^3].
+    fn bulk_density(&self) -> f64;
+    /// The floor under the pile and the machine.
+    fn floor(&self) -> &FloorParams;
+    /// True when this episode's pile is settled (compacted), false when freshly disturbed.
+    fn settled(&self) -> bool;
+    /// True when the pile simulates what the bucket holds (its weight is in the
+    /// measured reaction, and material leaves only by falling out); false when the
+    /// plant adds the payload's weight and spills it by the bucket's capacity.
+    fn simulates_contents(&self) -> bool {
+        false
+    }
+}

@@ -1,0 +1,95 @@
+//! Everything fixed about a plant: the machine, the pile, where an episode starts,
+//! the physics step and the pile model; and the default step for a machine.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::error::ParamError;
+use crate::machine::MachineParams;
+use crate::pile::rocks::BucketShape;
+use crate::pile::{PileModel, PileParams, RockParams};
+
+/// Where an episode starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialParams {
+    /// Horizontal distance from the lip to the pile's toe [m].
+    pub lip_to_toe_m: f64,
+    /// Boom cylinder extension [m].
+    pub boom_extension_m: f64,
+    /// Bucket cylinder extension [m].
+    pub bucket_extension_m: f64,
+}
+
+/// Everything fixed about a plant: machine, pile, start, time step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantParams {
+    /// The machine.
+    pub machine: MachineParams,
+    /// The pile.
+    pub pile: PileParams,
+    /// The start of each episode.
+    pub initial: InitialParams,
+    /// Physics time step [s].
+    pub dt_s: f64,
+    /// Which pile model the plant digs (default: the reduced pile).
+    #[serde(default)]
+    pub pile_model: PileModel,
+    /// How the rigid-fragment pile is built and stepped (used when `pile_model` is rocks);
+    /// `PlantParams::new` takes `RockParams::for_bucket` of the machine.
+    #[serde(default)]
+    pub rocks: RockParams,
+}
+
+impl PlantParams {
+    /// A machine and a pile with a default start 2 m from the toe, boom and bucket
+    /// at a quarter and a half of their strokes, and the default step for the machine.
+    pub fn new(machine: MachineParams, pile: PileParams) -> Self {
+        let dt_s = default_dt(&machine);
+        let initial = InitialParams {
+            lip_to_toe_m: 2.0,
+            boom_extension_m: 0.25 * machine.boom_cylinder.stroke_m,
+            bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
+        };
+        let rocks = RockParams::for_bucket(&machine.bucket);
+        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks }
+    }
+
+    /// The bucket as the rock world sees it: plates from the lip to the heel, the
+    /// opening's height, the bucket's mass and the pile's rock-on-steel friction.
+    pub fn rock_bucket(&self) -> BucketShape {
+        let l = &self.machine.linkage;
+        let floor = ((l.lip_m[0] - l.heel_m[0]).powi(2) + (l.lip_m[1] - l.heel_m[1]).powi(2)).sqrt();
+        BucketShape {
+            floor_length_m: floor,
+            width_m: self.machine.bucket.width_m,
+            height_m: self.machine.bucket.opening_height_m,
+            plate_m: self.rocks.plate_thickness_m,
+            mass_kg: self.machine.body.bucket_mass_kg,
+            friction: self.pile.tool_friction,
+        }
+    }
+
+    /// Checks every parameter, naming the field that is out of range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.machine.validate("machine")?;
+        self.pile.validate("pile")?;
+        check::range("initial.lip_to_toe_m", self.initial.lip_to_toe_m, 0.0, 50.0)?;
+        check::range("initial.boom_extension_m", self.initial.boom_extension_m, 0.0, self.machine.boom_cylinder.stroke_m)?;
+        check::range("initial.bucket_extension_m", self.initial.bucket_extension_m, 0.0, self.machine.bucket_cylinder.stroke_m)?;
+        check::range("dt_s", self.dt_s, 1e-4, 0.01)?;
+        self.rocks.validate("rocks")
+    }
+}
+
+/// Default physics step: a quarter of the fastest sensor's period, rounded down to
+/// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
+/// 5 ms). The quasi-static model is stable at any of these; the ST14's and R520S's
+/// dig metrics change by under 1 % (td, Md) between 1 ms and 5 ms
+/// (`episode/examples/dt_check.rs`).
+pub fn default_dt(machine: &MachineParams) -> f64 {
+    let s = &machine.sensors;
+    let fastest = s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
+    ((250.0 / fastest).floor() / 1000.0).clamp(0.001, 0.005)
+}

@@ -1,0 +1,188 @@
+//! Everything about a plant that evolves, and the state an episode starts from: the
+//! machine at its start pose, hydraulics settled at rest holding the boom and bucket,
+//! this episode's valve deadbands, the first sensor samples.
+
+use nalgebra::Vector2;
+
+use crate::command::Command;
+use crate::coupling::PileCoupling;
+use crate::error::EndReason;
+use crate::hydraulic_cylinder::{self, Drive, Solution};
+use crate::hydraulic_valve::ValveParams;
+use crate::linkage::{LinkageCache, Pose};
+use crate::loads::{LoadState, cylinder_loads};
+use crate::machine::MachineParams;
+use crate::pile::{Engagement, Pile};
+use crate::plant_params::{InitialParams, PlantParams};
+use crate::rng::Rng;
+use crate::sensors::{self, Readings, SampleClock};
+use crate::streams;
+use crate::truth::Truth;
+
+/// Constants derived once from the parameters for the stepping hot path.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Derived {
+    /// Linkage constants.
+    pub linkage: LinkageCache,
+    /// Boom and bucket spool lag per step [-].
+    pub spool_fraction: [f64; 2],
+    /// Bucket pivot to lip [m].
+    pub lip_radius: f64,
+    /// Lip travel over which the curl resistance mobilises [m].
+    pub curl_mobilisation: f64,
+}
+
+impl Derived {
+    pub fn new(p: &PlantParams) -> Self {
+        let m = &p.machine;
+        Derived {
+            linkage: m.linkage.cache(),
+            lip_radius: m.linkage.lip_radius(),
+            curl_mobilisation: p.pile.curl_mobilisation_m,
+            spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
+        }
+    }
+}
+
+/// Everything that evolves.
+#[derive(Debug, Clone)]
+pub(crate) struct State {
+    pub time: f64,
+    /// Requested time not yet simulated, carried between calls to `step` [s].
+    pub time_debt: f64,
+    pub x: f64,
+    pub speed: f64,
+    pub wheel_speed: f64,
+    pub boom_ext: f64,
+    pub bucket_ext: f64,
+    pub boom_spool: f64,
+    pub bucket_spool: f64,
+    pub boom_deadband: f64,
+    pub bucket_deadband: f64,
+    pub volume: f64,
+    pub mass: f64,
+    pub pose: Pose,
+    pub pile_force: f64,
+    pub curl_force: Vector2<f64>,
+    /// Mobilised resistance of the material to curl at the lip [N]; positive resists
+    /// curling back. Follows the lip's motion (Dahl model) up to the pile's limit.
+    pub curl_mobilised: f64,
+    pub floor_limit: f64,
+    pub boom_sol: Solution,
+    pub bucket_sol: Solution,
+    pub noise: Rng,
+    pub clock: SampleClock,
+    pub readings: Readings,
+    pub truth: Truth,
+    pub ended: Option<EndReason>,
+}
+
+impl State {
+    /// What the statics need of this state.
+    pub fn load_state(&self) -> LoadState {
+        LoadState {
+            pile_force: self.pile_force,
+            speed: self.speed,
+            floor_limit: self.floor_limit,
+            curl_mobilised: self.curl_mobilised,
+            curl_force: self.curl_force,
+        }
+    }
+
+    /// Samples every sensor group that is due at this state's time.
+    pub fn sample_sensors(&mut self, m: &MachineParams, engine_speed: f64, cmd: &Command) {
+        let physical = sensors::Physical {
+            time_s: self.time,
+            boom_extension_m: self.boom_ext,
+            bucket_extension_m: self.bucket_ext,
+            boom_angle_rad: self.pose.boom_angle,
+            boom: &self.boom_sol,
+            bucket: &self.bucket_sol,
+            wheel_speed_mps: self.wheel_speed,
+            engine_speed_rad_s: engine_speed,
+            gear: cmd.gear,
+        };
+        let instruments = sensors::Instruments {
+            sensors: &m.sensors,
+            boom_cylinder: &m.boom_cylinder,
+            bucket_cylinder: &m.bucket_cylinder,
+            weighing: &m.weighing,
+        };
+        sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings);
+    }
+}
+
+/// The state an episode from `seed` starts in, at `initial` (held to the strokes and
+/// to [0, 50] m from the toe).
+pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialParams, pile: &P, seed: u64) -> State {
+    let m = &params.machine;
+    let mut rng = Rng::stream(seed, streams::VALVE_DEADBAND);
+    let mut deadband = |v: &ValveParams| (v.deadband + v.deadband_sd * rng.normal()).clamp(0.0, 0.85);
+    let boom_deadband = deadband(&m.boom_valve);
+    let bucket_deadband = deadband(&m.bucket_valve);
+    let boom_ext = initial.boom_extension_m.clamp(0.0, m.boom_cylinder.stroke_m);
+    let bucket_ext = initial.bucket_extension_m.clamp(0.0, m.bucket_cylinder.stroke_m);
+    let pose = m.linkage.pose(boom_ext, bucket_ext);
+    let x = -initial.lip_to_toe_m.clamp(0.0, 50.0) - pose.lip.x;
+    let mut s = State {
+        time: 0.0,
+        time_debt: 0.0,
+        x,
+        speed: 0.0,
+        wheel_speed: 0.0,
+        boom_ext,
+        bucket_ext,
+        boom_spool: 0.0,
+        bucket_spool: 0.0,
+        boom_deadband,
+        bucket_deadband,
+        volume: 0.0,
+        mass: 0.0,
+        pose,
+        pile_force: 0.0,
+        curl_force: Vector2::zeros(),
+        curl_mobilised: 0.0,
+        floor_limit: f64::INFINITY,
+        boom_sol: Solution::default(),
+        bucket_sol: Solution::default(),
+        noise: Rng::stream(seed, streams::SENSOR_NOISE),
+        clock: SampleClock::default(),
+        readings: Readings::default(),
+        truth: Truth::default(),
+        ended: None,
+    };
+    // Settle the hydraulics at rest so the first readings are the holding pressures.
+    let floor = pile.floor().clone();
+    let coupling = PileCoupling::of(&Engagement::default());
+    let loads = cylinder_loads(m, &pose, &s.load_state(), 0.0, &Engagement::default(), &coupling, &floor, m.linkage.lip_radius());
+    s.floor_limit = loads.floor_limit;
+    s.boom_sol = hydraulic_cylinder::solve(&m.boom_cylinder, &idle_drive(m), &loads.boom, s.boom_ext);
+    s.bucket_sol = hydraulic_cylinder::solve(&m.bucket_cylinder, &idle_drive(m), &loads.bucket, s.bucket_ext);
+    s.truth = Truth {
+        machine_x_m: x,
+        lip_x_m: pose.lip.x + x,
+        lip_z_m: pose.lip.y,
+        bucket_pitch_rad: pose.bucket_pitch,
+        boom_angle_rad: pose.boom_angle,
+        boom_extension_m: s.boom_ext,
+        bucket_extension_m: s.bucket_ext,
+        boom_force_n: s.boom_sol.force,
+        bucket_force_n: s.bucket_sol.force,
+        supply_pa: m.supply.max_pressure(),
+        floor_force_n: loads.floor_force,
+        front_axle_n: loads.front_axle,
+        rear_axle_n: loads.rear_axle,
+        front_lifted: loads.front_lifted,
+        settled: pile.settled(),
+        boom_deadband,
+        bucket_deadband,
+        ..Truth::default()
+    };
+    s.sample_sensors(m, m.engine.idle_speed_rad_s, &Command::default());
+    s
+}
+
+/// Valves closed, supply at its highest: how the cylinders hold a load at rest.
+fn idle_drive(m: &MachineParams) -> Drive {
+    Drive { opening: 0.0, flow_coefficient: 0.0, supply_pa: m.supply.max_pressure(), tank_pa: m.tank_pressure_pa }
+}

@@ -1,0 +1,26 @@
+//! Labels of the independent random streams drawn from an episode's seed (and of the
+//! fixed streams that build shared assets), in one place so that no two subsystems
+//! share a stream by accident. `Rng::stream(seed, label)` derives each; adding a
+//! draw to one stream never shifts another's. Changing a label changes every
+//! trajectory that uses it: it is part of an env id's version.
+
+/// Per-episode valve deadbands (the R520S's servo-driven valves).
+pub const VALVE_DEADBAND: u64 = 0xDEAD;
+/// Sensor noise.
+pub const SENSOR_NOISE: u64 = 0x5E45;
+/// The reduced pile's heterogeneity: density, size, cohesion, packing, fluctuation, oversize.
+pub const REDUCED_PILE: u64 = 0x5011;
+/// The rock pile's pick of a poured snapshot, fragment densities and jitter.
+pub const ROCK_PILE: u64 = 0x60C5;
+/// The pour of a rock pile (seeded by family, not by episode).
+pub const ROCK_POUR: u64 = 0x9001;
+/// Mixed into the pour's family seed for a settled pile.
+pub const ROCK_POUR_SETTLED: u64 = 0x5E77;
+/// The convex hulls fragments are drawn from (one fixed set per process).
+pub const FRAGMENT_SHAPES: u64 = 0xF00D;
+/// Domain randomisation: the start distance from the pile's toe.
+pub const START_DISTANCE: u64 = 0x5717;
+/// Domain randomisation: the pile's resistance scale.
+pub const RESISTANCE_SCALE: u64 = 0x5718;
+/// Domain randomisation: the rock density scale.
+pub const DENSITY_SCALE: u64 = 0x5719;

@@ -1,0 +1,235 @@
+//! One physics step, as a table of contents of named stages: valves, pile engagement,
+//! loads on the cylinders, supply and cylinders, the pile's curl reaction, axle loads
+//! and the drive, integration, the mobilised curl resistance, bucket contents, ground
+//! truth, sensors, the health check. Each stage is a function below, in that order.
+
+use nalgebra::Vector2;
+
+use crate::command::Command;
+use crate::coupling::PileCoupling;
+use crate::divergence::check_state;
+use crate::drivetrain::{self, DriveStep, GroundForces};
+use crate::hydraulic_cylinder::Solution;
+use crate::hydraulic_valve::{advance_spool, opening};
+use crate::linkage::Pose;
+use crate::loads::{Loads, cylinder_loads};
+use crate::machine::MachineParams;
+use crate::pile::{Engagement, FloorParams, Pile, Sweep};
+use crate::plant::Plant;
+use crate::state::{Derived, State};
+use crate::supply::{self, Actuator};
+use crate::truth::Truth;
+
+/// Time constant of material spilling over the lip once the bucket holds more than
+/// its capacity at the current pitch [s]. Estimate.
+const SPILL_TIME_S: f64 = 0.4;
+
+/// The hydraulic solution of one step.
+struct Hydraulics {
+    supply_pa: f64,
+    boom: Solution,
+    bucket: Solution,
+}
+
+impl<P: Pile> Plant<P> {
+    /// Advances the plant by one physics step under `cmd`.
+    pub(crate) fn substep(&mut self, cmd: &Command) {
+        let params = &*self.params;
+        let (m, d, dt) = (&params.machine, &self.derived, params.dt_s);
+        let s = &mut self.state;
+
+        let openings = valves(d, s, cmd);
+        // Pile engagement at the lip (pile frame = machine frame shifted by x); the
+        // mobilised curl resistance cannot exceed what the material can give here.
+        let pose = s.pose;
+        let lip_pile = pose.lip + Vector2::new(s.x, 0.0);
+        let eng = self.pile.engagement(lip_pile, m.bucket.width_m);
+        let coupling = PileCoupling::of(&eng);
+        s.curl_mobilised = s.curl_mobilised.clamp(-coupling.curl_limit, coupling.curl_limit);
+        let floor = self.pile.floor().clone();
+        // Loads on the cylinders from weights, pile and floor (statics).
+        let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass };
+        let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, d.lip_radius);
+        let engine_speed = m.engine.speed(cmd.throttle);
+        let hyd = hydraulics(m, s, engine_speed, openings, &loads);
+        let curl_lip = curl_reaction(s, &eng, &coupling, &loads, &hyd.bucket);
+        let drive = drive(m, s, cmd, engine_speed, &eng, &coupling, &floor, &loads, dt);
+        let next = integrate(m, d, s, &drive, &hyd, dt);
+        mobilise_curl(d, s, &pose, &next, coupling.curl_limit);
+        fill(&mut self.pile, m, d, s, lip_pile, &pose, &next, dt);
+        s.pose = next;
+        s.time += dt;
+        s.boom_sol = hyd.boom;
+        s.bucket_sol = hyd.bucket;
+        s.truth = truth(s, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
+        s.sample_sensors(m, engine_speed, cmd);
+        s.ended = check_state(s);
+    }
+}
+
+/// Valves: spools lag their commands; the deadband gives the metering openings.
+fn valves(d: &Derived, s: &mut State, cmd: &Command) -> [f64; 2] {
+    s.boom_spool = advance_spool(d.spool_fraction[0], s.boom_spool, cmd.boom);
+    s.bucket_spool = advance_spool(d.spool_fraction[1], s.bucket_spool, cmd.bucket);
+    [opening(s.boom_spool, s.boom_deadband), opening(s.bucket_spool, s.bucket_deadband)]
+}
+
+/// Supply and cylinders, solved together.
+fn hydraulics(m: &MachineParams, s: &State, engine_speed: f64, openings: [f64; 2], loads: &Loads) -> Hydraulics {
+    let acts = [
+        Actuator {
+            cylinder: &m.boom_cylinder,
+            opening: openings[0],
+            flow_coefficient: m.boom_valve.flow_coefficient,
+            load: loads.boom,
+            extension: s.boom_ext,
+        },
+        Actuator {
+            cylinder: &m.bucket_cylinder,
+            opening: openings[1],
+            flow_coefficient: m.bucket_valve.flow_coefficient,
+            load: loads.bucket,
+            extension: s.bucket_ext,
+        },
+    ];
+    let (supply_pa, [boom, bucket]) = supply::solve(&m.supply, engine_speed, m.tank_pressure_pa, &acts);
+    Hydraulics { supply_pa, boom, bucket }
+}
+
+/// The pile's share of the bucket cylinder's force is its resistance to curl; by the
+/// laws it also pushes on the lip (and through it on the boom) next step. Returns the
+/// curl resistance at the lip [N].
+fn curl_reaction(s: &mut State, eng: &Engagement, coupling: &PileCoupling, loads: &Loads, bucket: &Solution) -> f64 {
+    let curl_cyl = if eng.in_pile { bucket.force - loads.bucket_without_pile } else { 0.0 };
+    let curl_lip = curl_cyl / loads.lip_lever;
+    s.curl_force = if coupling.laws { -curl_lip * loads.curl_tangent } else { Vector2::zeros() };
+    curl_lip
+}
+
+/// Axle loads and the drive along the ground: tractive force after the brake, up to
+/// what the tyres transmit, against rolling, floor friction and the pile.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    m: &MachineParams,
+    s: &mut State,
+    cmd: &Command,
+    engine_speed: f64,
+    eng: &Engagement,
+    coupling: &PileCoupling,
+    floor: &FloorParams,
+    loads: &Loads,
+    dt: f64,
+) -> DriveStep {
+    let ratio = engine_speed / m.engine.max_speed_rad_s;
+    let engine_force = m.drivetrain.engine_force(cmd.gear, ratio, s.wheel_speed);
+    let brake = cmd.brake * m.drivetrain.brake_force_max_n;
+    let ground = GroundForces {
+        wheel_force: drivetrain::wheel_force(engine_force, brake),
+        brake_capacity: brake,
+        traction_peak: floor.tyre_friction_peak * (loads.front_axle + loads.rear_axle),
+        traction_slide: floor.tyre_friction_slide * (loads.front_axle + loads.rear_axle),
+        rolling: floor.rolling_resistance * (loads.front_axle + loads.rear_axle),
+        pile_static: coupling.pile_static,
+        pile_damping: coupling.pile_damping,
+        floor_friction: floor.steel_friction * loads.floor_force,
+        mass: m.total_mass() + s.mass,
+    };
+    let drive = drivetrain::advance(&ground, s.speed, dt);
+    s.pile_force = if eng.in_pile { drive.pile_force } else { 0.0 };
+    s.wheel_speed = if drive.slipping { m.drivetrain.converter_speed(cmd.gear, ratio, drive.traction_force) } else { drive.speed };
+    s.floor_limit = loads.floor_limit;
+    drive
+}
+
+/// Integrate (semi-implicit: positions move with the new velocities); returns the new pose.
+fn integrate(m: &MachineParams, d: &Derived, s: &mut State, drive: &DriveStep, hyd: &Hydraulics, dt: f64) -> Pose {
+    s.speed = drive.speed;
+    s.x += s.speed * dt;
+    s.boom_ext = (s.boom_ext + hyd.boom.velocity * dt).clamp(0.0, m.boom_cylinder.stroke_m);
+    s.bucket_ext = (s.bucket_ext + hyd.bucket.velocity * dt).clamp(0.0, m.bucket_cylinder.stroke_m);
+    m.linkage.pose_with(&d.linkage, s.boom_ext, s.bucket_ext)
+}
+
+/// Dahl model: the resistance follows the lip's travel along its curl arc,
+/// approaching the limit over `curl_mobilisation_m` of travel, so a reversal
+/// unloads the material gradually instead of flipping the force at once.
+fn mobilise_curl(d: &Derived, s: &mut State, pose: &Pose, next: &Pose, limit: f64) {
+    let arc = (next.curl_angle - pose.curl_angle) * d.lip_radius;
+    if arc != 0.0 && limit > 0.0 {
+        let target = limit * arc.signum();
+        s.curl_mobilised = target + (s.curl_mobilised - target) * (-arc.abs() / d.curl_mobilisation).exp();
+    }
+}
+
+/// Bucket contents: capture from the pile, spill over capacity.
+#[allow(clippy::too_many_arguments)]
+fn fill<P: Pile>(pile: &mut P, m: &MachineParams, d: &Derived, s: &mut State, lip_pile: Vector2<f64>, pose: &Pose, next: &Pose, dt: f64) {
+    let room = m.bucket.capacity(next.bucket_pitch) - s.volume;
+    let sweep = Sweep {
+        lip_from: lip_pile,
+        lip_to: next.lip + Vector2::new(s.x, 0.0),
+        floor_dir: next.floor_dir,
+        curl_arc_m: (next.curl_angle - pose.curl_angle).max(0.0) * d.lip_radius,
+        width_m: m.bucket.width_m,
+        opening_height_m: m.bucket.opening_height_m,
+        room_m3: room,
+    };
+    let got = pile.capture(&sweep);
+    s.volume += got.volume_m3;
+    s.mass += got.mass_kg;
+    let capacity = m.bucket.capacity(next.bucket_pitch);
+    if s.volume > capacity && !pile.simulates_contents() {
+        let spill = (s.volume - capacity) * (dt / SPILL_TIME_S).min(1.0);
+        s.mass -= spill * s.mass / s.volume;
+        s.volume -= spill;
+    }
+}
+
+/// Ground truth after the step.
+#[allow(clippy::too_many_arguments)]
+fn truth(
+    s: &State,
+    next: &Pose,
+    hyd: &Hydraulics,
+    eng: &Engagement,
+    loads: &Loads,
+    drive: &DriveStep,
+    curl_lip: f64,
+    settled: bool,
+) -> Truth {
+    Truth {
+        machine_x_m: s.x,
+        machine_speed_mps: s.speed,
+        lip_x_m: next.lip.x + s.x,
+        lip_z_m: next.lip.y,
+        bucket_pitch_rad: next.bucket_pitch,
+        boom_angle_rad: next.boom_angle,
+        boom_extension_m: s.boom_ext,
+        bucket_extension_m: s.bucket_ext,
+        boom_velocity_mps: hyd.boom.velocity,
+        bucket_velocity_mps: hyd.bucket.velocity,
+        boom_force_n: hyd.boom.force,
+        bucket_force_n: hyd.bucket.force,
+        supply_pa: hyd.supply_pa,
+        payload_kg: s.mass,
+        payload_m3: s.volume,
+        pile_force_n: s.pile_force,
+        curl_force_n: curl_lip,
+        floor_force_n: loads.floor_force,
+        front_axle_n: loads.front_axle,
+        rear_axle_n: loads.rear_axle,
+        front_lifted: loads.front_lifted,
+        traction_n: drive.traction_force,
+        wheel_slip: drive.slipping,
+        boom_relieving: hyd.boom.relieving,
+        boom_stalled: hyd.boom.stalled,
+        bucket_stalled: hyd.bucket.stalled,
+        depth_m: eng.depth_m,
+        penetration_m: eng.penetration_m,
+        in_pile: eng.in_pile,
+        oversize_contact: eng.oversize,
+        settled,
+        boom_deadband: s.boom_deadband,
+        bucket_deadband: s.bucket_deadband,
+    }
+}

@@ -1,0 +1,113 @@
+//! `loader-gym run`: one policy on one machine and pile over seeded digs, summarised
+//! in one table row (`loader_gym_report::summary_row`), optionally as per-dig CSV.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow};
+use clap::Args;
+use loader_gym_controllers::{Alc, AlcParams, DigMetrics, alc_preset, policies_for};
+use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch};
+use loader_gym_plant::{MACHINE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset};
+use loader_gym_report::{CSV_HEADER, SUMMARY_HEADER, csv_row, summary_row};
+
+/// Arguments of `run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Machine preset (r520s, st14); ignored with --plant.
+    #[arg(long, default_value = "st14")]
+    machine: String,
+    /// Pile preset; ignored with --plant.
+    #[arg(long, default_value = "drift165_granite")]
+    pile: String,
+    /// A plant TOML file (see `loader-gym preset`) instead of --machine and --pile.
+    #[arg(long)]
+    plant: Option<PathBuf>,
+    /// Built-in policy: case1, case2, case3, saturated, operator.
+    #[arg(long, default_value = "case3")]
+    policy: String,
+    /// A policy TOML file (an AlcParams table, see `loader-gym policy-preset`) instead of --policy.
+    #[arg(long)]
+    policy_file: Option<PathBuf>,
+    /// Set a policy parameter by name, as NAME=VALUE (repeatable): a dotted path such
+    /// as law.law.kp or stuck.max_loops, or an unambiguous tail of one such as kp.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    /// Digs.
+    #[arg(long, default_value_t = 20)]
+    episodes: u64,
+    /// First seed; dig i uses seed + i.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write per-dig metrics as CSV here.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+/// Runs the digs and prints their summary.
+pub fn run(a: RunArgs) -> Result<()> {
+    let params = plant_params(a.plant.as_ref(), &a.machine, &a.pile)?;
+    let overrides = a.params.iter().map(|kv| parse_param(kv)).collect::<Result<Vec<_>>>()?;
+    let alc = policy_params(a.policy_file.as_ref(), &params.machine.name, &a.policy, &overrides)?;
+    alc.validate_for("policy", &params.machine)?;
+    let setup = StudySetup::of(&params.machine);
+    let time_limit_s = setup.map_or(120.0, |s| s.episode_time_limit_s);
+    let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s, record_trace: false };
+    let seeds: Vec<u64> = (0..a.episodes).map(|i| a.seed + i).collect();
+    let threads = a.threads.unwrap_or_else(default_threads);
+    let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(alc), &seeds, threads, &opts).into_iter().map(|e| e.metrics).collect();
+    println!("{} on {}, {} digs\n", params.machine.name, params.pile.name, a.episodes);
+    println!("{SUMMARY_HEADER}");
+    println!("{}", summary_row(&a.policy, &digs, params.machine.sensors.force_scale));
+    if let Some(path) = a.csv {
+        let mut out = format!("{CSV_HEADER}\n");
+        for d in &digs {
+            out += &csv_row(&a.policy, d);
+            out.push('\n');
+        }
+        std::fs::write(&path, out).with_context(|| format!("writing {}", path.display()))?;
+        println!("\nper-dig metrics: {}", path.display());
+    }
+    Ok(())
+}
+
+fn parse_param(kv: &str) -> Result<(String, f64)> {
+    let (k, v) = kv.split_once('=').ok_or_else(|| anyhow!("--param {kv:?}: allowed NAME=VALUE"))?;
+    let v: f64 = v.trim().parse().map_err(|_| anyhow!("--param {kv:?}: the value {v:?} is not a number"))?;
+    Ok((k.trim().to_string(), v))
+}
+
+/// The plant from a file, or from presets at the study's start distance.
+fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {
+    let mut p = match file {
+        Some(f) => load_plant_params(f).with_context(|| format!("loading {}", f.display()))?,
+        None => PlantConfig { machine: Some(machine.into()), pile: Some(pile.into()), ..Default::default() }.into_params()?,
+    };
+    if file.is_none()
+        && let Some(setup) = StudySetup::of(&p.machine)
+    {
+        p.initial.lip_to_toe_m = setup.lip_to_toe_m;
+    }
+    Ok(Arc::new(p))
+}
+
+/// A policy from a file or a preset, with parameters set by name.
+pub fn policy_params(file: Option<&PathBuf>, machine: &str, policy: &str, overrides: &[(String, f64)]) -> Result<AlcParams> {
+    let mut p = if let Some(f) = file {
+        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let p: AlcParams = toml::from_str(&text).with_context(|| format!("parsing {}", f.display()))?;
+        p.validate("").with_context(|| format!("checking {}", f.display()))?;
+        p
+    } else {
+        let m = machine_preset(machine).with_context(|| format!("unknown machine `{machine}`: allowed {}", MACHINE_PRESETS.join(", ")))?;
+        alc_preset(&m, policy)
+            .with_context(|| format!("unknown policy `{policy}` for {machine}: allowed {}", policies_for(&m).join(", ")))?
+    };
+    for (k, v) in overrides {
+        p = p.with(k, *v).with_context(|| format!("--param {k}={v}"))?;
+    }
+    Ok(p)
+}

@@ -1,0 +1,195 @@
+//! The architecture's mechanical invariants, checked on the source tree: no file
+//! under a crate's `src/` over 450 lines, no module import cycle inside any crate,
+//! the server crate free of the command line's and the report's dependencies, and
+//! the controllers crate holding no plant.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+const CRATES: [&str; 6] = ["plant", "controllers", "episode", "report", "server", "."];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// A crate's modules by path (`""` for the root, `"gym::env"`) with their source.
+fn modules(krate: &str) -> BTreeMap<String, String> {
+    let src = root().join(krate).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files
+        .into_iter()
+        .map(|f| {
+            let rel = f.strip_prefix(&src).unwrap().with_extension("");
+            let mut parts: Vec<String> = rel.iter().map(|s| s.to_string_lossy().into_owned()).collect();
+            if matches!(parts.last().map(String::as_str), Some("lib" | "main" | "mod")) {
+                parts.pop();
+            }
+            (parts.join("::"), std::fs::read_to_string(&f).unwrap())
+        })
+        .collect()
+}
+
+/// The paths a `use` declaration names, braces expanded (`a::{b, c::d}` -> `a::b`, `a::c::d`).
+fn expand(prefix: &str, tree: &str, out: &mut Vec<String>) {
+    let Some(open) = tree.find('{') else {
+        out.push(format!("{prefix}{tree}"));
+        return;
+    };
+    let (head, inner) = (&tree[..open], &tree[open + 1..tree.rfind('}').unwrap()]);
+    let (mut depth, mut start) = (0, 0);
+    for (i, c) in inner.char_indices().chain(std::iter::once((inner.len(), ','))) {
+        match c {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                let part = inner[start..i].trim();
+                if !part.is_empty() {
+                    expand(&format!("{prefix}{head}"), part, out);
+                }
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+}
+
+fn uses(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("use ") {
+        let line_start = rest[..i].rfind('\n').map_or(0, |n| n + 1);
+        let before = rest[line_start..i].trim();
+        let end = rest[i..].find(';').map_or(rest.len(), |e| i + e);
+        if before.is_empty() || before == "pub" || before == "pub(crate)" {
+            let tree: String = rest[i + 4..end].chars().filter(|c| !c.is_whitespace()).collect();
+            expand("", &tree, &mut out);
+        }
+        rest = &rest[end.min(rest.len() - 1) + 1..];
+    }
+    out
+}
+
+/// Module -> the sibling or outer modules it imports from (imports of a module's
+/// own children are its `mod` declarations, not dependencies).
+fn import_graph(krate: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let mods = modules(krate);
+    let names: BTreeSet<String> = mods.keys().cloned().collect();
+    let mut graph = BTreeMap::new();
+    for (m, text) in &mods {
+        let mut deps = BTreeSet::new();
+        let here: Vec<&str> = if m.is_empty() { vec![] } else { m.split("::").collect() };
+        for u in uses(text) {
+            let segs: Vec<&str> = u.split(" as ").next().unwrap().split("::").collect();
+            let mut full: Vec<&str> = match segs[0] {
+                "crate" => vec![],
+                "super" => here[..here.len().saturating_sub(1)].to_vec(),
+                "self" => here.clone(),
+                _ => continue,
+            };
+            full.extend(segs[1..].iter().filter(|s| **s != "super"));
+            if let Some(target) = (0..=full.len()).rev().map(|k| full[..k].join("::")).find(|c| names.contains(c))
+                && target != *m
+                && !target.starts_with(&format!("{m}::"))
+                && !m.is_empty()
+            {
+                deps.insert(target);
+            }
+        }
+        graph.insert(m.clone(), deps);
+    }
+    graph
+}
+
+fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        u: &str,
+        g: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        stack: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(u.to_string(), 1);
+        stack.push(u.to_string());
+        for v in &g[u] {
+            match state.get(v.as_str()) {
+                Some(1) => {
+                    let i = stack.iter().position(|s| s == v).unwrap();
+                    return Some(stack[i..].iter().cloned().chain([v.clone()]).collect());
+                }
+                None => {
+                    if let Some(c) = visit(v, g, state, stack) {
+                        return Some(c);
+                    }
+                }
+                _ => {}
+            }
+        }
+        stack.pop();
+        state.insert(u.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for m in graph.keys() {
+        if !state.contains_key(m)
+            && let Some(c) = visit(m, graph, &mut state, &mut Vec::new())
+        {
+            return Some(c);
+        }
+    }
+    None
+}
+
+#[test]
+fn no_source_file_is_over_450_lines() {
+    for krate in CRATES {
+        let mut files = Vec::new();
+        rust_files(&root().join(krate).join("src"), &mut files);
+        for f in files {
+            let n = std::fs::read_to_string(&f).unwrap().lines().count();
+            assert!(n <= 450, "{} has {n} lines", f.display());
+        }
+    }
+}
+
+#[test]
+fn no_crate_has_a_module_import_cycle() {
+    for krate in CRATES {
+        let graph = import_graph(krate);
+        assert!(graph.len() > 1 || krate == ".", "{krate}: modules not found");
+        assert_eq!(find_cycle(&graph), None, "{krate}: import cycle");
+    }
+    // The checker finds a cycle when there is one.
+    let mut g = BTreeMap::new();
+    g.insert("a".to_string(), BTreeSet::from(["b".to_string()]));
+    g.insert("b".to_string(), BTreeSet::from(["a".to_string()]));
+    assert!(find_cycle(&g).is_some());
+}
+
+#[test]
+fn the_server_crate_is_the_grpc_library_only() {
+    let manifest = std::fs::read_to_string(root().join("server/Cargo.toml")).unwrap();
+    let deps = manifest.split("[dependencies]").nth(1).unwrap().split("\n[").next().unwrap();
+    for forbidden in ["loader-gym-report", "clap", "anyhow", "tracing-subscriber", "plotters", "toml"] {
+        assert!(!deps.lines().any(|l| l.trim_start().starts_with(forbidden)), "server depends on {forbidden}");
+    }
+}
+
+#[test]
+fn the_controllers_never_hold_a_plant() {
+    for (m, text) in modules("controllers") {
+        let code: String = text.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
+        let holds = code.split(|c: char| !c.is_alphanumeric() && c != '_').any(|w| w == "Plant" || w == "Truth");
+        assert!(!holds, "controllers::{m} names Plant or Truth");
+    }
+}
