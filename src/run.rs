@@ -55,7 +55,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     alc.validate_for("policy", &params.machine)?;
     let setup = StudySetup::of(&params.machine);
     let time_limit_s = setup.map_or(120.0, |s| s.episode_time_limit_s);
-    let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s, record_trace: false };
+    let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s, record_trace: false, randomisation: None };
     let seeds: Vec<u64> = (0..a.episodes).map(|i| a.seed + i).collect();
     let threads = a.threads.unwrap_or_else(default_threads);
     let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(alc), &seeds, threads, &opts).into_iter().map(|e| e.metrics).collect();

@@ -262,7 +262,7 @@ async fn evaluate_streams_what_the_harness_computes() {
     }
     let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("drift165_granite").unwrap());
     plant.initial.lip_to_toe_m = 1.5;
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false };
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
     let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[5, 6, 7, 8, 9, 10], 1, &opts);
     assert_eq!(got.len(), 6);
     for (g, w) in got.iter().zip(&want) {

@@ -13,7 +13,7 @@
 
 use loader_gym_plant::{Command, Gear, Readings};
 
-use crate::admittance::AdmittanceState;
+use crate::dig_law::DigLawState;
 use crate::alc_params::{AlcParams, Pose};
 use crate::policy::{Failure, Phase, Policy};
 
@@ -23,7 +23,7 @@ pub struct AlcState {
     phase: Phase,
     phase_start: f64,
     last_time: Option<f64>,
-    admittance: AdmittanceState,
+    law: DigLawState,
     entry_time: Option<f64>,
     breakout_time: Option<f64>,
     rate_ref: (f64, f64),
@@ -102,7 +102,7 @@ impl Policy for Alc {
             phase: Phase::EntryPose,
             phase_start: 0.0,
             last_time: None,
-            admittance: AdmittanceState::default(),
+            law: DigLawState::default(),
             entry_time: None,
             breakout_time: None,
             rate_ref: (0.0, 0.0),
@@ -151,7 +151,7 @@ impl Policy for Alc {
             }
             Phase::Dig | Phase::StuckWait => {
                 let entry = s.entry_time.unwrap_or(t);
-                if r.bucket_extension_m >= p.breakout_extension_m {
+                if r.bucket_extension_m >= p.breakout_extension_m + s.law.breakout_offset_m() {
                     s.breakout_time = Some(t);
                     self.enter(s, Phase::WeighPose, t);
                     return self.act(s, r);
@@ -160,7 +160,7 @@ impl Policy for Alc {
                     self.fail(s, Failure::DigTimeout, t);
                     return held;
                 }
-                s.bucket_command = p.law.command(&mut s.admittance, r.boom_force, dt, t - entry);
+                s.bucket_command = p.law.command(&mut s.law, r.boom_force, dt, t - entry);
                 let cmd = Command { bucket: s.bucket_command, ..drive };
                 // Progress: with the stuck loops used up, no progress at all is a stall.
                 if r.bucket_extension_m > s.progress_ref.1 + 0.01 {
@@ -169,6 +169,7 @@ impl Policy for Alc {
                     self.fail(s, Failure::Stalled, t);
                     return held;
                 }
+                let neutral = Command { gear: Gear::Neutral, brake: p.stuck.neutral_brake, ..cmd };
                 if s.phase == Phase::StuckWait {
                     if elapsed >= p.stuck.neutral_wait_s {
                         s.stuck_loops += 1;
@@ -176,14 +177,14 @@ impl Policy for Alc {
                         self.enter(s, Phase::Dig, t);
                         return cmd;
                     }
-                    return Command { gear: Gear::Neutral, ..cmd };
+                    return neutral;
                 }
                 if t - s.rate_ref.0 >= p.stuck.window_s {
                     let rate = (r.bucket_extension_m - s.rate_ref.1) / (t - s.rate_ref.0);
                     s.rate_ref = (t, r.bucket_extension_m);
                     if rate < p.stuck.rate_tolerance_mps && s.stuck_loops < p.stuck.max_loops {
                         self.enter(s, Phase::StuckWait, t);
-                        return Command { gear: Gear::Neutral, ..cmd };
+                        return neutral;
                     }
                 }
                 cmd
@@ -217,6 +218,10 @@ impl Policy for Alc {
             }
             Phase::Done | Phase::Failed => held,
         }
+    }
+
+    fn reset(&self, seed: u64) -> AlcState {
+        AlcState { law: DigLawState::new(&self.params.law, seed), ..self.initial_state() }
     }
 
     fn phase(&self, s: &AlcState) -> Phase {

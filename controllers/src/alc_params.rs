@@ -33,6 +33,10 @@ pub struct StuckParams {
     pub max_loops: u32,
     /// With loops exhausted, no bucket progress (1 cm) for this long is a stall [s].
     pub stall_time_s: f64,
+    /// Brake while waiting in neutral [-]. Estimate: 0, released: the machine springs
+    /// back off the pile's elastic reaction, so that forward gear drives it in again.
+    #[serde(default)]
+    pub neutral_brake: f64,
 }
 
 /// Everything fixed about an ALC (or a baseline run through the ALC's phases).
@@ -89,7 +93,8 @@ impl StuckParams {
         check::positive(&p("window_s"), self.window_s, 60.0)?;
         check::range(&p("neutral_wait_s"), self.neutral_wait_s, 0.0, 60.0)?;
         check::range(&p("max_loops"), self.max_loops as f64, 0.0, 1000.0)?;
-        check::positive(&p("stall_time_s"), self.stall_time_s, 3600.0)
+        check::positive(&p("stall_time_s"), self.stall_time_s, 3600.0)?;
+        check::range(&p("neutral_brake"), self.neutral_brake, 0.0, 1.0)
     }
 }
 

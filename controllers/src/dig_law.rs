@@ -5,6 +5,7 @@ use loader_gym_plant::{ParamError, check};
 use serde::{Deserialize, Serialize};
 
 use crate::admittance::{AdmittanceLaw, AdmittanceState};
+use crate::operator::{OperatorParams, OperatorState};
 use crate::valve_map::ValveMap;
 
 /// The bucket's command law while digging.
@@ -21,16 +22,35 @@ pub enum DigLaw {
     /// "Saturated" digging (as in a Caterpillar patent): once the entry force is
     /// reached, curl at maximum velocity.
     Saturated,
-    /// A skilled operator on the ST14 oscillating the bucket valve rhythmically
-    /// between closed and open; never curls down.
-    Operator {
-        /// Period of one close-open cycle [s].
-        period_s: f64,
-        /// Fraction of the period the valve is open [-].
-        open_fraction: f64,
-        /// Valve command while open [-].
-        open_command: f64,
-    },
+    /// A skilled operator on the ST14 pumping the bucket valve rhythmically
+    /// between closed and open, with a person's timing; never curls down.
+    Operator(OperatorParams),
+}
+
+/// What a dig law keeps between calls.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DigLawState {
+    /// The admittance law's integral and previous error.
+    pub admittance: AdmittanceState,
+    /// The operator on this dig (operator law only).
+    pub operator: Option<OperatorState>,
+}
+
+impl DigLawState {
+    /// The state of `law` at the start of the dig from `seed`.
+    pub fn new(law: &DigLaw, seed: u64) -> Self {
+        let operator = match law {
+            DigLaw::Operator(p) => Some(OperatorState::new(p, seed)),
+            _ => None,
+        };
+        DigLawState { admittance: AdmittanceState::default(), operator }
+    }
+
+    /// Where this dig's breakout is, from the ALC's breakout extension [m]: the
+    /// operator's own judgement, or none.
+    pub fn breakout_offset_m(&self) -> f64 {
+        self.operator.as_ref().map_or(0.0, |o| o.breakout_offset_m)
+    }
 }
 
 impl DigLaw {
@@ -42,37 +62,20 @@ impl DigLaw {
                 valve.validate(&check::path(prefix, "valve"))
             }
             DigLaw::Saturated => Ok(()),
-            DigLaw::Operator { period_s, open_fraction, open_command } => {
-                check::positive(&check::path(prefix, "period_s"), *period_s, 60.0)?;
-                check::range(&check::path(prefix, "open_fraction"), *open_fraction, 0.0, 1.0)?;
-                check::range(&check::path(prefix, "open_command"), *open_command, -1.0, 1.0)
-            }
+            DigLaw::Operator(p) => p.validate(prefix),
         }
     }
 
     /// Bucket valve command for sensed boom force `fs`, `dt` after the previous
     /// call and `since_entry` seconds into the dig.
-    pub fn command(&self, state: &mut AdmittanceState, fs: f64, dt: f64, since_entry: f64) -> f64 {
+    pub fn command(&self, state: &mut DigLawState, fs: f64, dt: f64, since_entry: f64) -> f64 {
         match self {
-            DigLaw::Admittance { law, valve } => valve.command(law.velocity(state, fs, dt)),
+            DigLaw::Admittance { law, valve } => valve.command(law.velocity(&mut state.admittance, fs, dt)),
             DigLaw::Saturated => 1.0,
-            DigLaw::Operator { period_s, open_fraction, open_command } => {
-                let phase = (since_entry / period_s).fract();
-                if phase < *open_fraction { *open_command } else { 0.0 }
-            }
+            DigLaw::Operator(p) => match &mut state.operator {
+                Some(o) => o.command(p, since_entry),
+                None => OperatorState::new(p, 0).command(p, since_entry),
+            },
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn operator_oscillates_between_closed_and_open() {
-        let law = DigLaw::Operator { period_s: 1.0, open_fraction: 0.5, open_command: 1.0 };
-        let mut s = AdmittanceState::default();
-        let cmds: Vec<f64> = (0..8).map(|i| law.command(&mut s, 0.0, 0.25, i as f64 * 0.25)).collect();
-        assert_eq!(cmds, vec![1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0]);
     }
 }

@@ -74,6 +74,12 @@ pub trait Policy: Send + Sync {
     type State: Clone + Send;
     /// State at the start of an episode.
     fn initial_state(&self) -> Self::State;
+    /// State at the start of the episode from `seed`, for a policy with variation
+    /// of its own (a human operator); by default the same for every seed.
+    fn reset(&self, seed: u64) -> Self::State {
+        let _ = seed;
+        self.initial_state()
+    }
     /// The command for the current readings; advances the policy's state.
     fn act(&self, state: &mut Self::State, readings: &Readings) -> Command;
     /// Phase of the cycle.

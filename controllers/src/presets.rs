@@ -6,8 +6,16 @@ use loader_gym_plant::{MachineParams, SupplyParams};
 use crate::admittance::AdmittanceLaw;
 use crate::alc_params::{AlcParams, Pose, StuckParams};
 use crate::dig_law::DigLaw;
+use crate::operator::OperatorParams;
 use crate::pose_control::PoseControl;
 use crate::valve_map::ValveMap;
+
+/// Lip height of the taught entry pose above the floor [m]. Paper: "bucket flat,
+/// scraping the floor". Estimate: 2 cm, as low as a technician teaches it without
+/// dragging the lip with a perfect pose; the pose actually reached varies by the
+/// extension sensors' offsets and the pose tolerance (1 mm of boom extension moves
+/// the lip about 4-5 mm), and the floor under the lip by its roughness and spill.
+pub const ENTRY_LIP_M: f64 = 0.02;
 
 /// Names of the built-in policies.
 pub const POLICY_PRESETS: [&str; 5] = ["case1", "case2", "case3", "saturated", "operator"];
@@ -40,12 +48,15 @@ pub fn entry_pose(machine: &MachineParams, lip_height_m: f64) -> Pose {
 
 /// The velocity-to-valve map of a machine. Estimates: deadband compensation at the
 /// valve's nominal deadband plus 0.05 (R520S: the paper's 0.5); full scale fitted to
-/// the paper's saturation findings (R520S Case 1 gain sweep; ST14 kA doubling).
+/// the paper's saturation findings (R520S Case 1 gain sweep: saturated at kp 1e-5,
+/// mostly at 5e-6, the range between deadband and full at 1e-6; ST14 kA doubling)
+/// and, on the R520S, to the PI ALC's dig time (0.1 m/s: 5.4 s; 0.05 m/s: 3.6 s,
+/// against the field's 9.6 s).
 pub fn valve_map(machine: &MachineParams) -> ValveMap {
     let r520s_like = is_surface(machine);
     ValveMap {
         deadband_compensation: (machine.bucket_valve.deadband + 0.05).min(0.95),
-        full_scale_velocity_mps: if r520s_like { 0.05 } else { 0.004 },
+        full_scale_velocity_mps: if r520s_like { 0.1 } else { 0.004 },
     }
 }
 
@@ -56,9 +67,8 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
         law,
         // Paper: dt = 0.099 s on the R520S. Estimate: 20 Hz on the ST14's rig.
         control_period_s: if surface { 0.099 } else { 0.05 },
-        // Estimate: lip 5 cm over the floor, a margin for the pose tolerance (1 mm of
-        // boom extension moves the lip about 4-5 mm).
-        entry_pose: entry_pose(machine, 0.05),
+        // Paper: bucket flat, scraping the floor (see ENTRY_LIP_M).
+        entry_pose: entry_pose(machine, ENTRY_LIP_M),
         weigh_pose: Pose { boom_extension_m: machine.weighing.boom_extension_m, bucket_extension_m: machine.weighing.bucket_extension_m },
         // Estimate: slow enough near the pose that the spool lag does not overshoot.
         pose_control: PoseControl {
@@ -80,7 +90,7 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
         // ALC's dig time) has failed in practice.
         dig_timeout_s: if surface { 40.0 } else { 20.0 },
         // Paper: neutral, wait, forward, count; more than 5 loops. Estimates: rates and times.
-        stuck: StuckParams { rate_tolerance_mps: 0.004, window_s: 1.0, neutral_wait_s: 1.0, max_loops: 5, stall_time_s: 8.0 },
+        stuck: StuckParams { rate_tolerance_mps: 0.004, window_s: 1.0, neutral_wait_s: 1.0, max_loops: 5, stall_time_s: 8.0, neutral_brake: 0.0 },
         settle_s: 2.0,
         weigh_s: 1.0,
     }
@@ -103,9 +113,25 @@ pub fn alc_preset(machine: &MachineParams, name: &str) -> Option<AlcParams> {
         // Paper: kA = 0.001 (m/s)/MN, fT = 10 MN (vehicle units: 10e6 and 1e-9).
         "case3" => DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target: 10e6, kp: 1e-9 }, valve },
         "saturated" => DigLaw::Saturated,
-        // Estimate: a rhythm of about one cycle per 1.5 s, half open.
-        "operator" => DigLaw::Operator { period_s: 1.5, open_fraction: 0.5, open_command: 1.0 },
+        // Estimates (see `operator`): one pump per 1.5 s, open 40 % of it, the first
+        // 0.5 s after entry; 30 % from dig to dig, 15 % from cycle to cycle;
+        // breakout judged by eye 4 cm before the ALC's, give or take 6 cm.
+        "operator" => DigLaw::Operator(OperatorParams {
+            period_s: 1.5,
+            open_fraction: 0.4,
+            open_command: 1.0,
+            reaction_s: 0.5,
+            run_variation: 0.3,
+            cycle_jitter: 0.15,
+            breakout_offset_m: -0.04,
+            breakout_sd_m: 0.06,
+        }),
         _ => return None,
     };
-    Some(base(machine, law))
+    let mut p = base(machine, law);
+    if name == "operator" {
+        // A person keeps digging past the ALC's give-up time. Estimate.
+        p.dig_timeout_s = 60.0;
+    }
+    Some(p)
 }

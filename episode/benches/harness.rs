@@ -12,7 +12,7 @@ use loader_gym_plant::{PlantParams, pile_preset, st14};
 fn main() {
     let m = st14();
     let p = alc_preset(&m, "case3").unwrap();
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false };
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
     let alc = Alc::new(p);
     let params = Arc::new(PlantParams::new(m, pile_preset("drift165_granite").unwrap()));
     let seeds: Vec<u64> = (0..1000).collect();

@@ -30,7 +30,7 @@ fn main() {
                 p.with(k, v).unwrap_or_else(|e| panic!("{e}"))
             };
         }
-        let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false };
+        let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
         let alc = Alc::new(p);
         let eps = run_batch(&params, &alc, &seeds, 2, &opts);
         let ms: Vec<DigMetrics> = eps.into_iter().map(|e| e.metrics).collect();

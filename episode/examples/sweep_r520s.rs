@@ -10,7 +10,7 @@ use loader_gym_episode::*;
 use loader_gym_plant::{PlantParams, SupplyParams, pile_preset, r520s};
 
 fn run(params: &Arc<PlantParams>, p: AlcParams, n: u64) -> Summary {
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false };
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
     let seeds: Vec<u64> = (1..=n).collect();
     let eps = run_batch(params, &Alc::new(p), &seeds, 2, &opts);
     Summary::of(&eps.into_iter().map(|e| e.metrics).collect::<Vec<_>>())

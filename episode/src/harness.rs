@@ -8,6 +8,7 @@ use loader_gym_controllers::{DigMetrics, Failure, Outcome, Phase, Policy};
 use loader_gym_plant::{Command, PlantParams, Readings};
 use serde::Serialize;
 
+use crate::randomisation::Randomisation;
 use crate::simulator::Simulator;
 
 /// One control step of an episode, for plots and reports.
@@ -34,6 +35,9 @@ pub struct EpisodeOptions {
     pub time_limit_s: f64,
     /// Keep the per-step trace.
     pub record_trace: bool,
+    /// How each episode's start and plant vary; `None`: the plant's own start and the
+    /// study's variability (`Variation::STUDY`).
+    pub randomisation: Option<Randomisation>,
 }
 
 /// A finished episode.
@@ -54,7 +58,13 @@ pub fn run_episode<P: Policy + Clone>(params: &Arc<PlantParams>, policy: &P, see
 
 /// Runs one episode on an existing simulator (reset to `seed` first).
 pub fn run_on<P: Policy>(sim: &mut Simulator<P>, seed: u64, opts: &EpisodeOptions) -> Episode {
-    sim.reset(seed);
+    match &opts.randomisation {
+        Some(r) => {
+            let (initial, variation) = r.draw(seed, &sim.plant().params().initial);
+            sim.reset_varied(seed, &initial, &variation);
+        }
+        None => sim.reset(seed),
+    }
     let mut trace = Vec::new();
     let mut outcome = Outcome::TimeLimit;
     while sim.time() < opts.time_limit_s {

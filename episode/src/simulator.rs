@@ -11,7 +11,7 @@
 use std::sync::Arc;
 
 use loader_gym_controllers::{DigMetrics, Failure, Outcome, Phase, Policy};
-use loader_gym_plant::{Command, InitialParams, ParamError, PileVariation, Plant, PlantParams, Readings, StepError, Truth};
+use loader_gym_plant::{Command, InitialParams, ParamError, Plant, PlantParams, Readings, StepError, Truth, Variation};
 
 use crate::recorder::DigRecorder;
 
@@ -47,13 +47,13 @@ impl<P: Policy> Simulator<P> {
     /// Starts an episode from `seed` at the plant's own start.
     pub fn reset(&mut self, seed: u64) {
         let initial = self.plant.params().initial.clone();
-        self.reset_varied(seed, &initial, &PileVariation::default());
+        self.reset_varied(seed, &initial, &Variation::default());
     }
 
     /// Starts an episode from `seed` at `initial`, with the pile varied for it.
-    pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &PileVariation) {
+    pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &Variation) {
         self.plant.reset_varied(seed, initial, variation);
-        self.state = self.policy.initial_state();
+        self.state = self.policy.reset(seed);
         self.seed = seed;
         self.acted = None;
         self.work_increment = None;

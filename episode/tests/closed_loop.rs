@@ -17,7 +17,7 @@ fn digs(machine: &str, pile: &str, n: u64, edit: impl Fn(&mut AlcParams), policy
     let m = machine_preset(machine).unwrap();
     let mut p = alc_preset(&m, policy).unwrap();
     edit(&mut p);
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false };
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
     let seeds: Vec<u64> = (1..=n).collect();
     run_batch(&plant(&m, pile), &Alc::new(p), &seeds, 2, &opts).into_iter().map(|e| e.metrics).collect()
 }

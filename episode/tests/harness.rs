@@ -10,7 +10,7 @@ use loader_gym_plant::{PlantParams, pile_preset, st14};
 fn setup() -> (Arc<PlantParams>, Alc, EpisodeOptions) {
     let m = st14();
     let p = alc_preset(&m, "case3").unwrap();
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: true };
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: true, randomisation: None };
     (Arc::new(PlantParams::new(m, pile_preset("drift159_limestone").unwrap())), Alc::new(p), opts)
 }
 

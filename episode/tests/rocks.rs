@@ -19,7 +19,7 @@ fn the_alc_completes_loaded_digs_on_the_rock_pile_for_both_machines() {
         p.pile_model = PileModel::Rocks;
         p.rocks.families = 1;
         let alc = alc_preset(&p.machine, policy).unwrap();
-        let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s: 60.0, record_trace: false };
+        let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
         let eps = run_batch(&Arc::new(p), &Alc::new(alc), &[1, 2], 2, &opts);
         for e in &eps {
             let m = &e.metrics;

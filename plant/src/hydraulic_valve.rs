@@ -23,6 +23,11 @@ pub struct ValveParams {
     pub spool_time_constant_s: f64,
     /// Orifice coefficient at full opening, per metering edge: Q = k * opening * sqrt(dp) [m^3 s^-1 Pa^-0.5].
     pub flow_coefficient: f64,
+    /// Backlash of the servo that moves the spool, in command units [-]: reversing,
+    /// the command must travel this far before the spool follows, so the same command
+    /// reached from above or below gives a different opening.
+    #[serde(default)]
+    pub servo_backlash: f64,
 }
 
 impl ValveParams {
@@ -32,6 +37,7 @@ impl ValveParams {
         check::range(&check::path(prefix, "deadband_sd"), self.deadband_sd, 0.0, 0.2)?;
         check::range(&check::path(prefix, "spool_time_constant_s"), self.spool_time_constant_s, 0.0, 2.0)?;
         check::positive(&check::path(prefix, "flow_coefficient"), self.flow_coefficient, 1.0)?;
+        check::range(&check::path(prefix, "servo_backlash"), self.servo_backlash, 0.0, 0.5)?;
         Ok(())
     }
 }
@@ -41,6 +47,19 @@ impl ValveParams {
     /// (exact discretisation of the first-order lag).
     pub fn spool_step_fraction(&self, dt: f64) -> f64 {
         if self.spool_time_constant_s <= 0.0 { 1.0 } else { 1.0 - (-dt / self.spool_time_constant_s).exp() }
+    }
+}
+
+/// The servo's output through its backlash: it follows the command once the command
+/// has moved half the backlash past it, and stays put otherwise.
+pub fn servo_output(backlash: f64, output: f64, command: f64) -> f64 {
+    let half = 0.5 * backlash;
+    if command > output + half {
+        command - half
+    } else if command < output - half {
+        command + half
+    } else {
+        output
     }
 }
 
@@ -68,8 +87,17 @@ mod tests {
     }
 
     #[test]
+    fn backlash_makes_the_same_command_give_two_outputs() {
+        // Up to 0.5 from below, then down to 0.5 from above: 0.04 apart.
+        let up = [0.0, 0.3, 0.5].iter().fold(0.0, |o, &c| servo_output(0.04, o, c));
+        let down = [0.8, 0.5].iter().fold(up, |o, &c| servo_output(0.04, o, c));
+        assert!((up - 0.48).abs() < 1e-12 && (down - 0.52).abs() < 1e-12, "{up} {down}");
+        assert_eq!(servo_output(0.0, 0.3, 0.7), 0.7);
+    }
+
+    #[test]
     fn spool_lags_the_command() {
-        let p = ValveParams { deadband: 0.0, deadband_sd: 0.0, spool_time_constant_s: 0.1, flow_coefficient: 1e-7 };
+        let p = ValveParams { deadband: 0.0, deadband_sd: 0.0, spool_time_constant_s: 0.1, flow_coefficient: 1e-7, servo_backlash: 0.0 };
         let mut s = 0.0;
         let f = p.spool_step_fraction(0.002);
         for _ in 0..50 {

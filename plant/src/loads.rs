@@ -30,6 +30,25 @@ pub(crate) struct LoadState {
     pub curl_force: Vector2<f64>,
 }
 
+/// The floor under the bucket: its height under the lip and the heel measured from
+/// the line the wheels stand on, the spill lying on it, its stiffness, and what the
+/// spill can carry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FloorContact {
+    /// Floor height under the lip, from the wheels' line [m].
+    pub lip_floor_m: f64,
+    /// Floor height under the heel [m].
+    pub heel_floor_m: f64,
+    /// Spill thickness under the lip [m].
+    pub lip_spill_m: f64,
+    /// Spill thickness under the heel [m].
+    pub heel_spill_m: f64,
+    /// The floor's stiffness (tyres included) [N/m].
+    pub stiffness_n_per_m: f64,
+    /// Most the spill carries before it is pushed aside [N].
+    pub spill_capacity_n: f64,
+}
+
 /// Loads on both cylinders and on the axles for the current pose.
 pub(crate) struct Loads {
     pub boom: Load,
@@ -41,6 +60,8 @@ pub(crate) struct Loads {
     /// Unit direction the lip moves when the bucket curls back.
     pub curl_tangent: Vector2<f64>,
     pub floor_force: f64,
+    /// The spill's part of `floor_force` [N].
+    pub spill_force: f64,
     pub floor_limit: f64,
     pub front_axle: f64,
     pub rear_axle: f64,
@@ -58,6 +79,7 @@ pub(crate) fn cylinder_loads(
     eng: &Engagement,
     coupling: &PileCoupling,
     floor: &FloorParams,
+    ground: &FloorContact,
     lip_radius: f64,
 ) -> Loads {
     let w_boom = Vector2::new(0.0, -m.body.boom_mass_kg * G);
@@ -72,9 +94,15 @@ pub(crate) fn cylinder_loads(
     let up = Vector2::new(-pose.floor_dir.y, pose.floor_dir.x);
     let engaged = eng.depth_m.clamp(0.0, m.bucket.opening_height_m);
     let p_pen = pose.lip + (pose.heel - pose.lip) * m.bucket.pressure_centre_fraction + up * (engaged / 3.0);
-    // Floor: the lower of lip and heel presses into it, up to what lifts the front axle.
-    let contact = if pose.lip.y <= pose.heel.y { pose.lip } else { pose.heel };
-    let floor_force = (-contact.y * floor.stiffness_n_per_m).clamp(0.0, s.floor_limit);
+    // Floor: the lower of lip and heel above the floor under it presses into it, and
+    // into the spill lying on it (up to what the spill bears), up to what lifts the
+    // front axle.
+    let lip_h = pose.lip.y - ground.lip_floor_m;
+    let heel_h = pose.heel.y - ground.heel_floor_m;
+    let (contact, h, spill) = if lip_h <= heel_h { (pose.lip, lip_h, ground.lip_spill_m) } else { (pose.heel, heel_h, ground.heel_spill_m) };
+    let k = ground.stiffness_n_per_m;
+    let spill_force = ((spill - h.max(0.0)).clamp(0.0, spill) * k).min(ground.spill_capacity_n);
+    let floor_force = ((-h * k).max(0.0) + spill_force).clamp(0.0, s.floor_limit);
     // Friction opposes sliding along the floor; none at rest (f64::signum(0) is 1).
     let sliding = if s.speed > 0.0 {
         1.0
@@ -140,6 +168,7 @@ pub(crate) fn cylinder_loads(
         lip_lever,
         curl_tangent,
         floor_force,
+        spill_force: spill_force.min(floor_force),
         floor_limit,
         front_axle,
         rear_axle: (total - front_axle).max(0.0),

@@ -100,15 +100,32 @@ pub fn r520s() -> MachineParams {
         // Paper: servo-driven valves, deadband up to about 0.5, poor repeatability.
         // Estimates: deadband 0.45 +- 0.015 from episode to episode (at +- 0.03 the
         // PI ALC's payload spreads as much as saturated digging's); 0.15 s servo lag;
-        // the flow coefficient passes pump flow at 2 MPa.
-        boom_valve: ValveParams { deadband: 0.45, deadband_sd: 0.015, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
-        bucket_valve: ValveParams { deadband: 0.45, deadband_sd: 0.015, spool_time_constant_s: 0.15, flow_coefficient: 4.7e-7 },
+        // the flow coefficient passes pump flow at 2 MPa; backlash 0.04 of the command
+        // range, a few degrees of a hobby servo's gear play over its 90 deg of travel.
+        boom_valve: ValveParams {
+            deadband: 0.45,
+            deadband_sd: 0.015,
+            spool_time_constant_s: 0.15,
+            flow_coefficient: 4.7e-7,
+            servo_backlash: 0.04,
+        },
+        bucket_valve: ValveParams {
+            deadband: 0.45,
+            deadband_sd: 0.015,
+            spool_time_constant_s: 0.15,
+            flow_coefficient: 4.7e-7,
+            servo_backlash: 0.04,
+        },
         // Paper: fixed displacement, open centre. Estimates: 40 L/min at 2700 rpm,
-        // 0.6 MPa neutral pressure drop, bypass closed at 30 % opening, 21 MPa relief.
+        // 0.6 MPa neutral pressure drop, 21 MPa relief; the centre passage closed by
+        // 10 % of the metering travel, so that a valve just past its deadband still
+        // builds pressure under load (at 30 % the one-sided P ALC's small openings
+        // could not move a loaded bucket at all, where the field's Case 1 curled on,
+        // slowly, to breakout).
         supply: SupplyParams::OpenCentre {
             displacement_m3_per_rad: 2.36e-6,
             bypass_coefficient: 8.6e-7,
-            bypass_closed_at: 0.3,
+            bypass_closed_at: 0.1,
             relief_pa: 21e6,
         },
         tank_pressure_pa: 0.3e6,
@@ -123,6 +140,8 @@ pub fn r520s() -> MachineParams {
             reverse_gear: GearParams { stall_force_n: 30e3, max_speed_mps: 2.8 },
             // Estimate: full brake overcomes full tractive force.
             brake_force_max_n: 36e3,
+            // Estimate: four 12.5-18 tyres, about 2.5e5 N/m each along the ground.
+            tyre_stiffness_n_per_m: 1.0e6,
         },
         sensors: SensorParams {
             // Paper: extensions 10 Hz, pressures about 107 Hz.
@@ -136,6 +155,13 @@ pub fn r520s() -> MachineParams {
             pressure_noise_pa: 0.1e6,
             speed_noise_mps: 0.02,
             force_scale: 1.0,
+            // Estimate: string potentiometers re-zeroed each field day drift by a few
+            // millimetres; 3 mm of boom extension moves the lip about 1.4 cm.
+            extension_bias_sd_m: 0.003,
+            // Paper: pressures at about 107 Hz, sometimes 87 Hz. Estimate: 87 Hz in
+            // three episodes of ten.
+            pressure_rate_alt_hz: 87.0,
+            pressure_rate_alt_probability: 0.3,
         },
         // Paper: Md = (Fh - 3.9e4) / 51.8 kg, in the weighing pose (pose: estimate).
         weighing: WeighingParams { offset: 3.9e4, slope_per_kg: 51.8, boom_extension_m: 0.313, bucket_extension_m: 0.26 },
@@ -211,8 +237,20 @@ pub fn st14() -> MachineParams {
         },
         // Paper: proportional valves. Estimate: small deadband, 50 ms spool; bucket
         // coefficient gives the paper's vAmax = 0.08 m/s at full opening.
-        boom_valve: ValveParams { deadband: 0.05, deadband_sd: 0.0, spool_time_constant_s: 0.05, flow_coefficient: 1.2e-6 },
-        bucket_valve: ValveParams { deadband: 0.05, deadband_sd: 0.0, spool_time_constant_s: 0.05, flow_coefficient: 6.2e-7 },
+        boom_valve: ValveParams {
+            deadband: 0.05,
+            deadband_sd: 0.0,
+            spool_time_constant_s: 0.05,
+            flow_coefficient: 1.2e-6,
+            servo_backlash: 0.0,
+        },
+        bucket_valve: ValveParams {
+            deadband: 0.05,
+            deadband_sd: 0.0,
+            spool_time_constant_s: 0.05,
+            flow_coefficient: 6.2e-7,
+            servo_backlash: 0.0,
+        },
         // Paper: closed centre, constant pressure. Estimate: 25 MPa, 350 L/min at 2100 rpm.
         supply: SupplyParams::ClosedCentre { pressure_pa: 25e6, max_displacement_m3_per_rad: 2.65e-5 },
         tank_pressure_pa: 0.3e6,
@@ -229,6 +267,8 @@ pub fn st14() -> MachineParams {
             ],
             reverse_gear: GearParams { stall_force_n: 260e3, max_speed_mps: 1.6 },
             brake_force_max_n: 400e3,
+            // Estimate: four 26.5R25 tyres, about 1.5e6 N/m each along the ground.
+            tyre_stiffness_n_per_m: 6.0e6,
         },
         sensors: SensorParams {
             // Estimate: the rig control system's bus rate.
@@ -242,6 +282,10 @@ pub fn st14() -> MachineParams {
             // Brief: the reported boom force is a vehicle signal about 5-10x the physical
             // force. Estimate: 5x puts the dig's force levels at the paper's 9-11 MN.
             force_scale: 5.0,
+            // Estimate: the rig's extension sensors, calibrated at installation.
+            extension_bias_sd_m: 0.002,
+            pressure_rate_alt_hz: 0.0,
+            pressure_rate_alt_probability: 0.0,
         },
         // Found with `calibrate_weighing` (known masses 0 and 14 t) at the weighing
         // pose below (pose: estimate); a test checks them against the procedure.

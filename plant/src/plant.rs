@@ -7,9 +7,10 @@
 
 use std::sync::Arc;
 
+use crate::variation::Variation;
 use crate::command::Command;
 use crate::error::{CommandError, EndReason, ParamError, StepError};
-use crate::pile::{AnyPile, Pile, PileModel, PileVariation, ReducedPile, RockPile};
+use crate::pile::{AnyPile, Pile, PileModel, ReducedPile, RockPile};
 use crate::plant_params::{InitialParams, PlantParams};
 use crate::sensors::Readings;
 use crate::state::{Derived, State, initial_state};
@@ -54,8 +55,8 @@ impl Plant<AnyPile> {
 impl<P: Pile> Plant<P> {
     /// A plant with a given pile model; `params` must be valid.
     pub fn with_pile(params: Arc<PlantParams>, mut pile: P, seed: u64) -> Self {
-        pile.reset(seed, params.machine.bucket.heaped_volume_m3, &PileVariation::default());
-        let state = initial_state(&params, &params.initial, &pile, seed);
+        pile.reset(seed, params.machine.bucket.heaped_volume_m3, &Variation::default());
+        let state = initial_state(&params, &params.initial, &pile, seed, &Variation::default());
         Plant { derived: Derived::new(&params), params, pile, state }
     }
 
@@ -68,13 +69,13 @@ impl<P: Pile> Plant<P> {
     /// Like `reset`, from another start (domain randomisation of the start);
     /// extensions are held to the strokes and the distance to [0, 50] m.
     pub fn reset_with(&mut self, seed: u64, initial: &InitialParams) {
-        self.reset_varied(seed, initial, &PileVariation::default());
+        self.reset_varied(seed, initial, &Variation::default());
     }
 
     /// Like `reset_with`, with the pile's parameters scaled for this episode.
-    pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &PileVariation) {
+    pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &Variation) {
         self.pile.reset(seed, self.params.machine.bucket.heaped_volume_m3, variation);
-        self.state = initial_state(&self.params, initial, &self.pile, seed);
+        self.state = initial_state(&self.params, initial, &self.pile, seed, variation);
     }
 
     /// The parameters.

@@ -36,6 +36,16 @@ pub struct SensorParams {
     pub speed_noise_mps: f64,
     /// Sensed-force units per newton of physical cylinder force [-].
     pub force_scale: f64,
+    /// Standard deviation of each extension sensor's zero offset between episodes
+    /// (calibration drift of the string potentiometers) [m].
+    #[serde(default)]
+    pub extension_bias_sd_m: f64,
+    /// A pressure sampling rate the logger sometimes runs at instead [Hz] (0: none).
+    #[serde(default)]
+    pub pressure_rate_alt_hz: f64,
+    /// Probability that an episode samples pressures at `pressure_rate_alt_hz` [-].
+    #[serde(default)]
+    pub pressure_rate_alt_probability: f64,
 }
 
 impl SensorParams {
@@ -48,7 +58,12 @@ impl SensorParams {
         check::range(&check::path(prefix, "angle_noise_rad"), self.angle_noise_rad, 0.0, 0.1)?;
         check::range(&check::path(prefix, "pressure_noise_pa"), self.pressure_noise_pa, 0.0, 5e6)?;
         check::range(&check::path(prefix, "speed_noise_mps"), self.speed_noise_mps, 0.0, 1.0)?;
-        check::positive(&check::path(prefix, "force_scale"), self.force_scale, 1e3)
+        check::positive(&check::path(prefix, "force_scale"), self.force_scale, 1e3)?;
+        check::range(&check::path(prefix, "extension_bias_sd_m"), self.extension_bias_sd_m, 0.0, 0.1)?;
+        if self.pressure_rate_alt_hz != 0.0 {
+            check::range(&check::path(prefix, "pressure_rate_alt_hz"), self.pressure_rate_alt_hz, 1.0, 1000.0)?;
+        }
+        check::range(&check::path(prefix, "pressure_rate_alt_probability"), self.pressure_rate_alt_probability, 0.0, 1.0)
     }
 }
 
@@ -133,35 +148,42 @@ pub(crate) struct Instruments<'a> {
     pub bucket_cylinder: &'a CylinderParams,
     /// The weighing calibration.
     pub weighing: &'a WeighingParams,
+    /// Multiplier of every noise this episode [-].
+    pub noise_scale: f64,
+    /// Zero offsets of the boom and bucket extension sensors this episode [m].
+    pub extension_bias: [f64; 2],
+    /// Pressure sampling rate this episode [Hz].
+    pub pressure_rate_hz: f64,
 }
 
 /// Samples every sensor group whose next sample time has come, adding noise, and
 /// computes the sensed forces and the payload estimate from the sampled pressures.
 pub(crate) fn sample(m: &Instruments<'_>, x: &Physical<'_>, noise: &mut Rng, clock: &mut SampleClock, r: &mut Readings) {
     let sp = m.sensors;
+    let k = m.noise_scale;
     let t = x.time_s;
     r.time_s = t;
     r.gear = x.gear;
     if t + 1e-9 >= clock.extension {
-        r.boom_extension_m = x.boom_extension_m + sp.extension_noise_m * noise.normal();
-        r.bucket_extension_m = x.bucket_extension_m + sp.extension_noise_m * noise.normal();
-        r.boom_angle_rad = x.boom_angle_rad + sp.angle_noise_rad * noise.normal();
+        r.boom_extension_m = x.boom_extension_m + m.extension_bias[0] + k * sp.extension_noise_m * noise.normal();
+        r.bucket_extension_m = x.bucket_extension_m + m.extension_bias[1] + k * sp.extension_noise_m * noise.normal();
+        r.boom_angle_rad = x.boom_angle_rad + k * sp.angle_noise_rad * noise.normal();
         r.extension_time_s = t;
         clock.extension += 1.0 / sp.extension_rate_hz;
     }
     if t + 1e-9 >= clock.pressure {
-        r.boom_cap_pa = x.boom.cap_pa + sp.pressure_noise_pa * noise.normal();
-        r.boom_rod_pa = x.boom.rod_pa + sp.pressure_noise_pa * noise.normal();
-        r.bucket_cap_pa = x.bucket.cap_pa + sp.pressure_noise_pa * noise.normal();
-        r.bucket_rod_pa = x.bucket.rod_pa + sp.pressure_noise_pa * noise.normal();
+        r.boom_cap_pa = x.boom.cap_pa + k * sp.pressure_noise_pa * noise.normal();
+        r.boom_rod_pa = x.boom.rod_pa + k * sp.pressure_noise_pa * noise.normal();
+        r.bucket_cap_pa = x.bucket.cap_pa + k * sp.pressure_noise_pa * noise.normal();
+        r.bucket_rod_pa = x.bucket.rod_pa + k * sp.pressure_noise_pa * noise.normal();
         r.boom_force = sp.force_scale * (r.boom_cap_pa * m.boom_cylinder.cap_area() - r.boom_rod_pa * m.boom_cylinder.rod_area());
         r.bucket_force = sp.force_scale * (r.bucket_cap_pa * m.bucket_cylinder.cap_area() - r.bucket_rod_pa * m.bucket_cylinder.rod_area());
         r.payload_estimate_kg = m.weighing.payload(r.boom_force);
         r.pressure_time_s = t;
-        clock.pressure += 1.0 / sp.pressure_rate_hz;
+        clock.pressure += 1.0 / m.pressure_rate_hz;
     }
     if t + 1e-9 >= clock.speed {
-        r.wheel_speed_mps = x.wheel_speed_mps + sp.speed_noise_mps * noise.normal();
+        r.wheel_speed_mps = x.wheel_speed_mps + k * sp.speed_noise_mps * noise.normal();
         r.engine_speed_rad_s = x.engine_speed_rad_s;
         clock.speed += 1.0 / sp.speed_rate_hz;
     }

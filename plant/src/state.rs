@@ -6,11 +6,12 @@ use nalgebra::Vector2;
 
 use crate::command::Command;
 use crate::coupling::PileCoupling;
+use crate::ground::Ground;
 use crate::error::EndReason;
 use crate::hydraulic_cylinder::{self, Drive, Solution};
 use crate::hydraulic_valve::ValveParams;
 use crate::linkage::{LinkageCache, Pose};
-use crate::loads::{LoadState, cylinder_loads};
+use crate::loads::{FloorContact, LoadState, cylinder_loads};
 use crate::machine::MachineParams;
 use crate::pile::{Engagement, Pile};
 use crate::plant_params::{InitialParams, PlantParams};
@@ -18,6 +19,7 @@ use crate::rng::Rng;
 use crate::sensors::{self, Readings, SampleClock};
 use crate::streams;
 use crate::truth::Truth;
+use crate::variation::Variation;
 
 /// Constants derived once from the parameters for the stepping hot path.
 #[derive(Debug, Clone, Copy)]
@@ -30,6 +32,8 @@ pub(crate) struct Derived {
     pub lip_radius: f64,
     /// Lip travel over which the curl resistance mobilises [m].
     pub curl_mobilisation: f64,
+    /// Bucket floor, lip to heel [m].
+    pub floor_length: f64,
 }
 
 impl Derived {
@@ -39,6 +43,7 @@ impl Derived {
             linkage: m.linkage.cache(),
             lip_radius: m.linkage.lip_radius(),
             curl_mobilisation: p.pile.curl_mobilisation_m,
+            floor_length: (Vector2::from(m.linkage.lip_m) - Vector2::from(m.linkage.heel_m)).norm(),
             spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
         }
     }
@@ -57,12 +62,18 @@ pub(crate) struct State {
     pub bucket_ext: f64,
     pub boom_spool: f64,
     pub bucket_spool: f64,
+    /// Servo outputs driving the boom and bucket spools (through their backlash).
+    pub servo: [f64; 2],
+    /// This episode's servo backlash, boom and bucket [-].
+    pub backlash: [f64; 2],
     pub boom_deadband: f64,
     pub bucket_deadband: f64,
     pub volume: f64,
     pub mass: f64,
     pub pose: Pose,
     pub pile_force: f64,
+    /// Elastic compression of the contact with the pile (negative: a gap) [m].
+    pub compression: f64,
     pub curl_force: Vector2<f64>,
     /// Mobilised resistance of the material to curl at the lip [N]; positive resists
     /// curling back. Follows the lip's motion (Dahl model) up to the pile's limit.
@@ -71,6 +82,14 @@ pub(crate) struct State {
     pub boom_sol: Solution,
     pub bucket_sol: Solution,
     pub noise: Rng,
+    /// Multiplier of every sensor noise this episode [-].
+    pub noise_scale: f64,
+    /// Zero offsets of the boom and bucket extension sensors this episode [m].
+    pub extension_bias: [f64; 2],
+    /// Pressure sampling rate this episode [Hz].
+    pub pressure_rate_hz: f64,
+    /// The ground this episode.
+    pub ground: Ground,
     pub clock: SampleClock,
     pub readings: Readings,
     pub truth: Truth,
@@ -107,23 +126,58 @@ impl State {
             boom_cylinder: &m.boom_cylinder,
             bucket_cylinder: &m.bucket_cylinder,
             weighing: &m.weighing,
+            noise_scale: self.noise_scale,
+            extension_bias: self.extension_bias,
+            pressure_rate_hz: self.pressure_rate_hz,
         };
         sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings);
+    }
+
+    /// Where the floor is under the lip and the heel, the spill on it, and what it carries.
+    pub fn floor_contact(&self, m: &MachineParams, d: &Derived, pose: &Pose) -> FloorContact {
+        let g = &self.ground;
+        let frame = g.frame(self.x, m.body.wheelbase_m);
+        FloorContact {
+            lip_floor_m: g.relative(&frame, pose.lip.x),
+            heel_floor_m: g.relative(&frame, pose.heel.x),
+            lip_spill_m: g.spill_at(self.x + pose.lip.x),
+            heel_spill_m: g.spill_at(self.x + pose.heel.x),
+            stiffness_n_per_m: g.stiffness_n_per_m,
+            spill_capacity_n: g.spill_bearing_pa * m.bucket.width_m * d.floor_length / 3.0,
+        }
+    }
+
+    /// A machine-frame point in the pile frame: along the ground from the toe, and
+    /// height above the floor under it.
+    pub fn to_pile(&self, m: &MachineParams, p: Vector2<f64>) -> Vector2<f64> {
+        let g = &self.ground;
+        let frame = g.frame(self.x, m.body.wheelbase_m);
+        Vector2::new(self.x + p.x - g.toe_x, p.y - g.relative(&frame, p.x))
     }
 }
 
 /// The state an episode from `seed` starts in, at `initial` (held to the strokes and
-/// to [0, 50] m from the toe).
-pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialParams, pile: &P, seed: u64) -> State {
+/// to [0, 50] m from the toe), with `variation`'s spreads.
+pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialParams, pile: &P, seed: u64, variation: &Variation) -> State {
     let m = &params.machine;
     let mut rng = Rng::stream(seed, streams::VALVE_DEADBAND);
-    let mut deadband = |v: &ValveParams| (v.deadband + v.deadband_sd * rng.normal()).clamp(0.0, 0.85);
+    let mut deadband = |v: &ValveParams| (v.deadband + v.deadband_sd * variation.entry * rng.normal()).clamp(0.0, 0.85);
     let boom_deadband = deadband(&m.boom_valve);
     let bucket_deadband = deadband(&m.bucket_valve);
+    let mut bias = Rng::stream(seed, streams::SENSOR_BIAS);
+    let bias_sd = m.sensors.extension_bias_sd_m * variation.entry;
+    let extension_bias = [bias_sd * bias.normal(), bias_sd * bias.normal()];
+    let alt = m.sensors.pressure_rate_alt_hz > 0.0
+        && Rng::stream(seed, streams::SENSOR_RATE).uniform() < m.sensors.pressure_rate_alt_probability * variation.sensors.min(1.0);
+    let pressure_rate_hz = if alt { m.sensors.pressure_rate_alt_hz } else { m.sensors.pressure_rate_hz };
+    // A simulated pile has its own floor; the reduced pile stands on the drawn ground.
+    let ground =
+        if pile.simulates_contents() { Ground::flat(pile.floor()) } else { Ground::draw(pile.floor(), &params.pile, seed, variation) };
     let boom_ext = initial.boom_extension_m.clamp(0.0, m.boom_cylinder.stroke_m);
     let bucket_ext = initial.bucket_extension_m.clamp(0.0, m.bucket_cylinder.stroke_m);
     let pose = m.linkage.pose(boom_ext, bucket_ext);
     let x = -initial.lip_to_toe_m.clamp(0.0, 50.0) - pose.lip.x;
+    let backlash = [m.boom_valve.servo_backlash * variation.entry, m.bucket_valve.servo_backlash * variation.entry];
     let mut s = State {
         time: 0.0,
         time_debt: 0.0,
@@ -134,18 +188,25 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         bucket_ext,
         boom_spool: 0.0,
         bucket_spool: 0.0,
+        servo: [0.0; 2],
+        backlash,
         boom_deadband,
         bucket_deadband,
         volume: 0.0,
         mass: 0.0,
         pose,
         pile_force: 0.0,
+        compression: 0.0,
         curl_force: Vector2::zeros(),
         curl_mobilised: 0.0,
         floor_limit: f64::INFINITY,
         boom_sol: Solution::default(),
         bucket_sol: Solution::default(),
         noise: Rng::stream(seed, streams::SENSOR_NOISE),
+        noise_scale: variation.sensors,
+        extension_bias,
+        pressure_rate_hz,
+        ground,
         clock: SampleClock::default(),
         readings: Readings::default(),
         truth: Truth::default(),
@@ -154,14 +215,16 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
     // Settle the hydraulics at rest so the first readings are the holding pressures.
     let floor = pile.floor().clone();
     let coupling = PileCoupling::of(&Engagement::default());
-    let loads = cylinder_loads(m, &pose, &s.load_state(), 0.0, &Engagement::default(), &coupling, &floor, m.linkage.lip_radius());
+    let contact = s.floor_contact(m, &Derived::new(params), &pose);
+    let loads = cylinder_loads(m, &pose, &s.load_state(), 0.0, &Engagement::default(), &coupling, &floor, &contact, m.linkage.lip_radius());
     s.floor_limit = loads.floor_limit;
     s.boom_sol = hydraulic_cylinder::solve(&m.boom_cylinder, &idle_drive(m), &loads.boom, s.boom_ext);
     s.bucket_sol = hydraulic_cylinder::solve(&m.bucket_cylinder, &idle_drive(m), &loads.bucket, s.bucket_ext);
+    let lip = s.to_pile(m, pose.lip);
     s.truth = Truth {
         machine_x_m: x,
-        lip_x_m: pose.lip.x + x,
-        lip_z_m: pose.lip.y,
+        lip_x_m: lip.x,
+        lip_z_m: lip.y,
         bucket_pitch_rad: pose.bucket_pitch,
         boom_angle_rad: pose.boom_angle,
         boom_extension_m: s.boom_ext,
@@ -170,6 +233,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         bucket_force_n: s.bucket_sol.force,
         supply_pa: m.supply.max_pressure(),
         floor_force_n: loads.floor_force,
+        spill_force_n: loads.spill_force,
         front_axle_n: loads.front_axle,
         rear_axle_n: loads.rear_axle,
         front_lifted: loads.front_lifted,

@@ -24,3 +24,20 @@ pub const START_DISTANCE: u64 = 0x5717;
 pub const RESISTANCE_SCALE: u64 = 0x5718;
 /// Domain randomisation: the rock density scale.
 pub const DENSITY_SCALE: u64 = 0x5719;
+/// The floor's height profile and stiffness.
+pub const FLOOR_PROFILE: u64 = 0xF100;
+/// Where the pile's toe is.
+pub const TOE_POSITION: u64 = 0x70E5;
+/// How much material lies spilled in front of the toe.
+pub const SPILLAGE: u64 = 0x5B11;
+/// The face angle of the reduced pile.
+pub const FACE_ANGLE: u64 = 0xFACE;
+/// Extension sensor zero offsets.
+pub const SENSOR_BIAS: u64 = 0xB1A5;
+/// The pressure logger's rate.
+pub const SENSOR_RATE: u64 = 0x4A7E;
+/// Domain randomisation: the variability source multipliers, one stream each from
+/// this label on (in `Variation::SOURCES` order).
+pub const VARIABILITY: u64 = 0x5720;
+/// The operator model's human variation.
+pub const OPERATOR: u64 = 0x0BE7;

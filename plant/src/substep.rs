@@ -10,7 +10,7 @@ use crate::coupling::PileCoupling;
 use crate::divergence::check_state;
 use crate::drivetrain::{self, DriveStep, GroundForces};
 use crate::hydraulic_cylinder::Solution;
-use crate::hydraulic_valve::{advance_spool, opening};
+use crate::hydraulic_valve::{advance_spool, opening, servo_output};
 use crate::linkage::Pose;
 use crate::loads::{Loads, cylinder_loads};
 use crate::machine::MachineParams;
@@ -39,38 +39,49 @@ impl<P: Pile> Plant<P> {
         let s = &mut self.state;
 
         let openings = valves(d, s, cmd);
-        // Pile engagement at the lip (pile frame = machine frame shifted by x); the
-        // mobilised curl resistance cannot exceed what the material can give here.
+        // Pile engagement at the lip (pile frame: from the toe along the ground, height
+        // above the floor under it); the mobilised curl resistance cannot exceed what
+        // the material can give here.
         let pose = s.pose;
-        let lip_pile = pose.lip + Vector2::new(s.x, 0.0);
+        let lip_pile = s.to_pile(m, pose.lip);
         let eng = self.pile.engagement(lip_pile, m.bucket.width_m);
-        let coupling = PileCoupling::of(&eng);
+        let mut coupling = PileCoupling::of(&eng);
+        // The thrust confines the material: the curl resistance grows with the pile's
+        // reaction to penetration (last step's).
+        if coupling.curl_limit > 0.0 {
+            coupling.curl_limit += params.pile.curl_confinement * s.pile_force;
+        }
         s.curl_mobilised = s.curl_mobilised.clamp(-coupling.curl_limit, coupling.curl_limit);
         let floor = self.pile.floor().clone();
         // Loads on the cylinders from weights, pile and floor (statics).
         let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass };
-        let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, d.lip_radius);
+        let contact = s.floor_contact(m, d, &pose);
+        let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, &contact, d.lip_radius);
         let engine_speed = m.engine.speed(cmd.throttle);
         let hyd = hydraulics(m, s, engine_speed, openings, &loads);
         let curl_lip = curl_reaction(s, &eng, &coupling, &loads, &hyd.bucket);
-        let drive = drive(m, s, cmd, engine_speed, &eng, &coupling, &floor, &loads, dt);
+        let stiffness = contact_stiffness(params, &eng, &coupling, d);
+        let drive = drive(m, s, cmd, engine_speed, &eng, &coupling, &floor, &loads, stiffness, dt);
         let next = integrate(m, d, s, &drive, &hyd, dt);
         mobilise_curl(d, s, &pose, &next, coupling.curl_limit);
-        fill(&mut self.pile, m, d, s, lip_pile, &pose, &next, dt);
+        let lip_next = s.to_pile(m, next.lip);
+        fill(&mut self.pile, m, d, s, lip_pile, lip_next, &pose, &next, dt);
         s.pose = next;
         s.time += dt;
         s.boom_sol = hyd.boom;
         s.bucket_sol = hyd.bucket;
-        s.truth = truth(s, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
+        s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
         s.sample_sensors(m, engine_speed, cmd);
         s.ended = check_state(s);
     }
 }
 
-/// Valves: spools lag their commands; the deadband gives the metering openings.
+/// Valves: the servos follow their commands through their backlash, the spools lag
+/// the servos; the deadband gives the metering openings.
 fn valves(d: &Derived, s: &mut State, cmd: &Command) -> [f64; 2] {
-    s.boom_spool = advance_spool(d.spool_fraction[0], s.boom_spool, cmd.boom);
-    s.bucket_spool = advance_spool(d.spool_fraction[1], s.bucket_spool, cmd.bucket);
+    s.servo = [servo_output(s.backlash[0], s.servo[0], cmd.boom), servo_output(s.backlash[1], s.servo[1], cmd.bucket)];
+    s.boom_spool = advance_spool(d.spool_fraction[0], s.boom_spool, s.servo[0]);
+    s.bucket_spool = advance_spool(d.spool_fraction[1], s.bucket_spool, s.servo[1]);
     [opening(s.boom_spool, s.boom_deadband), opening(s.bucket_spool, s.bucket_deadband)]
 }
 
@@ -106,6 +117,21 @@ fn curl_reaction(s: &mut State, eng: &Engagement, coupling: &PileCoupling, loads
     curl_lip
 }
 
+/// Stiffness of the elastic contact between the machine and the pile it pushes: the
+/// muck in front of the bucket (modulus times the engaged face, over the bucket's
+/// floor length) in series with the tyres. Zero (a rigid contact) out of the pile
+/// and for a measured reaction.
+fn contact_stiffness(p: &crate::plant_params::PlantParams, eng: &Engagement, coupling: &PileCoupling, d: &Derived) -> f64 {
+    if !(coupling.laws && eng.in_pile) {
+        return 0.0;
+    }
+    let b = &p.machine.bucket;
+    let engaged = eng.depth_m.clamp(0.1 * b.opening_height_m, b.opening_height_m);
+    let pile = p.pile.elastic_modulus_pa * b.width_m * engaged / d.floor_length;
+    let tyres = p.machine.drivetrain.tyre_stiffness_n_per_m;
+    pile * tyres / (pile + tyres)
+}
+
 /// Axle loads and the drive along the ground: tractive force after the brake, up to
 /// what the tyres transmit, against rolling, floor friction and the pile.
 #[allow(clippy::too_many_arguments)]
@@ -118,6 +144,7 @@ fn drive(
     coupling: &PileCoupling,
     floor: &FloorParams,
     loads: &Loads,
+    pile_stiffness: f64,
     dt: f64,
 ) -> DriveStep {
     let ratio = engine_speed / m.engine.max_speed_rad_s;
@@ -133,8 +160,10 @@ fn drive(
         pile_damping: coupling.pile_damping,
         floor_friction: floor.steel_friction * loads.floor_force,
         mass: m.total_mass() + s.mass,
+        pile_stiffness,
     };
-    let drive = drivetrain::advance(&ground, s.speed, dt);
+    let drive = drivetrain::advance(&ground, s.speed, s.compression, dt);
+    s.compression = drive.compression_m;
     s.pile_force = if eng.in_pile { drive.pile_force } else { 0.0 };
     s.wheel_speed = if drive.slipping { m.drivetrain.converter_speed(cmd.gear, ratio, drive.traction_force) } else { drive.speed };
     s.floor_limit = loads.floor_limit;
@@ -163,11 +192,21 @@ fn mobilise_curl(d: &Derived, s: &mut State, pose: &Pose, next: &Pose, limit: f6
 
 /// Bucket contents: capture from the pile, spill over capacity.
 #[allow(clippy::too_many_arguments)]
-fn fill<P: Pile>(pile: &mut P, m: &MachineParams, d: &Derived, s: &mut State, lip_pile: Vector2<f64>, pose: &Pose, next: &Pose, dt: f64) {
+fn fill<P: Pile>(
+    pile: &mut P,
+    m: &MachineParams,
+    d: &Derived,
+    s: &mut State,
+    lip_from: Vector2<f64>,
+    lip_to: Vector2<f64>,
+    pose: &Pose,
+    next: &Pose,
+    dt: f64,
+) {
     let room = m.bucket.capacity(next.bucket_pitch) - s.volume;
     let sweep = Sweep {
-        lip_from: lip_pile,
-        lip_to: next.lip + Vector2::new(s.x, 0.0),
+        lip_from,
+        lip_to,
         floor_dir: next.floor_dir,
         curl_arc_m: (next.curl_angle - pose.curl_angle).max(0.0) * d.lip_radius,
         width_m: m.bucket.width_m,
@@ -189,6 +228,7 @@ fn fill<P: Pile>(pile: &mut P, m: &MachineParams, d: &Derived, s: &mut State, li
 #[allow(clippy::too_many_arguments)]
 fn truth(
     s: &State,
+    lip: Vector2<f64>,
     next: &Pose,
     hyd: &Hydraulics,
     eng: &Engagement,
@@ -200,8 +240,8 @@ fn truth(
     Truth {
         machine_x_m: s.x,
         machine_speed_mps: s.speed,
-        lip_x_m: next.lip.x + s.x,
-        lip_z_m: next.lip.y,
+        lip_x_m: lip.x,
+        lip_z_m: lip.y,
         bucket_pitch_rad: next.bucket_pitch,
         boom_angle_rad: next.boom_angle,
         boom_extension_m: s.boom_ext,
@@ -216,6 +256,7 @@ fn truth(
         pile_force_n: s.pile_force,
         curl_force_n: curl_lip,
         floor_force_n: loads.floor_force,
+        spill_force_n: loads.spill_force,
         front_axle_n: loads.front_axle,
         rear_axle_n: loads.rear_axle,
         front_lifted: loads.front_lifted,

@@ -12,7 +12,7 @@ pub struct Truth {
     pub machine_speed_mps: f64,
     /// Lip position x [m].
     pub lip_x_m: f64,
-    /// Lip height above the floor [m].
+    /// Lip height above the floor under it [m].
     pub lip_z_m: f64,
     /// Bucket pitch; 0 level, positive curled back [rad].
     pub bucket_pitch_rad: f64,
@@ -40,8 +40,10 @@ pub struct Truth {
     pub pile_force_n: f64,
     /// Pile's resistance to curl at the lip [N].
     pub curl_force_n: f64,
-    /// Floor's upward reaction on the bucket [N].
+    /// Floor's upward reaction on the bucket, spill included [N].
     pub floor_force_n: f64,
+    /// The part of it carried by material spilled in front of the toe [N].
+    pub spill_force_n: f64,
     /// Front axle load [N].
     pub front_axle_n: f64,
     /// Rear axle load [N].

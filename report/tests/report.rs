@@ -20,7 +20,7 @@ fn report_numbers_are_the_harness_numbers_for_the_same_seeds() {
     for r in &results {
         for v in &r.variants {
             let params: Arc<_> = plant_params(&st, &r.experiment, &v.variant, "test").unwrap();
-            let opts = EpisodeOptions { control_period_s: v.variant.policy.control_period_s, time_limit_s: 120.0, record_trace: false };
+            let opts = EpisodeOptions { control_period_s: v.variant.policy.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
             let seeds: Vec<u64> = (st.seed..st.seed + st.episodes).collect();
             let direct: Vec<_> =
                 run_batch(&params, &Alc::new(v.variant.policy.clone()), &seeds, 1, &opts).into_iter().map(|e| e.metrics).collect();

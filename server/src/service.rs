@@ -169,6 +169,7 @@ impl LoaderGym for Service {
             control_period_s: policy.control_period_s,
             time_limit_s: setup.episode_time_limit_s,
             record_trace: r.include_traces,
+            randomisation: None,
         };
         tokio::task::spawn_blocking(move || {
             let alc = Alc::new(policy);

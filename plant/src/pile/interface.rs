@@ -1,9 +1,10 @@
 //! What a pile model offers the plant: the `Pile` trait, the bucket's sweep through
-//! the material in one step, what it captured, and the per-episode variation.
+//! the material in one step, and what it captured.
 
 use nalgebra::Vector2;
 
 use super::{Engagement, FloorParams};
+use crate::variation::Variation;
 
 /// Material moved into the bucket during one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -33,29 +34,14 @@ pub struct Sweep {
     pub room_m3: f64,
 }
 
-/// Per-episode scaling of a pile's parameters, for domain randomisation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PileVariation {
-    /// Multiplies every resistance of the pile [-].
-    pub resistance_scale: f64,
-    /// Multiplies the rock density [-].
-    pub density_scale: f64,
-}
-
-impl Default for PileVariation {
-    fn default() -> Self {
-        PileVariation { resistance_scale: 1.0, density_scale: 1.0 }
-    }
-}
-
 /// A pile the plant can dig. Frame: x along the ground from the pile's toe into the
 /// pile, z up from the floor. Implementors keep their parameters apart from their
 /// state, and `reset` rebuilds the state from the parameters and a seed.
 pub trait Pile {
     /// Draws a fresh pile for an episode. `sample_volume_m3` is the volume over which
     /// rock density averages (the bucket's heaped volume); `variation` scales the
-    /// pile's parameters for this episode.
-    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation);
+    /// pile's parameters and spreads for this episode.
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation);
     /// Resistance to a bucket with its lip at `lip` and cutting width `width_m`.
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement;
     /// Moves material into the bucket as it sweeps.

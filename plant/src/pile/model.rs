@@ -5,7 +5,8 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use super::{Capture, Engagement, FloorParams, Pile, PileVariation, ReducedPile, RockPile, Sweep};
+use super::{Capture, Engagement, FloorParams, Pile, ReducedPile, RockPile, Sweep};
+use crate::variation::Variation;
 
 /// The pile model, as named in configs (`pile_model = "reduced"` or `"rocks"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -80,7 +81,7 @@ macro_rules! each {
 }
 
 impl Pile for AnyPile {
-    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation) {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation) {
         each!(self, p => p.reset(seed, sample_volume_m3, variation))
     }
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {

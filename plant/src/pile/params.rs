@@ -19,6 +19,34 @@ pub struct FloorParams {
     pub stiffness_n_per_m: f64,
     /// Friction coefficient of the bucket's steel on the floor [-].
     pub steel_friction: f64,
+    /// Standard deviation of the floor's height along the path, measured from the line
+    /// the machine's wheels stand on [m] (0: a flat floor).
+    #[serde(default)]
+    pub roughness_sd_m: f64,
+    /// Distance over which the floor's height changes: the spacing of its profile's
+    /// independent heights [m].
+    #[serde(default = "default_roughness_length")]
+    pub roughness_length_m: f64,
+    /// Standard deviation of the log of the floor's stiffness between episodes (soft
+    /// clay against rock) [-].
+    #[serde(default)]
+    pub stiffness_log_sd: f64,
+}
+
+fn default_roughness_length() -> f64 {
+    1.0
+}
+
+fn default_spill_length() -> f64 {
+    0.5
+}
+
+fn default_spill_bearing() -> f64 {
+    3e5
+}
+
+fn default_elastic_modulus() -> f64 {
+    5e6
 }
 
 /// A fragmented rock pile (muck pile) for the reduced-order model.
@@ -80,6 +108,33 @@ pub struct PileParams {
     pub oversize_mean_count: f64,
     /// Resistance multiplier added at the centre of an oversize fragment [-].
     pub oversize_force_factor: f64,
+    /// Standard deviation of the toe's position along the path between episodes [m].
+    #[serde(default)]
+    pub toe_sd_m: f64,
+    /// Standard deviation of the face angle between episodes [rad].
+    #[serde(default)]
+    pub face_angle_sd_rad: f64,
+    /// Mean thickness at the toe of the material rolled off the face onto the floor in
+    /// the bucket's path before entry; exponentially distributed between episodes [m].
+    #[serde(default)]
+    pub spill_mean_m: f64,
+    /// How far in front of the toe the spilled material reaches; it thins to nothing
+    /// there [m].
+    #[serde(default = "default_spill_length")]
+    pub spill_length_m: f64,
+    /// Bearing pressure the spilled material can carry under the bucket before it is
+    /// pushed aside [Pa].
+    #[serde(default = "default_spill_bearing")]
+    pub spill_bearing_pa: f64,
+    /// Resistance to curl at the lip per newton of the pile's reaction to penetration
+    /// [-]: the machine's thrust confines the material the bucket curls through, so
+    /// easing the thrust (neutral) lets a stalled bucket curl on.
+    #[serde(default)]
+    pub curl_confinement: f64,
+    /// Elastic modulus of the muck in front of the bucket: with the tyres, how far the
+    /// machine springs back off the pile when its thrust goes [Pa].
+    #[serde(default = "default_elastic_modulus")]
+    pub elastic_modulus_pa: f64,
     /// The floor.
     pub floor: FloorParams,
 }
@@ -115,6 +170,13 @@ impl PileParams {
         check::range(&p("fluctuation_log_sd"), self.fluctuation_log_sd, 0.0, 1.5)?;
         check::range(&p("oversize_mean_count"), self.oversize_mean_count, 0.0, 8.0)?;
         check::range(&p("oversize_force_factor"), self.oversize_force_factor, 0.0, 20.0)?;
+        check::range(&p("toe_sd_m"), self.toe_sd_m, 0.0, 2.0)?;
+        check::range(&p("face_angle_sd_rad"), self.face_angle_sd_rad, 0.0, 0.3)?;
+        check::range(&p("spill_mean_m"), self.spill_mean_m, 0.0, 1.0)?;
+        check::positive(&p("spill_length_m"), self.spill_length_m, 5.0)?;
+        check::positive(&p("spill_bearing_pa"), self.spill_bearing_pa, 1e8)?;
+        check::range(&p("elastic_modulus_pa"), self.elastic_modulus_pa, 1e5, 1e10)?;
+        check::range(&p("curl_confinement"), self.curl_confinement, 0.0, 5.0)?;
         let f = |n: &str| check::path(&p("floor"), n);
         check::range(&f("tyre_friction_peak"), self.floor.tyre_friction_peak, 0.05, 1.5)?;
         check::range(&f("tyre_friction_slide"), self.floor.tyre_friction_slide, 0.05, 1.5)?;
@@ -128,6 +190,9 @@ impl PileParams {
         check::range(&f("rolling_resistance"), self.floor.rolling_resistance, 0.0, 0.5)?;
         check::range(&f("stiffness_n_per_m"), self.floor.stiffness_n_per_m, 1e4, 1e10)?;
         check::range(&f("steel_friction"), self.floor.steel_friction, 0.0, 1.5)?;
+        check::range(&f("roughness_sd_m"), self.floor.roughness_sd_m, 0.0, 0.5)?;
+        check::range(&f("roughness_length_m"), self.floor.roughness_length_m, 0.1, 10.0)?;
+        check::range(&f("stiffness_log_sd"), self.floor.stiffness_log_sd, 0.0, 2.0)?;
         Ok(())
     }
 }

@@ -14,7 +14,8 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, PileVariation, ResistanceLaws, Sweep};
+use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, ResistanceLaws, Sweep};
+use crate::variation::Variation;
 use crate::rng::Rng;
 use crate::streams;
 
@@ -33,8 +34,10 @@ struct Oversize {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReducedPile {
     params: Arc<PileParams>,
-    /// tan of the face angle, derived once.
+    /// tan of this episode's face angle.
     face_slope: f64,
+    /// Standard deviation of the log-resistance fluctuation this episode [-].
+    fluctuation_sd: f64,
     rock_density: f64,
     bulk_density: f64,
     fragment_size: f64,
@@ -51,6 +54,7 @@ impl ReducedPile {
     pub fn new(params: Arc<PileParams>, seed: u64, sample_volume_m3: f64) -> Self {
         let mut pile = ReducedPile {
             face_slope: params.face_angle_rad.tan(),
+            fluctuation_sd: params.fluctuation_log_sd,
             params,
             rock_density: 0.0,
             bulk_density: 0.0,
@@ -62,7 +66,7 @@ impl ReducedPile {
             oversize_count: 0,
             path_m: 0.0,
         };
-        pile.reset(seed, sample_volume_m3, &PileVariation::default());
+        pile.reset(seed, sample_volume_m3, &Variation::default());
         pile
     }
 
@@ -86,7 +90,7 @@ impl ReducedPile {
         let frac = s - i;
         let i = (i as usize) % NOISE_NODES;
         let n = self.noise[i] * (1.0 - frac) + self.noise[(i + 1) % NOISE_NODES] * frac;
-        let sd = self.params.fluctuation_log_sd;
+        let sd = self.fluctuation_sd;
         (sd * n - 0.5 * sd * sd).exp()
     }
 
@@ -109,32 +113,41 @@ impl ReducedPile {
 }
 
 impl Pile for ReducedPile {
-    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &PileVariation) {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation) {
         let p = self.params.clone();
+        // Every spread of the pile scales with the episode's heterogeneity.
+        let h = variation.heterogeneity;
         let mut rng = Rng::stream(seed, streams::REDUCED_PILE);
         // Density of a bucketful averages over its fragments: the sd shrinks as 1/sqrt(n).
         let fragment_volume = std::f64::consts::PI / 6.0 * p.fragment_size_m.powi(3);
         let n = (sample_volume_m3 * (1.0 - p.porosity) / fragment_volume).max(1.0);
-        let density_sd = p.rock_density_sd_kg_m3 / n.sqrt();
+        let density_sd = h * p.rock_density_sd_kg_m3 / n.sqrt();
         self.rock_density = variation.density_scale
             * (p.rock_density_kg_m3 + density_sd * rng.normal()).clamp(0.6 * p.rock_density_kg_m3, 1.4 * p.rock_density_kg_m3);
-        let size_sd = p.fragment_size_sd_m / n.sqrt();
+        let size_sd = h * p.fragment_size_sd_m / n.sqrt();
         self.fragment_size = (p.fragment_size_m + size_sd * rng.normal()).max(0.3 * p.fragment_size_m);
-        self.settled = rng.uniform() < p.settled_probability;
+        // Without heterogeneity the pile is the settled one.
+        let packed = rng.uniform();
+        self.settled = h == 0.0 || packed < p.settled_probability;
         let packing = if self.settled { 1.0 } else { p.unsettled_density_factor };
         self.bulk_density = self.rock_density * (1.0 - p.porosity) * packing;
-        let cohesion = (p.cohesion_log_sd * rng.normal() - 0.5 * p.cohesion_log_sd.powi(2)).exp();
+        let log_sd = h * p.cohesion_log_sd;
+        let cohesion = (log_sd * rng.normal() - 0.5 * log_sd * log_sd).exp();
         self.factor = variation.resistance_scale * cohesion * if self.settled { p.settled_factor } else { 1.0 };
         for v in &mut self.noise {
             *v = rng.normal();
         }
+        self.fluctuation_sd = h * p.fluctuation_log_sd;
+        // This episode's face, from its own stream.
+        let face = p.face_angle_rad + variation.face * p.face_angle_sd_rad * Rng::stream(seed, streams::FACE_ANGLE).normal();
+        self.face_slope = face.clamp(0.1, 1.2).tan();
         // Oversize fragments hide inside the part of the pile a bucket reaches.
-        self.oversize_count = (rng.poisson(p.oversize_mean_count) as usize).min(MAX_OVERSIZE);
-        let toe_to_top = p.height_m / p.face_angle_rad.tan();
+        self.oversize_count = (rng.poisson(h * p.oversize_mean_count) as usize).min(MAX_OVERSIZE);
+        let toe_to_top = p.height_m / self.face_slope;
         for o in &mut self.oversize[..self.oversize_count] {
             let size = p.fragment_size_m + rng.range(2.5, 4.0) * p.fragment_size_sd_m;
             let x = rng.range(0.15, 1.0) * toe_to_top;
-            let z = rng.range(0.0, 0.8) * (x * p.face_angle_rad.tan()).min(p.height_m);
+            let z = rng.range(0.0, 0.8) * (x * self.face_slope).min(p.height_m);
             *o = Oversize { centre: Vector2::new(x, z), radius: 0.5 * size, captured: false };
         }
         self.path_m = 0.0;

@@ -186,7 +186,7 @@ impl GymConfig {
             autoreset: i.autoreset.unwrap_or(AutoresetMode::NextStep),
             clip_actions: i.clip_actions,
             agent_commands_boom: i.agent_commands_boom,
-            randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range },
+            randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources: [(1.0, 1.0); 6] },
             observations,
             actions: ActionLayout::of(task, i.agent_commands_boom),
         })

@@ -89,7 +89,7 @@ impl Env {
         // Domain randomisation, each from its own stream of the episode seed.
         let (initial, variation) = cfg.randomisation.draw(seed, &cfg.plant.initial);
         self.sim.reset_varied(seed, &initial, &variation);
-        self.baseline_state = self.baseline.initial_state();
+        self.baseline_state = self.baseline.reset(seed);
         self.watch = match cfg.task {
             Task::Dig => None,
             Task::Full => Some((DigDetector::new(cfg.driver.entry_force, cfg.driver.breakout_extension_m), DigRecorder::default())),

@@ -28,7 +28,8 @@ pub use bucket::BucketShape;
 pub use params::RockParams;
 pub use pour::{PourSpec, Snapshot, snapshot};
 
-use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, PileVariation, Sweep, Wrench};
+use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, Sweep, Wrench};
+use crate::variation::Variation;
 use crate::rng::Rng;
 use crate::streams;
 use bucket::LoadCell;
@@ -90,7 +91,7 @@ impl RockPile {
             contents_mass: 0.0,
             contents_count: 0,
         };
-        p.reset(seed, 0.0, &PileVariation::default());
+        p.reset(seed, 0.0, &Variation::default());
         p
     }
 
@@ -248,7 +249,7 @@ fn pick(pile: &PileParams, rocks: &RockParams, bucket_width_m: f64, dt: f64, see
 }
 
 impl Pile for RockPile {
-    fn reset(&mut self, seed: u64, _sample_volume_m3: f64, variation: &PileVariation) {
+    fn reset(&mut self, seed: u64, _sample_volume_m3: f64, variation: &Variation) {
         let p = self.pile.clone();
         let (mut rng, settled, snap) = pick(&p, &self.rocks, self.shape.width_m, self.dt, seed);
         self.settled = settled;
@@ -258,9 +259,9 @@ impl Pile for RockPile {
         // episode's resistance scale, and a small jitter of every awake fragment.
         let rho = p.rock_density_kg_m3;
         let friction = (self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32;
-        let jitter = self.rocks.jitter_m;
+        let jitter = self.rocks.jitter_m * variation.heterogeneity;
         for f in &self.world.fragments {
-            let d = variation.density_scale * (rho + p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
+            let d = variation.density_scale * (rho + variation.heterogeneity * p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
             let c = &mut self.world.colliders[f.collider];
             c.set_density(d as f32);
             c.set_friction(friction);
