@@ -21,7 +21,7 @@ pub fn reproduce(
             let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
             toml::from_str::<Study>(&text).with_context(|| format!("parsing {}", f.display()))?
         }
-        None => study(20),
+        None => study(40),
     };
     if let Some(n) = episodes {
         st.episodes = n;

@@ -521,10 +521,10 @@ async fn pile_randomisation_changes_the_dig_and_bad_ranges_are_named() {
         }
         panic!("no end");
     }
-    let plain = baseline_payload(&mut c, st14(AutoresetMode::NextStep)).await;
-    let dense =
-        baseline_payload(&mut c, EnvConfig { rock_density_scale_min: 1.3, rock_density_scale_max: 1.3, ..st14(AutoresetMode::NextStep) })
-            .await;
+    // On the nominal plant, so that only the density differs between the two digs.
+    let nominal = EnvConfig { nominal: true, ..st14(AutoresetMode::NextStep) };
+    let plain = baseline_payload(&mut c, nominal.clone()).await;
+    let dense = baseline_payload(&mut c, EnvConfig { rock_density_scale_min: 1.3, rock_density_scale_max: 1.3, ..nominal }).await;
     assert!(dense > 1.15 * plain, "denser rock, heavier load: {dense} vs {plain}");
     let e = c
         .get_spec(EnvConfig { pile_resistance_scale_min: 3.0, pile_resistance_scale_max: 3.0, ..st14(AutoresetMode::NextStep) })
@@ -562,4 +562,50 @@ async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
         "{}",
         e.message()
     );
+}
+
+#[tokio::test]
+async fn the_plants_variability_is_set_by_source_and_nominal_turns_it_off() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let first_obs = |r: &pb::ResetResponse| r.observations.clone();
+    // Nominal: every seed starts the same dig; the study's plant does not.
+    let nominal = create(&mut c, EnvConfig { nominal: true, ..st14(AutoresetMode::NextStep) }, 2).await;
+    let r = reset(&mut c, nominal, Some(10)).await;
+    let k = r.observations.len() / 2;
+    assert_eq!(r.observations[..k], r.observations[k..], "nominal envs 10 and 11 differ");
+    let study = create(&mut c, st14(AutoresetMode::NextStep), 2).await;
+    let r = reset(&mut c, study, Some(10)).await;
+    assert_ne!(r.observations[..k], r.observations[k..]);
+    // One source alone (sensor noise) makes the seeds differ again.
+    let off = pb::Range { min: 0.0, max: 0.0 };
+    let only_sensors = EnvConfig {
+        entry_variability: Some(off),
+        floor_variability: Some(off),
+        face_variability: Some(off),
+        spillage_variability: Some(off),
+        heterogeneity_variability: Some(off),
+        sensor_variability: Some(pb::Range { min: 1.0, max: 1.0 }),
+        ..st14(AutoresetMode::NextStep)
+    };
+    let h = create(&mut c, only_sensors, 2).await;
+    let r = reset(&mut c, h, Some(10)).await;
+    assert_ne!(first_obs(&r)[..k], first_obs(&r)[k..]);
+    // Bad ranges name the field and the range; nominal with a range is refused.
+    let e = c
+        .get_spec(EnvConfig { floor_variability: Some(pb::Range { min: 0.0, max: 7.0 }), ..st14(AutoresetMode::NextStep) })
+        .await
+        .unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message().contains("floor_variability.max") && e.message().contains("[0, 5]"),
+        "{}",
+        e.message()
+    );
+    let e = c
+        .get_spec(EnvConfig { face_variability: Some(pb::Range { min: 2.0, max: 1.0 }), ..st14(AutoresetMode::NextStep) })
+        .await
+        .unwrap_err();
+    assert!(e.message().contains("face_variability.max") && e.message().contains("[2, 5]"), "{}", e.message());
+    let e = c.get_spec(EnvConfig { nominal: true, entry_variability: Some(off), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+    assert!(e.message().contains("entry_variability") && e.message().contains("nominal"), "{}", e.message());
 }

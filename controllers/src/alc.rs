@@ -13,8 +13,8 @@
 
 use loader_gym_plant::{Command, Gear, Readings};
 
-use crate::dig_law::DigLawState;
 use crate::alc_params::{AlcParams, Pose};
+use crate::dig_law::DigLawState;
 use crate::policy::{Failure, Phase, Policy};
 
 /// Everything about an ALC that evolves during a cycle.

@@ -43,6 +43,48 @@ pub fn dig_work(samples: &[WorkSample]) -> f64 {
         .sum()
 }
 
+/// The physical mechanism behind a failed dig, as a simulator can tell from its
+/// ground truth (the controller itself knows only its `Failure`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Cause {
+    /// The bucket pressed on the floor on the way in, unloading the front axle.
+    FloorStrike,
+    /// The bucket rode on material spilled in front of the toe.
+    Spillage,
+    /// The boom force fell short without the floor's help: too little thrust, or
+    /// the bucket too high.
+    ShortThrust,
+    /// The bucket stalled with its cylinder (or the boom's) at a relief.
+    ReliefStall,
+    /// The bucket stalled against an oversize fragment.
+    Oversize,
+    /// The dig law drove its valve command to where the bucket cannot move (the
+    /// admittance error near zero).
+    LawStall,
+    /// The dig outlasted its time limit.
+    Timeout,
+    /// The boom could not lift the load to the weighing pose.
+    LiftCapacity,
+    /// The plant ended the episode (non-finite or diverged state).
+    PlantEnded,
+}
+
+impl std::fmt::Display for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Cause::FloorStrike => "bucket struck the floor",
+            Cause::Spillage => "spillage before entry",
+            Cause::ShortThrust => "too little thrust",
+            Cause::ReliefStall => "stalled at the relief",
+            Cause::Oversize => "oversize fragment",
+            Cause::LawStall => "admittance error driven to zero",
+            Cause::Timeout => "timeout",
+            Cause::LiftCapacity => "lift capacity",
+            Cause::PlantEnded => "plant ended",
+        })
+    }
+}
+
 /// How a dig ended.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum Outcome {
@@ -67,6 +109,8 @@ pub struct DigMetrics {
     pub digging_s: f64,
     /// Wd [sensed units * m], when the dig reached breakout.
     pub dig_work: Option<f64>,
+    /// Work from entry to breakout or to the dig's failure [sensed units * m].
+    pub digging_work: f64,
     /// Md, weighed [kg], when weighing finished.
     pub payload_weighed_kg: Option<f64>,
     /// True mass in the bucket at the end [kg].
@@ -77,6 +121,8 @@ pub struct DigMetrics {
     pub peak_boom_force: f64,
     /// Stuck-handling loops used.
     pub stuck_loops: u32,
+    /// The physical mechanism of a failure, when known.
+    pub cause: Option<Cause>,
 }
 
 impl std::fmt::Display for Outcome {
@@ -94,6 +140,14 @@ impl DigMetrics {
     /// True for a weighed load.
     pub fn success(&self) -> bool {
         self.outcome == Outcome::Success
+    }
+
+    /// The outcome with its mechanism: "dig stalled (oversize fragment)".
+    pub fn outcome_label(&self) -> String {
+        match self.cause {
+            Some(c) if !self.success() => format!("{} ({c})", self.outcome),
+            _ => self.outcome.to_string(),
+        }
     }
 }
 

@@ -90,7 +90,14 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
         // ALC's dig time) has failed in practice.
         dig_timeout_s: if surface { 40.0 } else { 20.0 },
         // Paper: neutral, wait, forward, count; more than 5 loops. Estimates: rates and times.
-        stuck: StuckParams { rate_tolerance_mps: 0.004, window_s: 1.0, neutral_wait_s: 1.0, max_loops: 5, stall_time_s: 8.0, neutral_brake: 0.0 },
+        stuck: StuckParams {
+            rate_tolerance_mps: 0.004,
+            window_s: 1.0,
+            neutral_wait_s: 1.0,
+            max_loops: 5,
+            stall_time_s: 8.0,
+            neutral_brake: 0.0,
+        },
         settle_s: 2.0,
         weigh_s: 1.0,
     }

@@ -14,7 +14,8 @@ fn main() {
             let mut pp = PlantParams::new(m.clone(), pile_preset(&a[2]).unwrap());
             pp.dt_s = dt;
             let p = alc_preset(&m, policy).unwrap();
-            let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
+            let opts =
+                EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
             let seeds: Vec<u64> = (1..=16).collect();
             let eps = run_batch(&Arc::new(pp), &Alc::new(p), &seeds, 2, &opts);
             let s = Summary::of(&eps.into_iter().map(|e| e.metrics).collect::<Vec<_>>());

@@ -32,6 +32,7 @@ fn main() {
     let mut policy_sets = Vec::new();
     let mut trace_seed = None;
     let mut per_seed = false;
+    let mut trace_dt = 0.2;
     for kv in &a[5..] {
         let (k, v) = kv.split_once('=').unwrap();
         let v: f64 = v.parse().unwrap();
@@ -47,6 +48,8 @@ fn main() {
             policy_sets.push((f.to_string(), v));
         } else if k == "per_seed" {
             per_seed = v > 0.0;
+        } else if k == "trace_dt" {
+            trace_dt = v;
         } else if k == "trace" {
             trace_seed = Some(v as u64);
         } else if let Some(f) = k.strip_prefix("var.") {
@@ -77,11 +80,22 @@ fn main() {
                 let cmd = sim.act();
                 let (r, t) = (*sim.readings(), *sim.truth());
                 if sim.time() >= next && sim.phase() != Phase::EntryPose {
-                    next += 0.2;
+                    next += trace_dt;
                     println!(
                         "{:5.2} {:10} fS {:7.0} pen {:6.0} x {:5.2} z {:5.2} ext {:.3} cmd {:5.2} {:?} br {:.1} kg {:4.0} flr {:5.0} lift {}",
-                        sim.time(), format!("{:?}", sim.phase()), r.boom_force, t.pile_force_n, t.lip_x_m, t.lip_z_m, r.bucket_extension_m,
-                        cmd.bucket, cmd.gear, cmd.brake, t.payload_kg, t.floor_force_n, t.front_lifted
+                        sim.time(),
+                        format!("{:?}", sim.phase()),
+                        r.boom_force,
+                        t.pile_force_n,
+                        t.lip_x_m,
+                        t.lip_z_m,
+                        r.bucket_extension_m,
+                        cmd.bucket,
+                        cmd.gear,
+                        cmd.brake,
+                        t.payload_kg,
+                        t.floor_force_n,
+                        t.front_lifted
                     );
                 }
                 if sim.phase().is_terminal() || sim.step(&cmd).is_err() {
@@ -89,14 +103,15 @@ fn main() {
                 }
             }
         }
-        let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: Some(rnd) };
+        let opts =
+            EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: Some(rnd) };
         let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(p), &seeds, 2, &opts).into_iter().map(|e| e.metrics).collect();
         if per_seed {
             for d in &digs {
                 println!(
-                    "  seed {:3} {:24} td {:6.2} Md {:5.0} loops {} peak {:.0}",
+                    "  seed {:3} {:48} td {:6.2} Md {:5.0} loops {} peak {:.0}",
                     d.seed,
-                    d.outcome.to_string(),
+                    d.outcome_label(),
                     d.dig_time_s.unwrap_or(f64::NAN),
                     d.payload_weighed_kg.unwrap_or(f64::NAN),
                     d.stuck_loops,

@@ -15,7 +15,8 @@ fn main() {
             let mut pp = PlantParams::new(m.clone(), pile_preset(&a[2]).unwrap());
             pp.pile_model = model;
             let p = alc_preset(&m, policy).unwrap();
-            let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
+            let opts =
+                EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
             let seeds: Vec<u64> = (1..=n).collect();
             let t0 = std::time::Instant::now();
             let eps = run_batch(&Arc::new(pp), &Alc::new(p), &seeds, 2, &opts);

@@ -27,7 +27,8 @@ fn main() {
     println!("{} {} on {}, {n} digs per row", m.name, a[3], a[2]);
     println!("| sources | success | td [s] | Md [kg] | failures |\n|---|---|---|---|---|");
     for (name, r) in cases {
-        let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: Some(r) };
+        let opts =
+            EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: Some(r) };
         let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(p.clone()), &seeds, 2, &opts).into_iter().map(|e| e.metrics).collect();
         let s = Summary::of(&digs);
         let fails: Vec<String> = digs.iter().filter(|d| !d.success()).map(|d| d.outcome.to_string()).collect();

@@ -8,6 +8,7 @@
 //! them. The gym envs of the server and the report's experiments run digs through it.
 
 mod detector;
+mod diagnosis;
 mod harness;
 mod randomisation;
 mod recorder;
@@ -15,6 +16,7 @@ mod simulator;
 mod study;
 
 pub use detector::DigDetector;
+pub use diagnosis::Diagnosis;
 pub use harness::{Episode, EpisodeOptions, TraceRow, default_threads, run_batch, run_episode, run_on};
 pub use randomisation::Randomisation;
 pub use recorder::DigRecorder;

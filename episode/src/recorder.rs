@@ -116,11 +116,13 @@ impl DigRecorder {
             dig_time_s: self.entry.zip(self.breakout).map(|(a, b)| b - a),
             digging_s: self.entry.zip(self.breakout.or(self.last_digging)).map_or(0.0, |(a, b)| b - a),
             dig_work: self.breakout.is_some().then_some(self.work),
+            digging_work: if self.entry.is_some() { self.work + 0.0 } else { 0.0 },
             payload_weighed_kg,
             payload_true_kg,
             saturation_fraction: if self.dig_steps > 0 { self.saturated_steps as f64 / self.dig_steps as f64 } else { 0.0 },
             peak_boom_force: if self.peak.is_finite() { self.peak } else { 0.0 },
             stuck_loops,
+            cause: None,
         }
     }
 }

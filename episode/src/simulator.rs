@@ -10,9 +10,10 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{DigMetrics, Failure, Outcome, Phase, Policy};
+use loader_gym_controllers::{Cause, DigMetrics, Failure, Outcome, Phase, Policy};
 use loader_gym_plant::{Command, InitialParams, ParamError, Plant, PlantParams, Readings, StepError, Truth, Variation};
 
+use crate::diagnosis::Diagnosis;
 use crate::recorder::DigRecorder;
 
 /// A plant, a policy and the dig so far.
@@ -27,6 +28,7 @@ pub struct Simulator<P: Policy> {
     /// The work increment the last `act` recorded.
     work_increment: Option<f64>,
     recorder: DigRecorder,
+    diagnosis: Diagnosis,
 }
 
 impl<P: Policy> Simulator<P> {
@@ -41,7 +43,18 @@ impl<P: Policy> Simulator<P> {
     /// A simulator on an existing plant.
     pub fn on(plant: Plant, policy: P, control_period_s: f64) -> Self {
         let state = policy.initial_state();
-        Simulator { plant, policy, state, control_period_s, seed: 0, acted: None, work_increment: None, recorder: DigRecorder::default() }
+        let diagnosis = Diagnosis::new(plant.params().machine.supply.max_pressure());
+        Simulator {
+            plant,
+            policy,
+            state,
+            control_period_s,
+            seed: 0,
+            acted: None,
+            work_increment: None,
+            recorder: DigRecorder::default(),
+            diagnosis,
+        }
     }
 
     /// Starts an episode from `seed` at the plant's own start.
@@ -58,6 +71,7 @@ impl<P: Policy> Simulator<P> {
         self.acted = None;
         self.work_increment = None;
         self.recorder = DigRecorder::default();
+        self.diagnosis = Diagnosis::new(self.plant.params().machine.supply.max_pressure());
     }
 
     /// The policy's command for the current readings; the first call on a reading
@@ -70,6 +84,7 @@ impl<P: Policy> Simulator<P> {
         let cmd = self.policy.act(&mut self.state, &r);
         let phase = self.policy.phase(&self.state);
         self.work_increment = self.recorder.record(phase, &r, self.policy.saturated(&self.state));
+        self.diagnosis.record(phase, self.plant.truth(), r.time_s);
         self.acted = Some(cmd);
         cmd
     }
@@ -149,14 +164,26 @@ impl<P: Policy> Simulator<P> {
         self.control_period_s
     }
 
-    /// The dig's metrics with `outcome`, the policy's weighed payload and the true one.
+    /// The physical mechanism of `failure`, now.
+    pub fn cause(&self, failure: Failure) -> Cause {
+        self.diagnosis.cause(failure, self.plant.time(), self.policy.stuck_loops(&self.state))
+    }
+
+    /// The dig's metrics with `outcome`, the policy's weighed payload and the true
+    /// one, and a failure's mechanism.
     pub fn metrics(&self, outcome: Outcome) -> DigMetrics {
-        self.recorder.metrics(
+        let mut m = self.recorder.metrics(
             self.seed,
             outcome,
             self.policy.weighed_payload(&self.state),
             self.plant.truth().payload_kg,
             self.policy.stuck_loops(&self.state),
-        )
+        );
+        m.cause = match outcome {
+            Outcome::Failed(f) => Some(self.cause(f)),
+            Outcome::TimeLimit => Some(Cause::Timeout),
+            Outcome::Success => None,
+        };
+        m
     }
 }

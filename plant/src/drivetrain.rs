@@ -201,8 +201,10 @@ fn advance_elastic(f: &GroundForces, speed: f64, compression: f64, dt: f64) -> D
     // The brake holds or opposes motion unless the engine drives (then it is in the inching).
     let brake = if traction == 0.0 { f.brake_capacity } else { 0.0 };
     let v = if speed == 0.0 {
-        let hold = f.floor_friction + brake;
-        if net.abs() <= hold { 0.0 } else { (net - net.signum() * (hold + f.rolling)) / f.mass * dt }
+        // At rest the floor friction, the brake and the tyres' rolling resistance hold
+        // whatever push is within them.
+        let hold = f.floor_friction + brake + f.rolling;
+        net.signum() * (net.abs() - hold).max(0.0) / f.mass * dt
     } else {
         let dir = speed.signum();
         let brake = if traction * dir > 0.0 { 0.0 } else { dir * f.brake_capacity };
@@ -307,8 +309,8 @@ mod tests {
         let pushing = GroundForces { pile_stiffness: 8e5, ..forces(12e3, 30e3) };
         // Stalled against the pile: the contact carries the thrust, compressed by T / k.
         let (v, held, c) = run(&pushing, 0.0, 0.0, 3.0);
-        assert!(v.abs() < 1e-3 && (held - 12e3).abs() < 200.0, "{v} {held}");
-        assert!((c - 12e3 / 8e5).abs() < 1e-3, "{c}");
+        assert!(v.abs() < 1e-3 && (held - 12e3).abs() <= pushing.rolling, "{v} {held}");
+        assert!((c - held / 8e5).abs() < 1e-9, "{c}");
         // Neutral, brake off: the machine springs back until the contact lets go.
         let neutral = GroundForces { wheel_force: 0.0, ..pushing };
         let (_, after, c_off) = run(&neutral, 0.0, c, 2.0);
@@ -316,7 +318,7 @@ mod tests {
         // Neutral with the brake on: held where it is.
         let braked = GroundForces { brake_capacity: 18e3, ..neutral };
         let (_, kept, _) = run(&braked, 0.0, c, 2.0);
-        assert!((kept - held).abs() < 200.0, "{kept}");
+        assert!((kept - held).abs() < 1.0, "{kept}");
         // Forward again from the released contact: the force overshoots the thrust.
         let mut peak: f64 = 0.0;
         let (mut v, mut c2) = (0.0, c_off);

@@ -23,7 +23,8 @@ const NODES: usize = 48;
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Ground {
     heights: [f64; NODES],
-    spacing: f64,
+    /// 1 / the profile's spacing [1/m].
+    inv_spacing: f64,
     first: f64,
     /// Ground x of the toe: the pile frame's origin [m].
     pub toe_x: f64,
@@ -51,7 +52,7 @@ impl Ground {
     pub fn flat(floor: &FloorParams) -> Self {
         Ground {
             heights: [0.0; NODES],
-            spacing: 1.0,
+            inv_spacing: 1.0,
             first: 0.0,
             toe_x: 0.0,
             spill_m: 0.0,
@@ -80,7 +81,7 @@ impl Ground {
         let spacing = floor.roughness_length_m;
         Ground {
             heights,
-            spacing,
+            inv_spacing: 1.0 / spacing,
             first: -0.75 * spacing * NODES as f64,
             toe_x,
             spill_m,
@@ -92,8 +93,14 @@ impl Ground {
 
     /// Floor height at ground x [m].
     pub fn floor_at(&self, x: f64) -> f64 {
-        let s = ((x - self.first) / self.spacing).clamp(0.0, (NODES - 1) as f64);
-        let i = (s as usize).min(NODES - 2);
+        let s = (x - self.first) * self.inv_spacing;
+        if !(s > 0.0) {
+            return self.heights[0];
+        }
+        let i = s as usize;
+        if i >= NODES - 1 {
+            return self.heights[NODES - 1];
+        }
         let t = s - i as f64;
         let w = t * t * (3.0 - 2.0 * t);
         self.heights[i] + (self.heights[i + 1] - self.heights[i]) * w
@@ -142,7 +149,8 @@ mod tests {
         assert_ne!(a, b);
         assert_eq!(a, Ground::draw(&p.floor, &p, 5, &Variation::STUDY));
         // Smooth: neighbouring centimetres differ by far less than the roughness.
-        let steps: Vec<f64> = (0..400).map(|i| (a.floor_at(-2.0 + 0.01 * (i + 1) as f64) - a.floor_at(-2.0 + 0.01 * i as f64)).abs()).collect();
+        let steps: Vec<f64> =
+            (0..400).map(|i| (a.floor_at(-2.0 + 0.01 * (i + 1) as f64) - a.floor_at(-2.0 + 0.01 * i as f64)).abs()).collect();
         assert!(steps.iter().all(|d| *d < 0.2 * p.floor.roughness_sd_m), "{steps:?}");
         // Heights spread by the roughness over many seeds.
         let hs: Vec<f64> = (0..400).map(|s| Ground::draw(&p.floor, &p, s, &Variation::STUDY).floor_at(0.3)).collect();

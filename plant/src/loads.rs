@@ -99,7 +99,8 @@ pub(crate) fn cylinder_loads(
     // front axle.
     let lip_h = pose.lip.y - ground.lip_floor_m;
     let heel_h = pose.heel.y - ground.heel_floor_m;
-    let (contact, h, spill) = if lip_h <= heel_h { (pose.lip, lip_h, ground.lip_spill_m) } else { (pose.heel, heel_h, ground.heel_spill_m) };
+    let (contact, h, spill) =
+        if lip_h <= heel_h { (pose.lip, lip_h, ground.lip_spill_m) } else { (pose.heel, heel_h, ground.heel_spill_m) };
     let k = ground.stiffness_n_per_m;
     let spill_force = ((spill - h.max(0.0)).clamp(0.0, spill) * k).min(ground.spill_capacity_n);
     let floor_force = ((-h * k).max(0.0) + spill_force).clamp(0.0, s.floor_limit);

@@ -7,7 +7,6 @@
 
 use std::sync::Arc;
 
-use crate::variation::Variation;
 use crate::command::Command;
 use crate::error::{CommandError, EndReason, ParamError, StepError};
 use crate::pile::{AnyPile, Pile, PileModel, ReducedPile, RockPile};
@@ -15,6 +14,7 @@ use crate::plant_params::{InitialParams, PlantParams};
 use crate::sensors::Readings;
 use crate::state::{Derived, State, initial_state};
 use crate::truth::Truth;
+use crate::variation::Variation;
 
 /// A loader and a pile. Generic over the pile model; `AnyPile` (the model named by
 /// `PlantParams::pile_model`) is the default.

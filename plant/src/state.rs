@@ -6,8 +6,8 @@ use nalgebra::Vector2;
 
 use crate::command::Command;
 use crate::coupling::PileCoupling;
-use crate::ground::Ground;
 use crate::error::EndReason;
+use crate::ground::{Frame, Ground};
 use crate::hydraulic_cylinder::{self, Drive, Solution};
 use crate::hydraulic_valve::ValveParams;
 use crate::linkage::{LinkageCache, Pose};
@@ -133,13 +133,18 @@ impl State {
         sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings);
     }
 
-    /// Where the floor is under the lip and the heel, the spill on it, and what it carries.
-    pub fn floor_contact(&self, m: &MachineParams, d: &Derived, pose: &Pose) -> FloorContact {
+    /// The line the machine's wheels stand on now.
+    pub fn frame(&self, m: &MachineParams) -> Frame {
+        self.ground.frame(self.x, m.body.wheelbase_m)
+    }
+
+    /// Where the floor is under the lip and the heel (from the wheels' line `frame`),
+    /// the spill on it, and what it carries.
+    pub fn floor_contact(&self, m: &MachineParams, d: &Derived, pose: &Pose, frame: &Frame) -> FloorContact {
         let g = &self.ground;
-        let frame = g.frame(self.x, m.body.wheelbase_m);
         FloorContact {
-            lip_floor_m: g.relative(&frame, pose.lip.x),
-            heel_floor_m: g.relative(&frame, pose.heel.x),
+            lip_floor_m: g.relative(frame, pose.lip.x),
+            heel_floor_m: g.relative(frame, pose.heel.x),
             lip_spill_m: g.spill_at(self.x + pose.lip.x),
             heel_spill_m: g.spill_at(self.x + pose.heel.x),
             stiffness_n_per_m: g.stiffness_n_per_m,
@@ -148,11 +153,14 @@ impl State {
     }
 
     /// A machine-frame point in the pile frame: along the ground from the toe, and
-    /// height above the floor under it.
-    pub fn to_pile(&self, m: &MachineParams, p: Vector2<f64>) -> Vector2<f64> {
-        let g = &self.ground;
-        let frame = g.frame(self.x, m.body.wheelbase_m);
-        Vector2::new(self.x + p.x - g.toe_x, p.y - g.relative(&frame, p.x))
+    /// height above the floor under it, whose height from the wheels' line is `floor`.
+    pub fn to_pile(&self, p: Vector2<f64>, floor: f64) -> Vector2<f64> {
+        Vector2::new(self.x + p.x - self.ground.toe_x, p.y - floor)
+    }
+
+    /// `to_pile` with the floor under the point looked up on the wheels' line `frame`.
+    pub fn point_to_pile(&self, p: Vector2<f64>, frame: &Frame) -> Vector2<f64> {
+        self.to_pile(p, self.ground.relative(frame, p.x))
     }
 }
 
@@ -215,12 +223,13 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
     // Settle the hydraulics at rest so the first readings are the holding pressures.
     let floor = pile.floor().clone();
     let coupling = PileCoupling::of(&Engagement::default());
-    let contact = s.floor_contact(m, &Derived::new(params), &pose);
+    let frame = s.frame(m);
+    let contact = s.floor_contact(m, &Derived::new(params), &pose, &frame);
     let loads = cylinder_loads(m, &pose, &s.load_state(), 0.0, &Engagement::default(), &coupling, &floor, &contact, m.linkage.lip_radius());
     s.floor_limit = loads.floor_limit;
     s.boom_sol = hydraulic_cylinder::solve(&m.boom_cylinder, &idle_drive(m), &loads.boom, s.boom_ext);
     s.bucket_sol = hydraulic_cylinder::solve(&m.bucket_cylinder, &idle_drive(m), &loads.bucket, s.bucket_ext);
-    let lip = s.to_pile(m, pose.lip);
+    let lip = s.to_pile(pose.lip, contact.lip_floor_m);
     s.truth = Truth {
         machine_x_m: x,
         lip_x_m: lip.x,

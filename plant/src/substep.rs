@@ -43,7 +43,10 @@ impl<P: Pile> Plant<P> {
         // above the floor under it); the mobilised curl resistance cannot exceed what
         // the material can give here.
         let pose = s.pose;
-        let lip_pile = s.to_pile(m, pose.lip);
+        // The wheels' line, once per step (it moves by millimetres in one).
+        let frame = s.frame(m);
+        let contact = s.floor_contact(m, d, &pose, &frame);
+        let lip_pile = s.to_pile(pose.lip, contact.lip_floor_m);
         let eng = self.pile.engagement(lip_pile, m.bucket.width_m);
         let mut coupling = PileCoupling::of(&eng);
         // The thrust confines the material: the curl resistance grows with the pile's
@@ -55,7 +58,6 @@ impl<P: Pile> Plant<P> {
         let floor = self.pile.floor().clone();
         // Loads on the cylinders from weights, pile and floor (statics).
         let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass };
-        let contact = s.floor_contact(m, d, &pose);
         let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, &contact, d.lip_radius);
         let engine_speed = m.engine.speed(cmd.throttle);
         let hyd = hydraulics(m, s, engine_speed, openings, &loads);
@@ -64,7 +66,7 @@ impl<P: Pile> Plant<P> {
         let drive = drive(m, s, cmd, engine_speed, &eng, &coupling, &floor, &loads, stiffness, dt);
         let next = integrate(m, d, s, &drive, &hyd, dt);
         mobilise_curl(d, s, &pose, &next, coupling.curl_limit);
-        let lip_next = s.to_pile(m, next.lip);
+        let lip_next = s.point_to_pile(next.lip, &frame);
         fill(&mut self.pile, m, d, s, lip_pile, lip_next, &pose, &next, dt);
         s.pose = next;
         s.time += dt;

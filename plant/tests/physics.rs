@@ -2,8 +2,8 @@
 
 mod common;
 
-use common::{params, saturated_dig};
-use loader_gym_plant::{Command, Gear, Plant, calibrate_weighing, r520s, st14};
+use common::{params, saturated_dig, saturated_dig_varied};
+use loader_gym_plant::{Command, Gear, Plant, Variation, calibrate_weighing, r520s, st14};
 
 #[test]
 fn with_zero_command_nothing_moves() {
@@ -37,12 +37,16 @@ fn a_cylinder_against_an_impossible_load_stalls_at_relief_pressure() {
 
 #[test]
 fn full_throttle_without_brake_pushes_boom_force_past_lift_capacity_and_half_brake_does_not() {
+    // The field's tuning: too little brake and the thrust makes fS exceed what the
+    // actuators can lift; about half brake keeps it within (the field's peak stayed
+    // under 100 kN; this plant's nominal saturated dig peaks near 170 kN: the report
+    // lists that gap).
     let m = r520s();
     let lift_capacity = m.boom_cylinder.cap_area() * m.supply.max_pressure();
     let free = saturated_dig(params("r520s", "queens_limestone"), 1, 0.0);
     let braked = saturated_dig(params("r520s", "queens_limestone"), 1, 0.5);
     assert!(free.peak_boom_force > lift_capacity, "no brake: peak {} vs capacity {}", free.peak_boom_force, lift_capacity);
-    assert!(braked.peak_boom_force < 0.75 * lift_capacity, "half brake: peak {} vs capacity {}", braked.peak_boom_force, lift_capacity);
+    assert!(braked.peak_boom_force < lift_capacity, "half brake: peak {} vs capacity {}", braked.peak_boom_force, lift_capacity);
 }
 
 #[test]
@@ -103,9 +107,8 @@ fn presets_weighing_calibrations_match_the_weighing_procedure() {
 
 #[test]
 fn same_seed_gives_bit_identical_traces_and_different_seeds_differ() {
-    let a = saturated_dig(params("st14", "drift165_granite"), 11, 0.0);
-    let b = saturated_dig(params("st14", "drift165_granite"), 11, 0.0);
-    let c = saturated_dig(params("st14", "drift165_granite"), 12, 0.0);
+    let dig = |seed| saturated_dig_varied(params("st14", "drift165_granite"), seed, 0.0, &Variation::STUDY);
+    let (a, b, c) = (dig(11), dig(11), dig(12));
     assert_eq!(a.trace.len(), b.trace.len());
     assert!(a.trace.iter().zip(&b.trace).all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_ne!(a.trace, c.trace);

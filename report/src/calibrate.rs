@@ -85,7 +85,8 @@ fn runs(params: &Arc<PlantParams>, policies: &[&str], seeds: &[u64], threads: us
         .iter()
         .map(|name| {
             let p = alc_preset(&params.machine, name).expect("policy preset exists for the machine");
-            let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: trace, randomisation: None };
+            let opts =
+                EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: trace, randomisation: None };
             PolicyRun { policy: name.to_string(), episodes: run_batch(params, &Alc::new(p), seeds, threads, &opts) }
         })
         .collect()

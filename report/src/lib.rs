@@ -2,6 +2,8 @@
 //! them as the paper does, save per-dig CSV and draw the figures.
 
 mod calibrate;
+mod field;
+mod findings;
 mod plots;
 mod report;
 mod run;
@@ -9,6 +11,8 @@ mod study;
 mod table;
 
 pub use calibrate::{Calibration, FILL_GRID, PolicyRun, RESISTANCE_GRID, calibrate, write_calibration};
+pub use field::{FIELD_R520S, FieldRow, SimRow, field_table};
+pub use findings::{Finding, findings, findings_markdown};
 pub use plots::plot_experiment;
 pub use report::{ReportError, write_report};
 pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};

@@ -4,6 +4,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::field::field_table;
+use crate::findings::{findings, findings_markdown};
 use crate::plots::plot_experiment;
 use crate::run::{StudyError, run_study};
 use crate::study::Study;
@@ -43,7 +45,7 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
         study.lip_to_toe_m
     );
     let mut failure = None;
-    run_study(study, threads, |r| {
+    let results = run_study(study, threads, |r| {
         if failure.is_some() {
             return;
         }
@@ -51,6 +53,14 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
         let table = markdown(r);
         println!("\n## {}\n\n{table}", r.experiment.title);
         let _ = write!(md, "\n## {}\n\n{table}\nPer-dig data: [{id}.csv]({id}.csv)\n\n", r.experiment.title);
+        if let Some(field) = field_table(r) {
+            println!("Field (the paper's Table 2) against this run:\n\n{field}");
+            let _ = write!(
+                md,
+                "Field (the paper's Table 2) against this run. Simulated \"all digs\" are those that entered the pile: td to breakout \
+                 or to the failure, Wd over it, Md weighed or, without weighing, the true mass in the bucket.\n\n{field}\n"
+            );
+        }
         if let Err(e) = write(&out.join(format!("{id}.csv")), &csv(r)) {
             failure = Some(e);
             return;
@@ -68,8 +78,15 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
             failure = write(&out.join("report.md"), &md).err();
         }
     })?;
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(md),
+    if let Some(e) = failure {
+        return Err(e);
     }
+    let f = findings(&results);
+    if !f.is_empty() {
+        let list = findings_markdown(&f);
+        println!("\n## The field study's findings\n\n{list}");
+        let _ = write!(md, "\n## The field study's findings\n\n{list}");
+        write(&out.join("report.md"), &md)?;
+    }
+    Ok(md)
 }

@@ -123,7 +123,12 @@ pub fn run_study(study: &Study, threads: usize, mut on_done: impl FnMut(&Experim
             let params = plant_params(study, e, v, &format!("experiment[{i}].variants[{j}]"))?;
             meta = (params.machine.sensors.force_scale, (params.machine.bucket_cylinder.stroke_m, params.machine.boom_cylinder.stroke_m));
             let alc = Alc::new(v.policy.clone());
-            let opts = EpisodeOptions { control_period_s: v.policy.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
+            let opts = EpisodeOptions {
+                control_period_s: v.policy.control_period_s,
+                time_limit_s: 120.0,
+                record_trace: false,
+                randomisation: None,
+            };
             let digs: Vec<DigMetrics> = run_batch(&params, &alc, &seeds, threads, &opts).into_iter().map(|ep| ep.metrics).collect();
             bar.inc(study.episodes);
             let nominal_seed = nominal_seed(&digs).unwrap_or(study.seed);

@@ -52,7 +52,7 @@ pub fn summary_row(label: &str, digs: &[DigMetrics], force_scale: f64) -> String
     let unit_name = unit_name.split(' ').next().unwrap_or(unit_name);
     let mut failures = std::collections::BTreeMap::<String, usize>::new();
     for d in digs.iter().filter(|d| !d.success()) {
-        *failures.entry(d.outcome.to_string()).or_default() += 1;
+        *failures.entry(d.outcome_label()).or_default() += 1;
     }
     let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
     format!(
@@ -68,16 +68,16 @@ pub fn summary_row(label: &str, digs: &[DigMetrics], force_scale: f64) -> String
 }
 
 /// CSV header of per-dig rows.
-pub const CSV_HEADER: &str =
-    "variant,seed,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";
+pub const CSV_HEADER: &str = "variant,seed,outcome,cause,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";
 
 /// One CSV row of a dig.
 pub fn csv_row(variant: &str, d: &DigMetrics) -> String {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     format!(
-        "{variant},{},{},{},{},{},{},{},{},{},{}",
+        "{variant},{},{},{},{},{},{},{},{},{},{},{}",
         d.seed,
         d.outcome,
+        d.cause.map_or(String::new(), |c| c.to_string()),
         opt(d.dig_time_s),
         d.digging_s,
         opt(d.dig_work),

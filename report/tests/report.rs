@@ -20,7 +20,12 @@ fn report_numbers_are_the_harness_numbers_for_the_same_seeds() {
     for r in &results {
         for v in &r.variants {
             let params: Arc<_> = plant_params(&st, &r.experiment, &v.variant, "test").unwrap();
-            let opts = EpisodeOptions { control_period_s: v.variant.policy.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
+            let opts = EpisodeOptions {
+                control_period_s: v.variant.policy.control_period_s,
+                time_limit_s: 120.0,
+                record_trace: false,
+                randomisation: None,
+            };
             let seeds: Vec<u64> = (st.seed..st.seed + st.episodes).collect();
             let direct: Vec<_> =
                 run_batch(&params, &Alc::new(v.variant.policy.clone()), &seeds, 1, &opts).into_iter().map(|e| e.metrics).collect();
@@ -80,4 +85,24 @@ fn the_study_round_trips_through_toml() {
     let text = toml::to_string(&st).unwrap();
     let back: Study = toml::from_str(&text).unwrap();
     assert_eq!(back, st);
+}
+
+#[test]
+fn the_report_sets_the_fields_r520s_table_beside_the_simulation_and_lists_the_findings() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-report-field-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let md = write_report(&small(), &dir, 2).unwrap();
+    // The paper's Table 2 figures, and this run's beside them.
+    for cell in ["saturated field | saturated sim", "23 (5)", "784 ± 254", "25.7 ± 10.1", "924 ± 85", "4 ("] {
+        assert!(md.contains(cell), "{cell} not in the report");
+    }
+    let sim = loader_gym_report::SimRow::of(&run_study(&small(), 1, |_| {}).unwrap()[0].variants[2].digs);
+    assert!(md.contains(&format!("| {} ({}) |", sim.digs, sim.failed)));
+    // Findings: each with a verdict, the R520S ones present (the ST14 ones need experiments this run lacks).
+    assert!(md.contains("## The field study's findings"));
+    let listed = md.lines().filter(|l| l.starts_with("- **reproduced**") || l.starts_with("- **not yet**")).count();
+    let findings = loader_gym_report::findings(&run_study(&small(), 1, |_| {}).unwrap());
+    assert_eq!(listed, findings.len());
+    assert!(findings.iter().any(|f| f.claim.contains("PI ALC (Case 2) loads more")));
+    assert!(findings.iter().all(|f| !f.claim.contains("operator")), "no ST14 operator experiment in this run");
 }

@@ -64,6 +64,16 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             resistance_scale_range: (c.pile_resistance_scale_min, c.pile_resistance_scale_max),
             density_scale_range: (c.rock_density_scale_min, c.rock_density_scale_max),
             observations: c.observations,
+            variability: [
+                c.entry_variability,
+                c.floor_variability,
+                c.face_variability,
+                c.spillage_variability,
+                c.heterogeneity_variability,
+                c.sensor_variability,
+            ]
+            .map(|r| r.map(|r| (r.min, r.max))),
+            nominal: c.nominal,
         })
     }
 }

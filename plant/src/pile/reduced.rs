@@ -15,9 +15,9 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 
 use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, ResistanceLaws, Sweep};
-use crate::variation::Variation;
 use crate::rng::Rng;
 use crate::streams;
+use crate::variation::Variation;
 
 const NOISE_NODES: usize = 64;
 const MAX_OVERSIZE: usize = 8;

@@ -1,9 +1,11 @@
 //! Helpers for the plant's behaviour tests: presets, an entry pose, and a scripted
-//! saturated dig (the plant crate cannot use the controllers crate).
+//! saturated dig (the plant crate cannot use the controllers crate). The scripted
+//! digs run the nominal plant (`Variation::NOMINAL`): these tests check its physics;
+//! its variability is tested in `variation.rs`.
 
 #![allow(dead_code)]
 
-use loader_gym_plant::{Command, Gear, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{Command, Gear, Plant, PlantParams, Variation, machine_preset, pile_preset};
 
 /// Plant params for presets, with the bucket level and its lip 3 cm over the floor.
 pub fn params(machine: &str, pile: &str) -> PlantParams {
@@ -39,7 +41,14 @@ pub struct Dig {
 /// force passes `entry_factor` times its value before entry, breaks out at 92 % of
 /// the bucket stroke, then holds the weighing pose and averages the payload estimate.
 pub fn saturated_dig(params: PlantParams, seed: u64, brake: f64) -> Dig {
+    saturated_dig_varied(params, seed, brake, &Variation::NOMINAL)
+}
+
+/// `saturated_dig` with the plant varied by `variation`.
+pub fn saturated_dig_varied(params: PlantParams, seed: u64, brake: f64, variation: &Variation) -> Dig {
     let mut plant = Plant::new(params, seed).unwrap();
+    let initial = plant.params().initial.clone();
+    plant.reset_varied(seed, &initial, variation);
     let m = plant.params().machine.clone();
     let db = m.boom_valve.deadband + 0.1;
     let stroke = m.bucket_cylinder.stroke_m;

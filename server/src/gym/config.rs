@@ -69,6 +69,11 @@ pub struct GymConfigInput {
     pub density_scale_range: (f64, f64),
     /// Observation names ("" list for all).
     pub observations: Vec<String>,
+    /// Multiplier ranges of the variability sources, in `Variation::SOURCES` order
+    /// (None for the study's 1).
+    pub variability: [Option<(f64, f64)>; 6],
+    /// Every variability source off.
+    pub nominal: bool,
 }
 
 /// A validated env configuration.
@@ -101,6 +106,16 @@ pub struct GymConfig {
     /// The action layout.
     pub actions: ActionLayout,
 }
+
+/// The config fields of the variability sources, in `Variation::SOURCES` order.
+pub const VARIABILITY_FIELDS: [&str; 6] = [
+    "entry_variability",
+    "floor_variability",
+    "face_variability",
+    "spillage_variability",
+    "heterogeneity_variability",
+    "sensor_variability",
+];
 
 fn invalid(msg: String) -> GymError {
     GymError::InvalidArgument(msg)
@@ -163,6 +178,21 @@ impl GymConfig {
         };
         let resistance_scale_range = scale_range("pile_resistance_scale", i.resistance_scale_range)?;
         let density_scale_range = scale_range("rock_density_scale", i.density_scale_range)?;
+        let mut sources = [(1.0, 1.0); 6];
+        for (k, (r, name)) in i.variability.iter().zip(VARIABILITY_FIELDS).enumerate() {
+            match (r, i.nominal) {
+                (Some(_), true) => {
+                    return Err(invalid(format!("config.{name}: set with config.nominal; allowed one or the other")));
+                }
+                (Some((lo, hi)), false) => {
+                    in_range(&format!("{name}.min"), *lo, 0.0, 5.0)?;
+                    in_range(&format!("{name}.max"), *hi, *lo, 5.0)?;
+                    sources[k] = (*lo, *hi);
+                }
+                (None, true) => sources[k] = (0.0, 0.0),
+                (None, false) => {}
+            }
+        }
         let observations = if i.observations.is_empty() {
             (0..observation_names().len()).collect()
         } else {
@@ -186,7 +216,7 @@ impl GymConfig {
             autoreset: i.autoreset.unwrap_or(AutoresetMode::NextStep),
             clip_actions: i.clip_actions,
             agent_commands_boom: i.agent_commands_boom,
-            randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources: [(1.0, 1.0); 6] },
+            randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources },
             observations,
             actions: ActionLayout::of(task, i.agent_commands_boom),
         })

@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use loader_gym_controllers::{Alc, AlcState, Failure, Outcome, Phase, Policy, work_unit};
+use loader_gym_controllers::{Alc, AlcState, Cause, Failure, Outcome, Phase, Policy, work_unit};
 use loader_gym_episode::{DigDetector, DigRecorder, Simulator};
 use loader_gym_plant::Command;
 
@@ -27,8 +27,9 @@ pub struct Env {
     low: Vec<f64>,
     high: Vec<f64>,
     weighed: Option<f64>,
-    /// How the episode ended early, when it did (a failure, or weighing out of time).
-    failure: Option<Outcome>,
+    /// How the episode ended early, when it did (a failure and its mechanism, or
+    /// weighing out of time).
+    failure: Option<(Outcome, Option<Cause>)>,
     ended: bool,
     episode: u32,
 }
@@ -108,11 +109,11 @@ impl Env {
                     break;
                 }
                 if let Some(f) = self.sim.failure() {
-                    self.failure = Some(Outcome::Failed(f));
+                    self.failure = Some((Outcome::Failed(f), Some(self.sim.cause(f))));
                     break;
                 }
                 if self.sim.step(&cmd).is_err() {
-                    self.failure = Some(Outcome::Failed(Failure::PlantEnded));
+                    self.failure = Some((Outcome::Failed(Failure::PlantEnded), Some(Cause::PlantEnded)));
                     break;
                 }
             }
@@ -165,7 +166,7 @@ impl Env {
         let reached = dig.breakout_time().is_some();
         StepInfo {
             phase: self.phase(),
-            failure: self.failure.map(|o| o.to_string()).unwrap_or_default(),
+            failure: self.failure.map(|(o, c)| c.map_or(o.to_string(), |c| format!("{o} ({c})"))).unwrap_or_default(),
             dig_time_s: if ended { dig.entry_time().zip(dig.breakout_time()).map(|(a, b)| b - a) } else { None },
             dig_work: if ended && reached { Some(dig.work()) } else { None },
             payload_weighed_kg: self.weighed,
@@ -212,10 +213,11 @@ impl Env {
         };
         let r_work = increment.map_or(0.0, |dw| -w.work * dw / work_unit(cfg.plant.machine.sensors.force_scale).0);
         let r_time = -w.time * cfg.control_period_s;
-        // After breakout the ALC finishes the cycle: weighing pose, settle, weigh.
+        // After breakout the ALC finishes the cycle: weighing pose, settle, weigh; a
+        // failure the ALC saw on the new readings ends the episode now.
         let broke_out = self.dig().breakout_time().is_some();
         let finished = match cfg.task {
-            Task::Dig => broke_out || driver_phase.is_terminal(),
+            Task::Dig => broke_out || self.sim.phase().is_terminal(),
             Task::Full => {
                 let boom = self.sim.readings().boom_extension_m;
                 broke_out && boom >= cfg.driver.weigh_pose.boom_extension_m - cfg.driver.pose_control.tolerance_m
@@ -225,7 +227,7 @@ impl Env {
             stepped = self.finish_cycle();
         }
         if !stepped && self.failure.is_none() {
-            self.failure = Some(Outcome::Failed(Failure::PlantEnded));
+            self.failure = Some((Outcome::Failed(Failure::PlantEnded), Some(Cause::PlantEnded)));
         }
         let mut r_payload = 0.0;
         let mut r_failure = 0.0;
@@ -256,7 +258,7 @@ impl Env {
                             return true;
                         }
                         Phase::Failed => {
-                            self.failure = self.sim.failure().map(Outcome::Failed);
+                            self.failure = self.sim.failure().map(|f| (Outcome::Failed(f), Some(self.sim.cause(f))));
                             return true;
                         }
                         _ => {}
@@ -265,7 +267,7 @@ impl Env {
                         return false;
                     }
                 }
-                self.failure = Some(Outcome::TimeLimit);
+                self.failure = Some((Outcome::TimeLimit, Some(Cause::Timeout)));
                 true
             }
             Task::Full => {

@@ -22,17 +22,23 @@
 //! `-failure_penalty` on a failed dig; components in `StepInfo`.
 //!
 //! # Starting State
-//! The machine at a distance from the toe drawn from the configured range, pile and
-//! sensor noise from the episode seed; `dig` starts at entry.
+//! The machine at a distance from the toe drawn from the configured range; pile,
+//! floor, spill, sensor offsets and the rest of the plant's variability (each source
+//! a configurable range, `nominal` for none) from the episode seed; `dig` starts at
+//! entry.
 //!
 //! # Episode End
-//! Terminated when a load is weighed or the dig fails; truncated at the time limit.
+//! Terminated when a load is weighed or the dig fails (its mechanism in the info's
+//! `failure`); truncated at the time limit.
 //!
 //! # Arguments
 //! `GymConfigInput` (the proto's `EnvConfig`).
 //!
 //! # Version History
-//! v1: first version.
+//! Env ids are versioned by plant: v1, digs vary and fail by physical causes (see
+//! `Variation`), the R520S refitted to the field, an operator who is a person,
+//! textbook drift densities, a failed dig ending on the step its failure is
+//! detected; v0, the first plant.
 
 mod action;
 mod batch;
@@ -46,7 +52,7 @@ mod task;
 
 pub use action::ActionLayout;
 pub use batch::{BatchStep, EnvBatch};
-pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights};
+pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS};
 pub use env::Env;
 pub use error::GymError;
 pub use info::{EnvPhase, StepInfo};

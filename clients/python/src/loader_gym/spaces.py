@@ -14,14 +14,27 @@ PHASES = {pb.PHASE_UNSPECIFIED: "unspecified", pb.PHASE_ENTRY: "entry", pb.PHASE
 AUTORESET = {"next_step": pb.AUTORESET_MODE_NEXT_STEP, "same_step": pb.AUTORESET_MODE_SAME_STEP, "disabled": pb.AUTORESET_MODE_DISABLED}
 
 
+VARIABILITY = ("entry", "floor", "face", "spillage", "heterogeneity", "sensor")
+
+
 def env_config(machine: str = "st14", task: str = "dig", autoreset: str = "disabled", **kwargs) -> pb.EnvConfig:
-    """An EnvConfig; keyword arguments are EnvConfig fields (reward as a dict)."""
+    """An EnvConfig; keyword arguments are EnvConfig fields (reward as a dict, each
+    `*_variability` as a number or a (min, max) pair)."""
     if autoreset not in AUTORESET:
         raise ValueError(f"autoreset = {autoreset!r}: allowed {', '.join(AUTORESET)}")
     reward = kwargs.pop("reward", None)
+    ranges = {}
+    for source in VARIABILITY:
+        key = f"{source}_variability"
+        if key in kwargs:
+            v = kwargs.pop(key)
+            lo, hi = (v, v) if isinstance(v, (int, float)) else v
+            ranges[key] = pb.Range(min=float(lo), max=float(hi))
     cfg = pb.EnvConfig(machine=machine, task=task, autoreset_mode=AUTORESET[autoreset], **kwargs)
     if reward is not None:
         cfg.reward.CopyFrom(pb.RewardWeights(**reward))
+    for key, r in ranges.items():
+        getattr(cfg, key).CopyFrom(r)
     return cfg
 
 

@@ -29,9 +29,9 @@ pub use params::RockParams;
 pub use pour::{PourSpec, Snapshot, snapshot};
 
 use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, Sweep, Wrench};
-use crate::variation::Variation;
 use crate::rng::Rng;
 use crate::streams;
+use crate::variation::Variation;
 use bucket::LoadCell;
 use world::{FragmentRecord, RockWorld};
 
@@ -261,7 +261,8 @@ impl Pile for RockPile {
         let friction = (self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32;
         let jitter = self.rocks.jitter_m * variation.heterogeneity;
         for f in &self.world.fragments {
-            let d = variation.density_scale * (rho + variation.heterogeneity * p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
+            let d = variation.density_scale
+                * (rho + variation.heterogeneity * p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
             let c = &mut self.world.colliders[f.collider];
             c.set_density(d as f32);
             c.set_friction(friction);
