@@ -94,7 +94,8 @@ impl Ground {
     /// Floor height at ground x [m].
     pub fn floor_at(&self, x: f64) -> f64 {
         let s = (x - self.first) * self.inv_spacing;
-        if !(s > 0.0) {
+        // Also catches a NaN position: the profile's first height.
+        if s.is_nan() || s <= 0.0 {
             return self.heights[0];
         }
         let i = s as usize;

@@ -36,9 +36,12 @@ fn failures(d: &[DigMetrics]) -> usize {
     d.iter().filter(|m| !m.success()).count()
 }
 
+/// A finding's check: `None` when the run lacks its experiments.
+type Check = fn(&[ExperimentResult]) -> Option<Finding>;
+
 /// Every finding the run's experiments can speak to.
 pub fn findings(results: &[ExperimentResult]) -> Vec<Finding> {
-    let checks: [fn(&[ExperimentResult]) -> Option<Finding>; 14] = [
+    let checks: [Check; 14] = [
         every_policy_fails,
         entry_failures_are_floor_or_spill,
         saturated_spreads,
@@ -186,18 +189,17 @@ fn st14_target(r: &[ExperimentResult]) -> Option<Finding> {
     finding(
         "ST14: lowering fT lengthens the dig and lowers valve saturation; at the lowest targets the dig stalls and fails",
         longer && less_sat && ok_last <= 0.5,
-        format!(
-            "{}",
-            s.iter()
-                .map(|(l, s)| format!(
+        s.iter()
+            .map(|(l, s)| {
+                format!(
                     "{l}: td {:.1} s, {:.0} % saturated, {:.0} % ok",
                     s.dig_time_s.mean,
                     100.0 * s.saturation_fraction.mean,
                     100.0 * s.success_rate
-                ))
-                .collect::<Vec<_>>()
-                .join("; ")
-        ),
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; "),
     )
 }
 
