@@ -108,3 +108,24 @@ def test_the_rock_pile_is_selectable_and_seeded_like_the_reduced_pile(address):
     env.close()
     with pytest.raises(LoaderGymError, match="pile_model"):
         LoaderGymEnv("st14", address=address, pile_model="sand")
+
+
+def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
+    nominal = LoaderGymEnv("r520s", address=address, nominal=True)
+    a, _ = nominal.reset(seed=1)
+    b, _ = nominal.reset(seed=2)
+    np.testing.assert_array_equal(a, b)
+    nominal.close()
+    varied = LoaderGymEnv("r520s", address=address, floor_variability=(0.5, 2.0), spillage_variability=0.0)
+    a, _ = varied.reset(seed=1)
+    b, _ = varied.reset(seed=2)
+    assert not np.array_equal(a, b)
+    varied.close()
+    with pytest.raises(LoaderGymError) as e:
+        LoaderGymEnv("r520s", address=address, floor_variability=(0.0, 9.0))
+    assert "floor_variability.max" in str(e.value) and "[0, 5]" in str(e.value)
+
+
+def test_the_first_plant_version_is_no_longer_served(address):
+    with pytest.raises(gym.error.DeprecatedEnv):
+        gym.make("LoaderGym/ST14-Dig-v0", address=address)
