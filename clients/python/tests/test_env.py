@@ -127,5 +127,5 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v1"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)
