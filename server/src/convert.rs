@@ -4,17 +4,27 @@
 use loader_gym_controllers::{AlcParams, DigMetrics};
 use loader_gym_episode::TraceRow;
 use tonic::Status;
+use tonic_types::StatusExt;
 
-use crate::gym::{AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo};
+use crate::gym::{AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo, echo, field_of};
 use crate::pb;
 
 impl From<GymError> for Status {
     fn from(e: GymError) -> Status {
         match e {
-            GymError::InvalidArgument(m) => Status::invalid_argument(m),
+            // The field violation also as google.rpc.BadRequest, for clients that read details.
+            GymError::InvalidArgument(m) => match field_of(&m).map(str::to_string) {
+                Some(field) => Status::with_error_details(
+                    tonic::Code::InvalidArgument,
+                    m.clone(),
+                    tonic_types::ErrorDetails::with_bad_request_violation(field, m),
+                ),
+                None => Status::invalid_argument(m),
+            },
             GymError::NotFound(m) => Status::not_found(m),
             GymError::FailedPrecondition(m) => Status::failed_precondition(m),
             GymError::ResourceExhausted(m) => Status::resource_exhausted(m),
+            GymError::Unavailable(m) => Status::unavailable(m),
             GymError::Internal(m) => Status::internal(m),
         }
     }
@@ -147,9 +157,17 @@ pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMa
     let mut keys: Vec<&String> = params.keys().collect();
     keys.sort();
     for k in keys {
-        p = p.with(k, params[k]).map_err(|e| GymError::InvalidArgument(format!("params[{k:?}]: {e}")))?;
+        p = p.with(k, params[k]).map_err(|e| {
+            let e = loader_gym_plant::ParamError { field: crate::gym::echo(&e.field), allowed: cut(&e.allowed), ..e };
+            GymError::InvalidArgument(format!("params[{}]: {e}", echo(k)))
+        })?;
     }
     Ok(p)
+}
+
+/// Text cut to a few hundred characters (a list of allowed names can be long).
+fn cut(s: &str) -> String {
+    if s.len() <= 600 { s.to_string() } else { format!("{}...", &s[..s.char_indices().nth(600).map_or(s.len(), |(i, _)| i)]) }
 }
 
 /// One evaluated dig.

@@ -5,11 +5,14 @@
 
 mod convert;
 pub mod gym;
+mod limits;
 pub mod pb;
+mod principal;
 pub mod registry;
 mod serve;
 mod service;
 
-pub use registry::Limits;
+pub use limits::Limits;
+pub use principal::{Caller, ConnId, Principal};
 pub use serve::{run, shutdown_signal};
 pub use service::PROTOCOL_VERSION;

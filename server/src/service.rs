@@ -1,94 +1,205 @@
 //! The gRPC service: thin handlers that convert, call the domain, and convert back.
+//!
+//! Env work runs off the async workers: anything heavier than a small reduced-pile
+//! batch (a rock pile, a reset that runs the ALC to entry, a large batch) goes to the
+//! blocking pool, at most `compute_slots` at once, so a long call on one handle holds
+//! up no other handle beyond the CPU it shares; a small step stays inline, where it
+//! takes a few microseconds. A panic in env work becomes INTERNAL (and frees the
+//! handle it happened on), never a lost reply.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::pin::Pin;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use loader_gym_controllers::{Alc, POLICY_PRESETS, alc_preset, policies_for};
-use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch};
+use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch};
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig};
-use tokio::sync::mpsc;
+use tokio::sync::{Semaphore, mpsc, watch};
 use tokio_stream::wrappers::ReceiverStream;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
 
 use crate::convert::{episode, policy_with_overrides, spec};
-use crate::gym::{EnvBatch, GymConfig, GymError};
+use crate::gym::{EnvBatch, GymConfig, GymError, echo};
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGym;
+use crate::principal::{Caller, ConnId, Principal};
 use crate::registry::Registry;
 
-/// Protocol version of `proto/loadergym/v1`.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// Protocol version of `proto/loadergym/v2`.
+pub const PROTOCOL_VERSION: u32 = 2;
 
-/// The service state: the registry of env batches.
+/// Batches at least this large are heavy to step (they use every core).
+const HEAVY_STEP_ENVS: usize = 64;
+/// Batches at least this large are heavy to reset (a dig reset runs the ALC to entry).
+const HEAVY_RESET_ENVS: usize = 8;
+
+/// What the server shares between calls: the drain signal and the live counts.
+pub struct ServerState {
+    draining: watch::Receiver<bool>,
+    sessions: AtomicUsize,
+    evaluates: AtomicUsize,
+    evaluate_episodes: AtomicU64,
+    compute: Arc<Semaphore>,
+    compute_slots: usize,
+}
+
+impl ServerState {
+    /// A state that drains when `draining` turns true; `compute_slots` heavy jobs at once.
+    pub fn new(draining: watch::Receiver<bool>, compute_slots: usize) -> Self {
+        let compute_slots = compute_slots.max(1);
+        ServerState {
+            draining,
+            sessions: AtomicUsize::new(0),
+            evaluates: AtomicUsize::new(0),
+            evaluate_episodes: AtomicU64::new(0),
+            compute: Arc::new(Semaphore::new(compute_slots)),
+            compute_slots,
+        }
+    }
+
+    fn draining(&self) -> bool {
+        *self.draining.borrow()
+    }
+}
+
+/// The service: the registry of env batches and the shared state.
 #[derive(Clone)]
 pub struct Service {
     registry: Arc<Registry>,
+    state: Arc<ServerState>,
+}
+
+/// Decrements a counter when dropped.
+struct Counted<'a>(&'a AtomicUsize);
+
+impl Drop for Counted<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// The caller of a request: its principal (set by authentication) and connection.
+pub fn caller_of<T>(r: &Request<T>) -> Caller {
+    let principal = r.extensions().get::<Principal>().cloned().unwrap_or_else(Principal::anonymous);
+    Caller { principal, conn: r.remote_addr().map(|a| ConnId(a.to_string())) }
+}
+
+/// Runs env work: inline when light, else on the blocking pool within the compute
+/// slots; a panic becomes INTERNAL.
+async fn compute<T: Send + 'static>(
+    state: &ServerState,
+    heavy: bool,
+    f: impl FnOnce() -> Result<T, GymError> + Send + 'static,
+) -> Result<T, GymError> {
+    let guarded = |f: Box<dyn FnOnce() -> Result<T, GymError> + Send>| {
+        catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(GymError::Internal("env work failed internally".into())))
+    };
+    if !heavy {
+        return guarded(Box::new(f));
+    }
+    let permit = state.compute.clone().acquire_owned().await.map_err(|_| GymError::Unavailable("the server is shutting down".into()))?;
+    tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        guarded(Box::new(f))
+    })
+    .await
+    .unwrap_or_else(|e| Err(GymError::Internal(format!("env work failed internally: {e}"))))
 }
 
 impl Service {
-    /// A service over a registry.
-    pub fn new(registry: Arc<Registry>) -> Self {
-        Service { registry }
+    /// A service over a registry and a state.
+    pub fn new(registry: Arc<Registry>, state: Arc<ServerState>) -> Self {
+        Service { registry, state }
     }
 
-    fn create(&self, r: pb::CreateEnvsRequest) -> Result<pb::CreateEnvsResponse, GymError> {
+    fn admit(&self) -> Result<(), GymError> {
+        if self.state.draining() { Err(GymError::Unavailable("the server is shutting down: no new work".into())) } else { Ok(()) }
+    }
+
+    async fn create(&self, r: pb::CreateEnvsRequest, caller: &Caller) -> Result<pb::CreateEnvsResponse, GymError> {
+        self.admit()?;
         let cfg = Arc::new(GymConfig::try_from(r.config.ok_or_else(|| GymError::InvalidArgument("config: required".into()))?)?);
         let n = r.num_envs as usize;
+        let limit = self.registry.limits().max_message_bytes;
+        if n > 0 && cfg.response_bytes(n) > limit {
+            return Err(GymError::ResourceExhausted(format!(
+                "num_envs = {n}: its Step responses would take about {} bytes with this config, over the server's message limit of {limit} bytes",
+                cfg.response_bytes(n)
+            )));
+        }
+        let reservation = self.registry.reserve(&caller.principal, n, cfg.env_bytes())?;
+        let heavy = cfg.rocks() || n >= HEAVY_STEP_ENVS;
         let c = cfg.clone();
-        let (handle, _) = self.registry.insert(move || EnvBatch::new(c, n), n)?;
-        tracing::info!(handle, num_envs = n, machine = %cfg.plant.machine.name, "created env batch");
+        let batch = compute(&self.state, heavy, move || Ok(EnvBatch::new(c, n))).await?;
+        let handle = self.registry.insert(reservation, batch, caller);
+        tracing::info!(num_envs = n, machine = %cfg.plant.machine.name, principal = %caller.principal.0, "created env batch");
         Ok(pb::CreateEnvsResponse { handle, spec: Some(spec(&cfg)) })
     }
 
-    /// Runs `f` on a handle's batch; a panic inside closes the handle and reports INTERNAL.
-    fn with_batch<T>(&self, handle: u64, f: impl FnOnce(&mut EnvBatch) -> Result<T, GymError>) -> Result<T, GymError> {
-        let batch = self.registry.get(handle)?;
-        let result = catch_unwind(AssertUnwindSafe(|| {
-            let mut b = batch.lock().map_err(|_| GymError::Internal(format!("handle = {handle}: env batch is poisoned")))?;
+    /// Runs `f` on a handle's batch; a panic inside frees the handle and reports INTERNAL.
+    async fn with_batch<T: Send + 'static>(
+        &self,
+        handle: &str,
+        caller: &Caller,
+        heavy: impl FnOnce(&EnvBatch) -> bool,
+        f: impl FnOnce(&mut EnvBatch) -> Result<T, GymError> + Send + 'static,
+    ) -> Result<T, GymError> {
+        let batch = self.registry.get(handle, caller)?;
+        let is_heavy = {
+            let b = batch.lock().map_err(|_| GymError::Internal("env batch is poisoned".into()))?;
+            heavy(&b)
+        };
+        let result = compute(&self.state, is_heavy, move || {
+            let mut b = batch.lock().map_err(|_| GymError::Internal("env batch is poisoned".into()))?;
             f(&mut b)
-        }));
-        match result {
-            Ok(r) => r,
-            Err(_) => {
-                self.registry.remove(handle);
-                tracing::error!(handle, "env batch panicked; handle closed");
-                Err(GymError::Internal(format!("handle = {handle}: an env failed internally and the handle was closed; create a new one")))
-            }
+        })
+        .await;
+        if let Err(GymError::Internal(_)) = &result {
+            self.registry.discard(handle);
+            tracing::error!(handle, "env batch failed internally; handle closed");
+            return Err(GymError::Internal(format!(
+                "handle = {}: an env failed internally and the handle was closed; create a new one",
+                echo(handle)
+            )));
         }
+        result
     }
 
-    fn reset(&self, r: pb::ResetRequest) -> Result<pb::ResetResponse, GymError> {
-        self.with_batch(r.handle, |b| {
+    async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
+        self.admit()?;
+        let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_RESET_ENVS;
+        self.with_batch(&r.handle, caller, heavy, move |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
             Ok(pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)) })
         })
+        .await
     }
 
-    fn step(&self, r: pb::StepRequest) -> Result<pb::StepResponse, GymError> {
-        self.with_batch(r.handle, |b| Ok(b.step(&r.actions)?.into()))
+    async fn step(&self, r: pb::StepRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
+        self.admit()?;
+        let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_STEP_ENVS;
+        let handle = r.handle.clone();
+        self.with_batch(&handle, caller, heavy, move |b| Ok(b.step(&r.actions)?.into())).await
     }
 
-    fn close(&self, r: pb::CloseRequest) -> Result<pb::CloseResponse, GymError> {
-        if self.registry.remove(r.handle) {
-            Ok(pb::CloseResponse {})
-        } else {
-            Err(GymError::NotFound(format!("handle = {}: no such env batch", r.handle)))
-        }
+    fn close(&self, r: pb::CloseRequest, caller: &Caller) -> Result<pb::CloseResponse, GymError> {
+        self.registry.remove(&r.handle, caller)?;
+        Ok(pb::CloseResponse {})
     }
 
-    fn session_one(&self, req: pb::SessionRequest, owned: &Mutex<Vec<u64>>) -> pb::SessionResponse {
+    async fn session_one(&self, req: pb::SessionRequest, caller: &Caller, owned: &mut Vec<String>) -> pb::SessionResponse {
         use pb::session_request::Request as Q;
         use pb::session_response::Response as A;
         let result = match req.request {
-            Some(Q::Create(c)) => self.create(c).map(|r| {
-                owned.lock().expect("session lock").push(r.handle);
+            Some(Q::Create(c)) => self.create(c, caller).await.map(|r| {
+                owned.push(r.handle.clone());
                 A::Create(r)
             }),
-            Some(Q::Reset(r)) => self.reset(r).map(A::Reset),
-            Some(Q::Step(s)) => self.step(s).map(A::Step),
-            Some(Q::Close(c)) => self.close(c).map(A::Close),
+            Some(Q::Reset(r)) => self.reset(r, caller).await.map(A::Reset),
+            Some(Q::Step(s)) => self.step(s, caller).await.map(A::Step),
+            Some(Q::Close(c)) => self.close(c, caller).map(A::Close),
             None => Err(GymError::InvalidArgument("request: one of create, reset, step, close is required".into())),
         };
         let response = result.unwrap_or_else(|e| {
@@ -96,6 +207,29 @@ impl Service {
             A::Error(pb::SessionError { code: s.code() as i32, message: s.message().to_string() })
         });
         pb::SessionResponse { response: Some(response) }
+    }
+
+    fn evaluate_plan(&self, r: &pb::EvaluateRequest) -> Result<(std::sync::Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
+        let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(r.pile.clone()), ..Default::default() }.into_params().map_err(|e| {
+            GymError::InvalidArgument(format!("machine/pile: {} / {}: {}", echo(&r.machine), echo(&r.pile), crate::gym::echo(&e.to_string())))
+        })?;
+        let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
+            GymError::InvalidArgument(format!("policy = {}: allowed {} for {}", echo(&r.policy), policies_for(&plant.machine).join(", "), r.machine))
+        })?;
+        let policy = policy_with_overrides(preset, &r.params)?;
+        if r.episodes == 0 || r.episodes > 100_000 {
+            return Err(GymError::InvalidArgument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
+        }
+        let setup = StudySetup::of(&plant.machine).expect("every machine preset has a study setup");
+        let mut plant = plant;
+        plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
+        let opts = EpisodeOptions {
+            control_period_s: policy.control_period_s,
+            time_limit_s: setup.episode_time_limit_s,
+            record_trace: r.include_traces,
+            randomisation: None,
+        };
+        Ok((Arc::new(plant), policy, opts))
     }
 }
 
@@ -105,6 +239,7 @@ type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send>>;
 impl LoaderGym for Service {
     async fn get_server_info(&self, _: Request<pb::GetServerInfoRequest>) -> Result<Response<pb::ServerInfo>, Status> {
         let l = self.registry.limits();
+        let load = self.registry.load();
         Ok(Response::new(pb::ServerInfo {
             server_version: env!("CARGO_PKG_VERSION").into(),
             protocol_version: PROTOCOL_VERSION,
@@ -117,6 +252,15 @@ impl LoaderGym for Service {
             pile_models: loader_gym_plant::PileModel::NAMES.iter().map(|s| s.to_string()).collect(),
             tasks: vec!["dig".into(), "full".into()],
             policies: POLICY_PRESETS.iter().map(|s| s.to_string()).collect(),
+            max_envs_per_client: l.max_envs_per_client as u32,
+            max_evaluates: l.max_evaluates as u32,
+            memory_budget_bytes: l.memory_budget_bytes,
+            memory_used_bytes: load.bytes,
+            live_envs: load.envs as u32,
+            live_handles: load.handles as u32,
+            sessions: self.state.sessions.load(Ordering::SeqCst) as u32,
+            running_evaluates: self.state.evaluates.load(Ordering::SeqCst) as u32,
+            draining: self.state.draining(),
         }))
     }
 
@@ -126,58 +270,68 @@ impl LoaderGym for Service {
     }
 
     async fn create_envs(&self, r: Request<pb::CreateEnvsRequest>) -> Result<Response<pb::CreateEnvsResponse>, Status> {
-        Ok(Response::new(self.create(r.into_inner())?))
+        let caller = caller_of(&r);
+        Ok(Response::new(self.create(r.into_inner(), &caller).await?))
     }
 
     async fn reset(&self, r: Request<pb::ResetRequest>) -> Result<Response<pb::ResetResponse>, Status> {
-        Ok(Response::new(Service::reset(self, r.into_inner())?))
+        let caller = caller_of(&r);
+        Ok(Response::new(Service::reset(self, r.into_inner(), &caller).await?))
     }
 
     async fn step(&self, r: Request<pb::StepRequest>) -> Result<Response<pb::StepResponse>, Status> {
-        Ok(Response::new(Service::step(self, r.into_inner())?))
+        let caller = caller_of(&r);
+        Ok(Response::new(Service::step(self, r.into_inner(), &caller).await?))
     }
 
     async fn close(&self, r: Request<pb::CloseRequest>) -> Result<Response<pb::CloseResponse>, Status> {
-        Ok(Response::new(Service::close(self, r.into_inner())?))
+        let caller = caller_of(&r);
+        Ok(Response::new(Service::close(self, r.into_inner(), &caller)?))
     }
 
     type EvaluateStream = BoxStream<pb::EvaluateEpisode>;
 
     async fn evaluate(&self, r: Request<pb::EvaluateRequest>) -> Result<Response<Self::EvaluateStream>, Status> {
+        self.admit()?;
         let r = r.into_inner();
-        let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(r.pile.clone()), ..Default::default() }
-            .into_params()
-            .map_err(|e| Status::invalid_argument(format!("machine/pile: {e}")))?;
-        let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
-            Status::invalid_argument(format!(
-                "policy = {:?}: allowed {} for {}",
-                r.policy,
-                policies_for(&plant.machine).join(", "),
-                r.machine
-            ))
-        })?;
-        let policy = policy_with_overrides(preset, &r.params)?;
-        if r.episodes == 0 || r.episodes > 100_000 {
-            return Err(Status::invalid_argument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
+        let (params, policy, opts) = self.evaluate_plan(&r)?;
+        let l = self.registry.limits();
+        // Admission: concurrent Evaluates and their episodes in all.
+        let running = self.state.evaluates.fetch_add(1, Ordering::SeqCst);
+        let guard = EvaluateGuard { state: self.state.clone(), episodes: r.episodes as u64 };
+        let booked = self.state.evaluate_episodes.fetch_add(r.episodes as u64, Ordering::SeqCst);
+        if running >= l.max_evaluates {
+            return Err(Status::resource_exhausted(format!("{running} Evaluate calls are running and the server allows {} at once", l.max_evaluates)));
         }
-        let setup = StudySetup::of(&plant.machine).expect("every machine preset has a study setup");
-        let mut plant = plant;
-        plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
-        let params = Arc::new(plant);
+        if booked + r.episodes as u64 > l.max_evaluate_episodes {
+            return Err(Status::resource_exhausted(format!(
+                "episodes = {}: {booked} episodes of other Evaluate calls are in flight and the server allows {} in all",
+                r.episodes, l.max_evaluate_episodes
+            )));
+        }
         let (tx, rx) = mpsc::channel(256);
-        let opts = EpisodeOptions {
-            control_period_s: policy.control_period_s,
-            time_limit_s: setup.episode_time_limit_s,
-            record_trace: r.include_traces,
-            randomisation: None,
-        };
+        let threads = self.state.compute_slots;
+        let draining = self.state.draining.clone();
+        let permit = self.state.compute.clone().acquire_owned().await.map_err(|_| Status::unavailable("the server is shutting down"))?;
         tokio::task::spawn_blocking(move || {
+            let (_guard, _permit) = (guard, permit);
             let alc = Alc::new(policy);
-            let threads = default_threads();
             let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
-            // Chunks keep results streaming while the rest run, in seed order.
+            // Chunks keep results streaming while the rest run, in seed order; between
+            // chunks the work stops if the client went away or the server drains.
             for chunk in seeds.chunks(threads * 8) {
-                for e in run_batch(&params, &alc, chunk, threads, &opts) {
+                if tx.is_closed() || *draining.borrow() {
+                    if *draining.borrow() {
+                        let _ = tx.blocking_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
+                    }
+                    return;
+                }
+                let done = catch_unwind(AssertUnwindSafe(|| run_batch(&params, &alc, chunk, threads, &opts)));
+                let Ok(episodes) = done else {
+                    let _ = tx.blocking_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
+                    return;
+                };
+                for e in episodes {
                     if tx.blocking_send(Ok(episode(&e.metrics, &e.trace))).is_err() {
                         return; // The client went away.
                     }
@@ -190,54 +344,112 @@ impl LoaderGym for Service {
     type SessionStream = BoxStream<pb::SessionResponse>;
 
     async fn session(&self, r: Request<Streaming<pb::SessionRequest>>) -> Result<Response<Self::SessionStream>, Status> {
+        self.admit()?;
+        let caller = caller_of(&r);
         let mut inbound = r.into_inner();
         let (tx, rx) = mpsc::channel(64);
         let svc = self.clone();
+        let grace = self.registry.limits().shutdown_grace;
+        svc.state.sessions.fetch_add(1, Ordering::SeqCst);
         tokio::spawn(async move {
-            let owned = Mutex::new(Vec::new());
-            while let Some(msg) = inbound.next().await {
-                let Ok(req) = msg else { break };
-                let resp = svc.session_one(req, &owned);
-                if tx.send(Ok(resp)).await.is_err() {
-                    break;
+            let _counted = Counted(&svc.state.sessions);
+            let mut owned = Vec::new();
+            let mut draining = svc.state.draining.clone();
+            let drained = async move {
+                let _ = draining.wait_for(|d| *d).await;
+                tokio::time::sleep(grace).await;
+            };
+            tokio::pin!(drained);
+            loop {
+                tokio::select! {
+                    msg = inbound.next() => {
+                        let req = match msg {
+                            None => break,
+                            Some(Ok(req)) => req,
+                            // Undecodable or broken input ends the stream with a status.
+                            Some(Err(e)) => {
+                                let status = if e.code() == tonic::Code::Cancelled { e } else {
+                                    Status::invalid_argument(format!("session: undecodable request: {}", crate::gym::echo(e.message())))
+                                };
+                                let _ = tx.send(Err(status)).await;
+                                break;
+                            }
+                        };
+                        let resp = svc.session_one(req, &caller, &mut owned).await;
+                        if tx.send(Ok(resp)).await.is_err() {
+                            break;
+                        }
+                    }
+                    _ = &mut drained => {
+                        let _ = tx.send(Err(Status::unavailable("the server is shutting down: session ended"))).await;
+                        break;
+                    }
                 }
             }
             // The stream ended or broke: free what it created.
-            let handles = owned.into_inner().unwrap_or_default();
-            for h in &handles {
-                svc.registry.remove(*h);
+            for h in &owned {
+                svc.registry.discard(h);
             }
-            if !handles.is_empty() {
-                tracing::info!(?handles, "session ended; freed its env batches");
+            if !owned.is_empty() {
+                tracing::info!(handles = owned.len(), "session ended; freed its env batches");
             }
         });
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
     }
 }
 
+/// Books a running Evaluate and its episodes; released when the work ends.
+struct EvaluateGuard {
+    state: Arc<ServerState>,
+    episodes: u64,
+}
+
+impl Drop for EvaluateGuard {
+    fn drop(&mut self) {
+        self.state.evaluates.fetch_sub(1, Ordering::SeqCst);
+        self.state.evaluate_episodes.fetch_sub(self.episodes, Ordering::SeqCst);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::registry::Limits;
+    use crate::gym::Env;
+    use crate::limits::Limits;
+
+    fn service() -> Service {
+        let (_tx, rx) = watch::channel(false);
+        Service::new(Arc::new(Registry::new(Limits::default())), Arc::new(ServerState::new(rx, 2)))
+    }
 
     fn config() -> pb::EnvConfig {
         pb::EnvConfig { machine: "st14".into(), ..Default::default() }
     }
 
+    #[tokio::test]
+    async fn a_panic_inside_one_handle_fails_it_with_internal_and_spares_the_others() {
+        let svc = service();
+        let me = Caller::local();
+        let a = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
+        let b = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
+        svc.reset(pb::ResetRequest { handle: b.clone(), seed: Some(1), mask: vec![] }, &me).await.unwrap();
+        // What a bug inside an env looks like to the service, inline and on the pool.
+        for heavy in [false, true] {
+            let h = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
+            let err = svc.with_batch::<()>(&h, &me, |_| heavy, |_| panic!("injected")).await.unwrap_err();
+            let status: Status = err.into();
+            assert_eq!(status.code(), tonic::Code::Internal);
+            assert!(status.message().contains(&h), "{}", status.message());
+            let gone: Status = svc.step(pb::StepRequest { handle: h, actions: vec![0.0] }, &me).await.unwrap_err().into();
+            assert_eq!(gone.code(), tonic::Code::NotFound);
+        }
+        let _ = a;
+        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }, &me).await.is_ok());
+    }
+
     #[test]
-    fn a_panic_inside_one_handle_fails_it_with_internal_and_spares_the_others() {
-        let svc = Service::new(Arc::new(Registry::new(Limits::default())));
-        let a = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).unwrap().handle;
-        let b = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).unwrap().handle;
-        svc.reset(pb::ResetRequest { handle: b, seed: Some(1), mask: vec![] }).unwrap();
-        // What a bug inside an env looks like to the service.
-        let err = svc.with_batch::<()>(a, |_| panic!("injected")).unwrap_err();
-        let status: Status = err.into();
-        assert_eq!(status.code(), tonic::Code::Internal);
-        assert!(status.message().contains(&format!("handle = {a}")), "{}", status.message());
-        // The failed handle is gone; the other one still steps.
-        let gone: Status = svc.step(pb::StepRequest { handle: a, actions: vec![0.0] }).unwrap_err().into();
-        assert_eq!(gone.code(), tonic::Code::NotFound);
-        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }).is_ok());
+    fn the_reduced_envs_memory_estimate_bounds_its_size() {
+        let cfg = GymConfig::try_from(config()).unwrap();
+        assert!((std::mem::size_of::<Env>() as u64) < cfg.env_bytes(), "{} B", std::mem::size_of::<Env>());
     }
 }

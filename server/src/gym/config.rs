@@ -8,7 +8,7 @@ use loader_gym_episode::{Randomisation, StudySetup};
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams};
 
 use crate::gym::action::ActionLayout;
-use crate::gym::error::GymError;
+use crate::gym::error::{GymError, echo};
 use crate::gym::observation::{observation_index, observation_names};
 use crate::gym::task::Task;
 
@@ -129,20 +129,20 @@ impl GymConfig {
     /// Validates an input, naming the field and the allowed values on error.
     pub fn from_input(i: GymConfigInput) -> Result<Self, GymError> {
         let Some(setup) = StudySetup::named(&i.machine) else {
-            return Err(invalid(format!("config.machine = {:?}: allowed {}", i.machine, MACHINE_PRESETS.join(", "))));
+            return Err(invalid(format!("config.machine = {}: allowed {}", echo(&i.machine), MACHINE_PRESETS.join(", "))));
         };
         let pile = if i.pile.is_empty() { setup.pile.to_string() } else { i.pile.clone() };
         if !PILE_PRESETS.contains(&pile.as_str()) {
-            return Err(invalid(format!("config.pile = {:?}: allowed {}", i.pile, PILE_PRESETS.join(", "))));
+            return Err(invalid(format!("config.pile = {}: allowed {}", echo(&i.pile), PILE_PRESETS.join(", "))));
         }
         let task = match i.task.as_str() {
             "" | "dig" => Task::Dig,
             "full" => Task::Full,
-            other => return Err(invalid(format!("config.task = {other:?}: allowed dig, full"))),
+            other => return Err(invalid(format!("config.task = {}: allowed dig, full", echo(other)))),
         };
         let pile_model = if i.pile_model.is_empty() { "reduced".to_string() } else { i.pile_model.clone() };
         if PileModel::from_name(&pile_model).is_none() {
-            return Err(invalid(format!("config.pile_model = {:?}: allowed {}", i.pile_model, PileModel::NAMES.join(", "))));
+            return Err(invalid(format!("config.pile_model = {}: allowed {}", echo(&i.pile_model), PileModel::NAMES.join(", "))));
         }
         let mut plant =
             PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
@@ -152,7 +152,7 @@ impl GymConfig {
         let driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
         let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
         let baseline = alc_preset(&m, &baseline_name)
-            .ok_or_else(|| invalid(format!("config.baseline_policy = {baseline_name:?}: allowed {}", policies_for(&m).join(", "))))?;
+            .ok_or_else(|| invalid(format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", "))))?;
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
         in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
         let time_limit_s = if i.episode_time_limit_s == 0.0 { setup.episode_time_limit_s } else { i.episode_time_limit_s };
@@ -193,18 +193,25 @@ impl GymConfig {
                 (None, false) => {}
             }
         }
-        let observations = if i.observations.is_empty() {
-            (0..observation_names().len()).collect()
-        } else {
-            i.observations
-                .iter()
-                .enumerate()
-                .map(|(k, name)| {
-                    observation_index(name)
-                        .ok_or_else(|| invalid(format!("config.observations[{k}] = {name:?}: allowed {}", observation_names().join(", "))))
-                })
-                .collect::<Result<Vec<_>, _>>()?
-        };
+        if i.observations.len() > observation_names().len() {
+            return Err(invalid(format!(
+                "config.observations: {} names: allowed at most {}, each once",
+                i.observations.len(),
+                observation_names().len()
+            )));
+        }
+        let mut observations = Vec::with_capacity(i.observations.len());
+        for (k, name) in i.observations.iter().enumerate() {
+            let index = observation_index(name)
+                .ok_or_else(|| invalid(format!("config.observations[{k}] = {}: allowed {}", echo(name), observation_names().join(", "))))?;
+            if let Some(first) = observations.iter().position(|&j| j == index) {
+                return Err(invalid(format!("config.observations[{k}] = {}: repeats config.observations[{first}]; allowed each name once", echo(name))));
+            }
+            observations.push(index);
+        }
+        if observations.is_empty() {
+            observations = (0..observation_names().len()).collect();
+        }
         Ok(GymConfig {
             plant: Arc::new(plant),
             task,
@@ -225,5 +232,28 @@ impl GymConfig {
     /// Number of action components.
     pub fn action_len(&self) -> usize {
         self.actions.size()
+    }
+
+    /// True for envs on the rigid-fragment pile (a physics world each).
+    pub fn rocks(&self) -> bool {
+        self.plant.pile_model == PileModel::Rocks
+    }
+
+    /// The largest Reset or Step response of `n` envs [bytes], by the encoded sizes
+    /// of its fields (SAME_STEP carries the final observations and infos twice over),
+    /// with a margin for the protobuf framing.
+    pub fn response_bytes(&self, n: usize) -> usize {
+        // Per env: observations and baseline action (float32), reward (float32),
+        // two flags, phase, episode, ten doubles of info and a failure string.
+        let per_env = 4 * (self.observations.len() + self.action_len() + 1) + 2 + 8 + 10 * 8 + 96;
+        let factor = if self.autoreset == AutoresetMode::SameStep { 2 } else { 1 };
+        factor * n * per_env + 1024
+    }
+
+    /// What one env of this config takes in memory, by estimate [bytes]: the
+    /// rigid-fragment pile's world (13.6 MB measured with 1,034 fragments, up to 25 MB
+    /// for the compact 2,500-fragment pile), else the env itself (a few kB).
+    pub fn env_bytes(&self) -> u64 {
+        if self.rocks() { 25 << 20 } else { 16 << 10 }
     }
 }

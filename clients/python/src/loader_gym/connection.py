@@ -11,8 +11,8 @@ import threading
 
 import grpc
 
-from loadergym.v1 import loadergym_pb2 as pb
-from loadergym.v1 import loadergym_pb2_grpc as pb_grpc
+from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v2 import loadergym_pb2_grpc as pb_grpc
 
 PROTOCOL_VERSION = 1
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from loadergym.v1 import loadergym_pb2 as pb
+from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, call
 from .spaces import box, env_config, info_dict
@@ -15,7 +15,7 @@ class LoaderGymEnv(gym.Env):
     """A loader digging a rock pile, simulated by a loader-gym server.
 
     `address=None` starts a local server and stops it on close. Other keyword
-    arguments are EnvConfig fields (see proto/loadergym/v1/loadergym.proto).
+    arguments are EnvConfig fields (see proto/loadergym/v2/loadergym.proto).
     """
 
     metadata = {"render_modes": []}

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from loadergym.v1 import loadergym_pb2 as pb
+from loadergym.v2 import loadergym_pb2 as pb
 
 PHASES = {pb.PHASE_UNSPECIFIED: "unspecified", pb.PHASE_ENTRY: "entry", pb.PHASE_DIG: "dig", pb.PHASE_BREAKOUT: "breakout", pb.PHASE_DONE: "done", pb.PHASE_FAILED: "failed"}
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from loadergym.v1 import loadergym_pb2 as pb
+from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, LoaderGymError
 

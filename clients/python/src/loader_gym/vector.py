@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from loadergym.v1 import loadergym_pb2 as pb
+from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, call
 from .spaces import box, env_config, info_arrays, info_dict
