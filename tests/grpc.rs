@@ -1,55 +1,16 @@
 //! End-to-end tests of the gRPC server: the real server on 127.0.0.1:0, driven by a
 //! real tonic client.
 
+mod common;
+
 use std::time::Duration;
 
+use common::{client, create, info, reset, st14, start, step};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
-use tokio::net::TcpListener;
 use tonic::Code;
 use tonic::transport::Channel;
-
-struct Server {
-    addr: String,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-    }
-}
-
-async fn start(limits: Limits) -> Server {
-    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = format!("http://{}", listener.local_addr().unwrap());
-    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
-    tokio::spawn(loader_gym_server::run(
-        listener,
-        async move {
-            let _ = rx.await;
-        },
-        limits,
-    ));
-    Server { addr, stop: Some(tx) }
-}
-
-async fn client(s: &Server) -> LoaderGymClient<Channel> {
-    for _ in 0..50 {
-        if let Ok(c) = LoaderGymClient::connect(s.addr.clone()).await {
-            return c;
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-    panic!("server did not come up");
-}
-
-fn info(i: &Option<pb::BatchInfo>) -> &pb::BatchInfo {
-    i.as_ref().expect("a batch info")
-}
 
 /// Env `i`'s info, every value to the bit, for comparisons.
 fn row(b: &Option<pb::BatchInfo>, i: usize, actions: usize) -> String {
@@ -73,28 +34,12 @@ fn row(b: &Option<pb::BatchInfo>, i: usize, actions: usize) -> String {
     )
 }
 
-fn st14(autoreset: AutoresetMode) -> EnvConfig {
-    EnvConfig { machine: "st14".into(), autoreset_mode: autoreset as i32, ..Default::default() }
-}
-
-async fn create(c: &mut LoaderGymClient<Channel>, config: EnvConfig, n: u32) -> u64 {
-    c.create_envs(pb::CreateEnvsRequest { config: Some(config), num_envs: n }).await.unwrap().into_inner().handle
-}
-
-async fn reset(c: &mut LoaderGymClient<Channel>, handle: u64, seed: Option<u64>) -> pb::ResetResponse {
-    c.reset(pb::ResetRequest { handle, seed, mask: vec![] }).await.unwrap().into_inner()
-}
-
-async fn step(c: &mut LoaderGymClient<Channel>, handle: u64, actions: Vec<f32>) -> Result<pb::StepResponse, tonic::Status> {
-    c.step(pb::StepRequest { handle, actions }).await.map(|r| r.into_inner())
-}
-
 #[tokio::test]
 async fn discovery_names_versions_limits_and_spaces() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let info = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
-    assert_eq!(info.protocol_version, 1);
+    assert_eq!(info.protocol_version, 2);
     assert_eq!(info.machines, vec!["r520s", "st14"]);
     assert!(info.tasks.contains(&"dig".to_string()) && info.policies.contains(&"case3".to_string()));
     let spec = c.get_spec(st14(AutoresetMode::NextStep)).await.unwrap().into_inner();
@@ -117,10 +62,10 @@ async fn seeded_resets_repeat_and_unseeded_resets_continue_the_stream() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
-    let a = reset(&mut c, h, Some(7)).await;
-    let a2 = reset(&mut c, h, None).await;
-    let b = reset(&mut c, h, Some(7)).await;
-    let b2 = reset(&mut c, h, None).await;
+    let a = reset(&mut c, &h, Some(7)).await;
+    let a2 = reset(&mut c, &h, None).await;
+    let b = reset(&mut c, &h, Some(7)).await;
+    let b2 = reset(&mut c, &h, None).await;
     assert_eq!(a.observations, b.observations);
     assert_eq!(a2.observations, b2.observations);
     assert_ne!(a.observations, a2.observations);
@@ -133,20 +78,20 @@ async fn a_batch_steps_bit_for_bit_like_single_envs() {
     let mut c = client(&s).await;
     let n = 4;
     let batch = create(&mut c, st14(AutoresetMode::NextStep), n).await;
-    let r = reset(&mut c, batch, Some(10)).await;
+    let r = reset(&mut c, &batch, Some(10)).await;
     let mut singles = Vec::new();
     let mut single_obs = Vec::new();
     for i in 0..n {
         let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
-        single_obs.extend(reset(&mut c, h, Some(10 + i as u64)).await.observations);
+        single_obs.extend(reset(&mut c, &h, Some(10 + i as u64)).await.observations);
         singles.push(h);
     }
     assert_eq!(r.observations, single_obs);
     for k in 0..40 {
         let actions: Vec<f32> = (0..n).map(|i| ((k + i as i32) % 5) as f32 / 4.0).collect();
-        let b = step(&mut c, batch, actions.clone()).await.unwrap();
-        for (i, &h) in singles.iter().enumerate() {
-            let one = step(&mut c, h, vec![actions[i]]).await.unwrap();
+        let b = step(&mut c, &batch, actions.clone()).await.unwrap();
+        for (i, h) in singles.iter().enumerate() {
+            let one = step(&mut c, &h, vec![actions[i]]).await.unwrap();
             let obs = &b.observations[i * 14..(i + 1) * 14];
             assert!(obs.iter().zip(&one.observations).all(|(x, y)| x.to_bits() == y.to_bits()), "step {k} env {i}");
             assert_eq!(b.rewards[i].to_bits(), one.rewards[0].to_bits());
@@ -160,7 +105,7 @@ fn short(mode: AutoresetMode) -> EnvConfig {
     EnvConfig { episode_time_limit_s: 9.0, ..st14(mode) }
 }
 
-async fn step_until_end(c: &mut LoaderGymClient<Channel>, h: u64) -> (pb::StepResponse, pb::StepResponse) {
+async fn step_until_end(c: &mut LoaderGymClient<Channel>, h: &str) -> (pb::StepResponse, pb::StepResponse) {
     let mut prev = step(c, h, vec![0.0]).await.unwrap();
     for _ in 0..400 {
         let r = step(c, h, vec![0.0]).await.unwrap();
@@ -177,11 +122,11 @@ async fn next_step_autoreset_resets_on_the_step_after_the_end() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let h = create(&mut c, short(AutoresetMode::NextStep), 1).await;
-    reset(&mut c, h, Some(3)).await;
-    let (_, end) = step_until_end(&mut c, h).await;
+    reset(&mut c, &h, Some(3)).await;
+    let (_, end) = step_until_end(&mut c, &h).await;
     assert!(end.truncated[0] && !end.terminated[0]);
     assert_eq!(info(&end.info).episode[0], 0);
-    let next = step(&mut c, h, vec![0.7]).await.unwrap();
+    let next = step(&mut c, &h, vec![0.7]).await.unwrap();
     assert!(!next.terminated[0] && !next.truncated[0]);
     assert_eq!(next.rewards[0], 0.0);
     assert_eq!(info(&next.info).episode[0], 1, "the step after the end is the new episode's reset");
@@ -194,8 +139,8 @@ async fn same_step_autoreset_returns_the_final_observation_beside_the_reset_one(
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let h = create(&mut c, short(AutoresetMode::SameStep), 1).await;
-    reset(&mut c, h, Some(3)).await;
-    let (_, end) = step_until_end(&mut c, h).await;
+    reset(&mut c, &h, Some(3)).await;
+    let (_, end) = step_until_end(&mut c, &h).await;
     assert!(end.has_final[0]);
     assert_eq!(info(&end.final_info).episode[0], 0);
     assert_eq!(info(&end.info).episode[0], 1);
@@ -203,8 +148,8 @@ async fn same_step_autoreset_returns_the_final_observation_beside_the_reset_one(
     assert!(end.observations[0] < end.final_observations[0], "the returned observation is the reset one");
     // The same episode run with NEXT_STEP ends with the same final observation.
     let h2 = create(&mut c, short(AutoresetMode::NextStep), 1).await;
-    reset(&mut c, h2, Some(3)).await;
-    let (_, end2) = step_until_end(&mut c, h2).await;
+    reset(&mut c, &h2, Some(3)).await;
+    let (_, end2) = step_until_end(&mut c, &h2).await;
     assert_eq!(end.final_observations, end2.observations);
 }
 
@@ -213,22 +158,22 @@ async fn disabled_autoreset_refuses_steps_until_a_masked_reset() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let h = create(&mut c, short(AutoresetMode::Disabled), 2).await;
-    reset(&mut c, h, Some(3)).await;
+    reset(&mut c, &h, Some(3)).await;
     let mut ended = None;
     for _ in 0..400 {
-        let r = step(&mut c, h, vec![0.0, 0.0]).await.unwrap();
+        let r = step(&mut c, &h, vec![0.0, 0.0]).await.unwrap();
         if let Some(i) = (0..2).find(|&i| r.terminated[i] || r.truncated[i]) {
             ended = Some(i);
             break;
         }
     }
     let i = ended.expect("an episode ended");
-    let err = step(&mut c, h, vec![0.0, 0.0]).await.unwrap_err();
+    let err = step(&mut c, &h, vec![0.0, 0.0]).await.unwrap_err();
     assert_eq!(err.code(), Code::FailedPrecondition);
     assert!(err.message().contains(&format!("env {i}")) && err.message().contains("mask"), "{}", err.message());
     let mask = (0..2).map(|k| k == i).collect();
-    c.reset(pb::ResetRequest { handle: h, seed: None, mask }).await.unwrap();
-    step(&mut c, h, vec![0.0, 0.0]).await.unwrap();
+    c.reset(pb::ResetRequest { handle: h.clone(), seed: None, mask }).await.unwrap();
+    step(&mut c, &h, vec![0.0, 0.0]).await.unwrap();
 }
 
 #[tokio::test]
@@ -322,22 +267,22 @@ async fn bad_input_gets_the_right_code_and_names_the_field() {
     let s = start(Limits { max_envs: 8, ..Limits::default() }).await;
     let mut c = client(&s).await;
     let h = create(&mut c, st14(AutoresetMode::NextStep), 2).await;
-    let e = step(&mut c, h, vec![0.0, 0.0]).await.unwrap_err();
+    let e = step(&mut c, &h, vec![0.0, 0.0]).await.unwrap_err();
     assert_eq!(e.code(), Code::FailedPrecondition, "step before reset: {}", e.message());
-    reset(&mut c, h, Some(1)).await;
-    let e = step(&mut c, h, vec![0.0, f32::NAN]).await.unwrap_err();
+    reset(&mut c, &h, Some(1)).await;
+    let e = step(&mut c, &h, vec![0.0, f32::NAN]).await.unwrap_err();
     assert_eq!(e.code(), Code::InvalidArgument);
     assert!(e.message().contains("actions[1]") && e.message().contains("env 1") && e.message().contains("finite"), "{}", e.message());
-    let e = step(&mut c, h, vec![0.0, 1.5]).await.unwrap_err();
+    let e = step(&mut c, &h, vec![0.0, 1.5]).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message().contains("[-1, 1]"), "{}", e.message());
-    let e = step(&mut c, h, vec![0.0]).await.unwrap_err();
+    let e = step(&mut c, &h, vec![0.0]).await.unwrap_err();
     assert!(
         e.code() == Code::InvalidArgument && e.message().contains("expected 2 envs x 1 components = 2 floats, got 1"),
         "{}",
         e.message()
     );
-    let e = step(&mut c, 999, vec![0.0]).await.unwrap_err();
-    assert!(e.code() == Code::NotFound && e.message().contains("handle = 999"), "{}", e.message());
+    let e = step(&mut c, "999", vec![0.0]).await.unwrap_err();
+    assert!(e.code() == Code::NotFound && e.message().contains("handle = \"999\""), "{}", e.message());
     let e = c
         .create_envs(pb::CreateEnvsRequest { config: Some(EnvConfig { machine: "cat950".into(), ..Default::default() }), num_envs: 1 })
         .await
@@ -353,10 +298,10 @@ async fn bad_input_gets_the_right_code_and_names_the_field() {
     assert_eq!(e.code(), Code::ResourceExhausted, "{}", e.message());
     // With clipping asked for, the same out-of-range action is accepted.
     let clip = create(&mut c, EnvConfig { clip_actions: true, ..st14(AutoresetMode::NextStep) }, 1).await;
-    reset(&mut c, clip, Some(1)).await;
-    step(&mut c, clip, vec![1.5]).await.unwrap();
+    reset(&mut c, &clip, Some(1)).await;
+    step(&mut c, &clip, vec![1.5]).await.unwrap();
     // Nothing was lost: the first handle still steps.
-    step(&mut c, h, vec![0.0, 0.5]).await.unwrap();
+    step(&mut c, &h, vec![0.0, 0.5]).await.unwrap();
 }
 
 #[tokio::test]
@@ -416,9 +361,9 @@ async fn thirty_two_concurrent_clients_step_without_error() {
             let mut c = LoaderGymClient::connect(addr).await.unwrap();
             let machine = if k % 2 == 0 { "st14" } else { "r520s" };
             let h = create(&mut c, EnvConfig { machine: machine.into(), ..Default::default() }, 2).await;
-            reset(&mut c, h, Some(k)).await;
+            reset(&mut c, &h, Some(k)).await;
             for i in 0..20 {
-                step(&mut c, h, vec![0.5, (i % 3) as f32 / 2.0]).await.unwrap();
+                step(&mut c, &h, vec![0.5, (i % 3) as f32 / 2.0]).await.unwrap();
             }
             c.close(pb::CloseRequest { handle: h }).await.unwrap();
         }));
@@ -434,7 +379,7 @@ async fn health_reports_serving() {
     let _ = client(&s).await;
     let channel = tonic::transport::Endpoint::from_shared(s.addr.clone()).unwrap().connect().await.unwrap();
     let mut h = tonic_health::pb::health_client::HealthClient::new(channel);
-    let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v1.LoaderGym".into() }).await.unwrap().into_inner();
+    let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v2.LoaderGym".into() }).await.unwrap().into_inner();
     assert_eq!(r.status, tonic_health::pb::health_check_response::ServingStatus::Serving as i32);
 }
 
@@ -452,7 +397,7 @@ async fn reflection_lists_the_service_for_grpcurl() {
     let mut resp = r.server_reflection_info(tokio_stream::iter(vec![req])).await.unwrap().into_inner();
     let msg = resp.message().await.unwrap().unwrap();
     let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else { panic!("{msg:?}") };
-    assert!(list.service.iter().any(|s| s.name == "loadergym.v1.LoaderGym"), "{list:?}");
+    assert!(list.service.iter().any(|s| s.name == "loadergym.v2.LoaderGym"), "{list:?}");
 }
 
 #[tokio::test]
@@ -460,13 +405,13 @@ async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
-    let r = reset(&mut c, h, Some(2)).await;
+    let r = reset(&mut c, &h, Some(2)).await;
     // The reset info already carries the ALC's command for the first step.
     let mut action = info(&r.info).baseline_action.clone();
     assert_eq!(action.len(), 1);
     let mut total = 0.0;
     for _ in 0..2000 {
-        let out = step(&mut c, h, action.clone()).await.unwrap();
+        let out = step(&mut c, &h, action.clone()).await.unwrap();
         total += out.rewards[0] as f64;
         let i = info(&out.info);
         if out.terminated[0] {
@@ -492,12 +437,12 @@ async fn the_full_task_drives_the_machine_with_the_agents_commands() {
     let mut c = client(&s).await;
     let cfg = EnvConfig { task: "full".into(), episode_time_limit_s: 5.0, ..st14(AutoresetMode::Disabled) };
     let h = create(&mut c, cfg, 1).await;
-    let r = reset(&mut c, h, Some(1)).await;
+    let r = reset(&mut c, &h, Some(1)).await;
     assert!(r.observations[11].abs() < 0.1, "wheel speed at rest (sensor noise only): {}", r.observations[11]);
     // Full throttle, no brake, first gear.
     let mut last = None;
     for _ in 0..40 {
-        last = Some(step(&mut c, h, vec![0.0, 0.0, 1.0, -1.0, 1.0]).await.unwrap());
+        last = Some(step(&mut c, &h, vec![0.0, 0.0, 1.0, -1.0, 1.0]).await.unwrap());
     }
     let last = last.unwrap();
     assert!(last.observations[11] > 0.5, "the machine drives: wheel speed {}", last.observations[11]);
@@ -510,10 +455,10 @@ async fn pile_randomisation_changes_the_dig_and_bad_ranges_are_named() {
     let mut c = client(&s).await;
     async fn baseline_payload(c: &mut LoaderGymClient<Channel>, cfg: EnvConfig) -> f64 {
         let h = create(c, cfg, 1).await;
-        let r = reset(c, h, Some(4)).await;
+        let r = reset(c, &h, Some(4)).await;
         let mut action = info(&r.info).baseline_action.clone();
         for _ in 0..2000 {
-            let out = step(c, h, action.clone()).await.unwrap();
+            let out = step(c, &h, action.clone()).await.unwrap();
             if out.terminated[0] {
                 return info(&out.info).payload_true_kg[0];
             }
@@ -545,16 +490,16 @@ async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
     assert_eq!(server.pile_models, vec!["reduced".to_string(), "rocks".to_string()]);
     let rocks = EnvConfig { pile_model: "rocks".into(), ..st14(AutoresetMode::NextStep) };
     let h = create(&mut c, rocks.clone(), 1).await;
-    let a = reset(&mut c, h, Some(4)).await;
+    let a = reset(&mut c, &h, Some(4)).await;
     let mut action = info(&a.info).baseline_action.clone();
     for _ in 0..40 {
-        let out = step(&mut c, h, action.clone()).await.unwrap();
+        let out = step(&mut c, &h, action.clone()).await.unwrap();
         assert!(out.observations.iter().all(|v| v.is_finite()));
         action = info(&out.info).baseline_action.clone();
     }
     // Same seed on the reduced pile: another pile model, another trajectory.
     let hr = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
-    let b = reset(&mut c, hr, Some(4)).await;
+    let b = reset(&mut c, &hr, Some(4)).await;
     assert_ne!(a.observations, b.observations, "the ALC's entry ends elsewhere on the rock pile");
     let e = c.get_spec(EnvConfig { pile_model: "sand".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
     assert!(
@@ -571,11 +516,11 @@ async fn the_plants_variability_is_set_by_source_and_nominal_turns_it_off() {
     let first_obs = |r: &pb::ResetResponse| r.observations.clone();
     // Nominal: every seed starts the same dig; the study's plant does not.
     let nominal = create(&mut c, EnvConfig { nominal: true, ..st14(AutoresetMode::NextStep) }, 2).await;
-    let r = reset(&mut c, nominal, Some(10)).await;
+    let r = reset(&mut c, &nominal, Some(10)).await;
     let k = r.observations.len() / 2;
     assert_eq!(r.observations[..k], r.observations[k..], "nominal envs 10 and 11 differ");
     let study = create(&mut c, st14(AutoresetMode::NextStep), 2).await;
-    let r = reset(&mut c, study, Some(10)).await;
+    let r = reset(&mut c, &study, Some(10)).await;
     assert_ne!(r.observations[..k], r.observations[k..]);
     // One source alone (sensor noise) makes the seeds differ again.
     let off = pb::Range { min: 0.0, max: 0.0 };
@@ -589,7 +534,7 @@ async fn the_plants_variability_is_set_by_source_and_nominal_turns_it_off() {
         ..st14(AutoresetMode::NextStep)
     };
     let h = create(&mut c, only_sensors, 2).await;
-    let r = reset(&mut c, h, Some(10)).await;
+    let r = reset(&mut c, &h, Some(10)).await;
     assert_ne!(first_obs(&r)[..k], first_obs(&r)[k..]);
     // Bad ranges name the field and the range; nominal with a range is refused.
     let e = c

@@ -158,16 +158,11 @@ pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMa
     keys.sort();
     for k in keys {
         p = p.with(k, params[k]).map_err(|e| {
-            let e = loader_gym_plant::ParamError { field: crate::gym::echo(&e.field), allowed: cut(&e.allowed), ..e };
+            let e = loader_gym_plant::ParamError { field: crate::gym::echo(&e.field), allowed: crate::gym::cut(&e.allowed, 600), ..e };
             GymError::InvalidArgument(format!("params[{}]: {e}", echo(k)))
         })?;
     }
     Ok(p)
-}
-
-/// Text cut to a few hundred characters (a list of allowed names can be long).
-fn cut(s: &str) -> String {
-    if s.len() <= 600 { s.to_string() } else { format!("{}...", &s[..s.char_indices().nth(600).map_or(s.len(), |(i, _)| i)]) }
 }
 
 /// One evaluated dig.

@@ -3,7 +3,9 @@
 //! `run(listener, shutdown, limits)`. The only crate that knows gRPC; the command
 //! line that starts it lives in the root binary.
 
+mod conn;
 mod convert;
+mod gate;
 pub mod gym;
 mod limits;
 pub mod pb;
@@ -11,8 +13,10 @@ mod principal;
 pub mod registry;
 mod serve;
 mod service;
+mod tokens;
 
 pub use limits::Limits;
 pub use principal::{Caller, ConnId, Principal};
-pub use serve::{run, shutdown_signal};
+pub use serve::{ServeConfig, ServeError, TlsFiles, run, shutdown_signal};
+pub use tokens::Tokens;
 pub use service::PROTOCOL_VERSION;

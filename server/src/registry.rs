@@ -7,6 +7,8 @@
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
+
+use tokio::sync::Mutex as AsyncMutex;
 use std::time::Instant;
 
 use crate::gym::{EnvBatch, GymError};
@@ -14,7 +16,7 @@ use crate::limits::Limits;
 use crate::principal::{Caller, ConnId, Principal};
 
 struct Entry {
-    batch: Arc<Mutex<EnvBatch>>,
+    batch: Arc<AsyncMutex<EnvBatch>>,
     envs: usize,
     bytes: u64,
     owner: Principal,
@@ -182,7 +184,7 @@ impl Registry {
             }
         }
         let entry = Entry {
-            batch: Arc::new(Mutex::new(batch)),
+            batch: Arc::new(AsyncMutex::new(batch)),
             envs: r.envs,
             bytes: r.bytes,
             owner: r.owner.clone(),
@@ -195,7 +197,7 @@ impl Registry {
     }
 
     /// The batch of a handle the caller owns, marking it used on the caller's connection.
-    pub fn get(&self, handle: &str, caller: &Caller) -> Result<Arc<Mutex<EnvBatch>>, GymError> {
+    pub fn get(&self, handle: &str, caller: &Caller) -> Result<Arc<AsyncMutex<EnvBatch>>, GymError> {
         let mut g = self.lock();
         match g.handles.get_mut(handle) {
             Some(e) if e.owner == caller.principal => {
@@ -213,18 +215,20 @@ impl Registry {
     /// Frees a handle the caller owns; NOT_FOUND otherwise.
     pub fn remove(&self, handle: &str, caller: &Caller) -> Result<(), GymError> {
         let mut g = self.lock();
-        match g.handles.get(handle) {
-            Some(e) if e.owner == caller.principal => {
-                g.handles.remove(handle);
-                Ok(())
-            }
-            _ => Err(not_found(handle)),
-        }
+        let entry = match g.handles.get(handle) {
+            Some(e) if e.owner == caller.principal => g.handles.remove(handle),
+            _ => return Err(not_found(handle)),
+        };
+        // A rock pile's worlds take a while to free: not under the lock.
+        drop(g);
+        drop(entry);
+        Ok(())
     }
 
     /// Frees a handle whoever owns it (a failed env, the end of its session).
     pub fn discard(&self, handle: &str) -> bool {
-        self.lock().handles.remove(handle).is_some()
+        let entry = self.lock().handles.remove(handle);
+        entry.is_some()
     }
 
     /// A connection closed: the handles it used last start their grace period.
@@ -242,9 +246,11 @@ impl Registry {
     pub fn expire(&self) -> usize {
         let (idle, grace) = (self.limits.idle_timeout, self.limits.orphan_grace);
         let mut g = self.lock();
-        let before = g.handles.len();
-        g.handles.retain(|_, e| e.last_used.elapsed() < idle && e.orphaned_at.is_none_or(|t| t.elapsed() < grace));
-        before - g.handles.len()
+        let gone: Vec<String> =
+            g.handles.iter().filter(|(_, e)| e.last_used.elapsed() >= idle || e.orphaned_at.is_some_and(|t| t.elapsed() >= grace)).map(|(h, _)| h.clone()).collect();
+        let freed: Vec<Entry> = gone.iter().filter_map(|h| g.handles.remove(h)).collect();
+        drop(g);
+        freed.len()
     }
 }
 

@@ -1,41 +1,103 @@
-//! Running the server: `run(listener, shutdown, limits)` is what `loader-gym serve`
-//! calls after parsing its config, and what tests call on 127.0.0.1:0.
+//! Running the server: `run(listener, shutdown, config)` is what `loader-gym serve`
+//! calls after parsing its flags, and what tests call on 127.0.0.1:0.
+//!
+//! Shutdown drains: when `shutdown` resolves, health turns NOT_SERVING, new work is
+//! refused with UNAVAILABLE, running Evaluates stop, open Sessions end with
+//! UNAVAILABLE after the grace period; then connections close gracefully, and at
+//! the latest `HARD_STOP` after the grace `run` returns regardless.
 
 use std::future::Future;
 use std::sync::Arc;
+use std::sync::atomic::AtomicUsize;
+use std::time::Duration;
 
 use tokio::net::TcpListener;
-use tokio_stream::StreamExt;
-use tokio_stream::wrappers::TcpListenerStream;
+use tokio::sync::watch;
+use tonic::transport::{Certificate, Identity, ServerTlsConfig};
 
+use crate::conn::Acceptor;
+use crate::gate::Gate;
+use crate::limits::Limits;
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGymServer;
-use crate::registry::{Limits, Registry};
-use crate::service::Service;
+use crate::registry::Registry;
+use crate::service::{ServerState, Service};
+use crate::tokens::Tokens;
 
-/// Serves until `shutdown` resolves, then drains in-flight calls.
-pub async fn run(
-    listener: TcpListener,
-    shutdown: impl Future<Output = ()> + Send + 'static,
-    limits: Limits,
-) -> Result<(), tonic::transport::Error> {
+/// After the grace, connections get this long to close before `run` returns.
+const HARD_STOP: Duration = Duration::from_secs(5);
+
+/// TLS material, PEM encoded.
+#[derive(Clone)]
+pub struct TlsFiles {
+    /// The server's certificate chain.
+    pub cert_pem: Vec<u8>,
+    /// Its private key.
+    pub key_pem: Vec<u8>,
+    /// When set, clients must present a certificate this CA signed.
+    pub client_ca_pem: Option<Vec<u8>>,
+}
+
+impl std::fmt::Debug for TlsFiles {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TlsFiles").field("client_certificates", &self.client_ca_pem.is_some()).finish()
+    }
+}
+
+/// Everything `run` needs besides the listener.
+#[derive(Debug, Clone, Default)]
+pub struct ServeConfig {
+    /// What the server admits.
+    pub limits: Limits,
+    /// TLS, when set.
+    pub tls: Option<TlsFiles>,
+    /// Bearer tokens, when set; without them every caller is `anonymous`.
+    pub tokens: Option<Tokens>,
+    /// Heavy env jobs at once (0: one per core).
+    pub compute_slots: usize,
+}
+
+impl From<Limits> for ServeConfig {
+    fn from(limits: Limits) -> Self {
+        ServeConfig { limits, ..Default::default() }
+    }
+}
+
+/// Why the server could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] tonic::transport::Error),
+}
+
+/// Serves until `shutdown` resolves, then drains (see the module's doc).
+pub async fn run(listener: TcpListener, shutdown: impl Future<Output = ()> + Send + 'static, config: impl Into<ServeConfig>) -> Result<(), ServeError> {
+    let config = config.into();
+    let limits = config.limits;
     let registry = Arc::new(Registry::new(limits));
-    // Idle handles expire.
+    let (drain_tx, drain_rx) = watch::channel(false);
+    let slots = if config.compute_slots == 0 { std::thread::available_parallelism().map_or(2, |n| n.get()) } else { config.compute_slots };
+    let state = Arc::new(ServerState::new(drain_rx, slots).with_tokens(config.tokens.is_some()));
+    let open = Arc::new(AtomicUsize::new(0));
+    state.set_connections(open.clone());
+
     let reaper = {
         let registry = registry.clone();
-        let period = (limits.idle_timeout / 4).clamp(std::time::Duration::from_millis(50), std::time::Duration::from_secs(5));
+        let period = (limits.idle_timeout.min(limits.orphan_grace) / 4).clamp(Duration::from_millis(20), Duration::from_secs(5));
         tokio::spawn(async move {
             let mut tick = tokio::time::interval(period);
             loop {
                 tick.tick().await;
-                let n = registry.expire_idle();
+                let n = registry.expire();
                 if n > 0 {
-                    tracing::info!(expired = n, "freed idle env batches");
+                    tracing::info!(expired = n, "freed idle or orphaned env batches");
                 }
             }
         })
     };
-    let service = LoaderGymServer::new(Service::new(registry))
+
+    let service = LoaderGymServer::new(Service::new(registry.clone(), state.clone()))
         .max_decoding_message_size(limits.max_message_bytes)
         .max_encoding_message_size(limits.max_message_bytes);
     let (reporter, health) = tonic_health::server::health_reporter();
@@ -44,22 +106,65 @@ pub async fn run(
         .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
         .build_v1()
         .expect("the compiled descriptor set is valid");
-    // `Server::tcp_nodelay` applies only to listeners tonic binds itself; on our own
-    // listener each accepted socket needs it, or small responses wait ~40 ms for
-    // delayed ACKs.
-    let incoming = TcpListenerStream::new(listener).map(|s| {
-        if let Ok(s) = &s {
-            let _ = s.set_nodelay(true);
-        }
-        s
-    });
-    let result = tonic::transport::Server::builder()
+
+    let mut builder = tonic::transport::Server::builder()
         .tcp_nodelay(true)
+        .http2_keepalive_interval(Some(limits.keepalive_interval))
+        .http2_keepalive_timeout(Some(limits.keepalive_timeout))
+        .max_concurrent_streams(Some(limits.max_streams_per_connection))
+        .timeout(limits.request_timeout);
+    if let Some(tls) = &config.tls {
+        let mut t = ServerTlsConfig::new().identity(Identity::from_pem(&tls.cert_pem, &tls.key_pem)).timeout(limits.handshake_timeout);
+        if let Some(ca) = &tls.client_ca_pem {
+            t = t.client_ca_root(Certificate::from_pem(ca));
+        }
+        builder = builder.tls_config(t)?;
+    }
+    let incoming = Acceptor {
+        open,
+        max_connections: limits.max_connections,
+        handshake_timeout: limits.handshake_timeout,
+        registry: registry.clone(),
+    }
+    .incoming(listener);
+
+    // The drain: refuse new work, wait for Sessions and Evaluates to end (they end
+    // themselves by the grace), then let tonic close the connections.
+    let (stopped_tx, stopped_rx) = watch::channel(false);
+    let drain = {
+        let state = state.clone();
+        async move {
+            shutdown.await;
+            tracing::info!("shutting down: draining");
+            let _ = drain_tx.send(true);
+            let _ = stopped_tx.send(true);
+            reporter.set_not_serving::<LoaderGymServer<Service>>().await;
+            reporter.set_service_status("", tonic_health::ServingStatus::NotServing).await;
+            let deadline = tokio::time::Instant::now() + limits.shutdown_grace + Duration::from_millis(200);
+            while state.streams_open() > 0 && tokio::time::Instant::now() < deadline {
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+            drop(drain_tx);
+        }
+    };
+    let serve = builder
+        .layer(Gate::new(config.tokens.clone()))
         .add_service(health)
         .add_service(reflection)
         .add_service(service)
-        .serve_with_incoming_shutdown(incoming, shutdown)
-        .await;
+        .serve_with_incoming_shutdown(incoming, drain);
+    let hard_stop = async move {
+        let mut s = stopped_rx;
+        let _ = s.wait_for(|d| *d).await;
+        tokio::time::sleep(limits.shutdown_grace + HARD_STOP).await;
+    };
+    let result = tokio::select! {
+        r = serve => r.map_err(ServeError::from),
+        _ = hard_stop => {
+            tracing::warn!(open = state.connections(), "connections still open after the grace; stopping anyway");
+            Ok(())
+        }
+    };
     reaper.abort();
     result
 }
@@ -81,5 +186,5 @@ pub async fn shutdown_signal() {
         _ = ctrl_c => {},
         _ = term => {},
     }
-    tracing::info!("shutting down");
+    tracing::info!("shutdown signal received");
 }

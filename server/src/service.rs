@@ -43,6 +43,8 @@ pub struct ServerState {
     evaluate_episodes: AtomicU64,
     compute: Arc<Semaphore>,
     compute_slots: usize,
+    connections: std::sync::OnceLock<Arc<AtomicUsize>>,
+    requires_token: bool,
 }
 
 impl ServerState {
@@ -56,7 +58,30 @@ impl ServerState {
             evaluate_episodes: AtomicU64::new(0),
             compute: Arc::new(Semaphore::new(compute_slots)),
             compute_slots,
+            connections: std::sync::OnceLock::new(),
+            requires_token: false,
         }
+    }
+
+    /// Says that calls need a token (for `GetServerInfo`).
+    pub fn with_tokens(mut self, required: bool) -> Self {
+        self.requires_token = required;
+        self
+    }
+
+    /// Shares the count of open connections (for `GetServerInfo`).
+    pub fn set_connections(&self, open: Arc<AtomicUsize>) {
+        let _ = self.connections.set(open);
+    }
+
+    /// Open connections now.
+    pub fn connections(&self) -> usize {
+        self.connections.get().map_or(0, |c| c.load(Ordering::SeqCst))
+    }
+
+    /// Sessions and Evaluates open now.
+    pub fn streams_open(&self) -> usize {
+        self.sessions.load(Ordering::SeqCst) + self.evaluates.load(Ordering::SeqCst)
     }
 
     fn draining(&self) -> bool {
@@ -147,15 +172,10 @@ impl Service {
         f: impl FnOnce(&mut EnvBatch) -> Result<T, GymError> + Send + 'static,
     ) -> Result<T, GymError> {
         let batch = self.registry.get(handle, caller)?;
-        let is_heavy = {
-            let b = batch.lock().map_err(|_| GymError::Internal("env batch is poisoned".into()))?;
-            heavy(&b)
-        };
-        let result = compute(&self.state, is_heavy, move || {
-            let mut b = batch.lock().map_err(|_| GymError::Internal("env batch is poisoned".into()))?;
-            f(&mut b)
-        })
-        .await;
+        // Calls on one handle queue here, without holding a worker thread.
+        let mut guard = batch.lock_owned().await;
+        let is_heavy = heavy(&guard);
+        let result = compute(&self.state, is_heavy, move || f(&mut guard)).await;
         if let Err(GymError::Internal(_)) = &result {
             self.registry.discard(handle);
             tracing::error!(handle, "env batch failed internally; handle closed");
@@ -210,9 +230,16 @@ impl Service {
     }
 
     fn evaluate_plan(&self, r: &pb::EvaluateRequest) -> Result<(std::sync::Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
-        let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(r.pile.clone()), ..Default::default() }.into_params().map_err(|e| {
-            GymError::InvalidArgument(format!("machine/pile: {} / {}: {}", echo(&r.machine), echo(&r.pile), crate::gym::echo(&e.to_string())))
-        })?;
+        let Some(setup) = StudySetup::named(&r.machine) else {
+            return Err(GymError::InvalidArgument(format!("machine = {}: allowed {}", echo(&r.machine), MACHINE_PRESETS.join(", "))));
+        };
+        let pile = if r.pile.is_empty() { setup.pile } else { r.pile.as_str() };
+        if !PILE_PRESETS.contains(&pile) {
+            return Err(GymError::InvalidArgument(format!("pile = {}: allowed {}", echo(&r.pile), PILE_PRESETS.join(", "))));
+        }
+        let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(pile.to_string()), ..Default::default() }
+            .into_params()
+            .map_err(|e| GymError::InvalidArgument(crate::gym::cut(&e.to_string(), 600)))?;
         let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
             GymError::InvalidArgument(format!("policy = {}: allowed {} for {}", echo(&r.policy), policies_for(&plant.machine).join(", "), r.machine))
         })?;
@@ -220,7 +247,6 @@ impl Service {
         if r.episodes == 0 || r.episodes > 100_000 {
             return Err(GymError::InvalidArgument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
         }
-        let setup = StudySetup::of(&plant.machine).expect("every machine preset has a study setup");
         let mut plant = plant;
         plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
         let opts = EpisodeOptions {
@@ -237,7 +263,7 @@ type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send>>;
 
 #[tonic::async_trait]
 impl LoaderGym for Service {
-    async fn get_server_info(&self, _: Request<pb::GetServerInfoRequest>) -> Result<Response<pb::ServerInfo>, Status> {
+    async fn get_server_info(&self, r: Request<pb::GetServerInfoRequest>) -> Result<Response<pb::ServerInfo>, Status> {
         let l = self.registry.limits();
         let load = self.registry.load();
         Ok(Response::new(pb::ServerInfo {
@@ -261,6 +287,10 @@ impl LoaderGym for Service {
             sessions: self.state.sessions.load(Ordering::SeqCst) as u32,
             running_evaluates: self.state.evaluates.load(Ordering::SeqCst) as u32,
             draining: self.state.draining(),
+            connections: self.state.connections() as u32,
+            max_connections: l.max_connections as u32,
+            requires_token: self.state.requires_token,
+            principal: caller_of(&r).principal.0,
         }))
     }
 
@@ -317,26 +347,9 @@ impl LoaderGym for Service {
             let (_guard, _permit) = (guard, permit);
             let alc = Alc::new(policy);
             let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
-            // Chunks keep results streaming while the rest run, in seed order; between
-            // chunks the work stops if the client went away or the server drains.
-            for chunk in seeds.chunks(threads * 8) {
-                if tx.is_closed() || *draining.borrow() {
-                    if *draining.borrow() {
-                        let _ = tx.blocking_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
-                    }
-                    return;
-                }
-                let done = catch_unwind(AssertUnwindSafe(|| run_batch(&params, &alc, chunk, threads, &opts)));
-                let Ok(episodes) = done else {
-                    let _ = tx.blocking_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
-                    return;
-                };
-                for e in episodes {
-                    if tx.blocking_send(Ok(episode(&e.metrics, &e.trace))).is_err() {
-                        return; // The client went away.
-                    }
-                }
-            }
+            stream_chunks(&tx, &seeds, threads * 8, &draining, |chunk| {
+                run_batch(&params, &alc, chunk, threads, &opts).iter().map(|e| episode(&e.metrics, &e.trace)).collect()
+            });
         });
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
     }
@@ -367,10 +380,16 @@ impl LoaderGym for Service {
                             None => break,
                             Some(Ok(req)) => req,
                             // Undecodable or broken input ends the stream with a status.
+                            // Undecodable bytes are INTERNAL by gRPC's status table, as
+                            // tonic answers them on a unary call; an oversized message is
+                            // RESOURCE_EXHAUSTED.
                             Some(Err(e)) => {
-                                let status = if e.code() == tonic::Code::Cancelled { e } else {
-                                    Status::invalid_argument(format!("session: undecodable request: {}", crate::gym::echo(e.message())))
+                                let code = match e.code() {
+                                    tonic::Code::OutOfRange => tonic::Code::ResourceExhausted,
+                                    tonic::Code::Ok => tonic::Code::Unknown,
+                                    c => c,
                                 };
+                                let status = Status::new(code, format!("session: request stream broken: {}", crate::gym::cut(e.message(), 200)));
                                 let _ = tx.send(Err(status)).await;
                                 break;
                             }
@@ -395,6 +414,37 @@ impl LoaderGym for Service {
             }
         });
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
+    }
+}
+
+/// An Evaluate's work: its seeds in chunks of `chunk`, each chunk's episodes streamed
+/// in seed order while the next runs. Between chunks it stops if the client went
+/// away, or the server drains (then with UNAVAILABLE); a panic in `run` ends the
+/// stream with INTERNAL, never with OK and episodes missing.
+fn stream_chunks(
+    tx: &mpsc::Sender<Result<pb::EvaluateEpisode, Status>>,
+    seeds: &[u64],
+    chunk: usize,
+    draining: &watch::Receiver<bool>,
+    mut run: impl FnMut(&[u64]) -> Vec<pb::EvaluateEpisode>,
+) {
+    for part in seeds.chunks(chunk.max(1)) {
+        if tx.is_closed() {
+            return;
+        }
+        if *draining.borrow() {
+            let _ = tx.blocking_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
+            return;
+        }
+        let Ok(episodes) = catch_unwind(AssertUnwindSafe(|| run(part))) else {
+            let _ = tx.blocking_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
+            return;
+        };
+        for e in episodes {
+            if tx.blocking_send(Ok(e)).is_err() {
+                return; // The client went away.
+            }
+        }
     }
 }
 
@@ -445,6 +495,62 @@ mod tests {
         }
         let _ = a;
         assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }, &me).await.is_ok());
+    }
+
+    #[tokio::test]
+    async fn a_panicking_evaluate_worker_ends_the_stream_with_internal_and_a_drain_with_unavailable() {
+        let collect = |panic_at: Option<u64>, drain: bool| {
+            let (tx, mut rx) = mpsc::channel(64);
+            let (dtx, drx) = watch::channel(false);
+            std::thread::spawn(move || {
+                stream_chunks(&tx, &(0..12).collect::<Vec<u64>>(), 4, &drx, |part| {
+                    if panic_at.is_some_and(|p| part.contains(&p)) {
+                        panic!("injected");
+                    }
+                    if drain {
+                        let _ = dtx.send(true);
+                    }
+                    part.iter().map(|&seed| pb::EvaluateEpisode { seed, ..Default::default() }).collect()
+                })
+            });
+            let mut out = Vec::new();
+            while let Some(x) = rx.blocking_recv() {
+                out.push(x.map(|e| e.seed).map_err(|s| s.code()));
+            }
+            out
+        };
+        let all = tokio::task::spawn_blocking(move || collect(None, false)).await.unwrap();
+        assert_eq!(all, (0..12).map(Ok).collect::<Vec<_>>());
+        let broken = tokio::task::spawn_blocking(move || collect(Some(5), false)).await.unwrap();
+        assert_eq!(broken, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Internal)]);
+        let drained = tokio::task::spawn_blocking(move || collect(None, true)).await.unwrap();
+        assert_eq!(drained, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Unavailable)]);
+    }
+
+    #[test]
+    fn the_response_size_estimate_bounds_real_responses() {
+        use prost::Message;
+        for (task, mode) in [("dig", pb::AutoresetMode::SameStep), ("full", pb::AutoresetMode::SameStep), ("dig", pb::AutoresetMode::NextStep)] {
+            let input = pb::EnvConfig { task: task.into(), autoreset_mode: mode as i32, episode_time_limit_s: 9.0, ..config() };
+            let cfg = Arc::new(GymConfig::try_from(input).unwrap());
+            let n = 16;
+            let mut b = EnvBatch::new(cfg.clone(), n);
+            let (observations, infos) = b.reset(Some(1), &[]).unwrap();
+            let mut worst = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)) }.encoded_len();
+            let actions = vec![0.0; n * cfg.action_len()];
+            let mut ended = false;
+            for _ in 0..400 {
+                let r: pb::StepResponse = b.step(&actions).unwrap().into();
+                worst = worst.max(r.encoded_len());
+                ended |= r.truncated.iter().chain(&r.terminated).any(|&x| x);
+                if ended && mode == pb::AutoresetMode::SameStep {
+                    break;
+                }
+            }
+            assert!(ended, "{task}: an episode ended");
+            let estimate = cfg.response_bytes(n);
+            assert!(worst <= estimate && 3 * worst >= estimate, "{task} {mode:?}: {worst} B measured, {estimate} B estimated");
+        }
     }
 
     #[test]

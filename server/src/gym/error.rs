@@ -41,6 +41,14 @@ pub fn echo(s: &str) -> String {
     }
 }
 
+/// Text cut to its first `n` characters (a list of allowed names can be long).
+pub fn cut(s: &str, n: usize) -> String {
+    match s.char_indices().nth(n) {
+        None => s.to_string(),
+        Some((i, _)) => format!("{}...", &s[..i]),
+    }
+}
+
 /// The field an InvalidArgument message names: its text up to the first " = ",
 /// ": " or " (" (messages read "config.machine = ...: allowed ...").
 pub fn field_of(message: &str) -> Option<&str> {
@@ -63,5 +71,7 @@ mod tests {
         assert_eq!(field_of("actions[1] (env 1, bucket_valve) = NaN: allowed"), Some("actions[1]"));
         assert_eq!(field_of("params[\"kp\"]: law.law.kp = -1 is invalid"), Some("params[\"kp\"]"));
         assert_eq!(field_of("no field here"), None);
+        assert_eq!(cut("abcdef", 3), "abc...");
+        assert_eq!(cut("abc", 3), "abc");
     }
 }

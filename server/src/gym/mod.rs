@@ -54,7 +54,7 @@ pub use action::ActionLayout;
 pub use batch::{BatchStep, EnvBatch};
 pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS};
 pub use env::Env;
-pub use error::{ECHO_CHARS, GymError, echo, field_of};
+pub use error::{ECHO_CHARS, GymError, cut, echo, field_of};
 pub use info::{EnvPhase, StepInfo};
 pub use observation::{OBSERVATIONS, Observation, Scales, observation_index, observation_names};
 pub use space::Component;
