@@ -47,7 +47,7 @@ enum Cmd {
         threads: Option<usize>,
     },
     /// Serve environments over gRPC until SIGINT or SIGTERM.
-    Serve(serve::ServeArgs),
+    Serve(Box<serve::ServeArgs>),
     /// One configuration: a policy on a machine and pile, summarised, optionally as CSV.
     Run(run::RunArgs),
     /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
@@ -93,7 +93,7 @@ fn main() -> Result<()> {
         Cmd::Reproduce { out, episodes, seed, config, only, print_config, threads } => {
             reproduce::reproduce(out, episodes, seed, config, only, print_config, threads)
         }
-        Cmd::Serve(args) => serve::serve(args),
+        Cmd::Serve(args) => serve::serve(*args),
         Cmd::Run(args) => run::run(args),
         Cmd::Preset { name } => presets::preset(&name),
         Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),

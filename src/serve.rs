@@ -72,6 +72,12 @@ pub struct Settings {
     /// Heavy env jobs at once [default: one per core].
     #[arg(long)]
     compute_threads: Option<usize>,
+    /// Niceness of the threads that run env work, 0 to 19 [default 19]: below the
+    /// priority of the threads that answer calls, so light calls are answered at once
+    /// while every core computes. On a machine whose other processes are busy too,
+    /// 19 gives env work a small share of the CPU against them; lower it there.
+    #[arg(long)]
+    compute_nice: Option<i32>,
     /// Bearer tokens, one `NAME TOKEN` per line; calls without one are UNAUTHENTICATED.
     #[arg(long)]
     token_file: Option<PathBuf>,
@@ -146,7 +152,12 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
         max_evaluates: usize_count("max_evaluates", s.max_evaluates, d.max_evaluates, 1024)?,
         max_evaluate_episodes: count("max_evaluate_episodes", s.max_evaluate_episodes, d.max_evaluate_episodes, 1 << 32)?,
         max_connections: usize_count("max_connections", s.max_connections, d.max_connections, 1 << 16)?,
-        max_streams_per_connection: count("max_streams_per_connection", s.max_streams_per_connection, d.max_streams_per_connection, 1 << 16)?,
+        max_streams_per_connection: count(
+            "max_streams_per_connection",
+            s.max_streams_per_connection,
+            d.max_streams_per_connection,
+            1 << 16,
+        )?,
         handshake_timeout: secs("handshake_timeout_s", s.handshake_timeout_s, d.handshake_timeout, 600.0)?,
         keepalive_interval: secs("keepalive_interval_s", s.keepalive_interval_s, d.keepalive_interval, 3600.0)?,
         keepalive_timeout: secs("keepalive_timeout_s", s.keepalive_timeout_s, d.keepalive_timeout, 3600.0)?,
@@ -161,21 +172,28 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
     let compute_slots = usize_count("compute_threads", s.compute_threads, 0, 1024)?;
     let tokens = match &s.token_file {
         Some(p) => {
-            let text = String::from_utf8(read("token_file", p)?).map_err(|_| anyhow::anyhow!("token_file = {}: not UTF-8 text", p.display()))?;
+            let text =
+                String::from_utf8(read("token_file", p)?).map_err(|_| anyhow::anyhow!("token_file = {}: not UTF-8 text", p.display()))?;
             Some(Tokens::parse(&text).map_err(|e| anyhow::anyhow!("token_file = {}: {e}", p.display()))?)
         }
         None => None,
     };
     let tls = match (&s.tls_cert, &s.tls_key) {
-        (Some(c), Some(k)) => {
-            Some(TlsFiles { cert_pem: read("tls_cert", c)?, key_pem: read("tls_key", k)?, client_ca_pem: s.tls_client_ca.as_deref().map(|p| read("tls_client_ca", p)).transpose()? })
-        }
+        (Some(c), Some(k)) => Some(TlsFiles {
+            cert_pem: read("tls_cert", c)?,
+            key_pem: read("tls_key", k)?,
+            client_ca_pem: s.tls_client_ca.as_deref().map(|p| read("tls_client_ca", p)).transpose()?,
+        }),
         (None, None) if s.tls_client_ca.is_some() => bail!("tls_client_ca: needs tls_cert and tls_key"),
         (None, None) => None,
         _ => bail!("tls_cert and tls_key: give both or neither"),
     };
+    let compute_nice = s.compute_nice.unwrap_or(loader_gym_server::DEFAULT_COMPUTE_NICE);
+    if !(0..=19).contains(&compute_nice) {
+        bail!("compute_nice = {compute_nice}: allowed 0 to 19");
+    }
     let listen = s.listen.clone().unwrap_or_else(|| "127.0.0.1:50051".into());
-    Ok((listen, ServeConfig { limits, tls, tokens, compute_slots }))
+    Ok((listen, ServeConfig { limits, tls, tokens, compute_slots, compute_nice }))
 }
 
 /// Why a bound address may not serve as configured, if it may not.
@@ -206,7 +224,7 @@ pub fn serve(a: ServeArgs) -> Result<()> {
     };
     let s = merge!(a.flags, file; listen, max_envs, max_batch, max_message_bytes, idle_timeout_s, max_envs_per_client, memory_budget_mb,
         max_evaluates, max_evaluate_episodes, max_connections, max_streams_per_connection, handshake_timeout_s, keepalive_interval_s,
-        keepalive_timeout_s, request_timeout_s, orphan_grace_s, shutdown_grace_s, compute_threads, token_file, tls_cert, tls_key, tls_client_ca);
+        keepalive_timeout_s, request_timeout_s, orphan_grace_s, shutdown_grace_s, compute_threads, compute_nice, token_file, tls_cert, tls_key, tls_client_ca);
     let (addr, config) = config_of(&s)?;
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
@@ -245,7 +263,10 @@ mod tests {
     #[test]
     fn settings_out_of_range_name_the_field_and_range() {
         let bad = |s: Settings| config_of(&s).unwrap_err().to_string();
-        assert_eq!(bad(Settings { shutdown_grace_s: Some(-1.0), ..Default::default() }), "shutdown_grace_s = -1: allowed (0, 3600] seconds");
+        assert_eq!(
+            bad(Settings { shutdown_grace_s: Some(-1.0), ..Default::default() }),
+            "shutdown_grace_s = -1: allowed (0, 3600] seconds"
+        );
         assert_eq!(bad(Settings { max_envs_per_client: Some(0), ..Default::default() }), "max_envs_per_client = 0: allowed 1 to 1048576");
         assert!(bad(Settings { tls_cert: Some("c.pem".into()), ..Default::default() }).contains("both or neither"));
         assert!(bad(Settings { compute_threads: Some(0), ..Default::default() }).contains("compute_threads = 0"));

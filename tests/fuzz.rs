@@ -50,7 +50,20 @@ impl Rng {
         }
     }
     fn f64(&mut self, typical: f64) -> f64 {
-        self.pick(&[0.0, -0.0, -1.0, 1e-300, 1e300, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, typical, typical, typical * 0.5, typical * 2.0])
+        self.pick(&[
+            0.0,
+            -0.0,
+            -1.0,
+            1e-300,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            typical,
+            typical,
+            typical * 0.5,
+            typical * 2.0,
+        ])
     }
     fn f32(&mut self) -> f32 {
         self.pick(&[0.0, -1.0, 1.0, 0.5, -0.5, 2.0, f32::NAN, f32::INFINITY, 1e30, f32::MIN_POSITIVE])
@@ -87,7 +100,14 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
             2 => c.task = r.string(&["dig", "full", "carry"]),
             3 => c.control_period_s = r.f64(0.05),
             4 => c.episode_time_limit_s = r.f64(20.0),
-            5 => c.reward = Some(pb::RewardWeights { payload_weight: r.f64(1.0), time_weight: r.f64(1.0), work_weight: r.f64(1.0), failure_penalty: r.f64(1.0) }),
+            5 => {
+                c.reward = Some(pb::RewardWeights {
+                    payload_weight: r.f64(1.0),
+                    time_weight: r.f64(1.0),
+                    work_weight: r.f64(1.0),
+                    failure_penalty: r.f64(1.0),
+                })
+            }
             6 => c.autoreset_mode = r.pick(&[3, -1, i32::MAX]),
             7 => c.baseline_policy = r.string(POLICIES),
             8 => (c.lip_to_toe_min_m, c.lip_to_toe_max_m) = (r.f64(1.0), r.f64(2.0)),
@@ -121,20 +141,27 @@ struct Live {
 /// A request for `method`, encoded: mostly valid, with hostile values mixed in.
 fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
     let target = |r: &mut Rng| {
-        if !live.is_empty() && r.chance(0.8) {
-            Some(r.pick(live))
-        } else {
-            None
-        }
+        if !live.is_empty() && r.chance(0.8) { Some(r.pick(live)) } else { None }
     };
-    let handle_of = |r: &mut Rng, t: &Option<Live>| t.as_ref().map_or_else(|| r.string(&["1", "00000000000000000000000000000000"]), |l| l.handle.clone());
+    let handle_of = |r: &mut Rng, t: &Option<Live>| {
+        t.as_ref().map_or_else(|| r.string(&["1", "00000000000000000000000000000000"]), |l| l.handle.clone())
+    };
     match method {
         "GetServerInfo" => pb::GetServerInfoRequest {}.encode_to_vec(),
         "GetSpec" => config(r).encode_to_vec(),
-        "CreateEnvs" => pb::CreateEnvsRequest { config: r.chance(0.97).then(|| config(r)), num_envs: if r.chance(0.7) { 1 + r.below(4) as u32 } else { r.u32(2) } }.encode_to_vec(),
+        "CreateEnvs" => pb::CreateEnvsRequest {
+            config: r.chance(0.97).then(|| config(r)),
+            num_envs: if r.chance(0.7) { 1 + r.below(4) as u32 } else { r.u32(2) },
+        }
+        .encode_to_vec(),
         "Reset" => {
             let t = target(r);
-            pb::ResetRequest { handle: handle_of(r, &t), seed: r.chance(0.7).then(|| r.next()), mask: (0..r.pick(&[0, 0, 0, 1, 2, 5])).map(|_| r.chance(0.5)).collect() }.encode_to_vec()
+            pb::ResetRequest {
+                handle: handle_of(r, &t),
+                seed: r.chance(0.7).then(|| r.next()),
+                mask: (0..r.pick(&[0, 0, 0, 1, 2, 5])).map(|_| r.chance(0.5)).collect(),
+            }
+            .encode_to_vec()
         }
         "Step" => {
             let t = target(r);
@@ -150,13 +177,23 @@ fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
             pb::CloseRequest { handle: handle_of(r, &t) }.encode_to_vec()
         }
         "Evaluate" => {
-            let mut e = pb::EvaluateRequest { machine: r.pick(&["st14", "r520s"]).into(), policy: r.pick(&["case1", "case2", "case3"]).into(), seed: r.next(), episodes: 1 + r.below(3) as u32, ..Default::default() };
+            let mut e = pb::EvaluateRequest {
+                machine: r.pick(&["st14", "r520s"]).into(),
+                policy: r.pick(&["case1", "case2", "case3"]).into(),
+                seed: r.next(),
+                episodes: 1 + r.below(3) as u32,
+                ..Default::default()
+            };
             for _ in 0..r.pick(&[0, 1, 1, 2]) {
                 match r.below(6) {
                     0 => e.machine = r.string(MACHINES),
                     1 => e.pile = r.string(PILES),
                     2 => e.policy = r.string(POLICIES),
-                    3 => e.params = (0..1 + r.below(3)).map(|_| (r.string(&["kp", "target", "integral_max", "law.law.ki", "stuck.max_loops"]), r.f64(1.0))).collect(),
+                    3 => {
+                        e.params = (0..1 + r.below(3))
+                            .map(|_| (r.string(&["kp", "target", "integral_max", "law.law.ki", "stuck.max_loops"]), r.f64(1.0)))
+                            .collect()
+                    }
                     4 => e.episodes = r.pick(&[0, 100_001, u32::MAX]),
                     _ => e.include_traces = true,
                 }
@@ -221,7 +258,14 @@ fn well_formed(method: &str, b: &[u8]) -> bool {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served() {
-    let limits = Limits { max_envs: 256, max_batch: 64, max_message_bytes: 1 << 20, memory_budget_bytes: 30 << 20, max_evaluates: 2, ..Limits::default() };
+    let limits = Limits {
+        max_envs: 256,
+        max_batch: 64,
+        max_message_bytes: 1 << 20,
+        memory_budget_bytes: 30 << 20,
+        max_evaluates: 2,
+        ..Limits::default()
+    };
     let mut s = start(limits).await;
     let ch = channel(&s.addr).await;
     let mut bystander = client(&s).await;
@@ -229,7 +273,7 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
     reset(&mut bystander, &mine, Some(1)).await;
 
     // Another seed explores further: LOADER_GYM_FUZZ_SEED=7 cargo test --release --test fuzz.
-    let seed = std::env::var("LOADER_GYM_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x10ad_e9_u64);
+    let seed = std::env::var("LOADER_GYM_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x0010_ade9_u64);
     let mut r = Rng(seed);
     let methods = ["GetServerInfo", "GetSpec", "CreateEnvs", "Reset", "Step", "Close", "Evaluate", "Session"];
     let mut handles: Vec<Live> = Vec::new();
@@ -260,7 +304,9 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
                             match tokio::time::timeout(Duration::from_secs(30), replies.message()).await {
                                 Err(_) => panic!("a Session reply hung"),
                                 Ok(Ok(Some(b))) => {
-                                    if let Ok(pb::SessionResponse { response: Some(pb::session_response::Response::Error(e)) }) = pb::SessionResponse::decode(&b[..]) {
+                                    if let Ok(pb::SessionResponse { response: Some(pb::session_response::Response::Error(e)) }) =
+                                        pb::SessionResponse::decode(&b[..])
+                                    {
                                         *codes.entry(format!("Session/in-band {:?}", Code::from(e.code))).or_default() += 1;
                                         if all_ok && matches!(Code::from(e.code), Code::Internal | Code::Unknown) {
                                             bad.push(format!("Session in-band {:?}: {}", Code::from(e.code), e.message));
@@ -289,10 +335,12 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
                     match raw_stream(&ch, "Evaluate", tokio_stream::iter(vec![body])).await {
                         Err(e) => Err(e),
                         // Read one episode, then walk away (the server stops the work).
-                        Ok(mut stream) => match tokio::time::timeout(Duration::from_secs(60), stream.message()).await.expect("an Evaluate hung") {
-                            Err(e) => Err(e),
-                            Ok(_) => Ok(()),
-                        },
+                        Ok(mut stream) => {
+                            match tokio::time::timeout(Duration::from_secs(60), stream.message()).await.expect("an Evaluate hung") {
+                                Err(e) => Err(e),
+                                Ok(_) => Ok(()),
+                            }
+                        }
                     }
                 } else {
                     match tokio::time::timeout(Duration::from_secs(60), raw_unary(&ch, method, body)).await.expect("a call hung") {

@@ -91,7 +91,7 @@ async fn a_batch_steps_bit_for_bit_like_single_envs() {
         let actions: Vec<f32> = (0..n).map(|i| ((k + i as i32) % 5) as f32 / 4.0).collect();
         let b = step(&mut c, &batch, actions.clone()).await.unwrap();
         for (i, h) in singles.iter().enumerate() {
-            let one = step(&mut c, &h, vec![actions[i]]).await.unwrap();
+            let one = step(&mut c, h, vec![actions[i]]).await.unwrap();
             let obs = &b.observations[i * 14..(i + 1) * 14];
             assert!(obs.iter().zip(&one.observations).all(|(x, y)| x.to_bits() == y.to_bits()), "step {k} env {i}");
             assert_eq!(b.rewards[i].to_bits(), one.rewards[0].to_bits());

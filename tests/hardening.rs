@@ -63,7 +63,13 @@ async fn requests_are_admitted_by_their_cost() {
     let mut c = client(&s).await;
     let repeated = EnvConfig { observations: vec!["time".into(), "boom_force".into(), "time".into()], ..st14(AutoresetMode::NextStep) };
     let e = c.create_envs(pb::CreateEnvsRequest { config: Some(repeated), num_envs: 1 }).await.unwrap_err();
-    assert!(e.code() == Code::InvalidArgument && e.message().contains("config.observations[2]") && e.message().contains("repeats config.observations[0]"), "{}", e.message());
+    assert!(
+        e.code() == Code::InvalidArgument
+            && e.message().contains("config.observations[2]")
+            && e.message().contains("repeats config.observations[0]"),
+        "{}",
+        e.message()
+    );
     // A million names (about 6 MB of request) are refused without building anything.
     let million = EnvConfig { observations: vec!["time".into(); 1_000_000], ..st14(AutoresetMode::NextStep) };
     let e = c.create_envs(pb::CreateEnvsRequest { config: Some(million), num_envs: 256 }).await.unwrap_err();
@@ -114,7 +120,10 @@ async fn a_session_fed_garbage_ends_with_an_error_status() {
     let mut c = client(&s).await;
     let ch = channel(&s.addr).await;
     let create = pb::SessionRequest {
-        request: Some(pb::session_request::Request::Create(pb::CreateEnvsRequest { config: Some(st14(AutoresetMode::NextStep)), num_envs: 1 })),
+        request: Some(pb::session_request::Request::Create(pb::CreateEnvsRequest {
+            config: Some(st14(AutoresetMode::NextStep)),
+            num_envs: 1,
+        })),
     };
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut replies = raw_stream(&ch, "Session", tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap();
@@ -130,7 +139,9 @@ async fn a_session_fed_garbage_ends_with_an_error_status() {
     // An in-band mistake (a step on no handle) stays in-band: the stream goes on.
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut replies = raw_stream(&ch, "Session", tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap();
-    let bad = pb::SessionRequest { request: Some(pb::session_request::Request::Step(pb::StepRequest { handle: "nope".into(), actions: vec![] })) };
+    let bad = pb::SessionRequest {
+        request: Some(pb::session_request::Request::Step(pb::StepRequest { handle: "nope".into(), actions: vec![] })),
+    };
     for _ in 0..2 {
         tx.send(bad.encode_to_vec()).await.unwrap();
         let r = pb::SessionResponse::decode(&replies.message().await.unwrap().unwrap()[..]).unwrap();
@@ -144,7 +155,9 @@ async fn a_session_fed_garbage_ends_with_an_error_status() {
 /// Session ends with UNAVAILABLE after the grace, and the server returns.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_drains_open_streams_and_returns() {
-    let mut s = start(ServeConfig { limits: Limits { shutdown_grace: Duration::from_millis(800), ..Limits::default() }, ..Default::default() }).await;
+    let mut s =
+        start(ServeConfig { limits: Limits { shutdown_grace: Duration::from_millis(800), ..Limits::default() }, ..Default::default() })
+            .await;
     let mut c = client(&s).await;
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut session = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
@@ -158,7 +171,11 @@ async fn shutdown_drains_open_streams_and_returns() {
     assert!(
         eventually(Duration::from_secs(5), || {
             let mut h = health.clone();
-            async move { h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v2.LoaderGym".into() }).await.is_ok_and(|r| r.into_inner().status == not_serving) }
+            async move {
+                h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v2.LoaderGym".into() })
+                    .await
+                    .is_ok_and(|r| r.into_inner().status == not_serving)
+            }
         })
         .await
     );
@@ -193,7 +210,14 @@ async fn long_input_is_echoed_cut_and_size_limits_are_resource_exhausted() {
     let e = c.step(pb::StepRequest { handle: "x".into(), actions: vec![0.0; 4000] }).await.unwrap_err();
     assert_eq!(e.code(), Code::ResourceExhausted, "request over the limit: {}", e.message());
     // A response over the limit (an episode's trace) ends the stream alike.
-    let eval = pb::EvaluateRequest { machine: "st14".into(), policy: "case3".into(), seed: 1, episodes: 1, include_traces: true, ..Default::default() };
+    let eval = pb::EvaluateRequest {
+        machine: "st14".into(),
+        policy: "case3".into(),
+        seed: 1,
+        episodes: 1,
+        include_traces: true,
+        ..Default::default()
+    };
     let mut stream = c.evaluate(eval).await.unwrap().into_inner();
     let e = stream.message().await.unwrap_err();
     assert_eq!(e.code(), Code::ResourceExhausted, "response over the limit: {}", e.message());
@@ -225,7 +249,10 @@ async fn server_info_reports_live_load() {
     assert!(busy.memory_used_bytes > 0);
     drop(evaluate);
     c.close(pb::CloseRequest { handle: a }).await.unwrap();
-    assert!(eventually(Duration::from_secs(10), || async { server_info(&mut client(&s).await).await.running_evaluates == 0 }).await, "a dropped Evaluate stops");
+    assert!(
+        eventually(Duration::from_secs(10), || async { server_info(&mut client(&s).await).await.running_evaluates == 0 }).await,
+        "a dropped Evaluate stops"
+    );
     let after = server_info(&mut c).await;
     assert_eq!((after.live_envs, after.live_handles), (1, 1));
 }

@@ -89,7 +89,11 @@ fn pki() -> Pki {
     Pki { ca: ca.pem(), server: leaf("localhost"), client: leaf("client.loader-gym") }
 }
 
-async fn tls_channel(s: &common::Server, ca: &str, identity: Option<&(String, String)>) -> Result<tonic::transport::Channel, tonic::transport::Error> {
+async fn tls_channel(
+    s: &common::Server,
+    ca: &str,
+    identity: Option<&(String, String)>,
+) -> Result<tonic::transport::Channel, tonic::transport::Error> {
     let mut tls = ClientTlsConfig::new().ca_certificate(Certificate::from_pem(ca)).domain_name("localhost");
     if let Some((cert, key)) = identity {
         tls = tls.identity(Identity::from_pem(cert, key));
@@ -122,7 +126,8 @@ async fn a_tls_client_works_end_to_end_and_a_plaintext_one_does_not() {
 #[tokio::test]
 async fn client_certificates_are_required_when_a_client_ca_is_given() {
     let p = pki();
-    let tls = TlsFiles { cert_pem: p.server.0.clone().into(), key_pem: p.server.1.clone().into(), client_ca_pem: Some(p.ca.clone().into()) };
+    let tls =
+        TlsFiles { cert_pem: p.server.0.clone().into(), key_pem: p.server.1.clone().into(), client_ca_pem: Some(p.ca.clone().into()) };
     let s = start(ServeConfig { tls: Some(tls), ..Default::default() }).await;
     let mut with = LoaderGymClient::new(tls_channel(&s, &p.ca, Some(&p.client)).await.unwrap());
     assert_eq!(with.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner().principal, "anonymous");
@@ -143,7 +148,13 @@ async fn freezable_proxy(to: String, frozen: Arc<AtomicBool>) -> String {
             let outbound = TcpStream::connect(to.trim_start_matches("http://")).await.unwrap();
             let (ri, wi) = inbound.into_split();
             let (ro, wo) = outbound.into_split();
-            for (mut r, mut w) in [(Box::new(ri) as Box<dyn tokio::io::AsyncRead + Unpin + Send>, Box::new(wo) as Box<dyn tokio::io::AsyncWrite + Unpin + Send>), (Box::new(ro), Box::new(wi))] {
+            for (mut r, mut w) in [
+                (
+                    Box::new(ri) as Box<dyn tokio::io::AsyncRead + Unpin + Send>,
+                    Box::new(wo) as Box<dyn tokio::io::AsyncWrite + Unpin + Send>,
+                ),
+                (Box::new(ro), Box::new(wi)),
+            ] {
                 let frozen = frozen.clone();
                 tokio::spawn(async move {
                     let mut buf = vec![0u8; 1 << 16];
@@ -228,11 +239,13 @@ async fn silent_and_surplus_connections_are_closed() {
     assert!(closed_within(surplus, Duration::from_secs(5)).await, "a fourth connection was kept");
     drop(held);
     let mut c = client(&s).await;
-    assert!(eventually(Duration::from_secs(5), || {
-        let mut c = c.clone();
-        async move { c.get_server_info(pb::GetServerInfoRequest {}).await.is_ok_and(|i| i.into_inner().connections == 1) }
-    })
-    .await);
+    assert!(
+        eventually(Duration::from_secs(5), || {
+            let mut c = c.clone();
+            async move { c.get_server_info(pb::GetServerInfoRequest {}).await.is_ok_and(|i| i.into_inner().connections == 1) }
+        })
+        .await
+    );
     let _ = server_info(&mut c).await;
 }
 

@@ -3,6 +3,7 @@
 //! HTTP/2 preface and first frame header in time is closed), and a notice when one
 //! closes, so the handles it used start their orphan grace.
 
+use std::future::Future;
 use std::io;
 use std::pin::Pin;
 use std::sync::Arc;
@@ -53,10 +54,10 @@ impl Connected for Tracked {
 impl AsyncRead for Tracked {
     fn poll_read(mut self: Pin<&mut Self>, cx: &mut Context<'_>, buf: &mut ReadBuf<'_>) -> Poll<io::Result<()>> {
         let me = &mut *self;
-        if let Some(d) = me.deadline.as_mut() {
-            if d.as_mut().poll(cx).is_ready() {
-                return Poll::Ready(Err(io::Error::new(io::ErrorKind::TimedOut, "handshake timeout")));
-            }
+        if let Some(d) = me.deadline.as_mut()
+            && d.as_mut().poll(cx).is_ready()
+        {
+            return Poll::Ready(Err(io::Error::new(io::ErrorKind::TimedOut, "handshake timeout")));
         }
         let before = buf.filled().len();
         let r = Pin::new(&mut me.stream).poll_read(cx, buf);
@@ -87,8 +88,6 @@ impl AsyncWrite for Tracked {
         self.stream.is_write_vectored()
     }
 }
-
-use std::future::Future;
 
 /// What the accept loop needs.
 pub struct Acceptor {

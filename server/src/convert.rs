@@ -6,7 +6,9 @@ use loader_gym_episode::TraceRow;
 use tonic::Status;
 use tonic_types::StatusExt;
 
-use crate::gym::{AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo, echo, field_of};
+use crate::gym::{
+    AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo, echo, field_of,
+};
 use crate::pb;
 
 impl From<GymError> for Status {

@@ -62,7 +62,8 @@ fn authenticate<B>(tokens: &Option<Arc<Tokens>>, req: &http::Request<B>) -> Resu
 /// Whether a status is tonic's answer to a message over the size limit.
 fn is_size_limit(headers: &HeaderMap) -> bool {
     headers.get(Status::GRPC_STATUS).is_some_and(|v| v.as_bytes() == b"11")
-        && Status::from_header_map(headers).is_some_and(|s| s.code() == Code::OutOfRange && s.message().contains("message length too large"))
+        && Status::from_header_map(headers)
+            .is_some_and(|s| s.code() == Code::OutOfRange && s.message().contains("message length too large"))
 }
 
 fn rewrite(headers: &mut HeaderMap) {

@@ -10,6 +10,7 @@ pub mod gym;
 mod limits;
 pub mod pb;
 mod principal;
+mod priority;
 pub mod registry;
 mod serve;
 mod service;
@@ -17,6 +18,6 @@ mod tokens;
 
 pub use limits::Limits;
 pub use principal::{Caller, ConnId, Principal};
-pub use serve::{ServeConfig, ServeError, TlsFiles, run, shutdown_signal};
-pub use tokens::Tokens;
+pub use serve::{DEFAULT_COMPUTE_NICE, ServeConfig, ServeError, TlsFiles, run, shutdown_signal};
 pub use service::PROTOCOL_VERSION;
+pub use tokens::Tokens;

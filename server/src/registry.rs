@@ -8,8 +8,8 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use tokio::sync::Mutex as AsyncMutex;
 use std::time::Instant;
+use tokio::sync::Mutex as AsyncMutex;
 
 use crate::gym::{EnvBatch, GymError};
 use crate::limits::Limits;
@@ -246,8 +246,12 @@ impl Registry {
     pub fn expire(&self) -> usize {
         let (idle, grace) = (self.limits.idle_timeout, self.limits.orphan_grace);
         let mut g = self.lock();
-        let gone: Vec<String> =
-            g.handles.iter().filter(|(_, e)| e.last_used.elapsed() >= idle || e.orphaned_at.is_some_and(|t| t.elapsed() >= grace)).map(|(h, _)| h.clone()).collect();
+        let gone: Vec<String> = g
+            .handles
+            .iter()
+            .filter(|(_, e)| e.last_used.elapsed() >= idle || e.orphaned_at.is_some_and(|t| t.elapsed() >= grace))
+            .map(|(h, _)| h.clone())
+            .collect();
         let freed: Vec<Entry> = gone.iter().filter_map(|h| g.handles.remove(h)).collect();
         drop(g);
         freed.len()

@@ -44,8 +44,11 @@ impl std::fmt::Debug for TlsFiles {
     }
 }
 
+/// Niceness of the compute threads unless configured (see `priority`).
+pub const DEFAULT_COMPUTE_NICE: i32 = 19;
+
 /// Everything `run` needs besides the listener.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ServeConfig {
     /// What the server admits.
     pub limits: Limits,
@@ -55,6 +58,15 @@ pub struct ServeConfig {
     pub tokens: Option<Tokens>,
     /// Heavy env jobs at once (0: one per core).
     pub compute_slots: usize,
+    /// Niceness of the threads that run env work (0 to 19): above the async workers'
+    /// 0, so a light call is answered while every core computes.
+    pub compute_nice: i32,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        ServeConfig { limits: Limits::default(), tls: None, tokens: None, compute_slots: 0, compute_nice: DEFAULT_COMPUTE_NICE }
+    }
 }
 
 impl From<Limits> for ServeConfig {
@@ -72,13 +84,17 @@ pub enum ServeError {
 }
 
 /// Serves until `shutdown` resolves, then drains (see the module's doc).
-pub async fn run(listener: TcpListener, shutdown: impl Future<Output = ()> + Send + 'static, config: impl Into<ServeConfig>) -> Result<(), ServeError> {
+pub async fn run(
+    listener: TcpListener,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+    config: impl Into<ServeConfig>,
+) -> Result<(), ServeError> {
     let config = config.into();
     let limits = config.limits;
     let registry = Arc::new(Registry::new(limits));
     let (drain_tx, drain_rx) = watch::channel(false);
     let slots = if config.compute_slots == 0 { std::thread::available_parallelism().map_or(2, |n| n.get()) } else { config.compute_slots };
-    let state = Arc::new(ServerState::new(drain_rx, slots).with_tokens(config.tokens.is_some()));
+    let state = Arc::new(ServerState::new(drain_rx, slots).with_tokens(config.tokens.is_some()).with_compute_nice(config.compute_nice));
     let open = Arc::new(AtomicUsize::new(0));
     state.set_connections(open.clone());
 
@@ -120,13 +136,9 @@ pub async fn run(listener: TcpListener, shutdown: impl Future<Output = ()> + Sen
         }
         builder = builder.tls_config(t)?;
     }
-    let incoming = Acceptor {
-        open,
-        max_connections: limits.max_connections,
-        handshake_timeout: limits.handshake_timeout,
-        registry: registry.clone(),
-    }
-    .incoming(listener);
+    let incoming =
+        Acceptor { open, max_connections: limits.max_connections, handshake_timeout: limits.handshake_timeout, registry: registry.clone() }
+            .incoming(listener);
 
     // The drain: refuse new work, wait for Sessions and Evaluates to end (they end
     // themselves by the grace), then let tonic close the connections.

@@ -43,6 +43,7 @@ pub struct ServerState {
     evaluate_episodes: AtomicU64,
     compute: Arc<Semaphore>,
     compute_slots: usize,
+    compute_nice: i32,
     connections: std::sync::OnceLock<Arc<AtomicUsize>>,
     requires_token: bool,
 }
@@ -58,9 +59,16 @@ impl ServerState {
             evaluate_episodes: AtomicU64::new(0),
             compute: Arc::new(Semaphore::new(compute_slots)),
             compute_slots,
+            compute_nice: 0,
             connections: std::sync::OnceLock::new(),
             requires_token: false,
         }
+    }
+
+    /// Runs env work at this niceness (0 to 19; see `priority`).
+    pub fn with_compute_nice(mut self, nice: i32) -> Self {
+        self.compute_nice = nice;
+        self
     }
 
     /// Says that calls need a token (for `GetServerInfo`).
@@ -125,8 +133,10 @@ async fn compute<T: Send + 'static>(
         return guarded(Box::new(f));
     }
     let permit = state.compute.clone().acquire_owned().await.map_err(|_| GymError::Unavailable("the server is shutting down".into()))?;
+    let nice = state.compute_nice;
     tokio::task::spawn_blocking(move || {
         let _permit = permit;
+        crate::priority::lower_this_thread(nice);
         guarded(Box::new(f))
     })
     .await
@@ -229,7 +239,10 @@ impl Service {
         pb::SessionResponse { response: Some(response) }
     }
 
-    fn evaluate_plan(&self, r: &pb::EvaluateRequest) -> Result<(std::sync::Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
+    fn evaluate_plan(
+        &self,
+        r: &pb::EvaluateRequest,
+    ) -> Result<(std::sync::Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
         let Some(setup) = StudySetup::named(&r.machine) else {
             return Err(GymError::InvalidArgument(format!("machine = {}: allowed {}", echo(&r.machine), MACHINE_PRESETS.join(", "))));
         };
@@ -241,9 +254,18 @@ impl Service {
             .into_params()
             .map_err(|e| GymError::InvalidArgument(crate::gym::cut(&e.to_string(), 600)))?;
         let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
-            GymError::InvalidArgument(format!("policy = {}: allowed {} for {}", echo(&r.policy), policies_for(&plant.machine).join(", "), r.machine))
+            GymError::InvalidArgument(format!(
+                "policy = {}: allowed {} for {}",
+                echo(&r.policy),
+                policies_for(&plant.machine).join(", "),
+                r.machine
+            ))
         })?;
         let policy = policy_with_overrides(preset, &r.params)?;
+        // The machine-specific checks too (poses within the cylinders' strokes).
+        policy
+            .validate_for("", &plant.machine)
+            .map_err(|e| GymError::InvalidArgument(format!("params: {}", crate::gym::cut(&e.to_string(), 600))))?;
         if r.episodes == 0 || r.episodes > 100_000 {
             return Err(GymError::InvalidArgument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
         }
@@ -331,7 +353,10 @@ impl LoaderGym for Service {
         let guard = EvaluateGuard { state: self.state.clone(), episodes: r.episodes as u64 };
         let booked = self.state.evaluate_episodes.fetch_add(r.episodes as u64, Ordering::SeqCst);
         if running >= l.max_evaluates {
-            return Err(Status::resource_exhausted(format!("{running} Evaluate calls are running and the server allows {} at once", l.max_evaluates)));
+            return Err(Status::resource_exhausted(format!(
+                "{running} Evaluate calls are running and the server allows {} at once",
+                l.max_evaluates
+            )));
         }
         if booked + r.episodes as u64 > l.max_evaluate_episodes {
             return Err(Status::resource_exhausted(format!(
@@ -341,10 +366,12 @@ impl LoaderGym for Service {
         }
         let (tx, rx) = mpsc::channel(256);
         let threads = self.state.compute_slots;
+        let nice = self.state.compute_nice;
         let draining = self.state.draining.clone();
         let permit = self.state.compute.clone().acquire_owned().await.map_err(|_| Status::unavailable("the server is shutting down"))?;
         tokio::task::spawn_blocking(move || {
             let (_guard, _permit) = (guard, permit);
+            crate::priority::lower_this_thread(nice);
             let alc = Alc::new(policy);
             let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
             stream_chunks(&tx, &seeds, threads * 8, &draining, |chunk| {
@@ -530,7 +557,9 @@ mod tests {
     #[test]
     fn the_response_size_estimate_bounds_real_responses() {
         use prost::Message;
-        for (task, mode) in [("dig", pb::AutoresetMode::SameStep), ("full", pb::AutoresetMode::SameStep), ("dig", pb::AutoresetMode::NextStep)] {
+        for (task, mode) in
+            [("dig", pb::AutoresetMode::SameStep), ("full", pb::AutoresetMode::SameStep), ("dig", pb::AutoresetMode::NextStep)]
+        {
             let input = pb::EnvConfig { task: task.into(), autoreset_mode: mode as i32, episode_time_limit_s: 9.0, ..config() };
             let cfg = Arc::new(GymConfig::try_from(input).unwrap());
             let n = 16;

@@ -80,7 +80,7 @@ def test_missing_unreachable_and_foreign_servers_raise_clear_exceptions(monkeypa
     monkeypatch.setattr(loader_gym.connection, "PROTOCOL_VERSION", 99)
     with pytest.raises(loader_gym.ProtocolMismatch) as e:
         loader_gym.Connection()
-    assert "protocol 1" in str(e.value)
+    assert "protocol 2" in str(e.value)
 
 
 def test_the_embedded_server_starts_and_stops_with_the_env():

@@ -151,8 +151,9 @@ impl GymConfig {
         let m = plant.machine.clone();
         let driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
         let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
-        let baseline = alc_preset(&m, &baseline_name)
-            .ok_or_else(|| invalid(format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", "))))?;
+        let baseline = alc_preset(&m, &baseline_name).ok_or_else(|| {
+            invalid(format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", ")))
+        })?;
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
         in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
         let time_limit_s = if i.episode_time_limit_s == 0.0 { setup.episode_time_limit_s } else { i.episode_time_limit_s };
@@ -205,7 +206,10 @@ impl GymConfig {
             let index = observation_index(name)
                 .ok_or_else(|| invalid(format!("config.observations[{k}] = {}: allowed {}", echo(name), observation_names().join(", "))))?;
             if let Some(first) = observations.iter().position(|&j| j == index) {
-                return Err(invalid(format!("config.observations[{k}] = {}: repeats config.observations[{first}]; allowed each name once", echo(name))));
+                return Err(invalid(format!(
+                    "config.observations[{k}] = {}: repeats config.observations[{first}]; allowed each name once",
+                    echo(name)
+                )));
             }
             observations.push(index);
         }

@@ -1,8 +1,14 @@
 """Connecting to a loader-gym server: at an address, or a local `loader-gym serve`
-started on a free loopback port and stopped on close (the embedded default)."""
+started on a free loopback port and stopped on close (the embedded default).
+
+A remote server may require TLS and a bearer token: `tls_roots=` names the PEM file
+of the CA that signed its certificate (or `tls=True` trusts the system's roots), and
+`token=` (or $LOADER_GYM_TOKEN) is sent as `authorization: Bearer <token>` on every
+call."""
 
 from __future__ import annotations
 
+import collections
 import os
 import pathlib
 import shutil
@@ -14,7 +20,7 @@ import grpc
 from loadergym.v2 import loadergym_pb2 as pb
 from loadergym.v2 import loadergym_pb2_grpc as pb_grpc
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 
 
 class LoaderGymError(RuntimeError):
@@ -65,11 +71,61 @@ def call(fn, request, timeout: float | None = None):
         raise LoaderGymError(e.code(), e.details()) from None
 
 
-class Connection:
-    """A channel to a server, started locally when no address is given."""
+class _Details(collections.namedtuple("_Details", ("method", "timeout", "metadata", "credentials", "wait_for_ready", "compression")), grpc.ClientCallDetails):
+    pass
 
-    def __init__(self, address: str | None = None, connect_timeout_s: float = 10.0):
+
+class _Bearer(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor, grpc.StreamUnaryClientInterceptor, grpc.StreamStreamClientInterceptor):
+    """Adds the bearer token to every call's metadata."""
+
+    def __init__(self, token: str):
+        self._entry = ("authorization", f"Bearer {token}")
+
+    def _with_token(self, d):
+        metadata = list(d.metadata or []) + [self._entry]
+        return _Details(d.method, d.timeout, metadata, d.credentials, getattr(d, "wait_for_ready", None), getattr(d, "compression", None))
+
+    def intercept_unary_unary(self, continuation, details, request):
+        return continuation(self._with_token(details), request)
+
+    def intercept_unary_stream(self, continuation, details, request):
+        return continuation(self._with_token(details), request)
+
+    def intercept_stream_unary(self, continuation, details, requests):
+        return continuation(self._with_token(details), requests)
+
+    def intercept_stream_stream(self, continuation, details, requests):
+        return continuation(self._with_token(details), requests)
+
+
+def _roots(tls_roots) -> bytes:
+    if isinstance(tls_roots, bytes):
+        return tls_roots
+    path = pathlib.Path(tls_roots)
+    if not path.is_file():
+        raise FileNotFoundError(f"tls_roots={tls_roots}: no such PEM file")
+    return path.read_bytes()
+
+
+class Connection:
+    """A channel to a server, started locally when no address is given.
+
+    `token`: the bearer token (default $LOADER_GYM_TOKEN); `tls_roots`: a PEM file
+    (or its bytes) of the CA to trust, `tls=True` for the system's roots;
+    `tls_server_name`: the name the server's certificate carries, when the address
+    is an IP."""
+
+    def __init__(
+        self,
+        address: str | None = None,
+        connect_timeout_s: float = 10.0,
+        token: str | None = None,
+        tls_roots: str | bytes | os.PathLike | None = None,
+        tls: bool = False,
+        tls_server_name: str | None = None,
+    ):
         self.process = None
+        token = token if token is not None else os.environ.get("LOADER_GYM_TOKEN") or None
         if address is None:
             binary = find_binary()
             self.process = subprocess.Popen([binary, "serve", "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -81,9 +137,19 @@ class Connection:
             # Keep draining stdout so the server never blocks on a full pipe.
             threading.Thread(target=self.process.stdout.read, daemon=True).start()
         self.address = address
-        self.channel = grpc.insecure_channel(address, options=[("grpc.max_receive_message_length", 64 << 20), ("grpc.max_send_message_length", 64 << 20)])
+        options = [("grpc.max_receive_message_length", 64 << 20), ("grpc.max_send_message_length", 64 << 20)]
+        if tls or tls_roots is not None:
+            if tls_server_name:
+                options.append(("grpc.ssl_target_name_override", tls_server_name))
+            credentials = grpc.ssl_channel_credentials(root_certificates=_roots(tls_roots) if tls_roots is not None else None)
+            self.channel = grpc.secure_channel(address, credentials, options=options)
+        else:
+            self.channel = grpc.insecure_channel(address, options=options)
+        self._raw_channel = self.channel
+        if token:
+            self.channel = grpc.intercept_channel(self.channel, _Bearer(token))
         try:
-            grpc.channel_ready_future(self.channel).result(timeout=connect_timeout_s)
+            grpc.channel_ready_future(self._raw_channel).result(timeout=connect_timeout_s)
         except grpc.FutureTimeoutError:
             self.close()
             raise ServerUnavailable(f"no loader-gym server reachable at {address} within {connect_timeout_s} s") from None
@@ -97,7 +163,7 @@ class Connection:
     def close(self):
         """Closes the channel and stops an embedded server; safe to call twice."""
         if getattr(self, "channel", None) is not None:
-            self.channel.close()
+            self._raw_channel.close()
             self.channel = None
         if self.process is not None:
             self.process.terminate()

@@ -14,15 +14,17 @@ from .spaces import box, env_config, info_dict
 class LoaderGymEnv(gym.Env):
     """A loader digging a rock pile, simulated by a loader-gym server.
 
-    `address=None` starts a local server and stops it on close. Other keyword
-    arguments are EnvConfig fields (see proto/loadergym/v2/loadergym.proto).
+    `address=None` starts a local server and stops it on close. A remote server may
+    want `token=` (or $LOADER_GYM_TOKEN) and `tls_roots=` (the PEM file of the CA
+    that signed its certificate). Other keyword arguments are EnvConfig fields (see
+    proto/loadergym/v2/loadergym.proto).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, machine: str = "st14", task: str = "dig", address: str | None = None, **config):
+    def __init__(self, machine: str = "st14", task: str = "dig", address: str | None = None, token: str | None = None, tls_roots: str | None = None, **config):
         self._conn = None
-        self._conn = Connection(address)
+        self._conn = Connection(address, token=token, tls_roots=tls_roots)
         cfg = env_config(machine, task, autoreset="disabled", **config)
         made = call(self._conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=1))
         self._handle = made.handle

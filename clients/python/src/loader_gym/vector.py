@@ -17,7 +17,7 @@ from .spaces import box, env_config, info_arrays, info_dict
 
 class _Batch:
     def __init__(self, num_envs: int, machine: str, task: str, address: str | None, autoreset: str, config: dict):
-        self.conn = Connection(address)
+        self.conn = Connection(address, token=config.pop("token", None), tls_roots=config.pop("tls_roots", None))
         cfg = env_config(machine, task, autoreset=autoreset, **config)
         made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
         self.handle, self.spec = made.handle, made.spec
