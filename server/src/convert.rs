@@ -194,3 +194,49 @@ pub fn episode(m: &DigMetrics, trace: &[TraceRow]) -> pb::EvaluateEpisode {
             .collect(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::gym::{Env, EnvBatch, GymConfig};
+
+    fn config() -> pb::EnvConfig {
+        pb::EnvConfig { machine: "st14".into(), ..Default::default() }
+    }
+
+    #[test]
+    fn the_response_size_estimate_bounds_real_responses() {
+        use prost::Message;
+        for (task, mode) in
+            [("dig", pb::AutoresetMode::SameStep), ("full", pb::AutoresetMode::SameStep), ("dig", pb::AutoresetMode::NextStep)]
+        {
+            let input = pb::EnvConfig { task: task.into(), autoreset_mode: mode as i32, episode_time_limit_s: 9.0, ..config() };
+            let cfg = Arc::new(GymConfig::try_from(input).unwrap());
+            let n = 16;
+            let mut b = EnvBatch::new(cfg.clone(), n);
+            let (observations, infos) = b.reset(Some(1), &[]).unwrap();
+            let mut worst = pb::ResetResponse { observations, info: Some(batch_info(&infos)) }.encoded_len();
+            let actions = vec![0.0; n * cfg.action_len()];
+            let mut ended = false;
+            for _ in 0..400 {
+                let r: pb::StepResponse = b.step(&actions).unwrap().into();
+                worst = worst.max(r.encoded_len());
+                ended |= r.truncated.iter().chain(&r.terminated).any(|&x| x);
+                if ended && mode == pb::AutoresetMode::SameStep {
+                    break;
+                }
+            }
+            assert!(ended, "{task}: an episode ended");
+            let estimate = cfg.response_bytes(n);
+            assert!(worst <= estimate && 3 * worst >= estimate, "{task} {mode:?}: {worst} B measured, {estimate} B estimated");
+        }
+    }
+
+    #[test]
+    fn the_reduced_envs_memory_estimate_bounds_its_size() {
+        let cfg = GymConfig::try_from(config()).unwrap();
+        assert!((std::mem::size_of::<Env>() as u64) < cfg.env_bytes(), "{} B", std::mem::size_of::<Env>());
+    }
+}

@@ -5,6 +5,7 @@
 
 mod conn;
 mod convert;
+mod evaluate;
 mod gate;
 pub mod gym;
 mod limits;
@@ -14,6 +15,7 @@ mod priority;
 pub mod registry;
 mod serve;
 mod service;
+mod state;
 mod tokens;
 
 pub use limits::Limits;

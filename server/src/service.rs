@@ -2,30 +2,30 @@
 //!
 //! Env work runs off the async workers: anything heavier than a small reduced-pile
 //! batch (a rock pile, a reset that runs the ALC to entry, a large batch) goes to the
-//! blocking pool, at most `compute_slots` at once, so a long call on one handle holds
-//! up no other handle beyond the CPU it shares; a small step stays inline, where it
-//! takes a few microseconds. A panic in env work becomes INTERNAL (and frees the
-//! handle it happened on), never a lost reply.
+//! compute pool (`state::compute`), so a long call on one handle holds up no other
+//! handle beyond the CPU it shares; a small step stays inline, where it takes a few
+//! microseconds. A panic in env work becomes INTERNAL (and frees the handle it
+//! happened on), never a lost reply. Evaluate is `evaluate`.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::pin::Pin;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
-use loader_gym_controllers::{Alc, POLICY_PRESETS, alc_preset, policies_for};
-use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig};
-use tokio::sync::{Semaphore, mpsc, watch};
+use loader_gym_controllers::POLICY_PRESETS;
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS};
+use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Request, Response, Status, Streaming};
 
-use crate::convert::{episode, policy_with_overrides, spec};
+use crate::convert::spec;
 use crate::gym::{EnvBatch, GymConfig, GymError, echo};
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGym;
 use crate::principal::{Caller, ConnId, Principal};
 use crate::registry::Registry;
+pub use crate::state::ServerState;
+use crate::state::{Counted, compute};
 
 /// Protocol version of `proto/loadergym/v2`.
 pub const PROTOCOL_VERSION: u32 = 2;
@@ -35,68 +35,6 @@ const HEAVY_STEP_ENVS: usize = 64;
 /// Batches at least this large are heavy to reset (a dig reset runs the ALC to entry).
 const HEAVY_RESET_ENVS: usize = 8;
 
-/// What the server shares between calls: the drain signal and the live counts.
-pub struct ServerState {
-    draining: watch::Receiver<bool>,
-    sessions: AtomicUsize,
-    evaluates: AtomicUsize,
-    evaluate_episodes: AtomicU64,
-    compute: Arc<Semaphore>,
-    compute_slots: usize,
-    compute_nice: i32,
-    connections: std::sync::OnceLock<Arc<AtomicUsize>>,
-    requires_token: bool,
-}
-
-impl ServerState {
-    /// A state that drains when `draining` turns true; `compute_slots` heavy jobs at once.
-    pub fn new(draining: watch::Receiver<bool>, compute_slots: usize) -> Self {
-        let compute_slots = compute_slots.max(1);
-        ServerState {
-            draining,
-            sessions: AtomicUsize::new(0),
-            evaluates: AtomicUsize::new(0),
-            evaluate_episodes: AtomicU64::new(0),
-            compute: Arc::new(Semaphore::new(compute_slots)),
-            compute_slots,
-            compute_nice: 0,
-            connections: std::sync::OnceLock::new(),
-            requires_token: false,
-        }
-    }
-
-    /// Runs env work at this niceness (0 to 19; see `priority`).
-    pub fn with_compute_nice(mut self, nice: i32) -> Self {
-        self.compute_nice = nice;
-        self
-    }
-
-    /// Says that calls need a token (for `GetServerInfo`).
-    pub fn with_tokens(mut self, required: bool) -> Self {
-        self.requires_token = required;
-        self
-    }
-
-    /// Shares the count of open connections (for `GetServerInfo`).
-    pub fn set_connections(&self, open: Arc<AtomicUsize>) {
-        let _ = self.connections.set(open);
-    }
-
-    /// Open connections now.
-    pub fn connections(&self) -> usize {
-        self.connections.get().map_or(0, |c| c.load(Ordering::SeqCst))
-    }
-
-    /// Sessions and Evaluates open now.
-    pub fn streams_open(&self) -> usize {
-        self.sessions.load(Ordering::SeqCst) + self.evaluates.load(Ordering::SeqCst)
-    }
-
-    fn draining(&self) -> bool {
-        *self.draining.borrow()
-    }
-}
-
 /// The service: the registry of env batches and the shared state.
 #[derive(Clone)]
 pub struct Service {
@@ -104,43 +42,10 @@ pub struct Service {
     state: Arc<ServerState>,
 }
 
-/// Decrements a counter when dropped.
-struct Counted<'a>(&'a AtomicUsize);
-
-impl Drop for Counted<'_> {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::SeqCst);
-    }
-}
-
 /// The caller of a request: its principal (set by authentication) and connection.
 pub fn caller_of<T>(r: &Request<T>) -> Caller {
     let principal = r.extensions().get::<Principal>().cloned().unwrap_or_else(Principal::anonymous);
     Caller { principal, conn: r.remote_addr().map(|a| ConnId(a.to_string())) }
-}
-
-/// Runs env work: inline when light, else on the blocking pool within the compute
-/// slots; a panic becomes INTERNAL.
-async fn compute<T: Send + 'static>(
-    state: &ServerState,
-    heavy: bool,
-    f: impl FnOnce() -> Result<T, GymError> + Send + 'static,
-) -> Result<T, GymError> {
-    let guarded = |f: Box<dyn FnOnce() -> Result<T, GymError> + Send>| {
-        catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(GymError::Internal("env work failed internally".into())))
-    };
-    if !heavy {
-        return guarded(Box::new(f));
-    }
-    let permit = state.compute.clone().acquire_owned().await.map_err(|_| GymError::Unavailable("the server is shutting down".into()))?;
-    let nice = state.compute_nice;
-    tokio::task::spawn_blocking(move || {
-        let _permit = permit;
-        crate::priority::lower_this_thread(nice);
-        guarded(Box::new(f))
-    })
-    .await
-    .unwrap_or_else(|e| Err(GymError::Internal(format!("env work failed internally: {e}"))))
 }
 
 impl Service {
@@ -238,47 +143,6 @@ impl Service {
         });
         pb::SessionResponse { response: Some(response) }
     }
-
-    fn evaluate_plan(
-        &self,
-        r: &pb::EvaluateRequest,
-    ) -> Result<(std::sync::Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
-        let Some(setup) = StudySetup::named(&r.machine) else {
-            return Err(GymError::InvalidArgument(format!("machine = {}: allowed {}", echo(&r.machine), MACHINE_PRESETS.join(", "))));
-        };
-        let pile = if r.pile.is_empty() { setup.pile } else { r.pile.as_str() };
-        if !PILE_PRESETS.contains(&pile) {
-            return Err(GymError::InvalidArgument(format!("pile = {}: allowed {}", echo(&r.pile), PILE_PRESETS.join(", "))));
-        }
-        let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(pile.to_string()), ..Default::default() }
-            .into_params()
-            .map_err(|e| GymError::InvalidArgument(crate::gym::cut(&e.to_string(), 600)))?;
-        let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
-            GymError::InvalidArgument(format!(
-                "policy = {}: allowed {} for {}",
-                echo(&r.policy),
-                policies_for(&plant.machine).join(", "),
-                r.machine
-            ))
-        })?;
-        let policy = policy_with_overrides(preset, &r.params)?;
-        // The machine-specific checks too (poses within the cylinders' strokes).
-        policy
-            .validate_for("", &plant.machine)
-            .map_err(|e| GymError::InvalidArgument(format!("params: {}", crate::gym::cut(&e.to_string(), 600))))?;
-        if r.episodes == 0 || r.episodes > 100_000 {
-            return Err(GymError::InvalidArgument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
-        }
-        let mut plant = plant;
-        plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
-        let opts = EpisodeOptions {
-            control_period_s: policy.control_period_s,
-            time_limit_s: setup.episode_time_limit_s,
-            record_trace: r.include_traces,
-            randomisation: None,
-        };
-        Ok((Arc::new(plant), policy, opts))
-    }
 }
 
 type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send>>;
@@ -345,40 +209,8 @@ impl LoaderGym for Service {
 
     async fn evaluate(&self, r: Request<pb::EvaluateRequest>) -> Result<Response<Self::EvaluateStream>, Status> {
         self.admit()?;
-        let r = r.into_inner();
-        let (params, policy, opts) = self.evaluate_plan(&r)?;
-        let l = self.registry.limits();
-        // Admission: concurrent Evaluates and their episodes in all.
-        let running = self.state.evaluates.fetch_add(1, Ordering::SeqCst);
-        let guard = EvaluateGuard { state: self.state.clone(), episodes: r.episodes as u64 };
-        let booked = self.state.evaluate_episodes.fetch_add(r.episodes as u64, Ordering::SeqCst);
-        if running >= l.max_evaluates {
-            return Err(Status::resource_exhausted(format!(
-                "{running} Evaluate calls are running and the server allows {} at once",
-                l.max_evaluates
-            )));
-        }
-        if booked + r.episodes as u64 > l.max_evaluate_episodes {
-            return Err(Status::resource_exhausted(format!(
-                "episodes = {}: {booked} episodes of other Evaluate calls are in flight and the server allows {} in all",
-                r.episodes, l.max_evaluate_episodes
-            )));
-        }
-        let (tx, rx) = mpsc::channel(256);
-        let threads = self.state.compute_slots;
-        let nice = self.state.compute_nice;
-        let draining = self.state.draining.clone();
-        let permit = self.state.compute.clone().acquire_owned().await.map_err(|_| Status::unavailable("the server is shutting down"))?;
-        tokio::task::spawn_blocking(move || {
-            let (_guard, _permit) = (guard, permit);
-            crate::priority::lower_this_thread(nice);
-            let alc = Alc::new(policy);
-            let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
-            stream_chunks(&tx, &seeds, threads * 8, &draining, |chunk| {
-                run_batch(&params, &alc, chunk, threads, &opts).iter().map(|e| episode(&e.metrics, &e.trace)).collect()
-            });
-        });
-        Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
+        let stream = crate::evaluate::start(&self.state, self.registry.limits(), r.into_inner()).await?;
+        Ok(Response::new(Box::pin(stream)))
     }
 
     type SessionStream = BoxStream<pb::SessionResponse>;
@@ -444,58 +276,13 @@ impl LoaderGym for Service {
     }
 }
 
-/// An Evaluate's work: its seeds in chunks of `chunk`, each chunk's episodes streamed
-/// in seed order while the next runs. Between chunks it stops if the client went
-/// away, or the server drains (then with UNAVAILABLE); a panic in `run` ends the
-/// stream with INTERNAL, never with OK and episodes missing.
-fn stream_chunks(
-    tx: &mpsc::Sender<Result<pb::EvaluateEpisode, Status>>,
-    seeds: &[u64],
-    chunk: usize,
-    draining: &watch::Receiver<bool>,
-    mut run: impl FnMut(&[u64]) -> Vec<pb::EvaluateEpisode>,
-) {
-    for part in seeds.chunks(chunk.max(1)) {
-        if tx.is_closed() {
-            return;
-        }
-        if *draining.borrow() {
-            let _ = tx.blocking_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
-            return;
-        }
-        let Ok(episodes) = catch_unwind(AssertUnwindSafe(|| run(part))) else {
-            let _ = tx.blocking_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
-            return;
-        };
-        for e in episodes {
-            if tx.blocking_send(Ok(e)).is_err() {
-                return; // The client went away.
-            }
-        }
-    }
-}
-
-/// Books a running Evaluate and its episodes; released when the work ends.
-struct EvaluateGuard {
-    state: Arc<ServerState>,
-    episodes: u64,
-}
-
-impl Drop for EvaluateGuard {
-    fn drop(&mut self) {
-        self.state.evaluates.fetch_sub(1, Ordering::SeqCst);
-        self.state.evaluate_episodes.fetch_sub(self.episodes, Ordering::SeqCst);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gym::Env;
     use crate::limits::Limits;
 
     fn service() -> Service {
-        let (_tx, rx) = watch::channel(false);
+        let (_tx, rx) = tokio::sync::watch::channel(false);
         Service::new(Arc::new(Registry::new(Limits::default())), Arc::new(ServerState::new(rx, 2)))
     }
 
@@ -522,69 +309,5 @@ mod tests {
         }
         let _ = a;
         assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }, &me).await.is_ok());
-    }
-
-    #[tokio::test]
-    async fn a_panicking_evaluate_worker_ends_the_stream_with_internal_and_a_drain_with_unavailable() {
-        let collect = |panic_at: Option<u64>, drain: bool| {
-            let (tx, mut rx) = mpsc::channel(64);
-            let (dtx, drx) = watch::channel(false);
-            std::thread::spawn(move || {
-                stream_chunks(&tx, &(0..12).collect::<Vec<u64>>(), 4, &drx, |part| {
-                    if panic_at.is_some_and(|p| part.contains(&p)) {
-                        panic!("injected");
-                    }
-                    if drain {
-                        let _ = dtx.send(true);
-                    }
-                    part.iter().map(|&seed| pb::EvaluateEpisode { seed, ..Default::default() }).collect()
-                })
-            });
-            let mut out = Vec::new();
-            while let Some(x) = rx.blocking_recv() {
-                out.push(x.map(|e| e.seed).map_err(|s| s.code()));
-            }
-            out
-        };
-        let all = tokio::task::spawn_blocking(move || collect(None, false)).await.unwrap();
-        assert_eq!(all, (0..12).map(Ok).collect::<Vec<_>>());
-        let broken = tokio::task::spawn_blocking(move || collect(Some(5), false)).await.unwrap();
-        assert_eq!(broken, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Internal)]);
-        let drained = tokio::task::spawn_blocking(move || collect(None, true)).await.unwrap();
-        assert_eq!(drained, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Unavailable)]);
-    }
-
-    #[test]
-    fn the_response_size_estimate_bounds_real_responses() {
-        use prost::Message;
-        for (task, mode) in
-            [("dig", pb::AutoresetMode::SameStep), ("full", pb::AutoresetMode::SameStep), ("dig", pb::AutoresetMode::NextStep)]
-        {
-            let input = pb::EnvConfig { task: task.into(), autoreset_mode: mode as i32, episode_time_limit_s: 9.0, ..config() };
-            let cfg = Arc::new(GymConfig::try_from(input).unwrap());
-            let n = 16;
-            let mut b = EnvBatch::new(cfg.clone(), n);
-            let (observations, infos) = b.reset(Some(1), &[]).unwrap();
-            let mut worst = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)) }.encoded_len();
-            let actions = vec![0.0; n * cfg.action_len()];
-            let mut ended = false;
-            for _ in 0..400 {
-                let r: pb::StepResponse = b.step(&actions).unwrap().into();
-                worst = worst.max(r.encoded_len());
-                ended |= r.truncated.iter().chain(&r.terminated).any(|&x| x);
-                if ended && mode == pb::AutoresetMode::SameStep {
-                    break;
-                }
-            }
-            assert!(ended, "{task}: an episode ended");
-            let estimate = cfg.response_bytes(n);
-            assert!(worst <= estimate && 3 * worst >= estimate, "{task} {mode:?}: {worst} B measured, {estimate} B estimated");
-        }
-    }
-
-    #[test]
-    fn the_reduced_envs_memory_estimate_bounds_its_size() {
-        let cfg = GymConfig::try_from(config()).unwrap();
-        assert!((std::mem::size_of::<Env>() as u64) < cfg.env_bytes(), "{} B", std::mem::size_of::<Env>());
     }
 }

@@ -1,0 +1,108 @@
+//! What the server shares between calls: the drain signal, the live counts of
+//! Sessions and Evaluates, the compute slots; and `compute`, which runs env work
+//! inline when light, else on the blocking pool within the slots, at the compute
+//! threads' niceness, a panic becoming INTERNAL.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use tokio::sync::{Semaphore, watch};
+
+use crate::gym::GymError;
+
+/// What the server shares between calls: the drain signal and the live counts.
+pub struct ServerState {
+    pub(crate) draining: watch::Receiver<bool>,
+    pub(crate) sessions: AtomicUsize,
+    pub(crate) evaluates: AtomicUsize,
+    pub(crate) evaluate_episodes: AtomicU64,
+    pub(crate) compute: Arc<Semaphore>,
+    pub(crate) compute_slots: usize,
+    pub(crate) compute_nice: i32,
+    connections: std::sync::OnceLock<Arc<AtomicUsize>>,
+    pub(crate) requires_token: bool,
+}
+
+impl ServerState {
+    /// A state that drains when `draining` turns true; `compute_slots` heavy jobs at once.
+    pub fn new(draining: watch::Receiver<bool>, compute_slots: usize) -> Self {
+        let compute_slots = compute_slots.max(1);
+        ServerState {
+            draining,
+            sessions: AtomicUsize::new(0),
+            evaluates: AtomicUsize::new(0),
+            evaluate_episodes: AtomicU64::new(0),
+            compute: Arc::new(Semaphore::new(compute_slots)),
+            compute_slots,
+            compute_nice: 0,
+            connections: std::sync::OnceLock::new(),
+            requires_token: false,
+        }
+    }
+
+    /// Runs env work at this niceness (0 to 19; see `priority`).
+    pub fn with_compute_nice(mut self, nice: i32) -> Self {
+        self.compute_nice = nice;
+        self
+    }
+
+    /// Says that calls need a token (for `GetServerInfo`).
+    pub fn with_tokens(mut self, required: bool) -> Self {
+        self.requires_token = required;
+        self
+    }
+
+    /// Shares the count of open connections (for `GetServerInfo`).
+    pub fn set_connections(&self, open: Arc<AtomicUsize>) {
+        let _ = self.connections.set(open);
+    }
+
+    /// Open connections now.
+    pub fn connections(&self) -> usize {
+        self.connections.get().map_or(0, |c| c.load(Ordering::SeqCst))
+    }
+
+    /// Sessions and Evaluates open now.
+    pub fn streams_open(&self) -> usize {
+        self.sessions.load(Ordering::SeqCst) + self.evaluates.load(Ordering::SeqCst)
+    }
+
+    /// Whether the server is shutting down.
+    pub fn draining(&self) -> bool {
+        *self.draining.borrow()
+    }
+}
+
+/// Decrements a counter when dropped.
+pub struct Counted<'a>(pub &'a AtomicUsize);
+
+impl Drop for Counted<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Runs env work: inline when light, else on the blocking pool within the compute
+/// slots; a panic becomes INTERNAL.
+pub async fn compute<T: Send + 'static>(
+    state: &ServerState,
+    heavy: bool,
+    f: impl FnOnce() -> Result<T, GymError> + Send + 'static,
+) -> Result<T, GymError> {
+    let guarded = |f: Box<dyn FnOnce() -> Result<T, GymError> + Send>| {
+        catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(GymError::Internal("env work failed internally".into())))
+    };
+    if !heavy {
+        return guarded(Box::new(f));
+    }
+    let permit = state.compute.clone().acquire_owned().await.map_err(|_| GymError::Unavailable("the server is shutting down".into()))?;
+    let nice = state.compute_nice;
+    tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        crate::priority::lower_this_thread(nice);
+        guarded(Box::new(f))
+    })
+    .await
+    .unwrap_or_else(|e| Err(GymError::Internal(format!("env work failed internally: {e}"))))
+}
