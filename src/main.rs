@@ -2,6 +2,7 @@
 //! One file per command; this one holds the argument definitions and the dispatch.
 
 mod calibrate;
+mod lifeline;
 mod presets;
 mod reproduce;
 mod run;

@@ -1,14 +1,16 @@
 //! `loader-gym run`: one policy on one machine and pile over seeded digs, summarised
-//! in one table row (`loader_gym_report::summary_row`), optionally as per-dig CSV.
+//! in one table row (`loader_gym_report::summary_row`), optionally as per-dig CSV
+//! and the first dig as an animated GIF.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use loader_gym_controllers::{Alc, AlcParams, DigMetrics, alc_preset, policies_for};
-use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch};
+use loader_gym_episode::{EpisodeOptions, Simulator, StudySetup, default_threads, run_batch};
 use loader_gym_plant::{MACHINE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset};
+use loader_gym_render::{Filming, Size, film_dig};
 use loader_gym_report::{CSV_HEADER, SUMMARY_HEADER, csv_row, summary_row};
 
 /// Arguments of `run`.
@@ -45,6 +47,15 @@ pub struct RunArgs {
     /// Write per-dig metrics as CSV here.
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Write the first dig (seed --seed) as an animated GIF here.
+    #[arg(long)]
+    animation: Option<PathBuf>,
+    /// The animation's frame size, WIDTHxHEIGHT [px].
+    #[arg(long, default_value = "480x240")]
+    animation_size: String,
+    /// The animation's playback speed over real time.
+    #[arg(long, default_value_t = 1.0)]
+    animation_speed: f64,
 }
 
 /// Runs the digs and prints their summary.
@@ -58,7 +69,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     let opts = EpisodeOptions { control_period_s: alc.control_period_s, time_limit_s, record_trace: false, randomisation: None };
     let seeds: Vec<u64> = (0..a.episodes).map(|i| a.seed + i).collect();
     let threads = a.threads.unwrap_or_else(default_threads);
-    let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(alc), &seeds, threads, &opts).into_iter().map(|e| e.metrics).collect();
+    let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(alc.clone()), &seeds, threads, &opts).into_iter().map(|e| e.metrics).collect();
     println!("{} on {}, {} digs\n", params.machine.name, params.pile.name, a.episodes);
     println!("{SUMMARY_HEADER}");
     println!("{}", summary_row(&a.policy, &digs, params.machine.sensors.force_scale));
@@ -71,7 +82,23 @@ pub fn run(a: RunArgs) -> Result<()> {
         std::fs::write(&path, out).with_context(|| format!("writing {}", path.display()))?;
         println!("\nper-dig metrics: {}", path.display());
     }
+    if let Some(path) = &a.animation {
+        let filming = Filming { size: parse_size(&a.animation_size)?, speed: a.animation_speed, ..Filming::default() };
+        if !(filming.speed.is_finite() && (0.01..=100.0).contains(&filming.speed)) {
+            bail!("--animation-speed {}: allowed 0.01 to 100", filming.speed);
+        }
+        let file = std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
+        let mut sim = Simulator::new(params.clone(), Alc::new(alc), opts.control_period_s, a.seed)?;
+        let (episode, frames) = film_dig(&mut sim, a.seed, &opts, filming, std::io::BufWriter::new(file))?;
+        println!("\nanimation of seed {} ({}, {frames} frames): {}", a.seed, episode.metrics.outcome_label(), path.display());
+    }
     Ok(())
+}
+
+fn parse_size(s: &str) -> Result<Size> {
+    let (w, h) = s.split_once('x').ok_or_else(|| anyhow!("--animation-size {s:?}: allowed WIDTHxHEIGHT, such as 480x240"))?;
+    let px = |v: &str| v.trim().parse::<usize>().map_err(|_| anyhow!("--animation-size {s:?}: {v:?} is not a whole number of pixels"));
+    Size::new(px(w)?, px(h)?).map_err(|e| anyhow!("--animation-size {s:?}: {e}"))
 }
 
 fn parse_param(kv: &str) -> Result<(String, f64)> {

@@ -1,6 +1,7 @@
 //! `loader-gym serve`: the server's limits, TLS and tokens from flags and a TOML
 //! file (flags win), checked with errors that name the field and its range; logging
-//! to stderr; `loader_gym_server::run` on a tokio runtime until SIGINT or SIGTERM.
+//! to stderr; `loader_gym_server::run` on a tokio runtime until SIGINT or SIGTERM,
+//! or until a lifeline (`--parent-pid`, `--exit-with-stdin`) ends.
 //!
 //! A non-loopback address needs TLS and a token file unless `--insecure` says the
 //! network is trusted: without them anyone who can reach the port can run and read
@@ -104,6 +105,13 @@ pub struct ServeArgs {
     config: Option<PathBuf>,
     #[command(flatten)]
     flags: Settings,
+    /// Exit when this process is no longer the parent (for a server started by a
+    /// program for its own use: it ends when that program does, however it ends).
+    #[arg(long)]
+    parent_pid: Option<u32>,
+    /// Exit when standard input reaches end of file (the starting program's pipe closed).
+    #[arg(long)]
+    exit_with_stdin: bool,
 }
 
 macro_rules! merge {
@@ -240,7 +248,14 @@ pub fn serve(a: ServeArgs) -> Result<()> {
         tracing::info!(address = %bound, limits = ?config.limits, tls = config.tls.is_some(), tokens = config.tokens.as_ref().map_or(0, |t| t.len()), "serving loader-gym");
         // The first line on stdout names the bound address (useful with port 0).
         println!("listening on {bound}");
-        loader_gym_server::run(listener, shutdown_signal(), config).await?;
+        let (parent_pid, with_stdin) = (a.parent_pid, a.exit_with_stdin);
+        let shutdown = async move {
+            tokio::select! {
+                _ = shutdown_signal() => {},
+                _ = crate::lifeline::ended(parent_pid, with_stdin) => {},
+            }
+        };
+        loader_gym_server::run(listener, shutdown, config).await?;
         anyhow::Ok(())
     })
 }

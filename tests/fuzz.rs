@@ -176,6 +176,12 @@ fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
             let t = target(r);
             pb::CloseRequest { handle: handle_of(r, &t) }.encode_to_vec()
         }
+        "Render" => {
+            let t = target(r);
+            let side = |r: &mut Rng| r.pick(&[0, 0, 32, 64, 120, 31, 2049, u32::MAX]);
+            let (width, height) = if r.chance(0.5) { (0, 0) } else { (side(r), side(r)) };
+            pb::RenderRequest { handle: handle_of(r, &t), env_index: r.pick(&[0, 0, 0, 1, 7, u32::MAX]), width, height }.encode_to_vec()
+        }
         "Evaluate" => {
             let mut e = pb::EvaluateRequest {
                 machine: r.pick(&["st14", "r520s"]).into(),
@@ -250,6 +256,7 @@ fn well_formed(method: &str, b: &[u8]) -> bool {
         "Reset" => pb::ResetRequest::decode(b).is_ok(),
         "Step" => pb::StepRequest::decode(b).is_ok(),
         "Close" => pb::CloseRequest::decode(b).is_ok(),
+        "Render" => pb::RenderRequest::decode(b).is_ok(),
         "Evaluate" => pb::EvaluateRequest::decode(b).is_ok(),
         "Session" => pb::SessionRequest::decode(b).is_ok(),
         _ => false,
@@ -275,7 +282,7 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
     // Another seed explores further: LOADER_GYM_FUZZ_SEED=7 cargo test --release --test fuzz.
     let seed = std::env::var("LOADER_GYM_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x0010_ade9_u64);
     let mut r = Rng(seed);
-    let methods = ["GetServerInfo", "GetSpec", "CreateEnvs", "Reset", "Step", "Close", "Evaluate", "Session"];
+    let methods = ["GetServerInfo", "GetSpec", "CreateEnvs", "Reset", "Step", "Close", "Render", "Evaluate", "Session"];
     let mut handles: Vec<Live> = Vec::new();
     let mut codes = std::collections::BTreeMap::<String, usize>::new();
     let mut bad = Vec::new();

@@ -554,3 +554,35 @@ async fn the_plants_variability_is_set_by_source_and_nominal_turns_it_off() {
     let e = c.get_spec(EnvConfig { nominal: true, entry_variability: Some(off), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
     assert!(e.message().contains("entry_variability") && e.message().contains("nominal"), "{}", e.message());
 }
+
+#[tokio::test]
+async fn scaled_observations_are_the_raw_ones_mapped_onto_minus_one_to_one() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let raw_cfg = st14(AutoresetMode::NextStep);
+    let scaled_cfg = EnvConfig { observation_scaling: "scaled".into(), ..raw_cfg.clone() };
+    let raw_spec = c.get_spec(raw_cfg.clone()).await.unwrap().into_inner();
+    let spec = c.get_spec(scaled_cfg.clone()).await.unwrap().into_inner();
+    for (r, o) in raw_spec.observations.iter().zip(&spec.observations) {
+        assert_eq!((o.low, o.high), (-1.0, 1.0), "{}", o.name);
+        assert_eq!((o.raw_low, o.raw_high, &o.unit), (r.low, r.high, &r.unit), "{}", o.name);
+        assert_eq!((r.raw_low, r.raw_high), (r.low, r.high), "{}", r.name);
+    }
+    let (hr, hs) = (create(&mut c, raw_cfg, 1).await, create(&mut c, scaled_cfg, 1).await);
+    let (mut a, mut b) = (reset(&mut c, &hr, Some(5)).await.observations, reset(&mut c, &hs, Some(5)).await.observations);
+    for t in 0..200 {
+        for (k, o) in raw_spec.observations.iter().enumerate() {
+            let want = 2.0 * (a[k] as f64 - o.low) / (o.high - o.low) - 1.0;
+            assert!((b[k] as f64 - want).abs() < 1e-5, "step {t} {}: scaled {} vs raw {} mapped {want}", o.name, b[k], a[k]);
+            assert!((-1.0..=1.0).contains(&b[k]));
+        }
+        a = step(&mut c, &hr, vec![0.5]).await.unwrap().observations;
+        b = step(&mut c, &hs, vec![0.5]).await.unwrap().observations;
+    }
+    let e = c.get_spec(EnvConfig { observation_scaling: "minmax".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message() == "config.observation_scaling = \"minmax\": allowed raw, scaled",
+        "{}",
+        e.message()
+    );
+}

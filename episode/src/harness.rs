@@ -58,6 +58,12 @@ pub fn run_episode<P: Policy + Clone>(params: &Arc<PlantParams>, policy: &P, see
 
 /// Runs one episode on an existing simulator (reset to `seed` first).
 pub fn run_on<P: Policy>(sim: &mut Simulator<P>, seed: u64, opts: &EpisodeOptions) -> Episode {
+    run_watched(sim, seed, opts, |_| {})
+}
+
+/// `run_on`, showing `watch` the simulator at every control step, after the policy
+/// has acted on it and before the plant moves (and once more at the end).
+pub fn run_watched<P: Policy>(sim: &mut Simulator<P>, seed: u64, opts: &EpisodeOptions, mut watch: impl FnMut(&Simulator<P>)) -> Episode {
     match &opts.randomisation {
         Some(r) => {
             let (initial, variation) = r.draw(seed, &sim.plant().params().initial);
@@ -70,6 +76,7 @@ pub fn run_on<P: Policy>(sim: &mut Simulator<P>, seed: u64, opts: &EpisodeOption
     while sim.time() < opts.time_limit_s {
         let cmd = sim.act();
         let phase = sim.phase();
+        watch(sim);
         if opts.record_trace {
             let r = *sim.readings();
             trace.push(TraceRow { time_s: r.time_s, phase, readings: r, command: cmd, payload_true_kg: sim.truth().payload_kg });
@@ -87,6 +94,7 @@ pub fn run_on<P: Policy>(sim: &mut Simulator<P>, seed: u64, opts: &EpisodeOption
             break;
         }
     }
+    watch(sim);
     Episode { metrics: sim.metrics(outcome), trace }
 }
 

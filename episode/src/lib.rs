@@ -17,7 +17,7 @@ mod study;
 
 pub use detector::DigDetector;
 pub use diagnosis::Diagnosis;
-pub use harness::{Episode, EpisodeOptions, TraceRow, default_threads, run_batch, run_episode, run_on};
+pub use harness::{Episode, EpisodeOptions, TraceRow, default_threads, run_batch, run_episode, run_on, run_watched};
 pub use randomisation::Randomisation;
 pub use recorder::DigRecorder;
 pub use simulator::Simulator;

@@ -3,6 +3,7 @@
 
 use loader_gym_controllers::{AlcParams, DigMetrics};
 use loader_gym_episode::TraceRow;
+use loader_gym_render::Size;
 use tonic::Status;
 use tonic_types::StatusExt;
 
@@ -86,12 +87,36 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             ]
             .map(|r| r.map(|r| (r.min, r.max))),
             nominal: c.nominal,
+            observation_scaling: c.observation_scaling,
         })
     }
 }
 
 fn component(c: &Component) -> pb::SpaceComponent {
-    pb::SpaceComponent { name: c.name.into(), unit: c.unit.into(), low: c.low, high: c.high }
+    pb::SpaceComponent { name: c.name.into(), unit: c.unit.into(), low: c.low, high: c.high, raw_low: c.low, raw_high: c.high }
+}
+
+fn observation_component(c: &Component, scaled: bool) -> pb::SpaceComponent {
+    let (low, high) = if scaled { (-1.0, 1.0) } else { (c.low, c.high) };
+    pb::SpaceComponent { low, high, ..component(c) }
+}
+
+/// A render request's frame size: 0 x 0 for the default, each side in
+/// 32 to 2048 pixels, and the frame within the message limit.
+pub fn render_size(width: u32, height: u32, max_message_bytes: usize) -> Result<Size, GymError> {
+    let size = if (width, height) == (0, 0) {
+        Size::DEFAULT
+    } else {
+        Size::new(width as usize, height as usize).map_err(|e| GymError::InvalidArgument(e.to_string()))?
+    };
+    let bytes = size.width * size.height * 3 + 64;
+    if bytes > max_message_bytes {
+        return Err(GymError::ResourceExhausted(format!(
+            "width x height = {} x {}: {bytes} bytes of RGB, over the server's message limit of {max_message_bytes} bytes",
+            size.width, size.height
+        )));
+    }
+    Ok(size)
 }
 
 /// The spec of a validated config.
@@ -99,7 +124,11 @@ pub fn spec(cfg: &GymConfig) -> pb::EnvSpec {
     let scales = Scales::of(&cfg.plant.machine, cfg.time_limit_s);
     pb::EnvSpec {
         dtype: "float32".into(),
-        observations: cfg.observations.iter().map(|&i| component(&OBSERVATIONS[i].component(&scales))).collect(),
+        observations: cfg
+            .observations
+            .iter()
+            .map(|&i| observation_component(&OBSERVATIONS[i].component(&scales), cfg.scaled_observations))
+            .collect(),
         actions: cfg.actions.components().iter().map(component).collect(),
         control_period_s: cfg.control_period_s,
         autoreset_mode: autoreset_pb(cfg.autoreset) as i32,

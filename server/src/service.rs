@@ -119,6 +119,19 @@ impl Service {
         self.with_batch(&handle, caller, heavy, move |b| Ok(b.step(&r.actions)?.into())).await
     }
 
+    async fn render(&self, r: pb::RenderRequest, caller: &Caller) -> Result<pb::RenderResponse, GymError> {
+        self.admit()?;
+        let size = crate::convert::render_size(r.width, r.height, self.registry.limits().max_message_bytes)?;
+        let index = r.env_index as usize;
+        // A rock pile's thousand fragments take a millisecond or two to draw.
+        let heavy = |b: &EnvBatch| b.config().rocks();
+        self.with_batch(&r.handle, caller, heavy, move |b| {
+            let frame = loader_gym_render::draw(&b.view(index)?, size);
+            Ok(pb::RenderResponse { width: size.width as u32, height: size.height as u32, rgb: frame.rgb() })
+        })
+        .await
+    }
+
     fn close(&self, r: pb::CloseRequest, caller: &Caller) -> Result<pb::CloseResponse, GymError> {
         self.registry.remove(&r.handle, caller)?;
         Ok(pb::CloseResponse {})
@@ -198,6 +211,11 @@ impl LoaderGym for Service {
     async fn step(&self, r: Request<pb::StepRequest>) -> Result<Response<pb::StepResponse>, Status> {
         let caller = caller_of(&r);
         Ok(Response::new(Service::step(self, r.into_inner(), &caller).await?))
+    }
+
+    async fn render(&self, r: Request<pb::RenderRequest>) -> Result<Response<pb::RenderResponse>, Status> {
+        let caller = caller_of(&r);
+        Ok(Response::new(Service::render(self, r.into_inner(), &caller).await?))
     }
 
     async fn close(&self, r: Request<pb::CloseRequest>) -> Result<Response<pb::CloseResponse>, Status> {

@@ -58,4 +58,25 @@ pub trait Pile {
     fn simulates_contents(&self) -> bool {
         false
     }
+    /// Height of the pile's surface above the floor at pile x, for pictures; `None`
+    /// for a pile with no continuum surface (its fragments are its picture) [m].
+    fn surface_height_m(&self, _x: f64) -> Option<f64> {
+        None
+    }
+    /// The pile's fragments as discs in the side view, for pictures (none for a pile
+    /// without bodies).
+    fn fragment_discs(&self, _out: &mut Vec<Disc>) {}
+}
+
+/// A fragment seen from the side: centre in the pile frame and equivalent radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disc {
+    /// Centre along the ground from the toe [m].
+    pub x_m: f64,
+    /// Centre height above the floor [m].
+    pub z_m: f64,
+    /// Equivalent radius [m].
+    pub radius_m: f64,
+    /// True for an oversize fragment.
+    pub oversize: bool,
 }

@@ -11,7 +11,7 @@ mod reduced;
 pub mod rocks;
 
 pub use engagement::{Coupling, Engagement, ResistanceLaws, Wrench};
-pub use interface::{Capture, Pile, Sweep};
+pub use interface::{Capture, Disc, Pile, Sweep};
 pub use model::{AnyPile, PileModel};
 pub use params::{FloorParams, PileParams};
 pub use presets::{PILE_PRESETS, pile_preset};

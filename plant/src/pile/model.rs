@@ -5,7 +5,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use super::{Capture, Engagement, FloorParams, Pile, ReducedPile, RockPile, Sweep};
+use super::{Capture, Disc, Engagement, FloorParams, Pile, ReducedPile, RockPile, Sweep};
 use crate::variation::Variation;
 
 /// The pile model, as named in configs (`pile_model = "reduced"` or `"rocks"`).
@@ -101,5 +101,11 @@ impl Pile for AnyPile {
     }
     fn simulates_contents(&self) -> bool {
         each!(self, p => p.simulates_contents())
+    }
+    fn surface_height_m(&self, x: f64) -> Option<f64> {
+        each!(self, p => p.surface_height_m(x))
+    }
+    fn fragment_discs(&self, out: &mut Vec<Disc>) {
+        each!(self, p => p.fragment_discs(out))
     }
 }

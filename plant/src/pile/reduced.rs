@@ -226,6 +226,10 @@ impl Pile for ReducedPile {
         &self.params.floor
     }
 
+    fn surface_height_m(&self, x: f64) -> Option<f64> {
+        Some(self.surface(x))
+    }
+
     fn settled(&self) -> bool {
         self.settled
     }

@@ -3,6 +3,8 @@
 
 use std::sync::Arc;
 
+use loader_gym_plant::View;
+
 use crate::gym::config::{AutoresetMode, GymConfig};
 use crate::gym::env::Env;
 use crate::gym::error::GymError;
@@ -122,6 +124,15 @@ impl EnvBatch {
     /// The configuration.
     pub fn config(&self) -> &Arc<GymConfig> {
         &self.cfg
+    }
+
+    /// Env `index` as a picture needs it.
+    pub fn view(&self, index: usize) -> Result<View, GymError> {
+        let slot = self
+            .slots
+            .get(index)
+            .ok_or_else(|| GymError::InvalidArgument(format!("env_index = {index}: allowed 0 to {}", self.slots.len() - 1)))?;
+        Ok(slot.env.view())
     }
 
     /// Resets the envs in `mask` (all if empty); env i gets `seed + i`, or continues

@@ -74,6 +74,8 @@ pub struct GymConfigInput {
     pub variability: [Option<(f64, f64)>; 6],
     /// Every variability source off.
     pub nominal: bool,
+    /// "raw" or "scaled" ("" for raw).
+    pub observation_scaling: String,
 }
 
 /// A validated env configuration.
@@ -103,6 +105,8 @@ pub struct GymConfig {
     pub randomisation: Randomisation,
     /// Indices into `OBSERVATIONS`.
     pub observations: Vec<usize>,
+    /// Observations mapped onto [-1, 1] by their bounds.
+    pub scaled_observations: bool,
     /// The action layout.
     pub actions: ActionLayout,
 }
@@ -216,6 +220,11 @@ impl GymConfig {
         if observations.is_empty() {
             observations = (0..observation_names().len()).collect();
         }
+        let scaled_observations = match i.observation_scaling.as_str() {
+            "" | "raw" => false,
+            "scaled" => true,
+            other => return Err(invalid(format!("config.observation_scaling = {}: allowed raw, scaled", echo(other)))),
+        };
         Ok(GymConfig {
             plant: Arc::new(plant),
             task,
@@ -229,6 +238,7 @@ impl GymConfig {
             agent_commands_boom: i.agent_commands_boom,
             randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources },
             observations,
+            scaled_observations,
             actions: ActionLayout::of(task, i.agent_commands_boom),
         })
     }

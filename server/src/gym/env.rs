@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, AlcState, Cause, Failure, Outcome, Phase, Policy, work_unit};
 use loader_gym_episode::{DigDetector, DigRecorder, Simulator};
-use loader_gym_plant::Command;
+use loader_gym_plant::{Command, View};
 
 use crate::gym::config::GymConfig;
 use crate::gym::info::{EnvPhase, StepInfo};
@@ -126,13 +126,24 @@ impl Env {
         info
     }
 
-    /// The current observation, clipped into the space's bounds, into `out`.
+    /// The current observation, clipped into the space's bounds (and mapped onto
+    /// [-1, 1] when scaled), into `out`.
     pub fn observe(&self, out: &mut [f32]) {
         let r = self.sim.readings();
         let since = self.dig().entry_time().map_or(0.0, |t| (r.time_s - t).max(0.0));
         for (k, &i) in self.cfg.observations.iter().enumerate() {
-            out[k] = (OBSERVATIONS[i].read)(r, since).clamp(self.low[k], self.high[k]) as f32;
+            let x = (OBSERVATIONS[i].read)(r, since).clamp(self.low[k], self.high[k]);
+            out[k] = if self.cfg.scaled_observations {
+                (2.0 * (x - self.low[k]) / (self.high[k] - self.low[k]) - 1.0).clamp(-1.0, 1.0) as f32
+            } else {
+                x as f32
+            };
         }
+    }
+
+    /// The plant as a picture needs it.
+    pub fn view(&self) -> View {
+        self.sim.plant().view()
     }
 
     /// True once the episode has ended.

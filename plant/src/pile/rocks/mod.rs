@@ -28,7 +28,7 @@ pub use bucket::BucketShape;
 pub use params::RockParams;
 pub use pour::{PourSpec, Snapshot, snapshot};
 
-use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, Sweep, Wrench};
+use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, Sweep, Wrench};
 use crate::rng::Rng;
 use crate::streams;
 use crate::variation::Variation;
@@ -337,6 +337,14 @@ impl Pile for RockPile {
 
     fn simulates_contents(&self) -> bool {
         true
+    }
+
+    fn fragment_discs(&self, out: &mut Vec<Disc>) {
+        let b = &self.world.bodies;
+        out.extend(self.world.fragments.iter().map(|f| {
+            let t = b[f.body].translation();
+            Disc { x_m: t.x as f64, z_m: t.z as f64, radius_m: 0.5 * f.size_m, oversize: f.oversize }
+        }));
     }
 }
 
