@@ -22,7 +22,7 @@ def test_check_env_passes_without_warnings(address):
 
 
 def test_gymnasium_make_with_registered_ids(address):
-    env = gym.make("LoaderGym/R520S-Dig-v1", address=address)
+    env = gym.make("LoaderGym/R520S-Dig-v2", address=address)
     obs, info = env.reset(seed=3)
     assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
     assert info["phase"] == "dig"
@@ -93,7 +93,7 @@ def test_the_embedded_server_starts_and_stops_with_the_env():
 
 
 def test_the_rock_pile_is_selectable_and_seeded_like_the_reduced_pile(address):
-    env = gym.make("LoaderGym/ST14-Rocks-Dig-v1", address=address)
+    env = gym.make("LoaderGym/ST14-Rocks-Dig-v2", address=address)
 
     def run():
         obs, info = env.reset(seed=3)
@@ -127,5 +127,5 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.warns(DeprecationWarning, match="v1"), pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v2"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)

@@ -1,8 +1,16 @@
 """loader-gym: Gymnasium environments for autonomous bucket loading over gRPC.
 
-`gymnasium.make("LoaderGym/ST14-Dig-v1")` starts a local `loader-gym serve` (found
-through $LOADER_GYM_BIN, the PATH or a cargo target directory) unless `address=`
-is given.
+`gymnasium.make("LoaderGym/ST14-Dig-v2")` starts a local `loader-gym serve` (the
+binary built into this package, or $LOADER_GYM_BIN, the PATH or a cargo target
+directory) unless `address=` is given; `gymnasium.make_vec(id, n)` puts n envs in
+one server handle.
+
+Version history of the ids:
+- v2: observations scaled onto [-1, 1] by the spec's bounds (`observation_scaling=
+  "scaled"`); dynamics, reward and actions as v1.
+- v1: the fidelity round's plant (per-episode variability by source); raw SI
+  observations.
+- v0: retired (the plant before the fidelity round).
 """
 
 from gymnasium.envs.registration import register
@@ -12,14 +20,20 @@ from .env import LoaderGymEnv
 from .tune import evaluate
 from .vector import LoaderGymVectorEnv, SB3VecEnv
 
+#: The current version of every id.
+VERSION = 2
+
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
-        register(id=f"LoaderGym/{_name}-{_tname}-v1", entry_point="loader_gym.env:LoaderGymEnv", kwargs={"machine": _machine, "task": _task})
-        # The same on the rigid-fragment pile (rapier3d; about 3x real time per env).
-        register(
-            id=f"LoaderGym/{_name}-Rocks-{_tname}-v1",
-            entry_point="loader_gym.env:LoaderGymEnv",
-            kwargs={"machine": _machine, "task": _task, "pile_model": "rocks"},
-        )
+        for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
+            # The rock-pile ids: rigid fragments in rapier3d, about 3x real time per env.
+            kwargs = {"machine": _machine, "task": _task, **({"pile_model": "rocks"} if _pile == "rocks" else {})}
+            for _version, _scaling in ((1, "raw"), (2, "scaled")):
+                register(
+                    id=f"LoaderGym/{_name}-{_pname}{_tname}-v{_version}",
+                    entry_point="loader_gym.env:LoaderGymEnv",
+                    vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
+                    kwargs={**kwargs, "observation_scaling": _scaling},
+                )
 
-__all__ = ["Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "evaluate"]
+__all__ = ["Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "VERSION", "evaluate"]

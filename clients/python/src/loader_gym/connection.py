@@ -1,6 +1,12 @@
 """Connecting to a loader-gym server: at an address, or a local `loader-gym serve`
 started on a free loopback port and stopped on close (the embedded default).
 
+An embedded server never outlives this process: it is stopped on `close()`, when its
+`Connection` is garbage-collected, and at interpreter exit; and it stops itself when
+this process dies in any other way (SIGKILL, a crash), because it is started with
+`--parent-pid` (it exits once this process is no longer its parent) and
+`--exit-with-stdin` (it exits when the pipe on its standard input closes).
+
 A remote server may require TLS and a bearer token: `tls_roots=` names the PEM file
 of the CA that signed its certificate (or `tls=True` trusts the system's roots), and
 `token=` (or $LOADER_GYM_TOKEN) is sent as `authorization: Bearer <token>` on every
@@ -14,6 +20,7 @@ import pathlib
 import shutil
 import subprocess
 import threading
+import weakref
 
 import grpc
 
@@ -44,13 +51,22 @@ class ProtocolMismatch(RuntimeError):
     """The server speaks another protocol version."""
 
 
+def packaged_binary() -> pathlib.Path:
+    """Where `pip install` puts the `loader-gym` binary built with the package."""
+    return pathlib.Path(__file__).resolve().parent / "bin" / "loader-gym"
+
+
 def find_binary() -> str:
-    """The `loader-gym` binary: $LOADER_GYM_BIN, the PATH, or a cargo target dir above here."""
+    """The `loader-gym` binary: $LOADER_GYM_BIN, the one built into this package,
+    the PATH, or a cargo target directory above the working directory or this file."""
     env = os.environ.get("LOADER_GYM_BIN")
     if env:
         if not os.path.isfile(env):
             raise ServerNotFound(f"LOADER_GYM_BIN={env} does not exist; build it with `cargo build --release`")
         return env
+    packaged = packaged_binary()
+    if packaged.is_file() and os.access(packaged, os.X_OK):
+        return str(packaged)
     on_path = shutil.which("loader-gym")
     if on_path:
         return on_path
@@ -58,7 +74,61 @@ def find_binary() -> str:
         candidate = base / "target" / "release" / "loader-gym"
         if candidate.is_file():
             return str(candidate)
-    raise ServerNotFound("no loader-gym binary: set LOADER_GYM_BIN, put loader-gym on the PATH, or run `cargo build --release` in the repository")
+    raise ServerNotFound("no loader-gym binary: reinstall the package (`pip install ./clients/python` builds one into it), set LOADER_GYM_BIN, or put loader-gym on the PATH")
+
+
+class EmbeddedServer:
+    """A `loader-gym serve` child on a free loopback port, owned by this process.
+
+    `stop()` closes its standard input (the server drains and exits), then
+    terminates and finally kills it if it lingers. Only the process that started it
+    stops it: a forked child holding a copy of this object (a multiprocessing
+    worker) leaves the parent's server alone."""
+
+    def __init__(self, binary: str, shutdown_grace_s: float = 1.0):
+        self.owner = os.getpid()
+        args = [binary, "serve", "--listen", "127.0.0.1:0", "--parent-pid", str(self.owner), "--exit-with-stdin", "--shutdown-grace-s", str(shutdown_grace_s)]
+        self.process = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, close_fds=True)
+        self._drain = None
+        try:
+            line = self.process.stdout.readline()
+            if not line.startswith("listening on "):
+                raise ServerUnavailable(f"{binary} serve did not start (printed {line!r}, exit code {self.process.poll()})")
+            self.address = line.split()[-1]
+            # Keep draining stdout so the server never blocks on a full pipe.
+            self._drain = threading.Thread(target=self.process.stdout.read, daemon=True, name="loader-gym-stdout")
+            self._drain.start()
+        except BaseException:
+            self.stop()
+            raise
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def stop(self, timeout_s: float = 5.0):
+        """Stops the server and releases its pipes; safe to call twice."""
+        p = self.process
+        if p is None:
+            return
+        self.process = None
+        if os.getpid() != self.owner:
+            return
+        try:
+            if p.stdin is not None:
+                p.stdin.close()  # the server's lifeline: it drains and exits
+            p.wait(timeout=timeout_s)
+        except (subprocess.TimeoutExpired, OSError):
+            p.terminate()
+            try:
+                p.wait(timeout=2.0)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        if self._drain is not None:
+            self._drain.join(timeout=1.0)
+        if p.stdout is not None:
+            p.stdout.close()
 
 
 def call(fn, request, timeout: float | None = None):
@@ -125,50 +195,67 @@ class Connection:
         tls_server_name: str | None = None,
     ):
         self.process = None
+        self._server = None
+        self._finalizer = None
         token = token if token is not None else os.environ.get("LOADER_GYM_TOKEN") or None
+        self._settings = {"connect_timeout_s": connect_timeout_s, "token": token, "tls_roots": tls_roots, "tls": tls, "tls_server_name": tls_server_name}
         if address is None:
-            binary = find_binary()
-            self.process = subprocess.Popen([binary, "serve", "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-            line = self.process.stdout.readline()
-            if not line.startswith("listening on "):
-                self.process.kill()
-                raise ServerUnavailable(f"{binary} serve did not start (printed {line!r})")
-            address = line.split()[-1]
-            # Keep draining stdout so the server never blocks on a full pipe.
-            threading.Thread(target=self.process.stdout.read, daemon=True).start()
+            self._server = EmbeddedServer(find_binary())
+            # Stops the server when this object is collected, and at interpreter exit.
+            self._finalizer = weakref.finalize(self, self._server.stop)
+            self.process = self._server.process
+            address = self._server.address
         self.address = address
-        options = [("grpc.max_receive_message_length", 64 << 20), ("grpc.max_send_message_length", 64 << 20)]
-        if tls or tls_roots is not None:
-            if tls_server_name:
-                options.append(("grpc.ssl_target_name_override", tls_server_name))
-            credentials = grpc.ssl_channel_credentials(root_certificates=_roots(tls_roots) if tls_roots is not None else None)
-            self.channel = grpc.secure_channel(address, credentials, options=options)
-        else:
-            self.channel = grpc.insecure_channel(address, options=options)
-        self._raw_channel = self.channel
-        if token:
-            self.channel = grpc.intercept_channel(self.channel, _Bearer(token))
+        self.channel = None
         try:
-            grpc.channel_ready_future(self._raw_channel).result(timeout=connect_timeout_s)
-        except grpc.FutureTimeoutError:
-            self.close()
-            raise ServerUnavailable(f"no loader-gym server reachable at {address} within {connect_timeout_s} s") from None
-        self.stub = pb_grpc.LoaderGymStub(self.channel)
-        info = call(self.stub.GetServerInfo, pb.GetServerInfoRequest())
-        if info.protocol_version != PROTOCOL_VERSION:
-            self.close()
-            raise ProtocolMismatch(f"server at {address} speaks protocol {info.protocol_version}, this client speaks {PROTOCOL_VERSION}")
-        self.info = info
+            options = [("grpc.max_receive_message_length", 64 << 20), ("grpc.max_send_message_length", 64 << 20)]
+            if tls or tls_roots is not None:
+                if tls_server_name:
+                    options.append(("grpc.ssl_target_name_override", tls_server_name))
+                credentials = grpc.ssl_channel_credentials(root_certificates=_roots(tls_roots) if tls_roots is not None else None)
+                self.channel = grpc.secure_channel(address, credentials, options=options)
+            else:
+                self.channel = grpc.insecure_channel(address, options=options)
+            self._raw_channel = self.channel
+            if token:
+                self.channel = grpc.intercept_channel(self.channel, _Bearer(token))
+            try:
+                grpc.channel_ready_future(self._raw_channel).result(timeout=connect_timeout_s)
+            except grpc.FutureTimeoutError:
+                raise ServerUnavailable(f"no loader-gym server reachable at {address} within {connect_timeout_s} s") from None
+            self.stub = pb_grpc.LoaderGymStub(self.channel)
+            info = call(self.stub.GetServerInfo, pb.GetServerInfoRequest())
+            if info.protocol_version != PROTOCOL_VERSION:
+                raise ProtocolMismatch(f"server at {address} speaks protocol {info.protocol_version}, this client speaks {PROTOCOL_VERSION}")
+            self.info = info
+        except BaseException:
+            self.close()  # nothing started here outlives a failed connection
+            raise
 
     def close(self):
         """Closes the channel and stops an embedded server; safe to call twice."""
         if getattr(self, "channel", None) is not None:
-            self._raw_channel.close()
+            getattr(self, "_raw_channel", self.channel).close()
             self.channel = None
-        if self.process is not None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-            self.process = None
+        if getattr(self, "_finalizer", None) is not None:
+            self._finalizer()  # runs EmbeddedServer.stop once
+            self._finalizer = None
+        self.process = None
+
+    def __reduce__(self):
+        """Pickles as the address and settings: the copy connects to the same server
+        (an embedded server stays owned by the process that started it)."""
+        s = dict(self._settings)
+        if s["tls_roots"] is not None and not isinstance(s["tls_roots"], bytes):
+            s["tls_roots"] = _roots(s["tls_roots"])
+        return (_reconnect, (self.address, s))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _reconnect(address: str, settings: dict) -> Connection:
+    return Connection(address, **settings)

@@ -17,9 +17,23 @@ AUTORESET = {"next_step": pb.AUTORESET_MODE_NEXT_STEP, "same_step": pb.AUTORESET
 VARIABILITY = ("entry", "floor", "face", "spillage", "heterogeneity", "sensor")
 
 
+# EnvConfig fields a caller sets by keyword (machine, task and the autoreset mode
+# are arguments of their own).
+CONFIG_KEYWORDS = tuple(f for f in pb.EnvConfig.DESCRIPTOR.fields_by_name if f not in ("machine", "task", "autoreset_mode"))
+
+
+def check_keywords(owner: str, kwargs: dict):
+    """Raises TypeError naming the first keyword that is no EnvConfig field."""
+    for k in kwargs:
+        if k not in CONFIG_KEYWORDS:
+            raise TypeError(f"{owner}() got an unexpected keyword argument {k!r}; EnvConfig keywords are {', '.join(CONFIG_KEYWORDS)}")
+
+
 def env_config(machine: str = "st14", task: str = "dig", autoreset: str = "disabled", **kwargs) -> pb.EnvConfig:
     """An EnvConfig; keyword arguments are EnvConfig fields (reward as a dict, each
-    `*_variability` as a number or a (min, max) pair)."""
+    `*_variability` as a number or a (min, max) pair). Unknown keywords and values of
+    the wrong type raise TypeError, before any server is involved."""
+    check_keywords("env_config", kwargs)
     if autoreset not in AUTORESET:
         raise ValueError(f"autoreset = {autoreset!r}: allowed {', '.join(AUTORESET)}")
     reward = kwargs.pop("reward", None)

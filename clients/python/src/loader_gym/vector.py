@@ -1,5 +1,6 @@
-"""A Gymnasium vector env backed by one batched server handle, and a
-stable-baselines3-compatible VecEnv adapter (same-step reset, terminal_observation)."""
+"""A Gymnasium vector env backed by one batched server handle (also the ids' vector
+entry point, so `gymnasium.make_vec(id)` uses it), and a stable-baselines3 VecEnv
+adapter (same-step reset, terminal_observation, Monitor-style episode statistics)."""
 
 from __future__ import annotations
 
@@ -12,14 +13,26 @@ from gymnasium.vector.utils import batch_space
 from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, call
-from .spaces import box, env_config, info_arrays, info_dict
+from .env import RENDER_MODES, check_render_mode, frame, size_pair
+from .spaces import box, check_keywords, env_config, info_arrays, info_dict
 
 
 class _Batch:
-    def __init__(self, num_envs: int, machine: str, task: str, address: str | None, autoreset: str, config: dict):
-        self.conn = Connection(address, token=config.pop("token", None), tls_roots=config.pop("tls_roots", None))
+    """One server handle of `num_envs` envs; the config is checked before any server starts."""
+
+    def __init__(self, owner: str, num_envs: int, machine: str, task: str, address: str | None, autoreset: str, config: dict):
+        self.conn = None
+        token, tls_roots = config.pop("token", None), config.pop("tls_roots", None)
+        check_keywords(owner, config)
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs!r}: allowed a whole number from 1")
         cfg = env_config(machine, task, autoreset=autoreset, **config)
-        made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
+        self.conn = Connection(address, token=token, tls_roots=tls_roots)
+        try:
+            made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
+        except BaseException:
+            self.close()
+            raise
         self.handle, self.spec = made.handle, made.spec
         self.n, self.obs_len, self.act_len = num_envs, len(made.spec.observations), len(made.spec.actions)
 
@@ -33,32 +46,54 @@ class _Batch:
         a = np.asarray(actions, dtype=np.float32).reshape(-1)
         return call(self.conn.stub.Step, pb.StepRequest(handle=self.handle, actions=a.tolist()))
 
+    def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
+        return frame(call(self.conn.stub.Render, pb.RenderRequest(handle=self.handle, env_index=i, width=size[0], height=size[1])))
+
     def obs(self, flat):
         return np.array(flat, dtype=np.float32).reshape(self.n, self.obs_len)
 
     def close(self):
         if self.conn is not None:
-            try:
-                call(self.conn.stub.Close, pb.CloseRequest(handle=self.handle))
-            except Exception:  # noqa: BLE001
-                pass
+            if getattr(self, "handle", None) is not None:
+                try:
+                    call(self.conn.stub.Close, pb.CloseRequest(handle=self.handle))
+                except Exception:  # noqa: BLE001
+                    pass
             self.conn.close()
             self.conn = None
 
 
 class LoaderGymVectorEnv(VectorEnv):
-    """N envs in one server handle; autoreset "next_step" (Gymnasium's default) or "same_step"."""
+    """N envs in one server handle; autoreset "next_step" (Gymnasium's default) or
+    "same_step". `render_mode="rgb_array"`: `render()` returns a tuple of each env's
+    frame, as gymnasium's own vector envs do."""
 
-    def __init__(self, num_envs: int, machine: str = "st14", task: str = "dig", address: str | None = None, autoreset: str = "next_step", **config):
+    metadata = {"render_modes": RENDER_MODES, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        machine: str = "st14",
+        task: str = "dig",
+        address: str | None = None,
+        autoreset: str = "next_step",
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 240),
+        **config,
+    ):
         if autoreset not in ("next_step", "same_step"):
             raise ValueError(f"autoreset = {autoreset!r}: allowed next_step, same_step (use reset with a mask for disabled)")
-        self._b = _Batch(num_envs, machine, task, address, autoreset, config)
+        check_render_mode(render_mode)
+        self.render_mode = render_mode
+        self._render_size = size_pair(render_size)
+        self._b = _Batch(type(self).__name__, num_envs, machine, task, address, autoreset, config)
         self.num_envs = num_envs
         self.single_observation_space = box(self._b.spec.observations)
         self.single_action_space = box(self._b.spec.actions)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP if autoreset == "next_step" else AutoresetMode.SAME_STEP}
+        mode = AutoresetMode.NEXT_STEP if autoreset == "next_step" else AutoresetMode.SAME_STEP
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode, "render_fps": round(1.0 / self._b.spec.control_period_s)}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if isinstance(seed, (list, tuple)):
@@ -77,6 +112,11 @@ class LoaderGymVectorEnv(VectorEnv):
             infos["_final_obs"] = np.array(r.has_final, dtype=bool)
         return self._b.obs(r.observations), np.array(r.rewards, dtype=np.float32), np.array(r.terminated, dtype=bool), np.array(r.truncated, dtype=bool), infos
 
+    def render(self):
+        if self.render_mode is None:
+            return None
+        return tuple(self._b.render(i, self._render_size) for i in range(self.num_envs))
+
     def close_extras(self, **kwargs):
         self._b.close()
 
@@ -88,19 +128,74 @@ except ImportError:  # pragma: no cover - SB3 is optional
     class _SB3Base:
         def __init__(self, num_envs, observation_space, action_space):
             self.num_envs, self.observation_space, self.action_space = num_envs, observation_space, action_space
+            self.render_mode = self.get_attr("render_mode")[0]
 
         def step(self, actions):
             self.step_async(actions)
             return self.step_wait()
 
+        def _get_indices(self, indices):
+            if indices is None:
+                return range(self.num_envs)
+            return [indices] if isinstance(indices, int) else indices
+
+
+class SubEnv:
+    """What SB3's `get_attr`, `set_attr` and `env_method` reach for one env of the
+    batch: its spaces, render mode and metadata, `render()`, and any attribute set
+    on it. Server envs have no other Python methods."""
+
+    def __init__(self, batch: _Batch, index: int, observation_space, action_space, render_mode, render_size, metadata):
+        self._batch, self._index, self._size = batch, index, render_size
+        self.observation_space, self.action_space = observation_space, action_space
+        self.render_mode, self.metadata = render_mode, metadata
+
+    def render(self):
+        return None if self.render_mode is None else self._batch.render(self._index, self._size)
+
+    def get_wrapper_attr(self, name: str):
+        return getattr(self, name)
+
+
+def _monitor_classes():
+    """Wrappers whose statistics this adapter's infos stand in for."""
+    out = []
+    try:
+        from stable_baselines3.common.monitor import Monitor
+
+        out.append(Monitor)
+    except ImportError:  # pragma: no cover - SB3 is optional
+        pass
+    from gymnasium.wrappers import RecordEpisodeStatistics
+
+    out.append(RecordEpisodeStatistics)
+    return out
+
 
 class SB3VecEnv(_SB3Base):
     """stable-baselines3 VecEnv semantics: done = terminated or truncated, the env
-    resets in the same step, and info["terminal_observation"] is the true last one."""
+    resets in the same step, info["terminal_observation"] is the true last one, and
+    info["episode"] carries what SB3's Monitor would (so `env_is_wrapped(Monitor)` is
+    true and `evaluate_policy` counts episodes as a Monitor-wrapped env's)."""
 
-    def __init__(self, num_envs: int, machine: str = "st14", task: str = "dig", address: str | None = None, seed: int = 0, **config):
-        self._b = _Batch(num_envs, machine, task, address, "same_step", config)
-        super().__init__(num_envs, box(self._b.spec.observations), box(self._b.spec.actions))
+    def __init__(
+        self,
+        num_envs: int,
+        machine: str = "st14",
+        task: str = "dig",
+        address: str | None = None,
+        seed: int = 0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 240),
+        **config,
+    ):
+        check_render_mode(render_mode)
+        size = size_pair(render_size)
+        self._b = _Batch(type(self).__name__, num_envs, machine, task, address, "same_step", config)
+        obs_space, act_space = box(self._b.spec.observations), box(self._b.spec.actions)
+        meta = {"render_modes": RENDER_MODES, "render_fps": round(1.0 / self._b.spec.control_period_s)}
+        self.envs = [SubEnv(self._b, i, obs_space, act_space, render_mode, size, meta) for i in range(num_envs)]
+        super().__init__(num_envs, obs_space, act_space)
         self._seed = seed
         self._actions = None
         self._returns = np.zeros(num_envs)
@@ -144,14 +239,30 @@ class SB3VecEnv(_SB3Base):
         self._seed = 0 if seed is None else int(seed)
         return [self._seed + i for i in range(self.num_envs)]
 
+    def _selected(self, indices):
+        return [self.envs[i] for i in self._get_indices(indices)]
+
     def get_attr(self, attr_name, indices=None):
-        return [getattr(self, attr_name, None)] * self.num_envs
+        return [getattr(e, attr_name) for e in self._selected(indices)]
 
     def set_attr(self, attr_name, value, indices=None):
-        setattr(self, attr_name, value)
+        for e in self._selected(indices):
+            setattr(e, attr_name, value)
 
-    def env_method(self, method_name, *args, indices=None, **kwargs):
-        raise NotImplementedError(f"env_method({method_name!r}): server envs have no Python methods")
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        out = []
+        for e in self._selected(indices):
+            method = getattr(e, method_name, None)
+            if not callable(method):
+                raise AttributeError(f"env_method({method_name!r}): a loader-gym server env has no such method; it has render and get_wrapper_attr")
+            out.append(method(*method_args, **method_kwargs))
+        return out
 
     def env_is_wrapped(self, wrapper_class, indices=None):
-        return [False] * self.num_envs
+        # Each env behaves as wrapped in SB3's Monitor (and gymnasium's episode
+        # statistics): the adapter fills info["episode"] as they would.
+        wrapped = any(issubclass(m, wrapper_class) for m in _monitor_classes())
+        return [wrapped for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return [e.render() for e in self.envs]
