@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 6] = ["plant", "controllers", "episode", "report", "server", "."];
+const CRATES: [&str; 7] = ["plant", "controllers", "episode", "render", "report", "server", "."];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -182,6 +182,20 @@ fn the_server_crate_is_the_grpc_library_only() {
     let deps = manifest.split("[dependencies]").nth(1).unwrap().split("\n[").next().unwrap();
     for forbidden in ["loader-gym-report", "clap", "anyhow", "tracing-subscriber", "plotters", "toml"] {
         assert!(!deps.lines().any(|l| l.trim_start().starts_with(forbidden)), "server depends on {forbidden}");
+    }
+}
+
+#[test]
+fn the_render_crate_knows_no_network_and_the_plant_no_pictures() {
+    let deps = |krate: &str| {
+        let manifest = std::fs::read_to_string(root().join(krate).join("Cargo.toml")).unwrap();
+        manifest.split("[dependencies]").nth(1).unwrap().split("\n[").next().unwrap().to_string()
+    };
+    for forbidden in ["tonic", "prost", "tokio", "loader-gym-server", "loader-gym-report"] {
+        assert!(!deps("render").lines().any(|l| l.trim_start().starts_with(forbidden)), "render depends on {forbidden}");
+    }
+    for forbidden in ["loader-gym-render", "gif", "loader-gym-controllers", "loader-gym-episode"] {
+        assert!(!deps("plant").lines().any(|l| l.trim_start().starts_with(forbidden)), "plant depends on {forbidden}");
     }
 }
 

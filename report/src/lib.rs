@@ -1,6 +1,7 @@
 //! The field study's experiments on loader-gym: run them with seeded digs, tabulate
 //! them as the paper does, save per-dig CSV and draw the figures.
 
+mod animation;
 mod calibrate;
 mod field;
 mod findings;
@@ -10,6 +11,7 @@ mod run;
 mod study;
 mod table;
 
+pub use animation::{film_dig_of, filmed_variant};
 pub use calibrate::{Calibration, FILL_GRID, PolicyRun, RESISTANCE_GRID, calibrate, write_calibration};
 pub use field::{FIELD_R520S, FieldRow, SimRow, field_table};
 pub use findings::{Finding, findings, findings_markdown};

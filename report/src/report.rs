@@ -1,9 +1,11 @@
 //! Writes a study's report folder: `report.md` (tables and figures), one CSV per
-//! experiment, and the figures; each experiment's files as soon as it finishes.
+//! experiment, the figures, and one animated dig per machine; each experiment's files
+//! as soon as it finishes.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::animation::{film_dig_of, filmed_variant};
 use crate::field::field_table;
 use crate::findings::{findings, findings_markdown};
 use crate::plots::plot_experiment;
@@ -45,6 +47,7 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
         study.lip_to_toe_m
     );
     let mut failure = None;
+    let mut filmed: Vec<String> = Vec::new();
     let results = run_study(study, threads, |r| {
         if failure.is_some() {
             return;
@@ -73,6 +76,22 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
                 );
             }
             Err(e) => failure = Some(ReportError::Write { path: out.join(id).display().to_string(), message: e }),
+        }
+        // One animation per machine: its first experiment's ALC, nominal dig.
+        if failure.is_none() && !filmed.contains(&r.experiment.machine) {
+            filmed.push(r.experiment.machine.clone());
+            let gif = format!("{id}_dig.gif");
+            let v = filmed_variant(r);
+            match film_dig_of(study, r, &out.join(&gif)) {
+                Ok(_) => {
+                    let _ = write!(
+                        md,
+                        "\n![{id}: {} digging its nominal dig, seed {}, at twice real time]({gif})\n",
+                        v.variant.label, v.nominal_seed
+                    );
+                }
+                Err(e) => failure = Some(ReportError::Write { path: out.join(&gif).display().to_string(), message: e }),
+            }
         }
         if failure.is_none() {
             failure = write(&out.join("report.md"), &md).err();
