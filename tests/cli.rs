@@ -98,3 +98,49 @@ fn a_policy_file_out_of_range_is_refused_with_its_field() {
     assert!(!ok);
     assert!(err.contains("brake") && err.contains("[0, 1]"), "{err}");
 }
+
+#[test]
+fn run_films_the_first_dig_as_a_gif_the_same_for_the_same_seed() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-gif-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let film = |name: &str| {
+        let path = dir.join(name);
+        let (ok, out, err) = loader_gym(&[
+            "run",
+            "--machine",
+            "r520s",
+            "--pile",
+            "queens_limestone",
+            "--policy",
+            "case2",
+            "--episodes",
+            "1",
+            "--seed",
+            "4",
+            "--animation",
+            path.to_str().unwrap(),
+            "--animation-size",
+            "160x80",
+            "--animation-speed",
+            "4",
+        ]);
+        assert!(ok, "{err}");
+        assert!(out.contains("animation of seed 4"), "{out}");
+        std::fs::read(path).unwrap()
+    };
+    let a = film("a.gif");
+    assert_eq!(&a[..6], b"GIF89a");
+    let mut decoder = gif::DecodeOptions::new().read_info(&a[..]).unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (160, 80));
+    let mut frames = 0;
+    while let Some(f) = decoder.read_next_frame().unwrap() {
+        assert!(f.delay >= 1);
+        frames += 1;
+    }
+    assert!(frames > 20, "{frames} frames for a whole dig");
+    assert_eq!(a, film("b.gif"), "the same seed films the same dig, byte for byte");
+    let (ok, _, err) =
+        loader_gym(&["run", "--episodes", "1", "--animation", dir.join("c.gif").to_str().unwrap(), "--animation-size", "10x80"]);
+    assert!(!ok && err.contains("--animation-size \"10x80\": width = 10: allowed 32 to 2048 pixels"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -586,3 +586,39 @@ async fn scaled_observations_are_the_raw_ones_mapped_onto_minus_one_to_one() {
         e.message()
     );
 }
+
+#[tokio::test]
+async fn the_payload_reward_as_captured_leaves_every_return_unchanged() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let plain = st14(AutoresetMode::Disabled);
+    let shaped = EnvConfig { payload_reward_as_captured: true, ..plain.clone() };
+    // A successful dig (curl 0.6), a failed one (no curl), and one cut by the time limit.
+    for (curl, limit) in [(0.6f32, 0.0), (0.0, 0.0), (0.6, 14.0)] {
+        let (a, b) = (
+            create(&mut c, EnvConfig { episode_time_limit_s: limit, ..plain.clone() }, 1).await,
+            create(&mut c, EnvConfig { episode_time_limit_s: limit, ..shaped.clone() }, 1).await,
+        );
+        reset(&mut c, &a, Some(11)).await;
+        reset(&mut c, &b, Some(11)).await;
+        let (mut ra, mut rb, mut early, mut steps) = (0.0f64, 0.0f64, 0.0f64, 0);
+        for t in 0..4000 {
+            steps = t;
+            let x = step(&mut c, &a, vec![curl]).await.unwrap();
+            let y = step(&mut c, &b, vec![curl]).await.unwrap();
+            assert_eq!(x.observations, y.observations, "the same dynamics");
+            ra += x.rewards[0] as f64;
+            rb += y.rewards[0] as f64;
+            if t < 100 {
+                early += y.rewards[0] as f64 - x.rewards[0] as f64;
+            }
+            if x.terminated[0] || x.truncated[0] {
+                assert_eq!((y.terminated[0], y.truncated[0]), (x.terminated[0], x.truncated[0]));
+                break;
+            }
+        }
+        assert!((ra - rb).abs() < 1e-3, "curl {curl}, limit {limit}: return {ra} without, {rb} with");
+        assert!(steps > 100, "curl {curl}, limit {limit}: ended after {steps} steps");
+        assert!(early > 0.1, "curl {curl}: captured material paid {early} in the first 5 s");
+    }
+}

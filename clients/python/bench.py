@@ -1,5 +1,7 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task). `python clients/python/bench.py [ADDRESS]`."""
+and 256 (ST14 dig task); then the time of one rgb_array frame (`env.render()`, the
+Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames.
+`python clients/python/bench.py [ADDRESS]`."""
 
 import sys
 import time
@@ -41,6 +43,22 @@ def main():
     print("|---|---|---|")
     for name, n, r in rows:
         print(f"| {name} | {n} | {r:,.0f} |")
+    print("\n| frame | size | ms per frame, median (min-max) over rounds |")
+    print("|---|---|---|")
+    for machine, pile, size in (("st14", "reduced", (480, 240)), ("st14", "reduced", (960, 480)), ("r520s", "reduced", (480, 240)), ("st14", "rocks", (480, 240))):
+        e = LoaderGymEnv(machine, address=conn.address, pile_model=pile, render_mode="rgb_array", render_size=size)
+        obs, info = e.reset(seed=1)
+        for _ in range(60):  # into the pile
+            obs, _, term, trunc, info = e.step(info["baseline_action"])
+        rounds = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(50):
+                e.render()
+            rounds.append((time.perf_counter() - t0) / 50 * 1e3)
+        rounds.sort()
+        print(f"| {machine} {pile} | {size[0]}x{size[1]} | {rounds[2]:.2f} ({rounds[0]:.2f}-{rounds[-1]:.2f}) |")
+        e.close()
     conn.close()
 
 

@@ -88,6 +88,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             .map(|r| r.map(|r| (r.min, r.max))),
             nominal: c.nominal,
             observation_scaling: c.observation_scaling,
+            payload_reward_as_captured: c.payload_reward_as_captured,
         })
     }
 }

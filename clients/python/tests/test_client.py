@@ -200,5 +200,19 @@ def test_v2_ids_observe_scaled_values_and_v1_raw(address):
     b, _ = v2.reset(seed=9)
     np.testing.assert_allclose(b, 2 * (a - raw.low) / (raw.high - raw.low) - 1, atol=1e-5)
     assert np.abs(a).max() > 1e6 and np.abs(b).max() <= 1.0
+    # The same dig in both: v2 pays the payload as it is captured, v1 at the end;
+    # the returns are equal.
+    returns, early = [0.0, 0.0], 0.0
+    for t in range(2000):
+        a, r1, term, trunc, info1 = v1.step(np.array([0.6], dtype=np.float32))
+        b, r2, term2, trunc2, info2 = v2.step(np.array([0.6], dtype=np.float32))
+        returns[0] += r1
+        returns[1] += r2
+        early += (r2 - r1) if t < 100 else 0.0
+        if term or trunc:
+            break
+    assert (term, trunc) == (term2, trunc2) and info1["phase"] == info2["phase"] == "done"
+    assert returns[0] == pytest.approx(returns[1], abs=1e-3) and returns[0] > 10
+    assert early > 1.0, "v2 pays for captured material during the dig"
     v1.close()
     v2.close()

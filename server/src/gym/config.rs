@@ -76,6 +76,8 @@ pub struct GymConfigInput {
     pub nominal: bool,
     /// "raw" or "scaled" ("" for raw).
     pub observation_scaling: String,
+    /// Pay the payload reward as material is captured (settled at the end).
+    pub payload_reward_as_captured: bool,
 }
 
 /// A validated env configuration.
@@ -107,6 +109,8 @@ pub struct GymConfig {
     pub observations: Vec<usize>,
     /// Observations mapped onto [-1, 1] by their bounds.
     pub scaled_observations: bool,
+    /// The payload reward paid as material is captured, settled at the end.
+    pub payload_reward_as_captured: bool,
     /// The action layout.
     pub actions: ActionLayout,
 }
@@ -239,6 +243,7 @@ impl GymConfig {
             randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources },
             observations,
             scaled_observations,
+            payload_reward_as_captured: i.payload_reward_as_captured,
             actions: ActionLayout::of(task, i.agent_commands_boom),
         })
     }

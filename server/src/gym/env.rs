@@ -27,6 +27,10 @@ pub struct Env {
     low: Vec<f64>,
     high: Vec<f64>,
     weighed: Option<f64>,
+    /// Payload reward paid so far as material was captured, and the true mass in the
+    /// bucket it was paid up to [kg] (`payload_reward_as_captured`).
+    paid: f64,
+    paid_up_to_kg: f64,
     /// How the episode ended early, when it did (a failure and its mechanism, or
     /// weighing out of time).
     failure: Option<(Outcome, Option<Cause>)>,
@@ -69,6 +73,8 @@ impl Env {
             low,
             high,
             weighed: None,
+            paid: 0.0,
+            paid_up_to_kg: 0.0,
             failure: None,
             ended: false,
             episode: 0,
@@ -99,6 +105,8 @@ impl Env {
         self.failure = None;
         self.ended = false;
         self.episode = episode;
+        self.paid = 0.0;
+        self.paid_up_to_kg = 0.0;
         if cfg.task == Task::Dig {
             // The ALC's entry pose and approach, until it starts digging.
             while self.sim.time() < cfg.time_limit_s {
@@ -118,6 +126,8 @@ impl Env {
                 }
             }
         }
+        // Captured material is paid for from the agent's first step on.
+        self.paid_up_to_kg = self.sim.truth().payload_kg;
         // What the baseline would command now, without advancing its state.
         let r = *self.sim.readings();
         let cmd = self.baseline.act(&mut self.baseline_state.clone(), &r);
@@ -144,6 +154,21 @@ impl Env {
     /// The plant as a picture needs it.
     pub fn view(&self) -> View {
         self.sim.plant().view()
+    }
+
+    /// The payload reward as captured: the weighted change of the true mass in the
+    /// bucket since the last step, and at the episode's end the return of what was
+    /// paid (the end's own payload reward, if any, is added by the caller), so the
+    /// episode's payload reward in all is the same as without it.
+    fn payload_progress(&mut self, weight: f64, ended: bool) -> f64 {
+        if ended {
+            return -std::mem::take(&mut self.paid);
+        }
+        let now = self.sim.truth().payload_kg;
+        let r = weight * (now - self.paid_up_to_kg) / 1000.0;
+        self.paid_up_to_kg = now;
+        self.paid += r;
+        r
     }
 
     /// True once the episode has ended.
@@ -250,6 +275,9 @@ impl Env {
             r_failure = -w.failure;
         }
         let truncated = !terminated && self.sim.time() >= cfg.time_limit_s;
+        if cfg.payload_reward_as_captured {
+            r_payload += self.payload_progress(w.payload, terminated || truncated);
+        }
         self.ended = terminated || truncated;
         let mut info = self.info(r_time, r_work, r_payload, r_failure);
         info.baseline_action = cfg.actions.encode(&baseline_cmd);

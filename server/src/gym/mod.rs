@@ -19,7 +19,10 @@
 //! # Reward
 //! `-time_weight * dt - work_weight * dWd / unit` per step (unit: kJ on the R520S,
 //! MJ of vehicle units on the ST14), `+payload_weight * Md [t]` on a weighed load,
-//! `-failure_penalty` on a failed dig; components in `StepInfo`.
+//! `-failure_penalty` on a failed dig; components in `StepInfo`. With
+//! `payload_reward_as_captured` the payload reward is paid as the true mass in the
+//! bucket grows (`payload_weight` x its change [t] per step) and settled at the end,
+//! so that every episode's return is unchanged (potential-based shaping).
 //!
 //! # Starting State
 //! The machine at a distance from the toe drawn from the configured range; pile,
@@ -35,10 +38,13 @@
 //! `GymConfigInput` (the proto's `EnvConfig`).
 //!
 //! # Version History
-//! Env ids are versioned by plant: v1, digs vary and fail by physical causes (see
-//! `Variation`), the R520S refitted to the field, an operator who is a person,
-//! textbook drift densities, a failed dig ending on the step its failure is
-//! detected; v0, the first plant.
+//! v2 (the Python ids' settings over this server's defaults): observations scaled
+//! onto [-1, 1] (`observation_scaling = "scaled"`) and the payload reward paid as
+//! captured (`payload_reward_as_captured`); the plant as v1. v1: digs vary and fail
+//! by physical causes (see `Variation`), the R520S refitted to the field, an
+//! operator who is a person, textbook drift densities, a failed dig ending on the
+//! step its failure is detected. v0, the first plant. A config with neither v2
+//! setting behaves as v1.
 
 mod action;
 mod batch;

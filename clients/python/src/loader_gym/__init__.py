@@ -7,7 +7,9 @@ one server handle.
 
 Version history of the ids:
 - v2: observations scaled onto [-1, 1] by the spec's bounds (`observation_scaling=
-  "scaled"`); dynamics, reward and actions as v1.
+  "scaled"`), and the payload reward paid as material is captured, settled at the
+  end so every episode's return is v1's (`payload_reward_as_captured=True`);
+  dynamics and actions as v1.
 - v1: the fidelity round's plant (per-episode variability by source); raw SI
   observations.
 - v0: retired (the plant before the fidelity round).
@@ -23,17 +25,20 @@ from .vector import LoaderGymVectorEnv, SB3VecEnv
 #: The current version of every id.
 VERSION = 2
 
+#: What the v2 ids set over v1: what a learner with no tuning needs to learn.
+V2 = {"observation_scaling": "scaled", "payload_reward_as_captured": True}
+
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
         for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
             # The rock-pile ids: rigid fragments in rapier3d, about 3x real time per env.
             kwargs = {"machine": _machine, "task": _task, **({"pile_model": "rocks"} if _pile == "rocks" else {})}
-            for _version, _scaling in ((1, "raw"), (2, "scaled")):
+            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2)):
                 register(
                     id=f"LoaderGym/{_name}-{_pname}{_tname}-v{_version}",
                     entry_point="loader_gym.env:LoaderGymEnv",
                     vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
-                    kwargs={**kwargs, "observation_scaling": _scaling},
+                    kwargs={**kwargs, **_learnable},
                 )
 
 __all__ = ["Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "VERSION", "evaluate"]
