@@ -48,8 +48,10 @@ def main():
     for machine, pile, size in (("st14", "reduced", (480, 240)), ("st14", "reduced", (960, 480)), ("r520s", "reduced", (480, 240)), ("st14", "rocks", (480, 240))):
         e = LoaderGymEnv(machine, address=conn.address, pile_model=pile, render_mode="rgb_array", render_size=size)
         obs, info = e.reset(seed=1)
-        for _ in range(60):  # into the pile
+        for _ in range(25):  # into the pile
             obs, _, term, trunc, info = e.step(info["baseline_action"])
+            if term or trunc:
+                break
         rounds = []
         for _ in range(5):
             t0 = time.perf_counter()
