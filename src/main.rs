@@ -2,6 +2,7 @@
 //! One file per command; this one holds the argument definitions and the dispatch.
 
 mod calibrate;
+mod compare;
 mod lifeline;
 mod presets;
 mod reproduce;
@@ -51,6 +52,13 @@ enum Cmd {
     Serve(Box<serve::ServeArgs>),
     /// One configuration: a policy on a machine and pile, summarised, optionally as CSV.
     Run(run::RunArgs),
+    /// Two policies on the same seeds (the evaluation protocol's by default), compared
+    /// with paired 95 % bootstrap intervals, into a report folder.
+    Compare(compare::CompareArgs),
+    /// The comparison report from a digs CSV another client wrote (the Python client's compare).
+    CompareReport(compare::CompareReportArgs),
+    /// Print the evaluation protocol (seeds, digs, statistics) as JSON.
+    Protocol,
     /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
     Preset {
         /// A machine (r520s, st14) or pile (queens_limestone, drift159_limestone, drift165_granite) preset.
@@ -96,6 +104,9 @@ fn main() -> Result<()> {
         }
         Cmd::Serve(args) => serve::serve(*args),
         Cmd::Run(args) => run::run(args),
+        Cmd::Compare(args) => compare::compare(args),
+        Cmd::CompareReport(args) => compare::compare_report(args),
+        Cmd::Protocol => compare::protocol(),
         Cmd::Preset { name } => presets::preset(&name),
         Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),
         Cmd::CheckConfig { file } => presets::check_config(&file),

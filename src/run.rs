@@ -108,7 +108,7 @@ fn parse_param(kv: &str) -> Result<(String, f64)> {
 }
 
 /// The plant from a file, or from presets at the study's start distance.
-fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {
+pub fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {
     let mut p = match file {
         Some(f) => load_plant_params(f).with_context(|| format!("loading {}", f.display()))?,
         None => PlantConfig { machine: Some(machine.into()), pile: Some(pile.into()), ..Default::default() }.into_params()?,

@@ -3,6 +3,7 @@
 
 mod animation;
 mod calibrate;
+pub mod compare;
 mod field;
 mod findings;
 mod plots;

@@ -13,14 +13,14 @@ use plotters::prelude::*;
 
 use crate::run::ExperimentResult;
 
-type PlotResult = Result<(), String>;
+pub(crate) type PlotResult = Result<(), String>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
 /// A figure that can draw itself on any backend.
-trait Figure {
+pub(crate) trait Figure {
     fn size(&self) -> (u32, u32);
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> PlotResult;
 }
@@ -34,7 +34,7 @@ fn register_font() {
     });
 }
 
-fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, String> {
+pub(crate) fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, String> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -53,7 +53,7 @@ fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(vec![png, svg])
 }
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     const C: [RGBColor; 6] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
@@ -65,7 +65,7 @@ fn colour(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         return (0.0, 1.0);
@@ -186,20 +186,20 @@ impl Figure for Histograms<'_> {
 struct Traces<'a>(&'a ExperimentResult);
 
 /// A labelled line: legend label, colour, points.
-type Line = (String, RGBColor, Vec<(f64, f64)>);
+pub(crate) type Line = (String, RGBColor, Vec<(f64, f64)>);
 
 /// Axes of a line panel.
-struct Axes<'a> {
-    caption: Option<&'a str>,
-    x: std::ops::Range<f64>,
-    y: std::ops::Range<f64>,
-    x_desc: &'a str,
-    y_desc: &'a str,
-    legend: SeriesLabelPosition,
+pub(crate) struct Axes<'a> {
+    pub caption: Option<&'a str>,
+    pub x: std::ops::Range<f64>,
+    pub y: std::ops::Range<f64>,
+    pub x_desc: &'a str,
+    pub y_desc: &'a str,
+    pub legend: SeriesLabelPosition,
 }
 
 /// One panel of labelled lines with a legend.
-fn line_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, axes: &Axes, lines: Vec<Line>) -> PlotResult {
+pub(crate) fn line_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, axes: &Axes, lines: Vec<Line>) -> PlotResult {
     let mut b = ChartBuilder::on(area);
     if let Some(c) = axes.caption {
         b.caption(c, ("sans-serif", 16));

@@ -1,0 +1,105 @@
+//! The comparison: the ALC against itself shows no difference, saturated digging on
+//! the R520S is found lighter than Case 2 at 95 %, the same seeds give the same
+//! report byte for byte, and the digs CSV round-trips (with errors naming the line).
+
+use std::sync::Arc;
+
+use loader_gym_controllers::{Alc, alc_preset, work_unit};
+use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch, run_episode};
+use loader_gym_plant::{PlantConfig, PlantParams};
+use loader_gym_report::compare::protocol::evaluation_seeds;
+use loader_gym_report::compare::{Context, Dig, Side, TracePoint, compare, digs_csv, read_sides, write_comparison};
+
+fn r520s() -> Arc<PlantParams> {
+    let setup = StudySetup::named("r520s").unwrap();
+    let mut p = PlantConfig { machine: Some("r520s".into()), pile: Some(setup.pile.into()), ..Default::default() }.into_params().unwrap();
+    p.initial.lip_to_toe_m = setup.lip_to_toe_m;
+    Arc::new(p)
+}
+
+fn side(params: &Arc<PlantParams>, policy: &str, seeds: &[u64]) -> Side {
+    let alc = Alc::new(alc_preset(&params.machine, policy).unwrap());
+    let opts =
+        EpisodeOptions { control_period_s: alc.params().control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
+    let digs: Vec<Dig> = run_batch(params, &alc, seeds, 2, &opts).iter().map(|e| Dig::from(&e.metrics)).collect();
+    let mut s = Side { label: policy.into(), digs, traces: vec![] };
+    let seed = s.median_seed().unwrap();
+    let trace = run_episode(params, &alc, seed, &EpisodeOptions { record_trace: true, ..opts }).trace;
+    s.traces.push((seed, trace.iter().map(TracePoint::from).collect()));
+    s
+}
+
+#[test]
+fn the_alc_against_itself_differs_in_nothing() {
+    let p = r520s();
+    let seeds = evaluation_seeds(40);
+    let a = side(&p, "case2", &seeds);
+    let b = Side { label: "case2 again".into(), ..side(&p, "case2", &seeds) };
+    for row in compare(&a, &b, work_unit(1.0)) {
+        assert!(row.diff.lo <= 0.0 && 0.0 <= row.diff.hi, "{}: {:?}", row.key, row.diff);
+        assert_eq!(row.verdict("case2", "case2 again"), "no difference at 95 %", "{}", row.key);
+    }
+}
+
+#[test]
+fn saturated_digging_is_found_lighter_than_case2_at_95_percent() {
+    let p = r520s();
+    let seeds = evaluation_seeds(40);
+    let (case2, saturated) = (side(&p, "case2", &seeds), side(&p, "saturated", &seeds));
+    let rows = compare(&saturated, &case2, work_unit(1.0));
+    let get = |k: &str| rows.iter().find(|r| r.key == k).unwrap();
+    let payload = get("payload_all");
+    assert!(payload.diff.hi < 0.0, "saturated minus case2: {:?}", payload.diff);
+    assert_eq!(payload.verdict("saturated", "case2"), "case2 better (higher)");
+    assert!(get("payload_weighed").diff.hi < 0.0);
+    // And it is faster, as in the field.
+    assert_eq!(get("dig_time").verdict("saturated", "case2"), "saturated better (lower)");
+    // The interval is a real interval: each side's own interval holds its estimate.
+    for r in &rows {
+        assert!(r.a.lo <= r.a.value && r.a.value <= r.a.hi, "{}: {:?}", r.key, r.a);
+    }
+}
+
+#[test]
+fn the_same_seeds_write_the_same_report_byte_for_byte() {
+    let p = r520s();
+    let seeds = evaluation_seeds(12);
+    let ctx = Context { subject: "R520S".into(), work_unit: work_unit(1.0), protocol_seeds: false };
+    let base = std::env::temp_dir().join(format!("loader-gym-compare-{}", std::process::id()));
+    let mut folders = Vec::new();
+    for run in 0..2 {
+        let dir = base.join(run.to_string());
+        write_comparison(&dir, &ctx, &side(&p, "case1", &seeds), &side(&p, "saturated", &seeds)).unwrap();
+        folders.push(dir);
+    }
+    let mut names: Vec<String> =
+        std::fs::read_dir(&folders[0]).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert!(
+        names.contains(&"report.md".to_string())
+            && names.contains(&"paired.png".to_string())
+            && names.contains(&"summary.json".to_string()),
+        "{names:?}"
+    );
+    for n in &names {
+        assert_eq!(std::fs::read(folders[0].join(n)).unwrap(), std::fs::read(folders[1].join(n)).unwrap(), "{n} differs");
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
+
+#[test]
+fn the_digs_csv_round_trips_and_a_bad_line_is_named() {
+    let p = r520s();
+    let seeds = evaluation_seeds(6);
+    let (a, b) = (side(&p, "case2", &seeds), side(&p, "saturated", &seeds));
+    let csv = digs_csv(&a, &b);
+    let (ra, rb) = read_sides("digs.csv", &csv, None).unwrap();
+    assert_eq!(ra.digs, a.digs);
+    assert_eq!(rb.digs, b.digs);
+    let broken = csv.replacen(",true,", ",maybe,", 1);
+    let e = read_sides("digs.csv", &broken, None).unwrap_err().to_string();
+    assert!(e.starts_with("digs.csv line ") && e.contains("success = \"maybe\": allowed true, false"), "{e}");
+    let one_sided: String = csv.lines().filter(|l| !l.starts_with("b,")).map(|l| format!("{l}\n")).collect();
+    let e = read_sides("digs.csv", &one_sided, None).unwrap_err().to_string();
+    assert!(e.contains("same seeds"), "{e}");
+}

@@ -1,0 +1,173 @@
+//! `loader-gym compare`: two policies (built-in presets or policy TOML files) on one
+//! machine and pile, dug on the same seeds (the evaluation protocol's by default),
+//! compared with paired bootstrap intervals into a report folder; and
+//! `compare-report`, the same report from a digs CSV another client wrote (the
+//! Python client's `compare`), and `protocol`, the protocol as JSON.
+
+use std::path::PathBuf;
+
+use anyhow::{Context as _, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use loader_gym_controllers::{Alc, DigMetrics, work_unit};
+use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch, run_episode};
+use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, evaluation_seeds, protocol_json};
+use loader_gym_report::compare::{Context, DIGS_HEADER, Dig, Side, TracePoint, dig_line, markdown_table, read_sides, write_comparison};
+
+use crate::run::{plant_params, policy_params};
+
+/// Arguments of `compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Machine preset (r520s, st14).
+    #[arg(long, default_value = "st14")]
+    machine: String,
+    /// Pile preset (default: the machine's field-study pile).
+    #[arg(long)]
+    pile: Option<String>,
+    /// Side a: a built-in policy (case1, case2, case3, saturated, operator) or a policy TOML file.
+    #[arg(long)]
+    a: String,
+    /// Side b: a built-in policy or a policy TOML file.
+    #[arg(long)]
+    b: String,
+    /// Digs (default: the protocol's 100).
+    #[arg(long)]
+    digs: Option<u64>,
+    /// First seed (default: the protocol's first evaluation seed, 1000000).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Report folder.
+    #[arg(long, default_value = "reports/compare")]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// Arguments of `compare-report`.
+#[derive(Debug, Args)]
+pub struct CompareReportArgs {
+    /// The digs CSV (header: side,label,seed,success,...; sides a and b on the same seeds).
+    #[arg(long)]
+    digs: PathBuf,
+    /// The traces CSV (side,seed,time_s,bucket_command,payload_true_kg).
+    #[arg(long)]
+    traces: Option<PathBuf>,
+    /// What was compared (an env id), for the heading.
+    #[arg(long)]
+    subject: String,
+    /// The machine (for Wd's unit).
+    #[arg(long)]
+    machine: String,
+    /// Report folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// A side from a preset name or a TOML file.
+fn side_policy(machine: &str, spec: &str) -> Result<(String, loader_gym_controllers::AlcParams)> {
+    let path = PathBuf::from(spec);
+    if spec.ends_with(".toml") || path.is_file() {
+        let label = path.file_stem().map_or(spec.to_string(), |s| s.to_string_lossy().into_owned());
+        Ok((label, policy_params(Some(&path), machine, "", &[])?))
+    } else {
+        Ok((spec.to_string(), policy_params(None, machine, spec, &[])?))
+    }
+}
+
+/// Runs both sides on the seeds, writing each chunk's digs to `digs.csv` as it
+/// finishes (an interrupted comparison keeps them), then the report.
+pub fn compare(c: CompareArgs) -> Result<()> {
+    let setup = StudySetup::named(&c.machine).with_context(|| format!("--machine {}: allowed r520s, st14", c.machine))?;
+    let pile = c.pile.clone().unwrap_or_else(|| setup.pile.to_string());
+    let params = plant_params(None, &c.machine, &pile)?;
+    let (la, pa) = side_policy(&c.machine, &c.a)?;
+    let (lb, pb) = side_policy(&c.machine, &c.b)?;
+    for (name, p) in [("--a", &pa), ("--b", &pb)] {
+        p.validate_for(name, &params.machine)?;
+    }
+    if la == lb {
+        bail!("--a and --b are both labelled {la:?}: compare two different policies");
+    }
+    let digs = c.digs.unwrap_or(EVALUATION_DIGS);
+    if !(1..=100_000).contains(&digs) {
+        bail!("--digs {digs}: allowed 1 to 100000");
+    }
+    let first = c.seed.unwrap_or(FIRST_EVALUATION_SEED);
+    let seeds: Vec<u64> = if first == FIRST_EVALUATION_SEED { evaluation_seeds(digs) } else { (0..digs).map(|i| first + i).collect() };
+    let threads = c.threads.unwrap_or_else(default_threads);
+    std::fs::create_dir_all(&c.out).with_context(|| format!("creating {}", c.out.display()))?;
+    let partial = c.out.join("digs.csv");
+    let mut csv = format!("{DIGS_HEADER}\n");
+    let bar = ProgressBar::new(2 * digs);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} digs {msg}").expect("static template"));
+    let mut sides = [Side { label: la.clone(), ..Default::default() }, Side { label: lb.clone(), ..Default::default() }];
+    let policies = [Alc::new(pa), Alc::new(pb)];
+    let opts = |p: &Alc| EpisodeOptions {
+        control_period_s: p.params().control_period_s,
+        time_limit_s: setup.episode_time_limit_s,
+        record_trace: false,
+        randomisation: None,
+    };
+    for chunk in seeds.chunks(25) {
+        let mut done: Vec<Vec<DigMetrics>> = Vec::new();
+        for (k, p) in policies.iter().enumerate() {
+            bar.set_message(sides[k].label.clone());
+            done.push(run_batch(&params, p, chunk, threads, &opts(p)).into_iter().map(|e| e.metrics).collect());
+            bar.inc(chunk.len() as u64);
+        }
+        for (x, y) in done[0].iter().zip(&done[1]) {
+            let (x, y) = (Dig::from(x), Dig::from(y));
+            csv += &format!("{}\n{}\n", dig_line("a", &la, &x), dig_line("b", &lb, &y));
+            sides[0].digs.push(x);
+            sides[1].digs.push(y);
+        }
+        std::fs::write(&partial, &csv).with_context(|| format!("writing {}", partial.display()))?;
+    }
+    bar.finish_and_clear();
+    // Each side's median dig again, traced, for the figure.
+    for (k, p) in policies.iter().enumerate() {
+        if let Some(seed) = sides[k].median_seed() {
+            let trace = run_episode(&params, p, seed, &EpisodeOptions { record_trace: true, ..opts(p) }).trace;
+            sides[k].traces.push((seed, trace.iter().map(TracePoint::from).collect()));
+        }
+    }
+    let ctx = Context {
+        subject: format!("{} on {}", params.machine.name, params.pile.name),
+        work_unit: work_unit(params.machine.sensors.force_scale),
+        protocol_seeds: first == FIRST_EVALUATION_SEED && digs == EVALUATION_DIGS,
+    };
+    let [a, b] = &sides;
+    let (_, rows) = write_comparison(&c.out, &ctx, a, b).map_err(anyhow::Error::msg)?;
+    println!("{} against {} on {}, {digs} digs, seeds {} to {}\n", la, lb, ctx.subject, seeds[0], seeds[seeds.len() - 1]);
+    println!("{}", markdown_table(&rows, &la, &lb));
+    println!("report: {}", c.out.join("report.md").display());
+    Ok(())
+}
+
+/// The report from a digs CSV written elsewhere.
+pub fn compare_report(c: CompareReportArgs) -> Result<()> {
+    let machine = loader_gym_plant::machine_preset(&c.machine).with_context(|| format!("--machine {}: allowed r520s, st14", c.machine))?;
+    let digs = std::fs::read_to_string(&c.digs).with_context(|| format!("reading {}", c.digs.display()))?;
+    let traces = match &c.traces {
+        Some(p) => Some(std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?),
+        None => None,
+    };
+    let (a, b) = read_sides(&c.digs.display().to_string(), &digs, traces.as_deref())?;
+    let seeds: Vec<u64> = a.digs.iter().map(|d| d.seed).collect();
+    let ctx = Context {
+        subject: c.subject,
+        work_unit: work_unit(machine.sensors.force_scale),
+        protocol_seeds: seeds == evaluation_seeds(EVALUATION_DIGS),
+    };
+    let (_, rows) = write_comparison(&c.out, &ctx, &a, &b).map_err(anyhow::Error::msg)?;
+    println!("{}", markdown_table(&rows, &a.label, &b.label));
+    Ok(())
+}
+
+/// Prints the evaluation protocol as JSON.
+pub fn protocol() -> Result<()> {
+    println!("{}", protocol_json());
+    Ok(())
+}
