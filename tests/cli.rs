@@ -144,3 +144,42 @@ fn run_films_the_first_dig_as_a_gif_the_same_for_the_same_seed() {
     assert!(!ok && err.contains("--animation-size \"10x80\": width = 10: allowed 32 to 2048 pixels"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-compare-cli-{}", std::process::id()));
+    let (ok, out, err) =
+        loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "saturated", "--digs", "10", "--out", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("case2 against saturated on r520s on queens_limestone, 10 digs, seeds 1000000 to 1000009"), "{out}");
+    assert!(out.contains("| Md weighed, failures as 0 [kg] | 10 |"), "{out}");
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("Evaluation protocol v1: 10 digs on the protocol's first 10 evaluation seeds (a protocol v1 result takes all 100)"),
+        "{md}"
+    );
+    let (ok, _, err) = loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "case2", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("both labelled \"case2\""), "{err}");
+    let (ok, _, err) = loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "case9", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("unknown policy `case9`"), "{err}");
+    let (ok, _, err) = loader_gym(&["compare", "--a", "case3", "--b", "saturated", "--digs", "0", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--digs 0: allowed 1 to 100000"), "{err}");
+    // The same report from the digs CSV, as the Python client asks for it.
+    let again = dir.join("again");
+    let (ok, out, err) = loader_gym(&[
+        "compare-report",
+        "--digs",
+        dir.join("digs.csv").to_str().unwrap(),
+        "--subject",
+        "R520S",
+        "--machine",
+        "r520s",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("| success [%] | 10 |"), "{out}");
+    let (ok, out, _) = loader_gym(&["protocol"]);
+    assert!(ok && out.contains("\"first_evaluation_seed\": 1000000"), "{out}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::figures::plot_comparison;
-use super::protocol::{BOOTSTRAP_RESAMPLES, PROTOCOL_VERSION};
+use super::protocol::{BOOTSTRAP_RESAMPLES, EVALUATION_DIGS, PROTOCOL_VERSION, evaluation_seeds};
 use super::rows::{Side, TRACES_HEADER, digs_csv};
 use super::stats::{MetricRow, compare, outcomes};
 
@@ -125,7 +125,14 @@ pub fn write_comparison(out: &Path, ctx: &Context, a: &Side, b: &Side) -> Result
     }
     write(&out.join("traces.csv"), &traces)?;
     let (first, last) = (a.digs.first().map_or(0, |d| d.seed), a.digs.last().map_or(0, |d| d.seed));
-    let seeds = if ctx.protocol_seeds { "the protocol's evaluation seeds" } else { "seeds chosen by the caller, not the protocol's" };
+    let used: Vec<u64> = a.digs.iter().map(|d| d.seed).collect();
+    let seeds = if ctx.protocol_seeds {
+        "the protocol's evaluation seeds".to_string()
+    } else if used == evaluation_seeds(used.len() as u64) {
+        format!("the protocol's first {} evaluation seeds (a protocol v{PROTOCOL_VERSION} result takes all {EVALUATION_DIGS})", used.len())
+    } else {
+        "seeds chosen by the caller, not the protocol's".to_string()
+    };
     let mut md = format!(
         "# {} against {}: {}\n\nEvaluation protocol v{PROTOCOL_VERSION}: {} digs on {seeds} ({first} to {last}), each seed \
          dug by both sides (common random numbers). Intervals: 95 % percentile bootstrap over seeds, {BOOTSTRAP_RESAMPLES} \
