@@ -1,11 +1,13 @@
 """Trains a PPO agent with stable-baselines3's default hyperparameters on the ST14
 dig task with the v2 ids' settings (observations scaled onto [-1, 1] by the server,
 the payload reward paid as material is captured), through the SB3 VecEnv adapter
-(8 envs in one server handle), and compares it with the built-in ALC on seeds
-100-109.
+(8 envs in one server handle), and compares it with the built-in ALC under the
+evaluation protocol (`loader_gym.compare`: 100 seeds, paired bootstrap intervals,
+a report folder in REPORTS/ppo_vs_alc).
 Needs `pip install stable-baselines3` (brings PyTorch).
-`python clients/python/examples/train_ppo.py [TIMESTEPS]`."""
+`python clients/python/examples/train_ppo.py [TIMESTEPS] [REPORTS]`."""
 
+import pathlib
 import sys
 import time
 
@@ -13,9 +15,9 @@ import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
-from loader_gym import V2, Connection, LoaderGymEnv, SB3VecEnv
+import loader_gym
+from loader_gym import V2, Connection, SB3VecEnv
 
-SEEDS = range(100, 110)
 
 
 class Progress(BaseCallback):
@@ -39,16 +41,9 @@ class Progress(BaseCallback):
         self.returns, self.payloads = [], []
 
 
-def dig(env, seed, act):
-    obs, info = env.reset(seed=seed)
-    while True:
-        obs, _, term, trunc, info = env.step(act(obs, info))
-        if term or trunc:
-            return info
-
-
 def main():
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 300_000
+    out = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "reports")
     conn = Connection()
     # The v2 ids' settings: scaled observations, the payload reward paid as captured.
     venv = SB3VecEnv(8, "st14", address=conn.address, seed=1, **V2)
@@ -56,19 +51,10 @@ def main():
     t0 = time.time()
     model.learn(total_timesteps=steps, callback=Progress())
     print(f"trained {steps} steps in {time.time() - t0:.0f} s")
-    env = LoaderGymEnv("st14", address=conn.address, **V2)
-    print("| seed | PPO payload [kg] | PPO dig time [s] | PPO phase | ALC payload [kg] | ALC dig time [s] |")
-    print("|---|---|---|---|---|---|")
-    agent, alc = [], []
-    for seed in SEEDS:
-        a = dig(env, seed, lambda obs, info: model.predict(obs, deterministic=True)[0])
-        b = dig(env, seed, lambda obs, info: info["baseline_action"])
-        agent.append(a["payload_weighed_kg"] or 0.0)
-        alc.append(b["payload_weighed_kg"] or 0.0)
-        fmt = lambda v: "-" if v is None else f"{v:.1f}"  # noqa: E731
-        print(f"| {seed} | {agent[-1]:.0f} | {fmt(a['dig_time_s'])} | {a['phase']} {a['failure']} | {alc[-1]:.0f} | {fmt(b['dig_time_s'])} |")
-    print(f"\nmean weighed payload, failures as 0: PPO {np.mean(agent):.0f} kg, ALC {np.mean(alc):.0f} kg (seeds {SEEDS.start}-{SEEDS.stop - 1})")
-    env.close()
+    model.save(out / "ppo_st14")
+    # Under the evaluation protocol: the agent and the ALC on the same 100 seeds.
+    summary = loader_gym.compare(model, "LoaderGym/ST14-Dig-v2", out=out / "ppo_vs_alc", label="PPO", address=conn.address)
+    print(open(summary["report"]).read())
     venv.close()
     conn.close()
 

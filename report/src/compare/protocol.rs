@@ -32,6 +32,9 @@ pub const TRAINING_SEEDS_BELOW: u64 = FIRST_EVALUATION_SEED;
 /// Bootstrap resamples.
 pub const BOOTSTRAP_RESAMPLES: usize = 10_000;
 
+/// The seed of the bootstrap's resampling streams (one stream per metric).
+pub const RESAMPLING_SEED: u64 = 0x0010_ade7_c0a1;
+
 /// Confidence level of every interval.
 pub const CONFIDENCE: f64 = 0.95;
 

@@ -5,7 +5,7 @@
 
 use loader_gym_plant::Rng;
 
-use super::protocol::{BOOTSTRAP_RESAMPLES, CONFIDENCE};
+use super::protocol::{BOOTSTRAP_RESAMPLES, CONFIDENCE, RESAMPLING_SEED};
 use super::rows::{Dig, Side};
 
 /// Which way a metric is better.
@@ -182,7 +182,7 @@ pub fn compare(a: &Side, b: &Side, work_unit: (f64, &'static str)) -> Vec<Metric
             let value = |side: &[Dig], idx: &[usize]| (m.value)(&idx.iter().map(|&i| &side[i]).collect::<Vec<_>>());
             let (va, vb) = (value(&da, &pairs), value(&db, &pairs));
             // One resampling stream per metric, so adding a metric changes no other.
-            let mut rng = Rng::stream(0x10ad_e7_c0a1, k as u64);
+            let mut rng = Rng::stream(RESAMPLING_SEED, k as u64);
             let mut ra = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
             let mut rb = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
             let mut rd = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
