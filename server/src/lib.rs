@@ -5,6 +5,7 @@
 
 mod conn;
 mod convert;
+pub mod dm;
 mod evaluate;
 mod gate;
 pub mod gym;
@@ -16,6 +17,7 @@ pub mod registry;
 mod serve;
 mod service;
 mod state;
+mod stream;
 mod tokens;
 
 pub use limits::Limits;

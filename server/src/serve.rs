@@ -16,6 +16,8 @@ use tokio::sync::watch;
 use tonic::transport::{Certificate, Identity, ServerTlsConfig};
 
 use crate::conn::Acceptor;
+use crate::dm::DmEnvRpc;
+use crate::dm::pb::environment_server::EnvironmentServer;
 use crate::gate::Gate;
 use crate::limits::Limits;
 use crate::pb;
@@ -113,13 +115,18 @@ pub async fn run(
         })
     };
 
-    let service = LoaderGymServer::new(Service::new(registry.clone(), state.clone()))
+    let inner = Service::new(registry.clone(), state.clone());
+    let dm = EnvironmentServer::new(DmEnvRpc::new(inner.clone()))
         .max_decoding_message_size(limits.max_message_bytes)
         .max_encoding_message_size(limits.max_message_bytes);
+    let service =
+        LoaderGymServer::new(inner).max_decoding_message_size(limits.max_message_bytes).max_encoding_message_size(limits.max_message_bytes);
     let (reporter, health) = tonic_health::server::health_reporter();
     reporter.set_serving::<LoaderGymServer<Service>>().await;
+    reporter.set_serving::<EnvironmentServer<DmEnvRpc>>().await;
     let reflection = tonic_reflection::server::Builder::configure()
         .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
+        .register_encoded_file_descriptor_set(crate::dm::pb::FILE_DESCRIPTOR_SET)
         .build_v1()
         .expect("the compiled descriptor set is valid");
 
@@ -164,6 +171,7 @@ pub async fn run(
         .add_service(health)
         .add_service(reflection)
         .add_service(service)
+        .add_service(dm)
         .serve_with_incoming_shutdown(incoming, drain);
     let hard_stop = async move {
         let mut s = stopped_rx;

@@ -13,9 +13,7 @@ use std::sync::atomic::Ordering;
 
 use loader_gym_controllers::POLICY_PRESETS;
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS};
-use tokio::sync::mpsc;
-use tokio_stream::wrappers::ReceiverStream;
-use tokio_stream::{Stream, StreamExt};
+use tokio_stream::Stream;
 use tonic::{Request, Response, Status, Streaming};
 
 use crate::convert::spec;
@@ -25,7 +23,7 @@ use crate::pb::loader_gym_server::LoaderGym;
 use crate::principal::{Caller, ConnId, Principal};
 use crate::registry::Registry;
 pub use crate::state::ServerState;
-use crate::state::{Counted, compute};
+use crate::state::compute;
 
 /// Protocol version of `proto/loadergym/v2`.
 pub const PROTOCOL_VERSION: u32 = 2;
@@ -54,11 +52,21 @@ impl Service {
         Service { registry, state }
     }
 
-    fn admit(&self) -> Result<(), GymError> {
+    /// The server state and the shutdown grace, for streams served elsewhere.
+    pub(crate) fn stream_context(&self) -> (Arc<ServerState>, std::time::Duration) {
+        (self.state.clone(), self.registry.limits().shutdown_grace)
+    }
+
+    /// Frees a handle (a stream's own, at its end).
+    pub(crate) fn discard(&self, handle: &str) {
+        self.registry.discard(handle);
+    }
+
+    pub(crate) fn admit(&self) -> Result<(), GymError> {
         if self.state.draining() { Err(GymError::Unavailable("the server is shutting down: no new work".into())) } else { Ok(()) }
     }
 
-    async fn create(&self, r: pb::CreateEnvsRequest, caller: &Caller) -> Result<pb::CreateEnvsResponse, GymError> {
+    pub(crate) async fn create(&self, r: pb::CreateEnvsRequest, caller: &Caller) -> Result<pb::CreateEnvsResponse, GymError> {
         self.admit()?;
         let cfg = Arc::new(GymConfig::try_from(r.config.ok_or_else(|| GymError::InvalidArgument("config: required".into()))?)?);
         let n = r.num_envs as usize;
@@ -102,7 +110,7 @@ impl Service {
         result
     }
 
-    async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
+    pub(crate) async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
         self.admit()?;
         let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_RESET_ENVS;
         self.with_batch(&r.handle, caller, heavy, move |b| {
@@ -112,7 +120,7 @@ impl Service {
         .await
     }
 
-    async fn step(&self, r: pb::StepRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
+    pub(crate) async fn step(&self, r: pb::StepRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
         self.admit()?;
         let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_STEP_ENVS;
         let handle = r.handle.clone();
@@ -132,7 +140,7 @@ impl Service {
         .await
     }
 
-    fn close(&self, r: pb::CloseRequest, caller: &Caller) -> Result<pb::CloseResponse, GymError> {
+    pub(crate) fn close(&self, r: pb::CloseRequest, caller: &Caller) -> Result<pb::CloseResponse, GymError> {
         self.registry.remove(&r.handle, caller)?;
         Ok(pb::CloseResponse {})
     }
@@ -236,61 +244,35 @@ impl LoaderGym for Service {
     async fn session(&self, r: Request<Streaming<pb::SessionRequest>>) -> Result<Response<Self::SessionStream>, Status> {
         self.admit()?;
         let caller = caller_of(&r);
-        let mut inbound = r.into_inner();
-        let (tx, rx) = mpsc::channel(64);
-        let svc = self.clone();
         let grace = self.registry.limits().shutdown_grace;
-        svc.state.sessions.fetch_add(1, Ordering::SeqCst);
-        tokio::spawn(async move {
-            let _counted = Counted(&svc.state.sessions);
-            let mut owned = Vec::new();
-            let mut draining = svc.state.draining.clone();
-            let drained = async move {
-                let _ = draining.wait_for(|d| *d).await;
-                tokio::time::sleep(grace).await;
-            };
-            tokio::pin!(drained);
-            loop {
-                tokio::select! {
-                    msg = inbound.next() => {
-                        let req = match msg {
-                            None => break,
-                            Some(Ok(req)) => req,
-                            // Undecodable or broken input ends the stream with a status.
-                            // Undecodable bytes are INTERNAL by gRPC's status table, as
-                            // tonic answers them on a unary call; an oversized message is
-                            // RESOURCE_EXHAUSTED.
-                            Some(Err(e)) => {
-                                let code = match e.code() {
-                                    tonic::Code::OutOfRange => tonic::Code::ResourceExhausted,
-                                    tonic::Code::Ok => tonic::Code::Unknown,
-                                    c => c,
-                                };
-                                let status = Status::new(code, format!("session: request stream broken: {}", crate::gym::cut(e.message(), 200)));
-                                let _ = tx.send(Err(status)).await;
-                                break;
-                            }
-                        };
-                        let resp = svc.session_one(req, &caller, &mut owned).await;
-                        if tx.send(Ok(resp)).await.is_err() {
-                            break;
-                        }
-                    }
-                    _ = &mut drained => {
-                        let _ = tx.send(Err(Status::unavailable("the server is shutting down: session ended"))).await;
-                        break;
-                    }
-                }
-            }
-            // The stream ended or broke: free what it created.
-            for h in &owned {
-                svc.registry.discard(h);
-            }
-            if !owned.is_empty() {
-                tracing::info!(handles = owned.len(), "session ended; freed its env batches");
-            }
-        });
-        Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
+        let handler = SessionHandler { svc: self.clone(), caller, owned: Vec::new() };
+        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), self.state.clone(), grace))))
+    }
+}
+
+/// One Session stream: its caller and the handles it created.
+struct SessionHandler {
+    svc: Service,
+    caller: Caller,
+    owned: Vec<String>,
+}
+
+impl crate::stream::StreamHandler for SessionHandler {
+    type Req = pb::SessionRequest;
+    type Resp = pb::SessionResponse;
+    const NAME: &'static str = "session";
+
+    async fn one(&mut self, req: pb::SessionRequest) -> pb::SessionResponse {
+        self.svc.session_one(req, &self.caller, &mut self.owned).await
+    }
+
+    fn end(self) {
+        for h in &self.owned {
+            self.svc.registry.discard(h);
+        }
+        if !self.owned.is_empty() {
+            tracing::info!(handles = self.owned.len(), "session ended; freed its env batches");
+        }
     }
 }
 

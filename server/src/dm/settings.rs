@@ -1,0 +1,61 @@
+//! dm_env_rpc settings: `CreateWorld`'s choose the world's `EnvConfig` (all optional:
+//! none gives the default ST14 dig world); `JoinWorld`, `Reset` and `ResetWorld` take
+//! an optional `seed`. An unknown setting or a value of the wrong type is an error
+//! naming it and what is allowed; values are then checked as `EnvConfig` fields.
+
+use std::collections::HashMap;
+
+use super::pb::Tensor;
+use super::tensor::{bool_setting, number_setting, seed_setting, string_setting};
+use crate::pb::{AutoresetMode, EnvConfig};
+
+/// String settings, as the `EnvConfig` field of the same name.
+const STRINGS: [&str; 6] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy"];
+/// Number settings [SI units, as the field].
+const NUMBERS: [&str; 2] = ["control_period_s", "episode_time_limit_s"];
+/// Bool settings.
+const BOOLS: [&str; 4] = ["clip_actions", "agent_commands_boom", "nominal", "payload_reward_as_captured"];
+
+fn allowed() -> String {
+    STRINGS.iter().chain(&NUMBERS).chain(&BOOLS).copied().collect::<Vec<_>>().join(", ")
+}
+
+/// A world's config from `CreateWorld` settings; in sorted order of names, so the
+/// first bad one named is the same every time.
+pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, String> {
+    let mut c = EnvConfig { machine: "st14".into(), autoreset_mode: AutoresetMode::Disabled as i32, ..Default::default() };
+    let mut names: Vec<&String> = settings.keys().collect();
+    names.sort();
+    for name in names {
+        let t = &settings[name];
+        let what = format!("settings[{}]", crate::gym::echo(name));
+        match name.as_str() {
+            "machine" => c.machine = string_setting(&what, t)?,
+            "pile" => c.pile = string_setting(&what, t)?,
+            "task" => c.task = string_setting(&what, t)?,
+            "pile_model" => c.pile_model = string_setting(&what, t)?,
+            "observation_scaling" => c.observation_scaling = string_setting(&what, t)?,
+            "baseline_policy" => c.baseline_policy = string_setting(&what, t)?,
+            "control_period_s" => c.control_period_s = number_setting(&what, t)?,
+            "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
+            "clip_actions" => c.clip_actions = bool_setting(&what, t)?,
+            "agent_commands_boom" => c.agent_commands_boom = bool_setting(&what, t)?,
+            "nominal" => c.nominal = bool_setting(&what, t)?,
+            "payload_reward_as_captured" => c.payload_reward_as_captured = bool_setting(&what, t)?,
+            _ => return Err(format!("{what}: not a world setting; allowed {}", allowed())),
+        }
+    }
+    Ok(c)
+}
+
+/// The optional `seed` of `JoinWorld`, `Reset` and `ResetWorld` settings.
+pub fn seed(settings: &HashMap<String, Tensor>) -> Result<Option<u64>, String> {
+    let mut seed = None;
+    for (name, t) in settings {
+        match name.as_str() {
+            "seed" => seed = Some(seed_setting("settings[\"seed\"]", t)?),
+            _ => return Err(format!("settings[{}]: allowed only \"seed\"", crate::gym::echo(name))),
+        }
+    }
+    Ok(seed)
+}
