@@ -9,7 +9,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{channel, client, create, raw_stream, raw_unary, reset, st14, start, step};
+use common::{channel, client, create, raw_stream, raw_stream_at, raw_unary, reset, st14, start, step};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::{self, AutoresetMode};
 use prost::Message;
@@ -222,6 +222,41 @@ fn session_request(r: &mut Rng, handles: &[Live]) -> Vec<u8> {
     pb::SessionRequest { request: inner }.encode_to_vec()
 }
 
+/// A dm_env_rpc request for a stream that has created `worlds` and maybe joined one.
+fn process_request(r: &mut Rng, worlds: &[String]) -> Vec<u8> {
+    use loader_gym_server::dm::pb::tensor::{FloatArray, Payload, StringArray};
+    use loader_gym_server::dm::pb::{self as dm, environment_request::Payload as Q};
+    let world = |r: &mut Rng| if !worlds.is_empty() && r.chance(0.85) { r.pick(worlds) } else { r.string(&["nope", ""]) };
+    let tensor = |r: &mut Rng| match r.below(4) {
+        0 => dm::Tensor {
+            payload: Some(Payload::Floats(FloatArray { array: (0..r.pick(&[1, 1, 1, 0, 3])).map(|_| r.f32()).collect() })),
+            shape: vec![],
+        },
+        1 => dm::Tensor {
+            payload: Some(Payload::Strings(StringArray { array: vec![r.string(&["st14", "r520s", "full", "rocks", "scaled"])] })),
+            shape: vec![],
+        },
+        2 => dm::Tensor { payload: None, shape: vec![r.pick(&[-1, 0, 1, 5])] },
+        _ => dm::Tensor { payload: Some(Payload::Int64s(dm::tensor::Int64Array { array: vec![r.next() as i64] })), shape: vec![] },
+    };
+    let settings = |r: &mut Rng, keys: &[&str]| (0..r.below(3)).map(|_| (r.string(keys), tensor(r))).collect();
+    let payload = match r.below(8) {
+        0 => Q::CreateWorld(dm::CreateWorldRequest {
+            settings: settings(r, &["machine", "task", "pile", "nominal", "control_period_s", "observation_scaling", "x"]),
+        }),
+        1 => Q::JoinWorld(dm::JoinWorldRequest { world_name: world(r), settings: settings(r, &["seed", "x"]) }),
+        2 | 3 => Q::Step(dm::StepRequest {
+            actions: (0..r.below(3)).map(|_| (r.pick(&[1, 1, 2, 5, 0, u64::MAX]), tensor(r))).collect(),
+            requested_observations: (0..r.below(4)).map(|_| r.pick(&[1, 3, 15, 16, 17, 0, 99])).collect(),
+        }),
+        4 => Q::Reset(dm::ResetRequest { settings: settings(r, &["seed", "x"]) }),
+        5 => Q::ResetWorld(dm::ResetWorldRequest { world_name: world(r), settings: settings(r, &["seed"]) }),
+        6 => Q::LeaveWorld(dm::LeaveWorldRequest {}),
+        _ => Q::DestroyWorld(dm::DestroyWorldRequest { world_name: world(r) }),
+    };
+    dm::EnvironmentRequest { payload: Some(payload) }.encode_to_vec()
+}
+
 /// Structural damage to an encoded message.
 fn mutate(r: &mut Rng, mut b: Vec<u8>) -> Vec<u8> {
     for _ in 0..1 + r.below(3) {
@@ -259,6 +294,7 @@ fn well_formed(method: &str, b: &[u8]) -> bool {
         "Render" => pb::RenderRequest::decode(b).is_ok(),
         "Evaluate" => pb::EvaluateRequest::decode(b).is_ok(),
         "Session" => pb::SessionRequest::decode(b).is_ok(),
+        "Process" => loader_gym_server::dm::pb::EnvironmentRequest::decode(b).is_ok(),
         _ => false,
     }
 }
@@ -282,7 +318,7 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
     // Another seed explores further: LOADER_GYM_FUZZ_SEED=7 cargo test --release --test fuzz.
     let seed = std::env::var("LOADER_GYM_FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x0010_ade9_u64);
     let mut r = Rng(seed);
-    let methods = ["GetServerInfo", "GetSpec", "CreateEnvs", "Reset", "Step", "Close", "Render", "Evaluate", "Session"];
+    let methods = ["GetServerInfo", "GetSpec", "CreateEnvs", "Reset", "Step", "Close", "Render", "Evaluate", "Session", "Process"];
     let mut handles: Vec<Live> = Vec::new();
     let mut codes = std::collections::BTreeMap::<String, usize>::new();
     let mut bad = Vec::new();
@@ -292,6 +328,50 @@ async fn thousands_of_hostile_requests_crash_nothing_and_a_bystander_is_served()
         let method = r.pick(&methods);
         let mutated = r.chance(0.33);
         let outcome: Vec<(bool, Result<(), tonic::Status>)> = match method {
+            "Process" => {
+                // One dm_env_rpc stream, each request sent after the last reply, so later
+                // requests can name the worlds the stream created.
+                use loader_gym_server::dm::pb::{EnvironmentResponse, environment_response::Payload as A};
+                let (tx, rx) = tokio::sync::mpsc::channel::<Vec<u8>>(1);
+                let mut res = Ok(());
+                let mut all_ok = true;
+                match raw_stream_at(&ch, "/dm_env_rpc.v1.Environment/Process", tokio_stream::wrappers::ReceiverStream::new(rx)).await {
+                    Err(e) => res = Err(e),
+                    Ok(mut replies) => {
+                        let mut worlds: Vec<String> = Vec::new();
+                        for _ in 0..1 + r.below(8) {
+                            let m = process_request(&mut r, &worlds);
+                            let m = if mutated && r.chance(0.3) { mutate(&mut r, m) } else { m };
+                            let ok = well_formed("Process", &m);
+                            all_ok &= ok;
+                            sent += 1;
+                            if tx.send(m).await.is_err() {
+                                break;
+                            }
+                            match tokio::time::timeout(Duration::from_secs(60), replies.message()).await {
+                                Err(_) => panic!("a Process reply hung"),
+                                Ok(Ok(Some(b))) => match EnvironmentResponse::decode(&b[..]).ok().and_then(|x| x.payload) {
+                                    Some(A::CreateWorld(w)) => worlds.push(w.world_name),
+                                    Some(A::Error(e)) => {
+                                        *codes.entry(format!("Process/in-band {:?}", Code::from(e.code))).or_default() += 1;
+                                        if ok && matches!(Code::from(e.code), Code::Internal | Code::Unknown) {
+                                            bad.push(format!("Process in-band {:?}: {}", Code::from(e.code), e.message));
+                                        }
+                                        assert!(e.message.len() < 2000, "Process: a {} character message", e.message.len());
+                                    }
+                                    _ => {}
+                                },
+                                Ok(Ok(None)) => break,
+                                Ok(Err(e)) => {
+                                    res = Err(e);
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                }
+                vec![(all_ok, res)]
+            }
             "Session" => {
                 let msgs: Vec<Vec<u8>> = (0..1 + r.below(4))
                     .map(|_| {

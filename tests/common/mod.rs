@@ -193,8 +193,17 @@ pub async fn raw_stream(
     method: &str,
     messages: impl tokio_stream::Stream<Item = Vec<u8>> + Send + 'static,
 ) -> Result<tonic::Streaming<Vec<u8>>, tonic::Status> {
+    raw_stream_at(ch, &format!("/loadergym.v2.LoaderGym/{method}"), messages).await
+}
+
+/// A bidirectional stream of raw bytes to any method path ("/package.Service/Method").
+pub async fn raw_stream_at(
+    ch: &Channel,
+    path: &str,
+    messages: impl tokio_stream::Stream<Item = Vec<u8>> + Send + 'static,
+) -> Result<tonic::Streaming<Vec<u8>>, tonic::Status> {
     let mut g = tonic::client::Grpc::new(ch.clone());
     g.ready().await.map_err(|e| tonic::Status::unavailable(e.to_string()))?;
-    let path = http::uri::PathAndQuery::try_from(format!("/loadergym.v2.LoaderGym/{method}")).unwrap();
+    let path = http::uri::PathAndQuery::try_from(path.to_string()).unwrap();
     g.streaming(tonic::Request::new(messages), path, Raw).await.map(|r| r.into_inner())
 }
