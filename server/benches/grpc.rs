@@ -1,7 +1,10 @@
-//! gRPC round trips and batched throughput, measured side by side in one run:
-//! single-env step latency (unary and bidi streaming, p50 and p99) next to a plain
-//! TCP echo of the same number of bytes (the floor), and env-steps per second for
-//! batches of 1 to 1024 over gRPC next to the same batch stepped in-process.
+//! gRPC round trips and batched throughput, measured side by side in one run, in
+//! alternating rounds: single-env step latency (unary and bidi streaming) against a
+//! plain TCP echo of the same number of bytes (the floor), and env-steps per second
+//! for batches of 1 to 1024 over gRPC against the same batch stepped in-process.
+//! Every ratio is the median of per-round ratios, shown with its range, and the
+//! floor's own spread is printed so a busy host shows (a slowed echo flatters a
+//! ratio against it).
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -14,6 +17,10 @@ use loader_gym_server::pb::{self, EnvConfig};
 use prost::Message;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
+
+/// Rounds of the latency and the throughput measurements.
+const ROUNDS: usize = 7;
+const ROUNDS_BATCH: usize = 5;
 
 fn config() -> EnvConfig {
     EnvConfig { machine: "st14".into(), ..Default::default() }
@@ -74,61 +81,69 @@ async fn main() {
     tokio::time::sleep(Duration::from_millis(100)).await;
     let channel = tonic::transport::Endpoint::from_shared(addr.clone()).unwrap().tcp_nodelay(true).connect().await.unwrap();
     let mut c = LoaderGymClient::new(channel).max_decoding_message_size(64 << 20);
-    let n = 3000;
+    let n = 7000;
 
-    // Single env, unary.
+    // Single env: the echo floor, unary Step and the bidi Session step, measured in
+    // alternating rounds so that a busy host slows the floor and the paths alike.
     let h = c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).await.unwrap().into_inner().handle;
     c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
     let req = pb::StepRequest { handle: h, actions: vec![0.5] };
     let sample = c.step(req.clone()).await.unwrap().into_inner();
     let (req_bytes, resp_bytes) = (req.encoded_len(), sample.encoded_len());
-    let mut unary = Vec::with_capacity(n);
-    for _ in 0..n {
-        let t0 = Instant::now();
-        c.step(req.clone()).await.unwrap();
-        unary.push(t0.elapsed());
-    }
-
-    // Single env, bidi stream.
+    let echo_addr = echo_server().await;
     let (tx, rx) = tokio::sync::mpsc::channel(1);
     let mut resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
-    let mut streaming = Vec::with_capacity(n);
-    for _ in 0..n {
-        let t0 = Instant::now();
-        tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
-        resp.message().await.unwrap().unwrap();
-        streaming.push(t0.elapsed());
+    let per_round = n / ROUNDS;
+    // Per round: p50 of echo, unary, bidi [us].
+    let mut rounds: Vec<[f64; 3]> = Vec::new();
+    for _ in 0..ROUNDS {
+        let mut echo = echo_latency(&echo_addr, req_bytes, resp_bytes, per_round).await;
+        let mut unary = Vec::with_capacity(per_round);
+        for _ in 0..per_round {
+            let t0 = Instant::now();
+            c.step(req.clone()).await.unwrap();
+            unary.push(t0.elapsed());
+        }
+        let mut streaming = Vec::with_capacity(per_round);
+        for _ in 0..per_round {
+            let t0 = Instant::now();
+            tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
+            resp.message().await.unwrap().unwrap();
+            streaming.push(t0.elapsed());
+        }
+        rounds.push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
     }
     drop(tx);
 
-    let echo_addr = echo_server().await;
-    let mut echo = echo_latency(&echo_addr, req_bytes, resp_bytes, n).await;
-
+    println!("host load average: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
     println!(
-        "single-env step round trip on loopback, {n} calls each, ST14 dig task (protobuf: {req_bytes} B request, {resp_bytes} B response)"
+        "single-env step round trip on loopback, {ROUNDS} alternating rounds of {per_round} calls of each, ST14 dig task (protobuf: {req_bytes} B request, {resp_bytes} B response)"
     );
-    println!("| path | p50 us | p99 us | p50 / echo p50 |");
-    println!("|---|---|---|---|");
-    let e50 = percentile(&mut echo, 0.5);
-    let e99 = percentile(&mut echo, 0.99);
-    println!("| TCP echo, {} B (floor) | {e50:.1} | {e99:.1} | 1.0 |", req_bytes.max(resp_bytes));
-    let (u50, u99) = (percentile(&mut unary, 0.5), percentile(&mut unary, 0.99));
-    println!("| gRPC unary Step | {u50:.1} | {u99:.1} | {:.1} |", u50 / e50);
-    let (s50, s99) = (percentile(&mut streaming, 0.5), percentile(&mut streaming, 0.99));
-    println!("| gRPC bidi Session step | {s50:.1} | {s99:.1} | {:.1} |", s50 / e50);
+    println!("| path | p50 us, median over rounds (min-max) | p50 / echo p50, median of per-round ratios (min-max) |");
+    println!("|---|---|---|");
+    for (k, name) in [
+        (0, format!("TCP echo, {} B (floor)", req_bytes.max(resp_bytes))),
+        (1, "gRPC unary Step".into()),
+        (2, "gRPC bidi Session step".into()),
+    ] {
+        let p50: Vec<f64> = rounds.iter().map(|r| r[k]).collect();
+        let ratio: Vec<f64> = rounds.iter().map(|r| r[k] / r[0]).collect();
+        println!("| {name} | {} | {} |", spread(&p50, 1), spread(&ratio, 2));
+    }
 
     println!();
     println!(
-        "batched env-steps per second (ST14 dig task, one handle, unary Step) vs the same batch in-process, medians of 5 alternating rounds"
+        "batched env-steps per second (ST14 dig task, one handle, unary Step) vs the same batch in-process, {ROUNDS_BATCH} alternating rounds"
     );
-    println!("| batch | gRPC env-steps/s | in-process env-steps/s | gRPC / in-process |");
+    println!(
+        "| batch | gRPC env-steps/s, median (min-max) | in-process env-steps/s, median (min-max) | gRPC / in-process, median of per-round ratios (min-max) |"
+    );
     println!("|---|---|---|---|");
     for batch in [1usize, 4, 16, 64, 256, 1024] {
         let steps = (30_000 / batch).clamp(30, 1000);
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
-        // Five alternating rounds, each from the same seeds; medians reported.
-        for _ in 0..5 {
+        for _ in 0..ROUNDS_BATCH {
             let h =
                 c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
             c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
@@ -147,11 +162,14 @@ async fn main() {
             }
             local.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
         }
-        let med = |v: &mut Vec<f64>| {
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        };
-        let (g, l) = (med(&mut grpc), med(&mut local));
-        println!("| {batch} | {g:.0} | {l:.0} | {:.2} |", g / l);
+        let ratio: Vec<f64> = grpc.iter().zip(&local).map(|(g, l)| g / l).collect();
+        println!("| {batch} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
     }
+}
+
+/// "median (min-max)" of `v`.
+fn spread(v: &[f64], digits: usize) -> String {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    format!("{:.digits$} ({:.digits$}-{:.digits$})", s[s.len() / 2], s[0], s[s.len() - 1])
 }
