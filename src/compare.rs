@@ -11,7 +11,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use loader_gym_controllers::{Alc, DigMetrics, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch, run_episode};
-use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, evaluation_seeds, protocol_json};
+use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, protocol_json};
 use loader_gym_report::compare::{Context, DIGS_HEADER, Dig, Side, TracePoint, dig_line, markdown_table, read_sides, write_comparison};
 
 use crate::run::{plant_params, policy_params};
@@ -95,7 +95,7 @@ pub fn compare(c: CompareArgs) -> Result<()> {
         bail!("--digs {digs}: allowed 1 to 100000");
     }
     let first = c.seed.unwrap_or(FIRST_EVALUATION_SEED);
-    let seeds: Vec<u64> = if first == FIRST_EVALUATION_SEED { evaluation_seeds(digs) } else { (0..digs).map(|i| first + i).collect() };
+    let seeds: Vec<u64> = (0..digs).map(|i| first + i).collect();
     let threads = c.threads.unwrap_or_else(default_threads);
     std::fs::create_dir_all(&c.out).with_context(|| format!("creating {}", c.out.display()))?;
     let partial = c.out.join("digs.csv");
@@ -136,7 +136,6 @@ pub fn compare(c: CompareArgs) -> Result<()> {
     let ctx = Context {
         subject: format!("{} on {}", params.machine.name, params.pile.name),
         work_unit: work_unit(params.machine.sensors.force_scale),
-        protocol_seeds: first == FIRST_EVALUATION_SEED && digs == EVALUATION_DIGS,
     };
     let [a, b] = &sides;
     let (_, rows) = write_comparison(&c.out, &ctx, a, b).map_err(anyhow::Error::msg)?;
@@ -155,12 +154,7 @@ pub fn compare_report(c: CompareReportArgs) -> Result<()> {
         None => None,
     };
     let (a, b) = read_sides(&c.digs.display().to_string(), &digs, traces.as_deref())?;
-    let seeds: Vec<u64> = a.digs.iter().map(|d| d.seed).collect();
-    let ctx = Context {
-        subject: c.subject,
-        work_unit: work_unit(machine.sensors.force_scale),
-        protocol_seeds: seeds == evaluation_seeds(EVALUATION_DIGS),
-    };
+    let ctx = Context { subject: c.subject, work_unit: work_unit(machine.sensors.force_scale) };
     let (_, rows) = write_comparison(&c.out, &ctx, &a, &b).map_err(anyhow::Error::msg)?;
     println!("{}", markdown_table(&rows, &a.label, &b.label));
     Ok(())

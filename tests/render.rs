@@ -74,8 +74,8 @@ async fn a_rock_pile_env_renders() {
     let h = create(&mut c, EnvConfig { pile_model: "rocks".into(), ..st14(AutoresetMode::NextStep) }, 1).await;
     reset(&mut c, &h, Some(1)).await;
     let f = c.render(req(&h, 0, 0, 0)).await.unwrap().into_inner();
-    // The fragment colour (palette entry 3) or the oversize colour (4) is in the picture.
-    let rock = loader_gym_render::PALETTE[3];
+    // The fragment colour is in the picture.
+    let rock = loader_gym_render::PALETTE[loader_gym_render::colour::FRAGMENT as usize];
     let n = f.rgb.chunks(3).filter(|p| *p == rock).count();
     assert!(n > 1000, "{n} pixels of rock");
 }

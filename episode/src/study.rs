@@ -3,7 +3,7 @@
 //! which policies the reduced pile is calibrated with. Every command, the gym envs,
 //! Evaluate and the report take their defaults from here.
 
-use loader_gym_plant::MachineParams;
+use loader_gym_plant::{MachineParams, PileModel, PlantConfig, PlantParams};
 
 /// One machine's study setup.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,5 +54,36 @@ impl StudySetup {
     /// The setup of a machine (by its name; a machine edited from a preset keeps it).
     pub fn of(machine: &MachineParams) -> Option<&'static StudySetup> {
         Self::named(&machine.name)
+    }
+
+    /// The study's plant: the machine on its study pile (as `pile_model`), starting
+    /// the study's distance from the toe.
+    pub fn plant_params(&self, pile_model: PileModel) -> PlantParams {
+        let config = PlantConfig {
+            machine: Some(self.machine.into()),
+            pile: Some(self.pile.into()),
+            pile_model: Some(pile_model.name().into()),
+            ..Default::default()
+        };
+        let mut p = config.into_params().expect("the study's machines and piles are presets");
+        p.initial.lip_to_toe_m = self.lip_to_toe_m;
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_setup_names_presets_and_starts_at_its_distance() {
+        for s in &STUDY_SETUPS {
+            for model in [PileModel::Reduced, PileModel::Rocks] {
+                let p = s.plant_params(model);
+                assert_eq!((p.machine.name.as_str(), p.pile.name.as_str(), p.pile_model), (s.machine, s.pile, model));
+                assert_eq!(p.initial.lip_to_toe_m, s.lip_to_toe_m);
+                p.validate().unwrap();
+            }
+        }
     }
 }

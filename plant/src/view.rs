@@ -66,13 +66,11 @@ impl<P: Pile> Plant<P> {
         let (x0, x1) = (ground.toe_x - 3.0 * reach, ground.toe_x + 2.0 * reach);
         let xs = (0..PROFILE_POINTS).map(|k| x0 + (x1 - x0) * k as f64 / (PROFILE_POINTS - 1) as f64);
         let floor: Vec<[f64; 2]> = xs.clone().map(|x| [x, ground.floor_at(x) + ground.spill_at(x)]).collect();
-        let pile_surface = if self.pile.surface_height_m(0.0).is_some() {
-            xs.filter(|&x| x >= ground.toe_x)
-                .map(|x| [x, ground.floor_at(x) + self.pile.surface_height_m(x - ground.toe_x).unwrap_or(0.0)])
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // Empty for a pile without a continuum surface.
+        let pile_surface: Vec<[f64; 2]> = xs
+            .filter(|&x| x >= ground.toe_x)
+            .map_while(|x| Some([x, ground.floor_at(x) + self.pile.surface_height_m(x - ground.toe_x)?]))
+            .collect();
         let mut fragments = Vec::new();
         self.pile.fragment_discs(&mut fragments);
         for d in &mut fragments {

@@ -9,23 +9,15 @@ use std::time::Instant;
 
 use loader_gym_controllers::{Alc, alc_preset};
 use loader_gym_episode::{Simulator, StudySetup};
-use loader_gym_plant::{PlantConfig, View};
+use loader_gym_plant::{PileModel, View};
 use loader_gym_render::{Size, draw};
 
 const ROUNDS: usize = 7;
 const FRAMES: usize = 60;
 
 fn mid_dig(machine: &str, pile_model: &str) -> Simulator<Alc> {
-    let mut p = PlantConfig {
-        machine: Some(machine.into()),
-        pile: Some(StudySetup::named(machine).unwrap().pile.into()),
-        pile_model: Some(pile_model.into()),
-        ..Default::default()
-    }
-    .into_params()
-    .unwrap();
-    let setup = StudySetup::of(&p.machine).unwrap();
-    p.initial.lip_to_toe_m = setup.lip_to_toe_m;
+    let setup = StudySetup::named(machine).unwrap();
+    let p = setup.plant_params(PileModel::from_name(pile_model).unwrap());
     let alc = alc_preset(&p.machine, setup.alc).unwrap();
     let period = alc.control_period_s;
     let mut sim = Simulator::new(Arc::new(p), Alc::new(alc), period, 3).unwrap();

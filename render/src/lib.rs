@@ -14,5 +14,5 @@ mod scene;
 pub use animation::Animation;
 pub use canvas::Frame;
 pub use dig::{Filming, film_dig};
-pub use palette::PALETTE;
+pub use palette::{PALETTE, colour};
 pub use scene::{Size, SizeError, draw};

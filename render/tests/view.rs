@@ -6,16 +6,12 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, alc_preset};
 use loader_gym_episode::{Simulator, StudySetup};
-use loader_gym_plant::PlantConfig;
-use loader_gym_render::{Size, draw};
+use loader_gym_plant::PileModel;
+use loader_gym_render::{Size, colour, draw};
 
 fn sim(machine: &str) -> Simulator<Alc> {
-    let mut p =
-        PlantConfig { machine: Some(machine.into()), pile: Some(StudySetup::named(machine).unwrap().pile.into()), ..Default::default() }
-            .into_params()
-            .unwrap();
-    let setup = StudySetup::of(&p.machine).unwrap();
-    p.initial.lip_to_toe_m = setup.lip_to_toe_m;
+    let setup = StudySetup::named(machine).unwrap();
+    let p = setup.plant_params(PileModel::Reduced);
     let alc = alc_preset(&p.machine, setup.alc).unwrap();
     let period = alc.control_period_s;
     Simulator::new(Arc::new(p), Alc::new(alc), period, 3).unwrap()
@@ -83,20 +79,12 @@ fn frames_change_as_the_bucket_curls() {
 
 #[test]
 fn the_rock_pile_is_drawn_as_its_fragments() {
-    let mut p = PlantConfig {
-        machine: Some("st14".into()),
-        pile: Some(StudySetup::named("st14").unwrap().pile.into()),
-        pile_model: Some("rocks".into()),
-        ..Default::default()
-    }
-    .into_params()
-    .unwrap();
-    p.initial.lip_to_toe_m = 1.5;
+    let p = StudySetup::named("st14").unwrap().plant_params(PileModel::Rocks);
     let plant = loader_gym_plant::Plant::new(p, 1).unwrap();
     let v = plant.view();
     assert!(v.pile_surface.is_empty());
     assert!(v.fragments.len() > 500, "{} fragments", v.fragments.len());
     let f = draw(&v, Size::DEFAULT);
-    let rock = f.pixels.iter().filter(|&&c| c == 3 || c == 4).count();
+    let rock = f.pixels.iter().filter(|&&c| c == colour::FRAGMENT || c == colour::OVERSIZE).count();
     assert!(rock > 2000, "{rock} pixels of rock");
 }

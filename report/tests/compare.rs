@@ -6,15 +6,12 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, alc_preset, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch, run_episode};
-use loader_gym_plant::{PlantConfig, PlantParams};
+use loader_gym_plant::{PileModel, PlantParams};
 use loader_gym_report::compare::protocol::evaluation_seeds;
 use loader_gym_report::compare::{Context, Dig, Side, TracePoint, compare, digs_csv, read_sides, write_comparison};
 
 fn r520s() -> Arc<PlantParams> {
-    let setup = StudySetup::named("r520s").unwrap();
-    let mut p = PlantConfig { machine: Some("r520s".into()), pile: Some(setup.pile.into()), ..Default::default() }.into_params().unwrap();
-    p.initial.lip_to_toe_m = setup.lip_to_toe_m;
-    Arc::new(p)
+    Arc::new(StudySetup::named("r520s").unwrap().plant_params(PileModel::Reduced))
 }
 
 fn side(params: &Arc<PlantParams>, policy: &str, seeds: &[u64]) -> Side {
@@ -64,7 +61,7 @@ fn saturated_digging_is_found_lighter_than_case2_at_95_percent() {
 fn the_same_seeds_write_the_same_report_byte_for_byte() {
     let p = r520s();
     let seeds = evaluation_seeds(12);
-    let ctx = Context { subject: "R520S".into(), work_unit: work_unit(1.0), protocol_seeds: false };
+    let ctx = Context { subject: "R520S".into(), work_unit: work_unit(1.0) };
     let base = std::env::temp_dir().join(format!("loader-gym-compare-{}", std::process::id()));
     let mut folders = Vec::new();
     for run in 0..2 {

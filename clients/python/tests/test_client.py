@@ -8,6 +8,7 @@ import os
 import pickle
 import subprocess
 import sys
+import time
 import uuid
 import warnings
 
@@ -161,13 +162,13 @@ def test_a_dropped_env_stops_its_server():
     pid = env._conn.process.pid
     del env
     gc.collect()
-    deadline = __import__("time").monotonic() + 10
-    while os.path.exists(f"/proc/{pid}") and __import__("time").monotonic() < deadline:
+    deadline = time.monotonic() + 10
+    while os.path.exists(f"/proc/{pid}") and time.monotonic() < deadline:
         try:
             os.waitpid(pid, os.WNOHANG)
         except ChildProcessError:
             pass
-        __import__("time").sleep(0.05)
+        time.sleep(0.05)
     assert not os.path.exists(f"/proc/{pid}"), "the server of a garbage-collected env is stopped"
 
 

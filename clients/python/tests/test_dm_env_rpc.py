@@ -95,7 +95,10 @@ class LoaderGymCreateDestroyWorld(compliance.CreateDestroyWorld):
         self._link.close()
 
 
-class LoaderGymJoinLeaveWorld(compliance.JoinLeaveWorld):
+class OwnWorld:
+    """A suite class's own connection and world: created in setUp; after the
+    suite's own tearDown, left (a no-op when not joined), destroyed and closed."""
+
     @property
     def connection(self):
         return self._link.connection
@@ -103,31 +106,6 @@ class LoaderGymJoinLeaveWorld(compliance.JoinLeaveWorld):
     @property
     def world_name(self):
         return self._world_name
-
-    @property
-    def invalid_join_settings(self):
-        return {"invalid_setting": tensor_utils.pack_tensor(123), "seed": tensor_utils.pack_tensor(-4)}
-
-    def setUp(self):
-        self._link = Link()
-        self._world_name = self.connection.send(dm_env_rpc_pb2.CreateWorldRequest()).world_name
-        super().setUp()
-
-    def tearDown(self):
-        super().tearDown()
-        try:
-            self.connection.send(dm_env_rpc_pb2.DestroyWorldRequest(world_name=self.world_name))
-        finally:
-            self._link.close()
-
-
-class LoaderGymReset(compliance.Reset):
-    @property
-    def connection(self):
-        return self._link.connection
-
-    def join_world(self):
-        return self.connection.send(dm_env_rpc_pb2.JoinWorldRequest(world_name=self._world_name)).specs
 
     def setUp(self):
         self._link = Link()
@@ -143,26 +121,19 @@ class LoaderGymReset(compliance.Reset):
             self._link.close()
 
 
-class LoaderGymResetWorld(compliance.ResetWorld):
+class LoaderGymJoinLeaveWorld(OwnWorld, compliance.JoinLeaveWorld):
     @property
-    def connection(self):
-        return self._link.connection
+    def invalid_join_settings(self):
+        return {"invalid_setting": tensor_utils.pack_tensor(123), "seed": tensor_utils.pack_tensor(-4)}
 
-    @property
-    def world_name(self):
-        return self._world_name
 
-    def setUp(self):
-        self._link = Link()
-        self._world_name = self.connection.send(dm_env_rpc_pb2.CreateWorldRequest()).world_name
-        super().setUp()
+class LoaderGymReset(OwnWorld, compliance.Reset):
+    def join_world(self):
+        return self.connection.send(dm_env_rpc_pb2.JoinWorldRequest(world_name=self._world_name)).specs
 
-    def tearDown(self):
-        super().tearDown()
-        try:
-            self.connection.send(dm_env_rpc_pb2.DestroyWorldRequest(world_name=self._world_name))
-        finally:
-            self._link.close()
+
+class LoaderGymResetWorld(OwnWorld, compliance.ResetWorld):
+    pass
 
 
 class LoaderGymStep(compliance.Step):

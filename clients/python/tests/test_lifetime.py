@@ -11,7 +11,7 @@ import uuid
 
 import pytest
 
-from lifetime import tagged_env, tagged_servers, wait_gone
+from lifetime import alive, tagged_env, tagged_servers, wait_gone
 
 PRELUDE = """
 import os, sys, time
@@ -87,9 +87,8 @@ def test_no_server_outlives_its_parent(case):
     assert line, f"{case}: the child reported nothing"
     left = wait_gone(tag)
     assert not left, f"{case}: servers left behind: {left}"
-    for pid in map(int, line.split()):
-        if pid:
-            assert not os.path.exists(f"/proc/{pid}/cmdline") or pid not in tagged_servers(tag)
+    # The servers the child reported by PID are gone too (not only the tagged ones).
+    assert not [pid for pid in map(int, line.split()) if pid and alive(pid)], case
 
 
 def test_sigkill_of_the_parent_ends_its_servers():
@@ -104,6 +103,7 @@ def test_sigkill_of_the_parent_ends_its_servers():
     assert len(line.split()) == 3
     left = wait_gone(tag)
     assert not left, f"servers left behind after SIGKILL: {left}"
+    assert not [pid for pid in map(int, line.split()) if alive(pid)]
 
 
 def test_a_forked_child_does_not_stop_its_parents_server():

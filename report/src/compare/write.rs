@@ -18,8 +18,28 @@ pub struct Context {
     pub subject: String,
     /// Wd's scale and unit (kJ; MJ of vehicle units).
     pub work_unit: (f64, &'static str),
-    /// True when the seeds are the protocol's evaluation seeds.
-    pub protocol_seeds: bool,
+}
+
+/// Which seeds a side was dug on, as the protocol sees them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Seeds {
+    /// All of the protocol's evaluation seeds: a protocol result.
+    Protocol,
+    /// The protocol's first n evaluation seeds.
+    Prefix(usize),
+    /// Others.
+    Other,
+}
+
+fn seeds_of(s: &Side) -> Seeds {
+    let used: Vec<u64> = s.digs.iter().map(|d| d.seed).collect();
+    if used == evaluation_seeds(EVALUATION_DIGS) {
+        Seeds::Protocol
+    } else if used == evaluation_seeds(used.len() as u64) {
+        Seeds::Prefix(used.len())
+    } else {
+        Seeds::Other
+    }
 }
 
 fn num(v: f64, digits: usize) -> String {
@@ -93,7 +113,7 @@ fn summary_json(ctx: &Context, a: &Side, b: &Side, rows: &[MetricRow]) -> String
     };
     format!(
         "{{\n  \"protocol\": {PROTOCOL_VERSION},\n  \"protocol_seeds\": {},\n  \"subject\": {},\n  \"a\": {},\n  \"b\": {},\n  \"digs\": {},\n  \"seeds\": [{}, {}],\n  \"outcomes\": {{\"a\": {}, \"b\": {}}},\n  \"metrics\": {{\n{}\n  }}\n}}\n",
-        ctx.protocol_seeds,
+        seeds_of(a) == Seeds::Protocol,
         json_str(&ctx.subject),
         json_str(&a.label),
         json_str(&b.label),
@@ -125,13 +145,12 @@ pub fn write_comparison(out: &Path, ctx: &Context, a: &Side, b: &Side) -> Result
     }
     write(&out.join("traces.csv"), &traces)?;
     let (first, last) = (a.digs.first().map_or(0, |d| d.seed), a.digs.last().map_or(0, |d| d.seed));
-    let used: Vec<u64> = a.digs.iter().map(|d| d.seed).collect();
-    let seeds = if ctx.protocol_seeds {
-        "the protocol's evaluation seeds".to_string()
-    } else if used == evaluation_seeds(used.len() as u64) {
-        format!("the protocol's first {} evaluation seeds (a protocol v{PROTOCOL_VERSION} result takes all {EVALUATION_DIGS})", used.len())
-    } else {
-        "seeds chosen by the caller, not the protocol's".to_string()
+    let seeds = match seeds_of(a) {
+        Seeds::Protocol => "the protocol's evaluation seeds".to_string(),
+        Seeds::Prefix(n) => {
+            format!("the protocol's first {n} evaluation seeds (a protocol v{PROTOCOL_VERSION} result takes all {EVALUATION_DIGS})")
+        }
+        Seeds::Other => "seeds chosen by the caller, not the protocol's".to_string(),
     };
     let mut md = format!(
         "# {} against {}: {}\n\nEvaluation protocol v{PROTOCOL_VERSION}: {} digs on {seeds} ({first} to {last}), each seed \
@@ -147,16 +166,10 @@ pub fn write_comparison(out: &Path, ctx: &Context, a: &Side, b: &Side) -> Result
     md += "\n## Outcomes\n\n| outcome | ";
     let _ = writeln!(md, "{} | {} |\n|---|---|---|", a.label, b.label);
     let (oa, ob) = (outcomes(a), outcomes(b));
-    let mut keys: Vec<&String> = oa.iter().chain(&ob).map(|(k, _)| k).collect();
-    keys.dedup();
-    let mut seen = Vec::new();
-    for k in keys {
-        if seen.contains(&k) {
-            continue;
-        }
-        seen.push(k);
-        let n = |o: &[(String, usize)]| o.iter().find(|(x, _)| x == k).map_or(0, |(_, n)| *n);
-        let _ = writeln!(md, "| {k} | {} | {} |", n(&oa), n(&ob));
+    let count = |o: &[(String, usize)], k: &str| o.iter().find(|(x, _)| x == k).map_or(0, |(_, n)| *n);
+    // a's outcomes in its order, then those only b had.
+    for (k, _) in oa.iter().chain(ob.iter().filter(|(k, _)| count(&oa, k) == 0)) {
+        let _ = writeln!(md, "| {k} | {} | {} |", count(&oa, k), count(&ob, k));
     }
     md += "\nPer-dig data: [digs.csv](digs.csv); traces: [traces.csv](traces.csv); the table for programs: \
            [summary.json](summary.json).\n\n![paired](paired.png)\n\n![histograms](histograms.png)\n\n![traces](traces.png)\n";
