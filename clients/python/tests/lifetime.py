@@ -37,11 +37,13 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
-def wait_gone(tag: str, timeout_s: float = 10.0) -> list[int]:
-    """Waits until no tagged server is left; returns those still alive at the deadline."""
+def wait_gone(tag: str, pids=(), timeout_s: float = 10.0) -> list[int]:
+    """Waits until no tagged server is left and none of `pids` is alive (an exiting
+    process's environment may already be unreadable, so a PID is checked by itself);
+    returns those still alive at the deadline."""
     deadline = time.monotonic() + timeout_s
     while True:
-        left = tagged_servers(tag)
+        left = sorted(set(tagged_servers(tag)) | {p for p in pids if alive(p)})
         if not left or time.monotonic() > deadline:
             return left
         time.sleep(0.1)

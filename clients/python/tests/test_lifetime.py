@@ -2,7 +2,6 @@
 runs a child interpreter that starts servers and ends in that way, then looks for
 any server left (by a tag in the servers' environment, and by PID)."""
 
-import os
 import signal
 import subprocess
 import sys
@@ -11,7 +10,7 @@ import uuid
 
 import pytest
 
-from lifetime import alive, tagged_env, tagged_servers, wait_gone
+from lifetime import tagged_env, tagged_servers, wait_gone
 
 PRELUDE = """
 import os, sys, time
@@ -85,10 +84,9 @@ def test_no_server_outlives_its_parent(case):
     code, line = run_child(body, tag)
     assert code == want_code, f"{case}: exit code {code}"
     assert line, f"{case}: the child reported nothing"
-    left = wait_gone(tag)
+    # The tagged servers, and those the child reported by PID, are all gone.
+    left = wait_gone(tag, [pid for pid in map(int, line.split()) if pid])
     assert not left, f"{case}: servers left behind: {left}"
-    # The servers the child reported by PID are gone too (not only the tagged ones).
-    assert not [pid for pid in map(int, line.split()) if pid and alive(pid)], case
 
 
 def test_sigkill_of_the_parent_ends_its_servers():
@@ -101,9 +99,8 @@ def test_sigkill_of_the_parent_ends_its_servers():
     code, line = run_child(body, tag, kill_after_line=True)
     assert code == -signal.SIGKILL
     assert len(line.split()) == 3
-    left = wait_gone(tag)
+    left = wait_gone(tag, [int(pid) for pid in line.split()])
     assert not left, f"servers left behind after SIGKILL: {left}"
-    assert not [pid for pid in map(int, line.split()) if alive(pid)]
 
 
 def test_a_forked_child_does_not_stop_its_parents_server():
