@@ -487,7 +487,7 @@ async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let server = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
-    assert_eq!(server.pile_models, vec!["reduced".to_string(), "rocks".to_string()]);
+    assert_eq!(server.pile_models, vec!["reduced".to_string(), "rocks".to_string(), "multiscale".to_string()]);
     let rocks = EnvConfig { pile_model: "rocks".into(), ..st14(AutoresetMode::NextStep) };
     let h = create(&mut c, rocks.clone(), 1).await;
     let a = reset(&mut c, &h, Some(4)).await;
@@ -503,7 +503,9 @@ async fn the_rock_pile_is_selected_by_pile_model_and_a_bad_model_is_refused() {
     assert_ne!(a.observations, b.observations, "the ALC's entry ends elsewhere on the rock pile");
     let e = c.get_spec(EnvConfig { pile_model: "sand".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
     assert!(
-        e.code() == Code::InvalidArgument && e.message().contains("config.pile_model") && e.message().contains("reduced, rocks"),
+        e.code() == Code::InvalidArgument
+            && e.message().contains("config.pile_model")
+            && e.message().contains("reduced, rocks, multiscale"),
         "{}",
         e.message()
     );

@@ -1,5 +1,6 @@
-//! The ALC and the saturated baseline on the rock pile and the reduced pile, same
-//! seeds. `cargo run --release -p loader-gym-episode --example rocks_alc -- st14 drift165_granite 4`
+//! The ALC and the saturated baseline on the pile models, same seeds (default: the
+//! reduced and the rock pile; a fourth argument lists models, comma-separated).
+//! `cargo run --release -p loader-gym-episode --example rocks_alc -- st14 drift165_granite 4 reduced,multiscale`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
@@ -10,8 +11,12 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let m = machine_preset(&a[1]).unwrap();
     let n: u64 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(4);
+    let models: Vec<PileModel> = a
+        .get(4)
+        .map(|s| s.split(',').map(|n| PileModel::from_name(n).expect("a pile model")).collect())
+        .unwrap_or(vec![PileModel::Reduced, PileModel::Rocks]);
     for &policy in policies_for(&m) {
-        for model in [PileModel::Reduced, PileModel::Rocks] {
+        for &model in &models {
             let mut pp = PlantParams::new(m.clone(), pile_preset(&a[2]).unwrap());
             pp.pile_model = model;
             let p = alc_preset(&m, policy).unwrap();

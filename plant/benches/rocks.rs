@@ -1,8 +1,11 @@
-//! Real-time factor of the rigid-fragment pile on one core: the ST14 digging Drift 165
-//! granite (rapier3d), a scripted 12 s dig (drive in, curl at full valve once the
-//! boom force rises, lift), median over runs: with the defaults (fragments beyond 8 m
-//! frozen, resting fragments may sleep), with every fragment awake and unfrozen, and
-//! that with one solver substep; the reduced pile on the same dig for comparison. Also memory per env, from the resident set of the process.
+//! Real-time factor of the piles with bodies on one core: the ST14 digging Drift 165
+//! granite, a scripted 12 s dig (drive in, curl at full valve once the boom force
+//! rises, lift), median over runs. The rigid-fragment pile with the defaults
+//! (fragments beyond 8 m frozen, resting fragments may sleep), with every fragment
+//! awake and unfrozen, and that with one solver substep; the multiscale pile with its
+//! defaults, all awake, and all awake with the coarse layer resolved in fragments a
+//! third of the field's size (over 1,000 bodies); the reduced pile on the same dig
+//! for comparison. Also memory per env, from the resident set of the process.
 //! Run: `cargo bench -p loader-gym-plant --bench rocks`.
 
 use std::time::Instant;
@@ -20,12 +23,20 @@ use common::{median, scripted_dig};
 fn dig(plant: &mut Plant) -> (f64, usize) {
     let mut awake = Vec::new();
     let payload = scripted_dig(plant, SIM_S, CONTROL_DT, |p| {
-        if let Some(rocks) = p.pile().rocks() {
-            awake.push(rocks.awake_fragments());
+        if let Some(n) = awake_bodies(p) {
+            awake.push(n);
         }
     });
     awake.sort();
     (payload, awake.get(awake.len() / 2).copied().unwrap_or(0))
+}
+
+fn awake_bodies(p: &Plant) -> Option<usize> {
+    p.pile().rocks().map(|r| r.awake_fragments()).or_else(|| p.pile().multiscale().map(|m| m.awake_fragments()))
+}
+
+fn bodies(p: &Plant) -> Option<usize> {
+    p.pile().rocks().map(|r| r.fragment_count()).or_else(|| p.pile().multiscale().map(|m| m.fragment_count()))
 }
 
 fn resident_bytes() -> f64 {
@@ -33,10 +44,11 @@ fn resident_bytes() -> f64 {
     statm.split_whitespace().nth(1).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0) * 4096.0
 }
 
-fn params(model: PileModel, all_awake: bool, substeps: usize) -> PlantParams {
+fn params(model: PileModel, all_awake: bool, substeps: usize, body_size_scale: f64) -> PlantParams {
     let mut p = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
     p.pile_model = model;
     p.rocks.substeps = substeps;
+    p.multiscale.body_size_scale = body_size_scale;
     if all_awake {
         // No sleeping and nothing frozen: every fragment is simulated all the time.
         p.rocks.sleep = false;
@@ -53,13 +65,16 @@ fn main() {
         "| pile | fragments | awake (median over the dig) | plant dt ms | physics dt ms x substeps | wall ms (median) | real-time factor (median) | payload kg (last run) |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    for (name, model, all_awake, substeps) in [
-        ("reduced", PileModel::Reduced, false, 2),
-        ("rocks (defaults)", PileModel::Rocks, false, 2),
-        ("rocks, all awake", PileModel::Rocks, true, 2),
-        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 1),
+    for (name, model, all_awake, substeps, scale) in [
+        ("reduced", PileModel::Reduced, false, 2, 1.0),
+        ("rocks (defaults)", PileModel::Rocks, false, 2, 1.0),
+        ("rocks, all awake", PileModel::Rocks, true, 2, 1.0),
+        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 1, 1.0),
+        ("multiscale (defaults)", PileModel::Multiscale, false, 2, 1.0),
+        ("multiscale, all awake", PileModel::Multiscale, true, 2, 1.0),
+        ("multiscale, all awake, fragments x0.34", PileModel::Multiscale, true, 2, 0.34),
     ] {
-        let p = params(model, all_awake, substeps);
+        let p = params(model, all_awake, substeps, scale);
         let mut plant = Plant::new(p.clone(), 0).unwrap();
         let mut walls = Vec::new();
         let (mut payload, mut awake) = (0.0, 0);
@@ -70,29 +85,31 @@ fn main() {
             walls.push(t0.elapsed().as_secs_f64());
         }
         let med = median(walls);
-        let (frags, physics) = match plant.pile().rocks() {
-            Some(r) => (r.fragment_count().to_string(), format!("{:.0} x {}", p.rocks.physics_dt_s * 1e3, p.rocks.substeps)),
+        let (frags, physics) = match bodies(&plant) {
+            Some(n) => (n.to_string(), format!("{:.0} x {}", p.rocks.physics_dt_s * 1e3, p.rocks.substeps)),
             None => ("-".into(), "-".into()),
         };
         println!(
             "| {name} | {frags} | {} | {:.0} | {physics} | {:.0} | {:.1}x | {payload:.0} |",
-            if model == PileModel::Rocks { awake.to_string() } else { "-".into() },
+            if model == PileModel::Reduced { "-".into() } else { awake.to_string() },
             p.dt_s * 1e3,
             med * 1e3,
             SIM_S / med
         );
     }
-    // Memory per env: resident growth per additional rock-pile plant (snapshots already built).
-    let p = params(PileModel::Rocks, false, 2);
-    let first = Plant::new(p.clone(), 0).unwrap();
-    let before = resident_bytes();
-    let n = 8;
-    let plants: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();
-    let after = resident_bytes();
+    // Memory per env: resident growth per additional plant (snapshots already built).
     println!();
-    println!(
-        "memory per rock-pile env: {:.1} MB (resident growth over {n} plants; the shared snapshots are built once per process)",
-        (after - before) / n as f64 / 1e6
-    );
-    drop((first, plants));
+    for (name, model) in [("rock-pile", PileModel::Rocks), ("multiscale", PileModel::Multiscale)] {
+        let p = params(model, false, 2, 1.0);
+        let first = Plant::new(p.clone(), 0).unwrap();
+        let before = resident_bytes();
+        let n = 8;
+        let plants: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();
+        let after = resident_bytes();
+        println!(
+            "memory per {name} env: {:.1} MB (resident growth over {n} plants; the shared snapshots are built once per process)",
+            (after - before) / n as f64 / 1e6
+        );
+        drop((first, plants));
+    }
 }

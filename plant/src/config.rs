@@ -5,9 +5,11 @@
 //! machine = "st14"                 # or a full [machine_params] table
 //! pile = "drift165_granite"        # or a full [pile_params] table
 //! dt_s = 0.002                     # optional (default: see `default_dt`)
-//! pile_model = "rocks"             # optional: "reduced" (default) or "rocks"
+//! pile_model = "rocks"             # optional: "reduced" (default), "rocks" or "multiscale"
 //! [rocks]                          # optional: how the rock pile is built (`RockParams`)
 //! families = 1
+//! [multiscale]                     # optional: the multiscale pile's split (`MultiscaleParams`)
+//! layer_sizes = 2
 //! [initial]                        # optional
 //! lip_to_toe_m = 1.0
 //! boom_extension_m = 0.2
@@ -20,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ConfigError, ParamError};
 use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
-use crate::pile::{PILE_PRESETS, PileModel, PileParams, RockParams, pile_preset};
+use crate::pile::{PILE_PRESETS, PileModel, PileParams, pile_preset};
 use crate::plant_params::{InitialParams, PlantParams};
 
 /// The TOML form of a plant.
@@ -39,11 +41,14 @@ pub struct PlantConfig {
     pub initial: Option<InitialParams>,
     /// Physics step [s]; default `default_dt` of the machine.
     pub dt_s: Option<f64>,
-    /// Pile model: "reduced" (default) or "rocks" (rigid fragments in rapier3d).
+    /// Pile model: "reduced" (default), "rocks" (rigid fragments in rapier3d) or
+    /// "multiscale" (a continuum with rigid fragments).
     pub pile_model: Option<String>,
     /// Rock-pile building and stepping: the fields given here replace those of
     /// `RockParams::for_bucket` of the machine; the rest keep the machine's defaults.
     pub rocks: Option<toml::Table>,
+    /// Multiscale-pile parameters: the fields given here replace the defaults.
+    pub multiscale: Option<toml::Table>,
 }
 
 fn one_of<T>(
@@ -96,7 +101,10 @@ impl PlantConfig {
             })?;
         }
         if let Some(fields) = self.rocks {
-            params.rocks = overlay(&params.rocks, fields)?;
+            params.rocks = overlay("rocks", &params.rocks, fields)?;
+        }
+        if let Some(fields) = self.multiscale {
+            params.multiscale = overlay("multiscale", &params.multiscale, fields)?;
         }
         params.validate()?;
         Ok(params)
@@ -104,17 +112,17 @@ impl PlantConfig {
 }
 
 /// `base` with the fields of `fields` replaced; an unknown field or a value of the
-/// wrong type is an error naming `rocks.<field>`.
-fn overlay(base: &RockParams, fields: toml::Table) -> Result<RockParams, ConfigError> {
-    let mut table = toml::Table::try_from(base).expect("rock parameters serialise to a table");
+/// wrong type is an error naming `<table>.<field>`.
+fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fields: toml::Table) -> Result<T, ConfigError> {
+    let mut table = toml::Table::try_from(base).expect("parameters serialise to a table");
     for (key, value) in fields {
         let Some(slot) = table.get_mut(&key) else {
             let allowed: Vec<&str> = table.keys().map(String::as_str).collect();
-            return Err(ParamError { field: format!("rocks.{key}"), value: "unknown field".into(), allowed: allowed.join(", ") }.into());
+            return Err(ParamError { field: format!("{name}.{key}"), value: "unknown field".into(), allowed: allowed.join(", ") }.into());
         };
         let expected = slot.type_str();
         if value.type_str() != expected && !(expected == "float" && value.is_integer()) {
-            return Err(ParamError { field: format!("rocks.{key}"), value: value.to_string(), allowed: format!("a {expected}") }.into());
+            return Err(ParamError { field: format!("{name}.{key}"), value: value.to_string(), allowed: format!("a {expected}") }.into());
         }
         *slot = match value {
             toml::Value::Integer(i) if expected == "float" => toml::Value::Float(i as f64),
@@ -133,6 +141,7 @@ pub fn load_plant_params(path: &std::path::Path) -> Result<PlantParams, ConfigEr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pile::RockParams;
 
     #[test]
     fn presets_by_name_resolve() {
@@ -171,7 +180,7 @@ mod tests {
         assert_eq!(p.pile_model, PileModel::Rocks);
         assert_eq!(p.rocks.families, 1);
         let err = PlantConfig::from_toml_str(&format!("{base}pile_model = \"sand\"\n")).unwrap().into_params().unwrap_err().to_string();
-        assert!(err.contains("pile_model") && err.contains("reduced, rocks"), "{err}");
+        assert!(err.contains("pile_model") && err.contains("reduced, rocks, multiscale"), "{err}");
         let err = PlantConfig::from_toml_str(&format!("{base}pile_model = \"rocks\"\n[rocks]\nsubsteps = 0\n"))
             .unwrap()
             .into_params()

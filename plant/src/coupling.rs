@@ -1,8 +1,9 @@
-//! The one place the plant tells the two pile couplings apart: what an `Engagement`
+//! The one place the plant tells the pile couplings apart: what an `Engagement`
 //! contributes to this step's loads, whether the pile gives resistance laws (the
-//! reduced pile) or a reaction it measured (the rock pile).
+//! reduced pile), a reaction it measured (the rock pile), or both (the multiscale
+//! pile).
 
-use crate::pile::{Coupling, Engagement, Wrench};
+use crate::pile::{Coupling, Engagement, ResistanceLaws, Wrench};
 
 /// The pile's part in one step's loads.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,19 +24,27 @@ pub(crate) struct PileCoupling {
 }
 
 impl PileCoupling {
+    fn laws(eng: &Engagement, l: &ResistanceLaws) -> Self {
+        let engaged = |v: f64| if eng.in_pile { v } else { 0.0 };
+        PileCoupling {
+            laws: true,
+            curl_limit: engaged(l.curl_resistance_n),
+            curl_damping: engaged(l.curl_damping),
+            measured: Wrench::default(),
+            pile_static: engaged(l.penetration_resistance_n),
+            pile_damping: engaged(l.penetration_damping),
+        }
+    }
+
     /// What `eng` contributes.
     pub fn of(eng: &Engagement) -> Self {
         match eng.coupling {
-            Coupling::Laws(l) => {
-                let engaged = |v: f64| if eng.in_pile { v } else { 0.0 };
-                PileCoupling {
-                    laws: true,
-                    curl_limit: engaged(l.curl_resistance_n),
-                    curl_damping: engaged(l.curl_damping),
-                    measured: Wrench::default(),
-                    pile_static: engaged(l.penetration_resistance_n),
-                    pile_damping: engaged(l.penetration_damping),
-                }
+            Coupling::Laws(l) => Self::laws(eng, &l),
+            // Laws for the continuum, and the fragments' reaction on top of them: its
+            // rearward part adds to the static resistance to forward motion.
+            Coupling::Combined(l, w) => {
+                let laws = Self::laws(eng, &l);
+                PileCoupling { measured: w, pile_static: laws.pile_static + (-w.force.x).max(0.0), ..laws }
             }
             // A measured reaction resists forward motion with its rearward part.
             Coupling::Measured(w) => PileCoupling {

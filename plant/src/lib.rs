@@ -50,7 +50,7 @@ pub use hydraulic_valve::ValveParams;
 pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
-pub use pile::{AnyPile, Disc, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile, pile_preset};
+pub use pile::{AnyPile, Disc, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile, pile_preset};
 pub use plant::Plant;
 pub use plant_params::{InitialParams, PlantParams, default_dt};
 pub use rng::Rng;

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use crate::command::Command;
 use crate::error::{CommandError, EndReason, ParamError, StepError};
-use crate::pile::{AnyPile, Pile, PileModel, ReducedPile, RockPile};
+use crate::pile::{AnyPile, MultiscalePile, Pile, PileModel, ReducedPile, RockPile};
 use crate::plant_params::{InitialParams, PlantParams};
 use crate::sensors::Readings;
 use crate::state::{Derived, State, initial_state};
@@ -46,6 +46,15 @@ impl Plant<AnyPile> {
                 params.rock_bucket(),
                 params.dt_s,
                 seed,
+            ))),
+            PileModel::Multiscale => AnyPile::Multiscale(Box::new(MultiscalePile::new(
+                pile_params,
+                Arc::new(params.rocks.clone()),
+                Arc::new(params.multiscale.clone()),
+                params.rock_bucket(),
+                params.dt_s,
+                seed,
+                params.machine.bucket.heaped_volume_m3,
             ))),
         };
         Ok(Self::with_pile(params, pile, seed))

@@ -7,7 +7,7 @@ use crate::check;
 use crate::error::ParamError;
 use crate::machine::MachineParams;
 use crate::pile::rocks::BucketShape;
-use crate::pile::{PileModel, PileParams, RockParams};
+use crate::pile::{MultiscaleParams, PileModel, PileParams, RockParams};
 
 /// Where an episode starts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +40,10 @@ pub struct PlantParams {
     /// `PlantParams::new` takes `RockParams::for_bucket` of the machine.
     #[serde(default)]
     pub rocks: RockParams,
+    /// How the multiscale pile splits its material between continuum and fragments
+    /// (used when `pile_model` is multiscale; its rapier world is stepped by `rocks`).
+    #[serde(default)]
+    pub multiscale: MultiscaleParams,
 }
 
 impl PlantParams {
@@ -53,7 +57,7 @@ impl PlantParams {
             bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
         };
         let rocks = RockParams::for_bucket(&machine.bucket);
-        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks }
+        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks, multiscale: MultiscaleParams::default() }
     }
 
     /// The bucket as the rock world sees it: plates from the lip to the heel, the
@@ -79,7 +83,8 @@ impl PlantParams {
         check::range("initial.boom_extension_m", self.initial.boom_extension_m, 0.0, self.machine.boom_cylinder.stroke_m)?;
         check::range("initial.bucket_extension_m", self.initial.bucket_extension_m, 0.0, self.machine.bucket_cylinder.stroke_m)?;
         check::range("dt_s", self.dt_s, 1e-4, 0.01)?;
-        self.rocks.validate("rocks")
+        self.rocks.validate("rocks")?;
+        self.multiscale.validate("multiscale")
     }
 }
 

@@ -179,8 +179,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         && Rng::stream(seed, streams::SENSOR_RATE).uniform() < m.sensors.pressure_rate_alt_probability * variation.sensors.min(1.0);
     let pressure_rate_hz = if alt { m.sensors.pressure_rate_alt_hz } else { m.sensors.pressure_rate_hz };
     // A simulated pile has its own floor; the reduced pile stands on the drawn ground.
-    let ground =
-        if pile.simulates_contents() { Ground::flat(pile.floor()) } else { Ground::draw(pile.floor(), &params.pile, seed, variation) };
+    let ground = if pile.has_bodies() { Ground::flat(pile.floor()) } else { Ground::draw(pile.floor(), &params.pile, seed, variation) };
     let boom_ext = initial.boom_extension_m.clamp(0.0, m.boom_cylinder.stroke_m);
     let bucket_ext = initial.bucket_extension_m.clamp(0.0, m.bucket_cylinder.stroke_m);
     let pose = m.linkage.pose(boom_ext, bucket_ext);

@@ -41,3 +41,7 @@ pub const SENSOR_RATE: u64 = 0x4A7E;
 pub const VARIABILITY: u64 = 0x5720;
 /// The operator model's human variation.
 pub const OPERATOR: u64 = 0x0BE7;
+/// The build of a multiscale pile (seeded by family, not by episode).
+pub const MULTISCALE_BUILD: u64 = 0x3C5B;
+/// A multiscale pile's per-episode draws (family, fragment densities, jitter).
+pub const MULTISCALE_PILE: u64 = 0x3C5C;

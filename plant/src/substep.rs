@@ -57,7 +57,7 @@ impl<P: Pile> Plant<P> {
         s.curl_mobilised = s.curl_mobilised.clamp(-coupling.curl_limit, coupling.curl_limit);
         let floor = self.pile.floor().clone();
         // Loads on the cylinders from weights, pile and floor (statics).
-        let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass };
+        let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass - self.pile.simulated_contents_kg() };
         let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, &contact, d.lip_radius);
         let engine_speed = m.engine.speed(cmd.throttle);
         let hyd = hydraulics(m, s, engine_speed, openings, &loads);
@@ -219,9 +219,10 @@ fn fill<P: Pile>(
     s.volume += got.volume_m3;
     s.mass += got.mass_kg;
     let capacity = m.bucket.capacity(next.bucket_pitch);
+    // Only what the plant carries spills this way; simulated fragments fall out.
     if s.volume > capacity && !pile.simulates_contents() {
         let spill = (s.volume - capacity) * (dt / SPILL_TIME_S).min(1.0);
-        s.mass -= spill * s.mass / s.volume;
+        s.mass -= spill * (s.mass - pile.simulated_contents_kg()) / s.volume;
         s.volume -= spill;
     }
 }

@@ -1,7 +1,8 @@
 //! The pile's hold on the bucket at one instant: where the lip is in the material and
-//! how the pile pushes back, by one of two couplings. The reduced pile gives
-//! resistance laws the machine's stick-slip solvers use; a simulated pile (rock
-//! fragments) gives the reaction it measured. The plant matches on `Coupling` once per
+//! how the pile pushes back. The reduced pile gives resistance laws the machine's
+//! stick-slip solvers use; a simulated pile (rock fragments) gives the reaction it
+//! measured; the multiscale pile gives both (laws for its continuum, the measured
+//! reaction of its fragments). The plant matches on `Coupling` once per
 //! step (`plant/src/coupling.rs`).
 
 use nalgebra::Vector2;
@@ -33,6 +34,9 @@ pub enum Coupling {
     /// A reaction the pile measured on the bucket in its last physics step (the rock
     /// pile); the plant applies it as a load, one step behind.
     Measured(Wrench),
+    /// Both at once (the multiscale pile): laws for the continuum the lip cuts, and
+    /// the reaction its rigid fragments exert, measured.
+    Combined(ResistanceLaws, Wrench),
 }
 
 impl Default for Coupling {

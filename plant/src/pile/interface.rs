@@ -58,6 +58,18 @@ pub trait Pile {
     fn simulates_contents(&self) -> bool {
         false
     }
+
+    /// Mass of what the bucket holds whose weight is already in the measured reaction
+    /// (fragments it simulates); the plant adds the weight of the rest [kg].
+    fn simulated_contents_kg(&self) -> f64 {
+        0.0
+    }
+
+    /// True when the pile simulates bodies on its own flat floor (the machine's floor
+    /// is then that flat floor, not a drawn profile).
+    fn has_bodies(&self) -> bool {
+        self.simulates_contents()
+    }
     /// Height of the pile's surface above the floor at pile x, for pictures; `None`
     /// for a pile with no continuum surface (its fragments are its picture) [m].
     fn surface_height_m(&self, _x: f64) -> Option<f64> {

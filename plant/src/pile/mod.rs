@@ -1,10 +1,12 @@
-//! Piles: what the bucket digs. One interface, `Pile`, so the fast reduced-order pile
-//! and the rigid-fragment pile (rapier3d) stand behind the same plant; one
-//! `Engagement` with two couplings (resistance laws, or a measured reaction).
+//! Piles: what the bucket digs. One interface, `Pile`, so the fast reduced-order pile,
+//! the rigid-fragment pile (rapier3d) and the multiscale pile (a continuum with rigid
+//! fragments in it) stand behind the same plant; one `Engagement` with three
+//! couplings (resistance laws, a measured reaction, or both).
 
 mod engagement;
 mod interface;
 mod model;
+pub mod multiscale;
 mod params;
 mod presets;
 mod reduced;
@@ -13,6 +15,7 @@ pub mod rocks;
 pub use engagement::{Coupling, Engagement, ResistanceLaws, Wrench};
 pub use interface::{Capture, Disc, Pile, Sweep};
 pub use model::{AnyPile, PileModel};
+pub use multiscale::{MultiscaleParams, MultiscalePile};
 pub use params::{FloorParams, PileParams};
 pub use presets::{PILE_PRESETS, pile_preset};
 pub use reduced::ReducedPile;

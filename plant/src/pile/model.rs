@@ -1,14 +1,16 @@
-//! Which pile model a plant digs: the reduced-order pile (fast, laws) or the
-//! rigid-fragment pile (rapier3d, measured reactions), chosen per plant by
+//! Which pile model a plant digs: the reduced-order pile (fast, laws), the
+//! rigid-fragment pile (rapier3d, measured reactions) or the multiscale pile (a
+//! continuum with laws and rigid fragments measured), chosen per plant by
 //! `PlantParams::pile_model`.
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use super::{Capture, Disc, Engagement, FloorParams, Pile, ReducedPile, RockPile, Sweep};
+use super::{Capture, Disc, Engagement, FloorParams, MultiscalePile, Pile, ReducedPile, RockPile, Sweep};
 use crate::variation::Variation;
 
-/// The pile model, as named in configs (`pile_model = "reduced"` or `"rocks"`).
+/// The pile model, as named in configs (`pile_model = "reduced"`, `"rocks"` or
+/// `"multiscale"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PileModel {
@@ -17,17 +19,21 @@ pub enum PileModel {
     Reduced,
     /// Rigid fragments in rapier3d.
     Rocks,
+    /// A continuum of fines (height field, laws) with a coarse layer and oversize
+    /// boulders as rigid fragments in rapier3d.
+    Multiscale,
 }
 
 impl PileModel {
     /// Every model's config name.
-    pub const NAMES: [&'static str; 2] = ["reduced", "rocks"];
+    pub const NAMES: [&'static str; 3] = ["reduced", "rocks", "multiscale"];
 
     /// The config name.
     pub fn name(self) -> &'static str {
         match self {
             PileModel::Reduced => "reduced",
             PileModel::Rocks => "rocks",
+            PileModel::Multiscale => "multiscale",
         }
     }
 
@@ -36,6 +42,7 @@ impl PileModel {
         match name {
             "reduced" => Some(PileModel::Reduced),
             "rocks" => Some(PileModel::Rocks),
+            "multiscale" => Some(PileModel::Multiscale),
             _ => None,
         }
     }
@@ -51,6 +58,8 @@ pub enum AnyPile {
     Reduced(ReducedPile),
     /// The rigid-fragment pile (boxed: its world is large).
     Rocks(Box<RockPile>),
+    /// The multiscale pile (boxed: its world is large).
+    Multiscale(Box<MultiscalePile>),
 }
 
 impl AnyPile {
@@ -58,7 +67,15 @@ impl AnyPile {
     pub fn rocks(&self) -> Option<&RockPile> {
         match self {
             AnyPile::Rocks(r) => Some(r),
-            AnyPile::Reduced(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The multiscale pile, when this is one.
+    pub fn multiscale(&self) -> Option<&MultiscalePile> {
+        match self {
+            AnyPile::Multiscale(m) => Some(m),
+            _ => None,
         }
     }
 
@@ -66,7 +83,7 @@ impl AnyPile {
     pub fn rocks_mut(&mut self) -> Option<&mut RockPile> {
         match self {
             AnyPile::Rocks(r) => Some(r),
-            AnyPile::Reduced(_) => None,
+            _ => None,
         }
     }
 }
@@ -76,6 +93,7 @@ macro_rules! each {
         match $self {
             AnyPile::Reduced($p) => $e,
             AnyPile::Rocks($p) => $e,
+            AnyPile::Multiscale($p) => $e,
         }
     };
 }
@@ -101,6 +119,12 @@ impl Pile for AnyPile {
     }
     fn simulates_contents(&self) -> bool {
         each!(self, p => p.simulates_contents())
+    }
+    fn simulated_contents_kg(&self) -> f64 {
+        each!(self, p => p.simulated_contents_kg())
+    }
+    fn has_bodies(&self) -> bool {
+        each!(self, p => p.has_bodies())
     }
     fn surface_height_m(&self, x: f64) -> Option<f64> {
         each!(self, p => p.surface_height_m(x))

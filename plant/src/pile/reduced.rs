@@ -110,6 +110,43 @@ impl ReducedPile {
         }
         (f, touching)
     }
+
+    /// The resistance laws for a lip at `lip` with `depth_m` of material above it and
+    /// `penetration_m` past the face (the geometry is the caller's: this pile's wedge,
+    /// or a multiscale pile's carved continuum); out of the material when either is
+    /// not positive.
+    pub(crate) fn laws(&self, lip: Vector2<f64>, width_m: f64, depth: f64, penetration: f64) -> Engagement {
+        let p = &*self.params;
+        if depth <= 0.0 || penetration <= 0.0 {
+            return Engagement { tool_friction: p.tool_friction, ..Default::default() };
+        }
+        let h = depth.min(p.height_m);
+        let (oversize, touching) = self.oversize_factor(lip);
+        let k = self.factor * self.fluctuation() * (1.0 + p.core_stiffening_per_m * penetration) * oversize;
+        // FEE shape: weight term in h^2, cohesion term in h.
+        let base = k * width_m * h * (self.bulk_density * G * h + 2.0 * p.cohesion_pa);
+        let pen = p.penetration_factor * base;
+        let curl = p.curl_factor * base;
+        Engagement {
+            in_pile: true,
+            depth_m: depth,
+            penetration_m: penetration,
+            tool_friction: p.tool_friction,
+            oversize: touching,
+            coupling: Coupling::Laws(ResistanceLaws {
+                penetration_resistance_n: pen,
+                penetration_damping: pen / p.rate_reference_mps,
+                curl_resistance_n: curl,
+                curl_damping: curl / p.rate_reference_mps,
+            }),
+        }
+    }
+
+    /// Advances the distance the lip has travelled through the material, along which
+    /// the resistance fluctuates [m].
+    pub(crate) fn advance_path(&mut self, distance_m: f64) {
+        self.path_m += distance_m;
+    }
 }
 
 impl Pile for ReducedPile {
@@ -154,35 +191,10 @@ impl Pile for ReducedPile {
     }
 
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
-        let p = &*self.params;
         let depth = self.surface(lip.x) - lip.y;
         let face_x = lip.y.max(0.0) / self.face_slope;
-        let penetration = lip.x - face_x;
-        if depth <= 0.0 || penetration <= 0.0 {
-            return Engagement { tool_friction: p.tool_friction, ..Default::default() };
-        }
-        let h = depth.min(p.height_m);
-        let (oversize, touching) = self.oversize_factor(lip);
-        let k = self.factor * self.fluctuation() * (1.0 + p.core_stiffening_per_m * penetration) * oversize;
-        // FEE shape: weight term in h^2, cohesion term in h.
-        let base = k * width_m * h * (self.bulk_density * G * h + 2.0 * p.cohesion_pa);
-        let pen = p.penetration_factor * base;
-        let curl = p.curl_factor * base;
-        Engagement {
-            in_pile: true,
-            depth_m: depth,
-            penetration_m: penetration,
-            tool_friction: p.tool_friction,
-            oversize: touching,
-            coupling: Coupling::Laws(ResistanceLaws {
-                penetration_resistance_n: pen,
-                penetration_damping: pen / p.rate_reference_mps,
-                curl_resistance_n: curl,
-                curl_damping: curl / p.rate_reference_mps,
-            }),
-        }
+        self.laws(lip, width_m, depth, lip.x - face_x)
     }
-
     fn capture(&mut self, sweep: &Sweep) -> Capture {
         let lip = sweep.lip_to;
         let depth = self.surface(lip.x) - lip.y;

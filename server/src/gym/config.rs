@@ -43,7 +43,7 @@ pub struct GymConfigInput {
     pub machine: String,
     /// Pile preset ("" for the machine's study pile).
     pub pile: String,
-    /// Pile model: "reduced" or "rocks" ("" for reduced).
+    /// Pile model: "reduced", "rocks" or "multiscale" ("" for reduced).
     pub pile_model: String,
     /// "dig" or "full" ("" for dig).
     pub task: String,
@@ -253,9 +253,10 @@ impl GymConfig {
         self.actions.size()
     }
 
-    /// True for envs on the rigid-fragment pile (a physics world each).
+    /// True for envs on a pile with bodies (the rigid-fragment or the multiscale
+    /// pile: a physics world each).
     pub fn rocks(&self) -> bool {
-        self.plant.pile_model == PileModel::Rocks
+        matches!(self.plant.pile_model, PileModel::Rocks | PileModel::Multiscale)
     }
 
     /// The largest Reset or Step response of `n` envs [bytes], by the encoded sizes
@@ -271,7 +272,8 @@ impl GymConfig {
 
     /// What one env of this config takes in memory, by estimate [bytes]: the
     /// rigid-fragment pile's world (13.6 MB measured with 1,034 fragments, up to 25 MB
-    /// for the compact 2,500-fragment pile), else the env itself (a few kB).
+    /// for the compact 2,500-fragment pile; the multiscale pile's is smaller), else the
+    /// env itself (a few kB).
     pub fn env_bytes(&self) -> u64 {
         if self.rocks() { 25 << 20 } else { 16 << 10 }
     }

@@ -13,11 +13,11 @@
 //! friction scaled by the episode's resistance scale, and every fragment jittered
 //! and resettled so force chains differ between seeds.
 
-mod bucket;
-mod fragments;
+pub(crate) mod bucket;
+pub(crate) mod fragments;
 mod params;
-mod pour;
-mod world;
+pub(crate) mod pour;
+pub(crate) mod world;
 
 use std::sync::Arc;
 

@@ -18,7 +18,7 @@ use crate::streams;
 
 /// Linear and angular damping of fragments while a pile is poured [1/s]; removed
 /// once it has settled.
-const POUR_DAMPING: f32 = 2.0;
+pub(crate) const POUR_DAMPING: f32 = 2.0;
 
 /// What a snapshot is built from.
 #[derive(Debug, Clone, PartialEq)]
@@ -173,7 +173,7 @@ fn pour(spec: &PourSpec) -> Snapshot {
             .restitution(0.0)
             .collision_groups(InteractionGroups::new(ROCKS, Group::ALL, InteractionTestMode::And));
         let handle = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
-        world.fragments.push(FragmentRecord { body, collider: handle, size_m: frag.size_m, oversize: big, frozen: false });
+        world.fragments.push(FragmentRecord { body, collider: handle, size_m: frag.size_m, oversize: big, frozen: false, feet: None });
     }
 
     // Collapse and settle; a settled pile gets its friction back and settles again.

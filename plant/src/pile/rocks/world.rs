@@ -11,6 +11,10 @@ pub const ROCKS: Group = Group::GROUP_1;
 pub const GROUND: Group = Group::GROUP_2;
 /// The bucket.
 pub const BUCKET: Group = Group::GROUP_3;
+/// A multiscale pile's continuum surface (touches only fragments' feet).
+pub const SURFACE: Group = Group::GROUP_4;
+/// The balls a multiscale pile's fragments rest on the continuum with.
+pub const FEET: Group = Group::GROUP_5;
 
 /// One fragment's handles and what is fixed about it.
 #[derive(Debug, Clone, Copy)]
@@ -25,6 +29,8 @@ pub struct FragmentRecord {
     pub oversize: bool,
     /// True when frozen (fixed) because it lies beyond the dig zone.
     pub frozen: bool,
+    /// The balls it rests on a multiscale pile's continuum with (none in the rock pile).
+    pub feet: Option<ColliderHandle>,
 }
 
 /// All rapier state of one pile, clonable so a settled pile is its own snapshot.
@@ -97,12 +103,19 @@ impl RockWorld {
 
     /// Adds a fixed cuboid of the ground group (floor or wall) centred at `centre`.
     pub fn add_ground_box(&mut self, centre: Vector, half: Vector, friction: f64) {
-        let body = self.bodies.insert(RigidBodyBuilder::fixed().translation(centre));
-        let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
-            .friction(friction as f32)
-            .restitution(0.0)
-            .collision_groups(InteractionGroups::new(GROUND, ROCKS, InteractionTestMode::And));
-        self.colliders.insert_with_parent(collider, body, &mut self.bodies);
+        self.add_ground(SharedShape::cuboid(half.x, half.y, half.z), Pose::from_translation(centre), friction);
+    }
+
+    /// Adds a fixed shape of the ground group at `pose`; returns its collider.
+    pub fn add_ground(&mut self, shape: SharedShape, pose: Pose, friction: f64) -> ColliderHandle {
+        self.add_fixed(shape, pose, friction, InteractionGroups::new(GROUND, ROCKS, InteractionTestMode::And))
+    }
+
+    /// Adds a fixed shape in `groups` at `pose`; returns its collider.
+    pub fn add_fixed(&mut self, shape: SharedShape, pose: Pose, friction: f64, groups: InteractionGroups) -> ColliderHandle {
+        let body = self.bodies.insert(RigidBodyBuilder::fixed().pose(pose));
+        let collider = ColliderBuilder::new(shape).friction(friction as f32).restitution(0.0).collision_groups(groups);
+        self.colliders.insert_with_parent(collider, body, &mut self.bodies)
     }
 
     /// Number of fragments that are dynamic and awake.

@@ -1,0 +1,47 @@
+//! The study's ALC on the multiscale pile for both machines (ST14 Case 3 on Drift 165
+//! granite, R520S Case 2 on the Queen's pile), seeds 1..=N, against the field's
+//! payloads. `cargo run --release -p loader-gym-episode --example multiscale_alc -- 10`
+use std::sync::Arc;
+
+use loader_gym_controllers::*;
+use loader_gym_episode::*;
+use loader_gym_plant::PileModel;
+
+fn main() {
+    let n: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let models: Vec<PileModel> = std::env::args()
+        .nth(2)
+        .map(|s| s.split(',').map(|m| PileModel::from_name(m).expect("a pile model")).collect())
+        .unwrap_or(vec![PileModel::Multiscale]);
+    let only = std::env::args().nth(3);
+    for (machine, policy) in [("st14", "case3"), ("r520s", "case2")] {
+        if only.as_deref().is_some_and(|o| o != machine) {
+            continue;
+        }
+        for &model in &models {
+            let st = StudySetup::named(machine).unwrap();
+            let pp = st.plant_params(model);
+            let p = alc_preset(&pp.machine, policy).unwrap();
+            let opts =
+                EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
+            let seeds: Vec<u64> = (1..=n).collect();
+            let t0 = std::time::Instant::now();
+            let eps = run_batch(&Arc::new(pp), &Alc::new(p), &seeds, 2, &opts);
+            for e in &eps {
+                let m = &e.metrics;
+                println!("   {} td {:.2?} Md {:.0?} true {:.0}", m.outcome, m.dig_time_s, m.payload_weighed_kg, m.payload_true_kg);
+            }
+            let s = Summary::of(&eps.into_iter().map(|e| e.metrics).collect::<Vec<_>>());
+            println!(
+                "{machine} {policy} {}: success {:.0} % td {:.2} +- {:.2} s Md {:.0} +- {:.0} kg ({:.0} s)",
+                model.name(),
+                100.0 * s.success_rate,
+                s.dig_time_s.mean,
+                s.dig_time_s.sd,
+                s.payload_weighed_kg.mean,
+                s.payload_weighed_kg.sd,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+}

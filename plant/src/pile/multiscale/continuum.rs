@@ -1,0 +1,324 @@
+//! The fine fraction of a multiscale pile as a continuum: the height of the
+//! material's surface on a grid over the pile's footprint (one value per cell, the
+//! material below it at the pile's bulk density). The bucket carves it (the material
+//! in the bucket's footprint above its floor leaves the grid: into the bucket, or
+//! pushed ahead of the lip as surcharge), and it flows: wherever the surface between
+//! two neighbouring cells is steeper than the angle of repose, material moves
+//! downhill until it is not (an avalanche rule, mass conserving), so the walls of
+//! the bucket's cut slump into it and the face ahead of the lip runs into the bucket.
+//! The rigid fragments rest on this surface through a rapier height field built
+//! from it (`collider`).
+//!
+//! Frame: the pile frame, x from the toe into the pile, y across, z up.
+
+use rapier3d::prelude::*;
+
+/// Largest share of a neighbour pair's excess height moved per relaxation sweep [-]:
+/// half of it would level the pair exactly; less keeps the sweep order from biasing
+/// the flow.
+const MAX_SHARE: f64 = 0.4;
+
+/// A height field of the continuum's surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Continuum {
+    /// x of the first column of cell centres [m].
+    x0: f64,
+    /// y of the first row of cell centres [m].
+    y0: f64,
+    /// Cell side [m].
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Surface heights above the floor, row-major (`iy * nx + ix`) [m].
+    h: Vec<f64>,
+    /// Steepest stable rise between neighbouring cell centres, tan of the angle of
+    /// repose [-].
+    repose_slope: f64,
+}
+
+/// The bucket's floor in the pile frame's x-z plane, for carving.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Lip (x, z) [m].
+    pub lip: [f64; 2],
+    /// Heel (x, z) [m].
+    pub heel: [f64; 2],
+    /// Half the bucket's width [m].
+    pub half_width_m: f64,
+}
+
+/// A wedge of continuum: the surface rises at `face_slope` from x = `toe_m` to
+/// `height_m` and stays there to `back_m`, over cells of side `cell_m` from `front_m`
+/// to `back_m` and across `width_m` (centred on y = 0); material steeper than
+/// `repose_slope` between cells flows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wedge {
+    /// Front edge of the grid [m].
+    pub front_m: f64,
+    /// Back edge of the grid [m].
+    pub back_m: f64,
+    /// Width across [m].
+    pub width_m: f64,
+    /// Cell side [m].
+    pub cell_m: f64,
+    /// Where the face meets the floor [m].
+    pub toe_m: f64,
+    /// Rise of the face per metre [-].
+    pub face_slope: f64,
+    /// Height of the flat top [m].
+    pub height_m: f64,
+    /// tan of the angle of repose [-].
+    pub repose_slope: f64,
+}
+
+impl Continuum {
+    /// The continuum of a wedge.
+    pub fn wedge(w: &Wedge) -> Self {
+        let Wedge { front_m, back_m, width_m, cell_m, toe_m, face_slope, height_m, repose_slope } = *w;
+        let nx = (((back_m - front_m) / cell_m).round() as usize).max(2);
+        let ny = ((width_m / cell_m).round() as usize).max(2);
+        let x0 = front_m + 0.5 * cell_m;
+        let y0 = -0.5 * ny as f64 * cell_m + 0.5 * cell_m;
+        let mut h = vec![0.0; nx * ny];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let x = x0 + ix as f64 * cell_m;
+                h[iy * nx + ix] = ((x - toe_m) * face_slope).clamp(0.0, height_m);
+            }
+        }
+        Continuum { x0, y0, cell: cell_m, nx, ny, h, repose_slope }
+    }
+
+    /// Cell side [m].
+    pub fn cell_m(&self) -> f64 {
+        self.cell
+    }
+
+    /// Bulk volume of the continuum [m^3].
+    pub fn volume_m3(&self) -> f64 {
+        self.h.iter().sum::<f64>() * self.cell * self.cell
+    }
+
+    fn column(&self, x: f64) -> usize {
+        (((x - self.x0) / self.cell).round().max(0.0) as usize).min(self.nx - 1)
+    }
+
+    fn row(&self, y: f64) -> usize {
+        (((y - self.y0) / self.cell).round().max(0.0) as usize).min(self.ny - 1)
+    }
+
+    /// Surface height at the cell holding (x, y) [m].
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        self.h[self.row(y) * self.nx + self.column(x)]
+    }
+
+    /// Mean surface height over the cells of column x within `half_width_m` of the
+    /// centre line [m].
+    pub fn mean_height(&self, x: f64, half_width_m: f64) -> f64 {
+        let ix = self.column(x);
+        let rows = self.rows_within(half_width_m);
+        let n = rows.len().max(1) as f64;
+        rows.map(|iy| self.h[iy * self.nx + ix]).sum::<f64>() / n
+    }
+
+    fn rows_within(&self, half_width_m: f64) -> std::ops::Range<usize> {
+        let lo = self.row(-half_width_m + 0.5 * self.cell);
+        let hi = self.row(half_width_m - 0.5 * self.cell);
+        lo..hi + 1
+    }
+
+    /// Removes the material above the bucket's floor in its footprint, up to
+    /// `room_m3`; returns the bulk volume removed [m^3]. The floor is the straight
+    /// line from heel to lip; a height field has no overhangs, so what stood above it
+    /// between them has fallen into the bucket. When that is more than the room left,
+    /// every cell gives the same share of its excess and the rest stays (on and
+    /// around the full bucket: it is not captured).
+    pub fn carve(&mut self, f: &Footprint, room_m3: f64) -> f64 {
+        let (a, b) = if f.heel[0] <= f.lip[0] { (f.heel, f.lip) } else { (f.lip, f.heel) };
+        if b[0] < self.x0 - self.cell || room_m3 <= 0.0 {
+            return 0.0;
+        }
+        let (c0, c1) = (self.column(a[0]), self.column(b[0]));
+        let area = self.cell * self.cell;
+        let mut cuts: Vec<(usize, f64)> = Vec::new();
+        for ix in c0..=c1 {
+            let x = self.x0 + ix as f64 * self.cell;
+            if x < a[0] - 0.5 * self.cell || x > b[0] + 0.5 * self.cell {
+                continue;
+            }
+            let t = if b[0] - a[0] > 1e-9 { ((x - a[0]) / (b[0] - a[0])).clamp(0.0, 1.0) } else { 0.5 };
+            let z = (a[1] + t * (b[1] - a[1])).max(0.0);
+            for iy in self.rows_within(f.half_width_m) {
+                let i = iy * self.nx + ix;
+                if self.h[i] > z {
+                    cuts.push((i, self.h[i] - z));
+                }
+            }
+        }
+        let excess = cuts.iter().map(|c| c.1).sum::<f64>() * area;
+        let share = if excess > room_m3 { room_m3 / excess } else { 1.0 };
+        for (i, dh) in cuts {
+            self.h[i] -= share * dh;
+        }
+        excess * share
+    }
+
+    /// Scoops material into a curling bucket: the lip at (`x_m`, `lip_z_m`) sweeps
+    /// upward through the column ahead of it, which loses `fraction` of the material
+    /// between the lip and `slab_m` above it (the opening) across `half_width_m`, up to
+    /// `room_m3`; what stood above falls down (a height field has no overhangs).
+    /// Returns the bulk volume scooped [m^3].
+    pub fn scoop(&mut self, x_m: f64, lip_z_m: f64, slab_m: f64, half_width_m: f64, fraction: f64, room_m3: f64) -> f64 {
+        if room_m3 <= 0.0 || fraction <= 0.0 {
+            return 0.0;
+        }
+        let ix = self.column(x_m + 0.5 * self.cell);
+        let rows = self.rows_within(half_width_m);
+        let cut = |h: f64| fraction.min(1.0) * (h - lip_z_m).clamp(0.0, slab_m);
+        let total = rows.clone().map(|iy| cut(self.h[iy * self.nx + ix])).sum::<f64>() * self.cell * self.cell;
+        let share = if total > room_m3 { room_m3 / total } else { 1.0 };
+        for iy in rows {
+            let i = iy * self.nx + ix;
+            self.h[i] -= share * cut(self.h[i]);
+        }
+        total * share
+    }
+
+    /// Spreads `volume_m3` evenly over the cells from x `from_m` to `to_m` within
+    /// `half_width_m` of the centre line.
+    pub fn deposit(&mut self, from_m: f64, to_m: f64, half_width_m: f64, volume_m3: f64) {
+        if volume_m3 <= 0.0 {
+            return;
+        }
+        let (c0, c1) = (self.column(from_m), self.column(to_m.max(from_m)));
+        let rows = self.rows_within(half_width_m);
+        let n = ((c1 - c0 + 1) * rows.len()).max(1) as f64;
+        let dh = volume_m3 / (n * self.cell * self.cell);
+        for iy in rows {
+            for ix in c0..=c1 {
+                self.h[iy * self.nx + ix] += dh;
+            }
+        }
+    }
+
+    /// Lets material flow downhill between neighbouring cells whose columns lie from
+    /// x `from_m` to `to_m`, `sweeps` times, each moving `share` (at most 0.4) of every
+    /// pair's height above the angle of repose; returns true if anything moved.
+    pub fn relax(&mut self, from_m: f64, to_m: f64, sweeps: usize, share: f64) -> bool {
+        let (c0, c1) = (self.column(from_m), self.column(to_m));
+        let share = share.clamp(0.0, MAX_SHARE);
+        let limit = self.repose_slope * self.cell;
+        let mut moved = false;
+        for _ in 0..sweeps {
+            for iy in 0..self.ny {
+                for ix in c0..=c1 {
+                    let i = iy * self.nx + ix;
+                    if ix < c1 {
+                        moved |= self.level(i, i + 1, limit, share);
+                    }
+                    if iy + 1 < self.ny {
+                        moved |= self.level(i, i + self.nx, limit, share);
+                    }
+                }
+            }
+        }
+        moved
+    }
+
+    fn level(&mut self, i: usize, j: usize, limit: f64, share: f64) -> bool {
+        let d = self.h[i] - self.h[j];
+        if d.abs() <= limit * (1.0 + 1e-9) {
+            return false;
+        }
+        let m = share * (d.abs() - limit);
+        let (hi, lo) = if d > 0.0 { (i, j) } else { (j, i) };
+        self.h[hi] -= m;
+        self.h[lo] += m;
+        true
+    }
+
+    /// The height field as a fixed collider's shape and pose in the world (z up),
+    /// with a vertex every `stride` cells (a coarser surface for the fragments to rest
+    /// on costs fewer triangles per contact): parry's height fields are y-up with rows
+    /// along local z, so the shape is turned a quarter about x and its rows run along
+    /// -y. The vertices reach a spacing beyond the grid on every side, repeating the
+    /// edge heights, so the surface runs into the walls with no gap a fragment could
+    /// fall through.
+    pub fn collider(&self, stride: usize) -> (SharedShape, Pose) {
+        let s = stride.max(1) as f64 * self.cell;
+        let along = |first: f64, n: usize| -> Vec<f64> {
+            let m = (((n - 1) as f64 * self.cell / s).ceil() as usize) + 1;
+            (0..=m + 1).map(|j| first + (j as f64 - 1.0) * s).collect()
+        };
+        let (xs, ys) = (along(self.x0, self.nx), along(self.y0, self.ny));
+        let (nc, nr) = (xs.len(), ys.len());
+        // Local z = -world y: local row r is world y ys[nr - 1 - r]. parry's Array2 is
+        // column-major: element (r, c) at r + c * nrows.
+        let data = (0..nc * nr).map(|k| (k % nr, k / nr)).map(|(r, c)| self.height_at(xs[c], ys[nr - 1 - r]) as f32).collect();
+        let heights = Array2::new(nr, nc, data);
+        let scale = Vector::new(((nc - 1) as f64 * s) as f32, 1.0, ((nr - 1) as f64 * s) as f32);
+        let centre = Vector::new((0.5 * (xs[0] + xs[nc - 1])) as f32, (0.5 * (ys[0] + ys[nr - 1])) as f32, 0.0);
+        let pose = Pose::from_parts(centre, Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
+        (SharedShape::heightfield(heights, scale), pose)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wedge() -> Continuum {
+        Continuum::wedge(&Wedge {
+            front_m: -1.0,
+            back_m: 6.0,
+            width_m: 4.0,
+            cell_m: 0.1,
+            toe_m: 0.0,
+            face_slope: 0.84,
+            height_m: 3.0,
+            repose_slope: 0.9,
+        })
+    }
+
+    #[test]
+    fn the_built_wedge_is_at_rest_and_holds_its_volume() {
+        let mut c = wedge();
+        let v = c.volume_m3();
+        // Section: 0.5 * 3 * 3/0.84 + 3 * (6 - 3/0.84), times 4 m wide.
+        let expect = (0.5 * 3.0 * 3.0 / 0.84 + 3.0 * (6.0 - 3.0 / 0.84)) * 4.0;
+        assert!((v - expect).abs() < 0.02 * expect, "{v} vs {expect}");
+        assert!(!c.relax(-1.0, 6.0, 3, 0.4), "a face below the angle of repose flowed");
+    }
+
+    #[test]
+    fn a_cut_slumps_into_itself_and_mass_is_conserved() {
+        let mut c = wedge();
+        let v0 = c.volume_m3();
+        let f = Footprint { lip: [3.0, 0.2], heel: [1.5, 0.2], half_width_m: 1.0 };
+        let removed = c.carve(&f, 100.0);
+        assert!(removed > 1.0, "{removed}");
+        assert!((c.volume_m3() + removed - v0).abs() < 1e-6 * v0);
+        assert!(c.height_at(2.5, 0.0) < 0.21);
+        // With less room, only that much leaves.
+        let mut d = wedge();
+        assert!((d.carve(&f, 0.5) - 0.5).abs() < 1e-9);
+        assert!((d.volume_m3() + 0.5 - v0).abs() < 1e-6 * v0);
+        let v1 = c.volume_m3();
+        assert!(c.relax(0.0, 5.0, 20, 0.4));
+        assert!((c.volume_m3() - v1).abs() < 1e-9 * v1, "relaxation changed the volume");
+        // The cut's walls and the face ahead ran into it.
+        assert!(c.height_at(2.5, 0.0) > 0.3, "{}", c.height_at(2.5, 0.0));
+    }
+
+    #[test]
+    fn the_collider_stands_where_the_grid_says() {
+        let c = wedge();
+        let (shape, pose) = c.collider(1);
+        for (x, y) in [(1.0, 0.5), (2.0, -1.5), (5.0, 1.0), (5.9, 1.95)] {
+            let ray = Ray::new(Vector::new(x as f32, y as f32, 10.0), Vector::new(0.0, 0.0, -1.0));
+            let toi = shape.cast_ray(&pose, &ray, 100.0, true).expect("the ray meets the surface");
+            let z = 10.0 - toi as f64;
+            assert!((z - c.height_at(x, y)).abs() < 0.1, "at ({x}, {y}): {z} vs {}", c.height_at(x, y));
+        }
+    }
+}

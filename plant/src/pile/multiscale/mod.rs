@@ -1,0 +1,427 @@
+//! The multiscale pile: the fine fraction as a continuum, the coarse fraction as
+//! rigid bodies, after the real-time terrain models of earthmoving simulators
+//! (Servin, Berglund and Nystedt, Adv. Model. Simul. Eng. Sci. 8:11, 2021: a
+//! continuum with particles where they matter, within 10-25 % of full DEM at more
+//! than 1,000x its speed).
+//!
+//! - The continuum (`continuum.rs`) is the pile's core of fines and small fragments:
+//!   a height field at the pile's bulk density. The bucket carves it, its cut's walls
+//!   and the face ahead of the lip flow into the bucket by an avalanche rule, and what
+//!   the bucket cannot hold is pushed ahead as surcharge. Its resistance is the
+//!   FEE-shaped law of the reduced pile (with the same heterogeneity: cohesion,
+//!   settled state, fluctuation along the path) evaluated on the carved surface: the
+//!   depth of material standing ahead of the lip, not a fixed wedge.
+//! - The rigid fragments (rapier3d, the rock pile's hulls and load cell) are the coarse
+//!   layer on the surface and the oversize boulders under it, resting on the
+//!   continuum through a height field rebuilt as it changes. Their reaction on the
+//!   bucket, friction and the weight of those it holds included, is measured.
+//!
+//! The plant gets both (`Coupling::Combined`) and adds the weight of the continuum the
+//! bucket holds; the payload is that continuum at its bulk density plus the fragments
+//! in the bucket at their true masses.
+
+mod build;
+mod continuum;
+mod params;
+
+use std::sync::Arc;
+
+use nalgebra::Vector2;
+use rapier3d::prelude::*;
+
+pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
+pub use continuum::{Continuum, Footprint, Wedge};
+pub use params::MultiscaleParams;
+
+use super::rocks::bucket::{BucketShape, LoadCell};
+use super::rocks::world::RockWorld;
+use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};
+use crate::pile::rocks::RockParams;
+use crate::rng::Rng;
+use crate::streams;
+use crate::variation::Variation;
+
+/// Where the bucket waits before the machine first places it [m].
+const PARK: Vector = Vector::new(-50.0, 0.0, 20.0);
+
+/// Length of continuum behind the heel and ahead of the lip that relaxes each step [m].
+const RELAX_REACH_M: f64 = 3.0;
+
+/// A multiscale pile for one plant.
+#[derive(Debug, Clone)]
+pub struct MultiscalePile {
+    pile: Arc<PileParams>,
+    rocks: Arc<RockParams>,
+    multiscale: Arc<MultiscaleParams>,
+    shape: BucketShape,
+    /// Plant steps per physics step [-].
+    stride: u32,
+    /// Physics step [s].
+    dt: f64,
+    /// Plant step [s].
+    plant_dt: f64,
+    counter: u32,
+    snapshot: Arc<Snapshot>,
+    /// The continuum's laws and heterogeneity (its own wedge is not used).
+    laws: ReducedPile,
+    continuum: Continuum,
+    /// True when the continuum changed since the surface collider was rebuilt.
+    surface_stale: bool,
+    /// Time since the surface collider was rebuilt [s].
+    since_surface_s: f64,
+    world: RockWorld,
+    cell: Option<LoadCell>,
+    placed: bool,
+    reaction: Wrench,
+    oversize_contact: bool,
+    /// Fragments in the bucket now: count, true mass [kg] and solid volume [m^3].
+    held: (usize, f64, f64),
+    /// Continuum moved into the bucket this episode: bulk volume [m^3].
+    continuum_in_m3: f64,
+}
+
+impl MultiscalePile {
+    /// A multiscale pile for these parameters and this bucket, stepped by a plant with
+    /// step `plant_dt_s`; reset to `seed`.
+    pub fn new(
+        pile: Arc<PileParams>,
+        rocks: Arc<RockParams>,
+        multiscale: Arc<MultiscaleParams>,
+        shape: BucketShape,
+        plant_dt_s: f64,
+        seed: u64,
+        sample_volume_m3: f64,
+    ) -> Self {
+        let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
+        let dt = stride as f64 * plant_dt_s;
+        let snapshot = pick(&pile, &rocks, &multiscale, shape.width_m, dt, seed).1;
+        // The laws' pile: the bodies carry the oversize boulders.
+        let law_params = Arc::new(PileParams { oversize_mean_count: 0.0, ..(*pile).clone() });
+        let mut p = MultiscalePile {
+            laws: ReducedPile::new(law_params, seed, sample_volume_m3),
+            continuum: snapshot.continuum.clone(),
+            world: snapshot.world.clone(),
+            snapshot,
+            pile,
+            rocks,
+            multiscale,
+            shape,
+            stride,
+            dt,
+            plant_dt: plant_dt_s,
+            counter: 0,
+            surface_stale: false,
+            since_surface_s: 0.0,
+            cell: None,
+            placed: false,
+            reaction: Wrench::default(),
+            oversize_contact: false,
+            held: (0, 0.0, 0.0),
+            continuum_in_m3: 0.0,
+        };
+        p.reset(seed, sample_volume_m3, &Variation::default());
+        p
+    }
+
+    /// The pile as built for this episode (its measured height, face and density).
+    pub fn built(&self) -> &Snapshot {
+        &self.snapshot
+    }
+
+    /// The continuum now.
+    pub fn continuum(&self) -> &Continuum {
+        &self.continuum
+    }
+
+    /// Number of rigid fragments.
+    pub fn fragment_count(&self) -> usize {
+        self.world.fragments.len()
+    }
+
+    /// Number of fragments that are dynamic and awake now.
+    pub fn awake_fragments(&self) -> usize {
+        self.world.awake_fragments()
+    }
+
+    /// Largest fragment speed [m/s] (a pile at rest is near zero).
+    pub fn max_fragment_speed(&self) -> f64 {
+        self.world.max_fragment_speed()
+    }
+
+    /// Position of the fastest fragment, world frame [m] (for diagnosing a pile that
+    /// does not come to rest).
+    pub fn fastest_fragment(&self) -> [f64; 3] {
+        let b = &self.world.bodies;
+        let f = self.world.fragments.iter().max_by(|a, c| b[a.body].linvel().length().total_cmp(&b[c.body].linvel().length()));
+        f.map(|f| b[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).unwrap_or_default()
+    }
+
+    /// Centre positions of every fragment, world frame [m] (for tests and plots).
+    pub fn fragment_positions(&self) -> Vec<[f64; 3]> {
+        self.positions(false)
+    }
+
+    /// Centre positions of the oversize fragments, world frame [m].
+    pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
+        self.positions(true)
+    }
+
+    fn positions(&self, oversize_only: bool) -> Vec<[f64; 3]> {
+        let b = &self.world.bodies;
+        self.world
+            .fragments
+            .iter()
+            .filter(|f| f.oversize || !oversize_only)
+            .map(|f| b[f.body].translation())
+            .map(|t| [t.x as f64, t.y as f64, t.z as f64])
+            .collect()
+    }
+
+    /// What the bucket holds now: fragments (count, true mass [kg]) and continuum
+    /// (bulk volume moved in [m^3]; the plant spills the excess over capacity).
+    pub fn contents(&self) -> (usize, f64, f64) {
+        (self.held.0, self.held.1, self.continuum_in_m3)
+    }
+
+    /// Advances the rock world by `seconds` with the bucket where it is.
+    pub fn settle(&mut self, seconds: f64) {
+        for _ in 0..(seconds / self.dt).round() as usize {
+            if let Some(cell) = &mut self.cell {
+                let pose = *self.world.bodies[cell.body].position();
+                cell.drive(&mut self.world, pose, self.dt as f32);
+            }
+            self.world.step();
+        }
+    }
+
+    /// Height of the material standing at the lip: the continuum's surface one cell
+    /// ahead of it, averaged across the cutting width, above the lip [m]. The cut's
+    /// face slumps towards the lip at the angle of repose, so this is the FEE's depth
+    /// of cut at the blade. (Measured alternatives, ten study digs each: the highest
+    /// surface within half an opening height ahead gave the ST14 11.6 t at 50 %
+    /// success, within one opening height 6.7 t at 80 % and the R520S 0.30 t: the
+    /// resistance of the whole face, not of the material at the blade.)
+    fn depth(&self, lip: Vector2<f64>, width_m: f64) -> f64 {
+        self.continuum.mean_height(lip.x + self.continuum.cell_m(), 0.5 * width_m) - lip.y
+    }
+
+    fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
+        let angle = (-floor_dir.y).atan2(floor_dir.x);
+        Pose::from_parts(Vector::new(lip.x as f32, 0.0, lip.y as f32), Rotation::from_rotation_y(angle as f32))
+    }
+
+    /// Carves the bucket's footprint out of the continuum, as much as fits into the
+    /// bucket, and lets the material around the bucket flow; returns the bulk volume
+    /// that entered the bucket [m^3].
+    fn dig_continuum(&mut self, sweep: &Sweep) -> f64 {
+        let (lip, dir) = (sweep.lip_to, sweep.floor_dir);
+        let heel = lip - dir * self.shape.floor_length_m;
+        let half = 0.5 * self.shape.width_m;
+        let mut taken = self.continuum.carve(&Footprint { lip: [lip.x, lip.y], heel: [heel.x, heel.y], half_width_m: half }, sweep.room_m3);
+        // Curling sweeps the opening up through the material ahead of the lip.
+        let fraction = sweep.curl_arc_m / self.continuum.cell_m();
+        taken += self.continuum.scoop(lip.x, lip.y, sweep.opening_height_m, half, fraction, sweep.room_m3 - taken);
+        let (lo, hi) = (lip.x.min(heel.x) - RELAX_REACH_M, lip.x.max(heel.x) + RELAX_REACH_M);
+        let share = self.multiscale.flow_rate_per_s * self.plant_dt;
+        let flowed = self.continuum.relax(lo, hi, self.multiscale.relax_sweeps, share);
+        self.surface_stale |= taken > 0.0 || flowed;
+        taken
+    }
+
+    fn physics_step(&mut self, target: Pose) {
+        let dt = self.dt as f32;
+        self.since_surface_s += self.dt;
+        if self.surface_stale && self.since_surface_s + 1e-9 >= self.multiscale.surface_update_s {
+            self.since_surface_s = 0.0;
+            let (shape, _) = self.continuum.collider(self.snapshot.surface_stride);
+            self.world.colliders[self.snapshot.surface].set_shape(shape);
+            self.surface_stale = false;
+        }
+        let Some(cell) = &mut self.cell else { return };
+        cell.drive(&mut self.world, target, dt);
+        self.world.step();
+        cell.read(&self.world, dt);
+        let lip = Vector2::new(target.translation.x as f64, target.translation.z as f64);
+        let com = cell.centre_of_mass(&self.world);
+        let com = Vector2::new(com.x as f64, com.z as f64);
+        let force = Vector2::new(cell.force.x as f64, cell.force.z as f64);
+        // In-plane moment: rotation from x towards z is about -y.
+        let r = com - lip;
+        self.reaction = Wrench { force, moment_at_lip: -cell.moment.y as f64 + (r.x * force.y - r.y * force.x) };
+        let bucket = cell.body;
+        let touching = self.touching(bucket);
+        self.oversize_contact = self.world.fragments.iter().zip(&touching).any(|(f, &t)| f.oversize && t);
+        self.yield_to_bucket(&touching);
+        let to_bucket = self.world.bodies[bucket].position().inverse();
+        let mut held = (0, 0.0, 0.0);
+        for f in &self.world.fragments {
+            let b = &self.world.bodies[f.body];
+            if self.shape.holds(&to_bucket, b.mass_properties().world_com) {
+                held.0 += 1;
+                held.1 += b.mass() as f64;
+                held.2 += std::f64::consts::PI / 6.0 * f.size_m.powi(3);
+            }
+        }
+        self.held = held;
+    }
+}
+
+impl MultiscalePile {
+    /// Fragments the bucket touches are in the material it moves: the continuum
+    /// yields to them (their feet leave its surface) until the bucket lets go, so a
+    /// fragment the bucket pushes is carried through the fines, not jammed between the
+    /// bucket and a rigid surface (which measured 150-200 kN of rearward reaction and
+    /// stalled most ST14 digs).
+    fn yield_to_bucket(&mut self, touching: &[bool]) {
+        for (f, &touch) in self.world.fragments.iter().zip(touching) {
+            let Some(feet) = f.feet else { continue };
+            let groups = if touch { InteractionGroups::none() } else { FEET_ON_SURFACE };
+            let c = &mut self.world.colliders[feet];
+            if c.collision_groups() != groups {
+                c.set_collision_groups(groups);
+            }
+        }
+    }
+
+    /// Whether each fragment is in contact with the bucket now.
+    fn touching(&self, bucket: RigidBodyHandle) -> Vec<bool> {
+        let np = &self.world.narrow_phase;
+        let colliders = &self.world.colliders;
+        self.world
+            .fragments
+            .iter()
+            .map(|f| {
+                np.contact_pairs_with(f.collider).any(|pair| {
+                    let other = if pair.collider1 == f.collider { pair.collider2 } else { pair.collider1 };
+                    pair.has_any_active_contact() && colliders.get(other).and_then(|c| c.parent()) == Some(bucket)
+                })
+            })
+            .collect()
+    }
+}
+
+/// The episode's random stream and the snapshot its seed picks (its family).
+fn pick(
+    pile: &PileParams,
+    rocks: &RockParams,
+    multiscale: &MultiscaleParams,
+    bucket_width_m: f64,
+    dt: f64,
+    seed: u64,
+) -> (Rng, Arc<Snapshot>) {
+    let mut rng = Rng::stream(seed, streams::MULTISCALE_PILE);
+    let family = (rng.next_u64() % rocks.families as u64) as u32;
+    let rocks = RockParams { physics_dt_s: dt, ..rocks.clone() };
+    let spec = BuildSpec { pile: pile.clone(), rocks, multiscale: multiscale.clone(), bucket_width_m, family };
+    (rng, snapshot(&spec))
+}
+
+impl Pile for MultiscalePile {
+    fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation) {
+        let p = self.pile.clone();
+        let (mut rng, snap) = pick(&p, &self.rocks, &self.multiscale, self.shape.width_m, self.dt, seed);
+        self.laws.reset(seed, sample_volume_m3, variation);
+        self.continuum = snap.continuum.clone();
+        self.world = snap.world.clone();
+        self.snapshot = snap;
+        self.surface_stale = false;
+        self.since_surface_s = 0.0;
+        // Per-fragment density (bounded to 0.4-1.6 of the mean) and friction scaled by
+        // the episode's resistance scale. No jitter (`RockParams::jitter_m` is the rock
+        // pile's): a coarse layer on a face at its angle of repose is marginal, and a
+        // 2 mm jitter set off slides of up to 2.9 m down it (measured); the episodes
+        // differ by the continuum's heterogeneity, the densities and the family.
+        let rho = p.rock_density_kg_m3;
+        let friction = (self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32;
+        for f in &self.world.fragments {
+            let d = variation.density_scale
+                * (rho + variation.heterogeneity * p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
+            let c = &mut self.world.colliders[f.collider];
+            c.set_density(d as f32);
+            c.set_friction(friction);
+        }
+        let mut shape = self.shape;
+        shape.friction = (p.tool_friction * variation.resistance_scale).min(1.5);
+        self.cell = Some(shape.insert(&mut self.world, Pose::from_translation(PARK)));
+        self.placed = false;
+        self.counter = 0;
+        self.reaction = Wrench::default();
+        self.oversize_contact = false;
+        self.held = (0, 0.0, 0.0);
+        self.continuum_in_m3 = 0.0;
+        self.settle(self.rocks.resettle_s);
+    }
+
+    fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
+        // Material standing ahead of the lip on the carved continuum; penetration is
+        // measured from the continuum's face as built (the core stiffens with it).
+        let depth = self.depth(lip, width_m);
+        let face_x = self.snapshot.continuum_toe_m + lip.y.max(0.0) / self.snapshot.continuum_slope;
+        let mut eng = self.laws.laws(lip, width_m, depth, lip.x - face_x);
+        let laws = match eng.coupling {
+            Coupling::Laws(l) => l,
+            _ => Default::default(),
+        };
+        eng.coupling = Coupling::Combined(laws, self.reaction);
+        eng.oversize = self.oversize_contact;
+        eng
+    }
+
+    fn capture(&mut self, sweep: &Sweep) -> Capture {
+        let target = Self::bucket_pose(sweep.lip_to, sweep.floor_dir);
+        if !self.placed {
+            if let Some(cell) = &self.cell {
+                self.world.bodies[cell.body].set_position(target, true);
+            }
+            self.placed = true;
+        }
+        if self.engagement(sweep.lip_to, sweep.width_m).in_pile {
+            self.laws.advance_path((sweep.lip_to - sweep.lip_from).norm() + sweep.curl_arc_m);
+        }
+        let taken = self.dig_continuum(sweep);
+        self.continuum_in_m3 += taken;
+        let before = self.held;
+        self.counter += 1;
+        if self.counter.is_multiple_of(self.stride) {
+            self.physics_step(target);
+        }
+        // Fragments count at the bulk volume they take up in the bucket.
+        let bulk = |solid: f64| solid / (1.0 - self.multiscale.layer_porosity);
+        Capture {
+            volume_m3: taken + bulk(self.held.2) - bulk(before.2),
+            mass_kg: taken * self.laws.bulk_density() + self.held.1 - before.1,
+        }
+    }
+
+    fn bulk_density(&self) -> f64 {
+        self.laws.bulk_density()
+    }
+
+    fn floor(&self) -> &FloorParams {
+        &self.pile.floor
+    }
+
+    fn settled(&self) -> bool {
+        self.laws.settled()
+    }
+
+    fn simulated_contents_kg(&self) -> f64 {
+        self.held.1
+    }
+
+    fn has_bodies(&self) -> bool {
+        true
+    }
+
+    fn surface_height_m(&self, x: f64) -> Option<f64> {
+        Some(self.continuum.height_at(x, 0.0))
+    }
+
+    fn fragment_discs(&self, out: &mut Vec<Disc>) {
+        let b = &self.world.bodies;
+        out.extend(self.world.fragments.iter().map(|f| {
+            let t = b[f.body].translation();
+            Disc { x_m: t.x as f64, z_m: t.z as f64, radius_m: 0.5 * f.size_m, oversize: f.oversize }
+        }));
+    }
+}

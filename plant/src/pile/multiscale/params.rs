@@ -1,0 +1,94 @@
+//! Parameters of the multiscale pile: how its material splits between the continuum
+//! (the fines and small fragments, a height field) and the rigid fragments (the
+//! coarse surface layer and the oversize boulders, rapier3d bodies), and how the
+//! continuum flows. The rapier world itself is stepped with the plant's `RockParams`
+//! (physics step, substeps, rock friction, sleeping, freezing). Every field in SI
+//! units or dimensionless, with its default and why.
+
+use serde::{Deserialize, Serialize};
+
+use crate::check;
+use crate::error::ParamError;
+
+/// How a multiscale pile is built and how its continuum behaves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MultiscaleParams {
+    /// Continuum cells across the bucket's width [-]: the cell side is the bucket's
+    /// width over this. 24: 0.12 m cells for the ST14, 0.05 m for the R520S, a few
+    /// cells per fragment of the coarse layer.
+    pub cells_across_bucket: f64,
+    /// Thickness of the coarse layer of rigid fragments on the pile's surface, in mean
+    /// fragment sizes [-]. Dumped and blasted muck segregates: the coarse fragments roll
+    /// to the surface and the toe, the fines stay in the core. 1: one layer of the
+    /// preset's fragment sizes (photographic fragmentation measurements see the
+    /// surface), bedded on the fines; thicker layers slide down a face at the
+    /// preset's angle (rock on rock is less steep than rock bedded in fines).
+    pub layer_sizes: f64,
+    /// Porosity of the coarse layer, used to count its fragments [-]. 0.6: what the
+    /// rigid-fragment pile's pours of these hulls measure (0.55-0.64).
+    pub layer_porosity: f64,
+    /// Factor on the preset's fragment sizes (mean and sd) for the layer's fragments
+    /// [-]: 1 keeps the field's sizes; below 1 resolves the layer in more, smaller
+    /// bodies (the benchmark uses it to run the dig with over 1,000 bodies).
+    pub body_size_scale: f64,
+    /// Friction of a fragment on the continuum's surface [-]: a fragment bedded into
+    /// fines, which conform around it, grips more than rock on rock. 1.2: the least of
+    /// 0.9, 1.0 and 1.2 at which the coarse layer stands still on both presets' faces
+    /// (at 0.9 a few ST14 fragments slid 0.2-0.3 m within 3 s; at 1.0 the R520S's crept).
+    pub surface_friction: f64,
+    /// Angle of repose of the continuum above the pile's face angle [rad]: the face
+    /// as built is stable; a cut's walls and the face ahead of the lip steeper than
+    /// the face angle plus this flow. Estimate: 0.05 (3 deg).
+    pub repose_margin_rad: f64,
+    /// Spacing of the surface the fragments rest on, in mean fragment sizes [-]: the
+    /// continuum's height field sampled every so many cells (at least every cell). A
+    /// fragment then touches a few triangles rather than dozens. 0.5.
+    pub surface_spacing_sizes: f64,
+    /// Longest time the surface the fragments rest on lags the continuum [s]: it is
+    /// rebuilt at most this often while the continuum changes (rebuilding resets the
+    /// contacts of every fragment on it). 0.05: the bucket moves 2-3 cm meanwhile.
+    pub surface_update_s: f64,
+    /// Relaxation sweeps of the continuum per plant step around the bucket [-].
+    pub relax_sweeps: usize,
+    /// Rate at which material above the angle of repose flows [1/s]: each sweep moves
+    /// this times the plant step of a neighbour pair's excess height (at most 0.4).
+    /// 80: 0.4 a sweep at the ST14's 5 ms step, a collapse front crossing a 0.12 m cell
+    /// per sweep. (Measured: 20 and 5 left the ST14 Case 3 digs as slow, 40 and 20 %
+    /// successful against 40 % at 80: the flow is not what limits them.)
+    pub flow_rate_per_s: f64,
+}
+
+impl Default for MultiscaleParams {
+    fn default() -> Self {
+        MultiscaleParams {
+            cells_across_bucket: 24.0,
+            layer_sizes: 1.0,
+            layer_porosity: 0.6,
+            body_size_scale: 1.0,
+            surface_friction: 1.2,
+            repose_margin_rad: 0.05,
+            surface_spacing_sizes: 0.5,
+            surface_update_s: 0.05,
+            relax_sweeps: 1,
+            flow_rate_per_s: 80.0,
+        }
+    }
+}
+
+impl MultiscaleParams {
+    /// Checks every field; `prefix` is the dotted path (e.g. `multiscale`).
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        let p = |f: &str| check::path(prefix, f);
+        check::range(&p("cells_across_bucket"), self.cells_across_bucket, 4.0, 64.0)?;
+        check::range(&p("layer_sizes"), self.layer_sizes, 0.5, 6.0)?;
+        check::range(&p("layer_porosity"), self.layer_porosity, 0.2, 0.7)?;
+        check::range(&p("body_size_scale"), self.body_size_scale, 0.3, 2.0)?;
+        check::range(&p("surface_friction"), self.surface_friction, 0.0, 1.5)?;
+        check::range(&p("repose_margin_rad"), self.repose_margin_rad, 0.0, 0.3)?;
+        check::range(&p("surface_spacing_sizes"), self.surface_spacing_sizes, 0.0, 4.0)?;
+        check::range(&p("surface_update_s"), self.surface_update_s, 0.0, 1.0)?;
+        check::range(&p("relax_sweeps"), self.relax_sweeps as f64, 0.0, 16.0)?;
+        check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)
+    }
+}

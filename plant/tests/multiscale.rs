@@ -1,0 +1,168 @@
+//! The multiscale pile: built at the preset's height, face and bulk density; at rest
+//! it stays at rest; a dig conserves the continuum's material (what leaves the pile is
+//! in the bucket); an oversize boulder concentrates the reaction on the bucket; the
+//! same seed gives the same trajectory bit for bit. One seed family keeps the builds
+//! (once per test process) short.
+
+use std::sync::Arc;
+
+use loader_gym_plant::pile::{Coupling, Pile, Sweep};
+use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams, machine_preset, pile_preset};
+use nalgebra::Vector2;
+
+const PILES: [(&str, &str); 2] = [("st14", "drift165_granite"), ("r520s", "queens_limestone")];
+
+fn params(machine: &str, pile: &str) -> PlantParams {
+    let mut p = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+    p.pile_model = PileModel::Multiscale;
+    p.rocks.families = 1;
+    let (boom, bucket) = p.machine.linkage.level_bucket_extensions(0.05);
+    p.initial.boom_extension_m = boom;
+    p.initial.bucket_extension_m = bucket;
+    p.initial.lip_to_toe_m = 1.0;
+    p
+}
+
+fn displacements(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
+    let mut d: Vec<f64> =
+        a.iter().zip(b).map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).collect();
+    d.sort_by(f64::total_cmp);
+    d
+}
+
+#[test]
+fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
+    for (machine, pile) in PILES {
+        let p = params(machine, pile);
+        let plant = Plant::new(p.clone(), 1).unwrap();
+        let b = plant.pile().multiscale().unwrap().built();
+        let preset_density = p.pile.rock_density_kg_m3 * (1.0 - p.pile.porosity);
+        let face_deg = b.face_slope.atan().to_degrees();
+        assert!((b.height_m / p.pile.height_m - 1.0).abs() < 0.08, "{machine}: height {:.2} m vs {:.2}", b.height_m, p.pile.height_m);
+        assert!((face_deg - p.pile.face_angle_rad.to_degrees()).abs() < 6.0, "{machine}: face {face_deg:.1} deg");
+        assert!(
+            (b.bulk_density_kg_m3 / preset_density - 1.0).abs() < 0.08,
+            "{machine}: bulk density {:.0} vs {preset_density:.0}",
+            b.bulk_density_kg_m3
+        );
+        // Most of the mass is in the continuum: the fines and small fragments.
+        assert!(b.body_mass_share > 0.02 && b.body_mass_share < 0.5, "{machine}: fragments {:.2} of the mass", b.body_mass_share);
+    }
+}
+
+#[test]
+fn a_settled_pile_left_alone_stays_at_rest() {
+    for (machine, pile) in PILES {
+        // The machine parked 3 m from the toe (clear of the strays in front of it),
+        // nothing commanded, for 3 s.
+        let mut p = params(machine, pile);
+        p.initial.lip_to_toe_m = 3.0;
+        let mut plant = Plant::new(p, 3).unwrap();
+        let ms = plant.pile().multiscale().unwrap();
+        let (before, volume) = (ms.fragment_positions(), ms.continuum().volume_m3());
+        for _ in 0..30 {
+            plant.step(&Command::default(), 0.1).unwrap();
+        }
+        let ms = plant.pile().multiscale().unwrap();
+        let after = ms.fragment_positions();
+        let d = displacements(&before, &after);
+        let (median, p99, max) = (d[d.len() / 2], d[d.len() * 99 / 100], d[d.len() - 1]);
+        // Nothing creeps or flies.
+        assert!(median < 2e-4 && p99 < 5e-3 && max < 0.1, "{machine}: displacement median {median} p99 {p99} max {max} m");
+        assert!(ms.max_fragment_speed() < 0.05, "{machine}: max speed {} m/s", ms.max_fragment_speed());
+        assert_eq!(ms.continuum().volume_m3(), volume, "{machine}: the continuum moved untouched");
+    }
+}
+
+#[test]
+fn a_dig_conserves_the_continuum_and_fills_the_bucket() {
+    let mut plant = Plant::new(params("st14", "drift165_granite"), 5).unwrap();
+    let volume = plant.pile().multiscale().unwrap().continuum().volume_m3();
+    let stroke = plant.params().machine.bucket_cylinder.stroke_m;
+    for i in 0..200 {
+        let r = *plant.readings();
+        let curl = if i > 40 && r.bucket_extension_m < 0.9 * stroke { 1.0 } else { 0.0 };
+        plant.step(&Command { throttle: 1.0, gear: Gear::Forward(1), bucket: curl, ..Command::default() }, 0.05).unwrap();
+    }
+    let ms = plant.pile().multiscale().unwrap();
+    let (_, fragments_kg, continuum_in) = ms.contents();
+    assert!(continuum_in > 1.0, "only {continuum_in:.2} m^3 of the continuum entered the bucket");
+    assert!((ms.continuum().volume_m3() + continuum_in - volume).abs() < 1e-6 * volume, "material appeared or vanished");
+    let truth = plant.truth();
+    assert!(truth.payload_kg >= fragments_kg, "payload {} kg below the fragments' {fragments_kg} kg", truth.payload_kg);
+}
+
+#[test]
+fn an_oversize_boulder_concentrates_the_reaction_on_the_bucket() {
+    let mut p = params("st14", "drift165_granite");
+    p.pile.oversize_mean_count = 4.0;
+    let shape = p.rock_bucket();
+    let dt = p.rocks.physics_dt_s;
+    let make = |seed| {
+        MultiscalePile::new(
+            Arc::new(p.pile.clone()),
+            Arc::new(p.rocks.clone()),
+            Arc::new(p.multiscale.clone()),
+            shape,
+            dt,
+            seed,
+            p.machine.bucket.heaped_volume_m3,
+        )
+    };
+    // A seed whose pile has a boulder within a third of the bucket's width of the
+    // centre line, where the bucket ploughs.
+    let (mut pile, target) = (1..20)
+        .find_map(|seed| {
+            let pile = make(seed);
+            let t = pile.oversize_positions().into_iter().find(|o| o[1].abs() < 0.3 * shape.width_m)?;
+            Some((pile, t))
+        })
+        .expect("a pile with a boulder in the bucket's path");
+    // Plough level at 0.5 m/s, lip 0.3 m below the boulder's centre, with no room
+    // in the bucket so that only the reaction is at stake.
+    let z = (target[2] - 0.3).max(0.05);
+    let steps = ((target[0] + 0.5 + 2.0) / (0.5 * dt)).ceil() as usize;
+    let mut trace = Vec::new();
+    for i in 0..steps {
+        let x = |k: usize| -2.0 + 0.5 * dt * k as f64;
+        pile.capture(&Sweep {
+            lip_from: Vector2::new(x(i), z),
+            lip_to: Vector2::new(x(i + 1), z),
+            floor_dir: Vector2::new(1.0, 0.0),
+            curl_arc_m: 0.0,
+            width_m: shape.width_m,
+            opening_height_m: shape.height_m,
+            room_m3: 0.0,
+        });
+        let eng = pile.engagement(Vector2::new(x(i + 1), z), shape.width_m);
+        let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
+        trace.push((x(i + 1), eng.oversize, w.force.norm()));
+    }
+    let first = trace.iter().position(|t| t.1).expect("the bucket ploughed to the boulder without touching it");
+    assert!(trace[..first].iter().all(|t| !t.1));
+    let mut before: Vec<f64> = trace[..first].iter().filter(|t| t.0 > 0.0).map(|t| t.2).collect();
+    before.sort_by(f64::total_cmp);
+    let typical = before.get(before.len() * 9 / 10).copied().unwrap_or(0.0);
+    let peak = trace[first..].iter().filter(|t| t.1).map(|t| t.2).fold(0.0, f64::max);
+    assert!(peak > 2.0 * typical.max(1e3), "boulder at {target:?}: peak {peak:.0} N against the ordinary 90th percentile {typical:.0} N");
+}
+
+#[test]
+fn the_same_seed_and_commands_give_the_same_trajectory_bit_for_bit() {
+    let params = params("st14", "drift165_granite");
+    let run = |seed: u64| {
+        let mut plant = Plant::new(params.clone(), seed).unwrap();
+        let mut bits = Vec::new();
+        for i in 0..80 {
+            let cmd = Command { throttle: 1.0, gear: Gear::Forward(1), bucket: if i > 30 { 1.0 } else { 0.0 }, ..Command::default() };
+            let r = *plant.step(&cmd, 0.05).unwrap();
+            let t = plant.truth();
+            bits.extend([r.boom_force.to_bits(), t.pile_force_n.to_bits(), t.payload_kg.to_bits(), t.bucket_extension_m.to_bits()]);
+        }
+        bits.push(plant.pile().multiscale().unwrap().continuum().volume_m3().to_bits());
+        bits
+    };
+    let a = run(11);
+    assert_eq!(a, run(11));
+    assert_ne!(a, run(12), "another seed gives another pile");
+}
