@@ -99,11 +99,11 @@ fn main() {
     }
     // Memory per env: resident growth per additional plant (snapshots already built).
     println!();
-    for (name, model) in [("rock-pile", PileModel::Rocks), ("multiscale", PileModel::Multiscale)] {
+    // Enough plants that their growth outruns the heap the timed runs freed.
+    for (name, model, n) in [("multiscale", PileModel::Multiscale, 64), ("rock-pile", PileModel::Rocks, 8)] {
         let p = params(model, false, 2, 1.0);
         let first = Plant::new(p.clone(), 0).unwrap();
         let before = resident_bytes();
-        let n = 8;
         let plants: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();
         let after = resident_bytes();
         println!(
