@@ -6,6 +6,8 @@
 
 use std::sync::Arc;
 
+mod common;
+use common::displacements;
 use loader_gym_plant::pile::{Coupling, Pile, Sweep};
 use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams, machine_preset, pile_preset};
 use nalgebra::Vector2;
@@ -21,13 +23,6 @@ fn params(machine: &str, pile: &str) -> PlantParams {
     p.initial.bucket_extension_m = bucket;
     p.initial.lip_to_toe_m = 1.0;
     p
-}
-
-fn displacements(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
-    let mut d: Vec<f64> =
-        a.iter().zip(b).map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).collect();
-    d.sort_by(f64::total_cmp);
-    d
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! reaction that rises with penetration, the same seed gives the same trajectory bit
 //! for bit. One seed family keeps the pours (built once per test process) short.
 
+mod common;
+use common::displacements;
 use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
 
 fn rock_params(machine: &str, pile: &str) -> PlantParams {
@@ -13,13 +15,6 @@ fn rock_params(machine: &str, pile: &str) -> PlantParams {
     p.initial.bucket_extension_m = bucket;
     p.initial.lip_to_toe_m = 1.0;
     p
-}
-
-fn displacements(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
-    let mut d: Vec<f64> =
-        a.iter().zip(b).map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).collect();
-    d.sort_by(f64::total_cmp);
-    d
 }
 
 #[test]

@@ -101,3 +101,11 @@ pub fn saturated_dig_varied(params: PlantParams, seed: u64, brake: f64, variatio
         trace,
     }
 }
+
+/// Distances between matching positions, sorted [m].
+pub fn displacements(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
+    let mut d: Vec<f64> =
+        a.iter().zip(b).map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).collect();
+    d.sort_by(f64::total_cmp);
+    d
+}

@@ -5,8 +5,7 @@
 //! a snapshot. Snapshots are built once per process for each (pile, parameters,
 //! bucket width, family) and shared; every episode clones one.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
 use rapier3d::prelude::*;
 
@@ -16,6 +15,7 @@ use crate::pile::PileParams;
 use crate::pile::rocks::RockParams;
 use crate::pile::rocks::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use crate::pile::rocks::pour::POUR_DAMPING;
+use crate::pile::rocks::shared::shared;
 use crate::pile::rocks::world::{FEET, FragmentRecord, ROCKS, RockWorld, SURFACE};
 use crate::rng::Rng;
 use crate::streams;
@@ -69,18 +69,9 @@ pub struct Snapshot {
     pub body_mass_share: f64,
 }
 
-/// One cache entry: built once, by whichever thread asks first.
-type Slot = Arc<OnceLock<Arc<Snapshot>>>;
-
 /// The shared snapshot for `spec`, built on first use.
 pub fn snapshot(spec: &BuildSpec) -> Arc<Snapshot> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
-    let key = format!("{spec:?}");
-    let cell = {
-        let mut map = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-        map.entry(key).or_default().clone()
-    };
-    cell.get_or_init(|| Arc::new(build(spec))).clone()
+    shared(format!("{spec:?}"), || build(spec))
 }
 
 fn build(spec: &BuildSpec) -> Snapshot {

@@ -33,7 +33,7 @@ pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
 pub use continuum::{Continuum, Footprint, Wedge};
 pub use params::MultiscaleParams;
 
-use super::rocks::bucket::{BucketShape, LoadCell};
+use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, touches};
 use super::rocks::world::RockWorld;
 use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};
 use crate::pile::rocks::RockParams;
@@ -205,11 +205,6 @@ impl MultiscalePile {
         self.continuum.mean_height(lip.x + self.continuum.cell_m(), 0.5 * width_m) - lip.y
     }
 
-    fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
-        let angle = (-floor_dir.y).atan2(floor_dir.x);
-        Pose::from_parts(Vector::new(lip.x as f32, 0.0, lip.y as f32), Rotation::from_rotation_y(angle as f32))
-    }
-
     /// Carves the bucket's footprint out of the continuum, as much as fits into the
     /// bucket, and lets the material around the bucket flow; returns the bulk volume
     /// that entered the bucket [m^3].
@@ -241,13 +236,7 @@ impl MultiscalePile {
         cell.drive(&mut self.world, target, dt);
         self.world.step();
         cell.read(&self.world, dt);
-        let lip = Vector2::new(target.translation.x as f64, target.translation.z as f64);
-        let com = cell.centre_of_mass(&self.world);
-        let com = Vector2::new(com.x as f64, com.z as f64);
-        let force = Vector2::new(cell.force.x as f64, cell.force.z as f64);
-        // In-plane moment: rotation from x towards z is about -y.
-        let r = com - lip;
-        self.reaction = Wrench { force, moment_at_lip: -cell.moment.y as f64 + (r.x * force.y - r.y * force.x) };
+        self.reaction = cell.wrench(&self.world, &target);
         let bucket = cell.body;
         let touching = self.touching(bucket);
         self.oversize_contact = self.world.fragments.iter().zip(&touching).any(|(f, &t)| f.oversize && t);
@@ -285,18 +274,7 @@ impl MultiscalePile {
 
     /// Whether each fragment is in contact with the bucket now.
     fn touching(&self, bucket: RigidBodyHandle) -> Vec<bool> {
-        let np = &self.world.narrow_phase;
-        let colliders = &self.world.colliders;
-        self.world
-            .fragments
-            .iter()
-            .map(|f| {
-                np.contact_pairs_with(f.collider).any(|pair| {
-                    let other = if pair.collider1 == f.collider { pair.collider2 } else { pair.collider1 };
-                    pair.has_any_active_contact() && colliders.get(other).and_then(|c| c.parent()) == Some(bucket)
-                })
-            })
-            .collect()
+        self.world.fragments.iter().map(|f| touches(&self.world, f.collider, bucket)).collect()
     }
 }
 
@@ -368,7 +346,7 @@ impl Pile for MultiscalePile {
     }
 
     fn capture(&mut self, sweep: &Sweep) -> Capture {
-        let target = Self::bucket_pose(sweep.lip_to, sweep.floor_dir);
+        let target = bucket_pose(sweep.lip_to, sweep.floor_dir);
         if !self.placed {
             if let Some(cell) = &self.cell {
                 self.world.bodies[cell.body].set_position(target, true);

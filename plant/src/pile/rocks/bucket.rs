@@ -13,9 +13,26 @@
 //! Bucket frame: origin at the lip, x along the floor out of the lip, z normal to the
 //! floor into the bucket, y across.
 
+use nalgebra::Vector2;
 use rapier3d::prelude::*;
 
 use super::world::{BUCKET, ROCKS, RockWorld};
+use crate::pile::Wrench;
+
+/// The bucket frame in the world for a lip at `lip` and a floor along `floor_dir`
+/// (both in the pile's x-z plane).
+pub fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
+    let angle = (-floor_dir.y).atan2(floor_dir.x);
+    Pose::from_parts(Vector::new(lip.x as f32, 0.0, lip.y as f32), Rotation::from_rotation_y(angle as f32))
+}
+
+/// True when `collider` (a fragment's) is in active contact with a plate of `bucket`.
+pub fn touches(world: &RockWorld, collider: ColliderHandle, bucket: RigidBodyHandle) -> bool {
+    world.narrow_phase.contact_pairs_with(collider).any(|pair| {
+        let other = if pair.collider1 == collider { pair.collider2 } else { pair.collider1 };
+        pair.has_any_active_contact() && world.colliders.get(other).and_then(|c| c.parent()) == Some(bucket)
+    })
+}
 
 /// Shape of the bucket in the rock world.
 #[derive(Debug, Clone, Copy)]
@@ -126,6 +143,18 @@ impl LoadCell {
         let r = Matrix::from_quat(*body.rotation());
         let inertia = r * mp.local_mprops.reconstruct_inertia_matrix() * r.transpose();
         self.moment = inertia * ((body.angvel() - self.commanded.1) / dt);
+    }
+
+    /// The last reading in the pile's plane: the force, and the moment about the lip
+    /// of `target` (the pose the bucket was driven to), positive from x towards z.
+    pub fn wrench(&self, world: &RockWorld, target: &Pose) -> Wrench {
+        let lip = Vector2::new(target.translation.x as f64, target.translation.z as f64);
+        let com = self.centre_of_mass(world);
+        let com = Vector2::new(com.x as f64, com.z as f64);
+        let force = Vector2::new(self.force.x as f64, self.force.z as f64);
+        // In-plane moment: rotation from x towards z is about -y.
+        let r = com - lip;
+        Wrench { force, moment_at_lip: -self.moment.y as f64 + (r.x * force.y - r.y * force.x) }
     }
 
     /// The bucket's centre of mass, world frame [m].

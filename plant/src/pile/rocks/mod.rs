@@ -17,6 +17,7 @@ pub(crate) mod bucket;
 pub(crate) mod fragments;
 mod params;
 pub(crate) mod pour;
+pub(crate) mod shared;
 pub(crate) mod world;
 
 use std::sync::Arc;
@@ -193,35 +194,17 @@ impl RockPile {
         self.snapshot.height_m
     }
 
-    fn bucket_pose(lip: Vector2<f64>, floor_dir: Vector2<f64>) -> Pose {
-        let angle = (-floor_dir.y).atan2(floor_dir.x);
-        Pose::from_parts(Vector::new(lip.x as f32, 0.0, lip.y as f32), Rotation::from_rotation_y(angle as f32))
-    }
-
     fn physics_step(&mut self, target: Pose) {
         let dt = self.dt as f32;
         let Some(cell) = &mut self.cell else { return };
         cell.drive(&mut self.world, target, dt);
         self.world.step();
         cell.read(&self.world, dt);
-        let lip = Vector2::new(target.translation.x as f64, target.translation.z as f64);
-        let com = cell.centre_of_mass(&self.world);
-        let com = Vector2::new(com.x as f64, com.z as f64);
-        let force = Vector2::new(cell.force.x as f64, cell.force.z as f64);
-        // In-plane moment: rotation from x towards z is about -y.
-        let r = com - lip;
-        let moment_at_lip = -cell.moment.y as f64 + (r.x * force.y - r.y * force.x);
-        self.reaction = Wrench { force, moment_at_lip };
-        self.in_contact = force.norm() > 1e-3 * self.shape.mass_kg * 9.81;
+        self.reaction = cell.wrench(&self.world, &target);
+        self.in_contact = self.reaction.force.norm() > 1e-3 * self.shape.mass_kg * 9.81;
         let bucket = cell.body;
-        let np = &self.world.narrow_phase;
-        let colliders = &self.world.colliders;
-        self.oversize_contact = self.world.fragments.iter().filter(|f| f.oversize).any(|f| {
-            np.contact_pairs_with(f.collider).any(|pair| {
-                let other = if pair.collider1 == f.collider { pair.collider2 } else { pair.collider1 };
-                pair.has_any_active_contact() && colliders.get(other).and_then(|c| c.parent()) == Some(bucket)
-            })
-        });
+        self.oversize_contact =
+            self.world.fragments.iter().filter(|f| f.oversize).any(|f| bucket::touches(&self.world, f.collider, bucket));
         let to_bucket = self.world.bodies[cell.body].position().inverse();
         let (mut count, mut mass) = (0, 0.0);
         for f in &self.world.fragments {
@@ -307,7 +290,7 @@ impl Pile for RockPile {
     }
 
     fn capture(&mut self, sweep: &Sweep) -> Capture {
-        let target = Self::bucket_pose(sweep.lip_to, sweep.floor_dir);
+        let target = bucket::bucket_pose(sweep.lip_to, sweep.floor_dir);
         if !self.placed {
             if let Some(cell) = &self.cell {
                 self.world.bodies[cell.body].set_position(target, true);

@@ -4,13 +4,13 @@
 //! built once per process for each (pile, rock parameters, bucket width, family,
 //! settled) and shared; every episode clones one.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
 use rapier3d::prelude::*;
 
 use super::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use super::params::RockParams;
+use super::shared::shared;
 use super::world::{FragmentRecord, ROCKS, RockWorld};
 use crate::pile::PileParams;
 use crate::rng::Rng;
@@ -50,18 +50,9 @@ pub struct Snapshot {
     pub porosity: f64,
 }
 
-/// One cache entry: built once, by whichever thread asks first.
-type Slot = Arc<OnceLock<Arc<Snapshot>>>;
-
 /// The shared snapshot for `spec`, built on first use.
 pub fn snapshot(spec: &PourSpec) -> Arc<Snapshot> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
-    let key = format!("{spec:?}");
-    let cell = {
-        let mut map = CACHE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-        map.entry(key).or_default().clone()
-    };
-    cell.get_or_init(|| Arc::new(pour(spec))).clone()
+    shared(format!("{spec:?}"), || pour(spec))
 }
 
 /// Geometry of the pile as built.
