@@ -113,7 +113,7 @@ impl ReducedPile {
 
     /// The resistance laws for a lip at `lip` with `depth_m` of material above it and
     /// `penetration_m` past the face (the geometry is the caller's: this pile's wedge,
-    /// or a multiscale pile's carved continuum); out of the material when either is
+    /// or a multiscale pile's dug continuum); out of the material when either is
     /// not positive.
     pub(crate) fn laws(&self, lip: Vector2<f64>, width_m: f64, depth: f64, penetration: f64) -> Engagement {
         let p = &*self.params;

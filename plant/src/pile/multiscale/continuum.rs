@@ -1,11 +1,11 @@
 //! The fine fraction of a multiscale pile as a continuum: the height of the
 //! material's surface on a grid over the pile's footprint (one value per cell, the
-//! material below it at the pile's bulk density). The bucket carves it (the material
-//! in the bucket's footprint above its floor leaves the grid: into the bucket, or
-//! pushed ahead of the lip as surcharge), and it flows: wherever the surface between
-//! two neighbouring cells is steeper than the angle of repose, material moves
-//! downhill until it is not (an avalanche rule, mass conserving), so the walls of
-//! the bucket's cut slump into it and the face ahead of the lip runs into the bucket.
+//! material below it at the pile's bulk density). The bucket scoops it (the band its
+//! opening sweeps through ahead of the lip leaves the grid into the bucket, and what
+//! stood above settles), and it flows: wherever the surface between two neighbouring
+//! cells is steeper than the angle of repose, material moves downhill until it is
+//! not (an avalanche rule, mass conserving), so the face ahead of the lip runs into
+//! the dent the bucket made.
 //! The rigid fragments rest on this surface through a rapier height field built
 //! from it (`collider`).
 //!
@@ -34,17 +34,6 @@ pub struct Continuum {
     /// Steepest stable rise between neighbouring cell centres, tan of the angle of
     /// repose [-].
     repose_slope: f64,
-}
-
-/// The bucket's floor in the pile frame's x-z plane, for carving.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Footprint {
-    /// Lip (x, z) [m].
-    pub lip: [f64; 2],
-    /// Heel (x, z) [m].
-    pub heel: [f64; 2],
-    /// Half the bucket's width [m].
-    pub half_width_m: f64,
 }
 
 /// A wedge of continuum: the surface rises at `face_slope` from x = `toe_m` to
@@ -127,47 +116,12 @@ impl Continuum {
         lo..hi + 1
     }
 
-    /// Removes the material above the bucket's floor in its footprint, up to
-    /// `room_m3`; returns the bulk volume removed [m^3]. The floor is the straight
-    /// line from heel to lip; a height field has no overhangs, so what stood above it
-    /// between them has fallen into the bucket. When that is more than the room left,
-    /// every cell gives the same share of its excess and the rest stays (on and
-    /// around the full bucket: it is not captured).
-    pub fn carve(&mut self, f: &Footprint, room_m3: f64) -> f64 {
-        let (a, b) = if f.heel[0] <= f.lip[0] { (f.heel, f.lip) } else { (f.lip, f.heel) };
-        if b[0] < self.x0 - self.cell || room_m3 <= 0.0 {
-            return 0.0;
-        }
-        let (c0, c1) = (self.column(a[0]), self.column(b[0]));
-        let area = self.cell * self.cell;
-        let mut cuts: Vec<(usize, f64)> = Vec::new();
-        for ix in c0..=c1 {
-            let x = self.x0 + ix as f64 * self.cell;
-            if x < a[0] - 0.5 * self.cell || x > b[0] + 0.5 * self.cell {
-                continue;
-            }
-            let t = if b[0] - a[0] > 1e-9 { ((x - a[0]) / (b[0] - a[0])).clamp(0.0, 1.0) } else { 0.5 };
-            let z = (a[1] + t * (b[1] - a[1])).max(0.0);
-            for iy in self.rows_within(f.half_width_m) {
-                let i = iy * self.nx + ix;
-                if self.h[i] > z {
-                    cuts.push((i, self.h[i] - z));
-                }
-            }
-        }
-        let excess = cuts.iter().map(|c| c.1).sum::<f64>() * area;
-        let share = if excess > room_m3 { room_m3 / excess } else { 1.0 };
-        for (i, dh) in cuts {
-            self.h[i] -= share * dh;
-        }
-        excess * share
-    }
-
-    /// Scoops material into a curling bucket: the lip at (`x_m`, `lip_z_m`) sweeps
-    /// upward through the column ahead of it, which loses `fraction` of the material
-    /// between the lip and `slab_m` above it (the opening) across `half_width_m`, up to
-    /// `room_m3`; what stood above falls down (a height field has no overhangs).
-    /// Returns the bulk volume scooped [m^3].
+    /// Scoops material into the bucket: the opening, from the lip at (`x_m`,
+    /// `lip_z_m`) up `slab_m`, sweeps through the column ahead of the lip, which loses
+    /// `fraction` of its material in that band (the distance the lip swept over the
+    /// cell's side) across `half_width_m`, up to `room_m3`; what stood above the band
+    /// settles down by as much (a height field has no overhangs). Returns the bulk
+    /// volume scooped [m^3].
     pub fn scoop(&mut self, x_m: f64, lip_z_m: f64, slab_m: f64, half_width_m: f64, fraction: f64, room_m3: f64) -> f64 {
         if room_m3 <= 0.0 || fraction <= 0.0 {
             return 0.0;
@@ -182,23 +136,6 @@ impl Continuum {
             self.h[i] -= share * cut(self.h[i]);
         }
         total * share
-    }
-
-    /// Spreads `volume_m3` evenly over the cells from x `from_m` to `to_m` within
-    /// `half_width_m` of the centre line.
-    pub fn deposit(&mut self, from_m: f64, to_m: f64, half_width_m: f64, volume_m3: f64) {
-        if volume_m3 <= 0.0 {
-            return;
-        }
-        let (c0, c1) = (self.column(from_m), self.column(to_m.max(from_m)));
-        let rows = self.rows_within(half_width_m);
-        let n = ((c1 - c0 + 1) * rows.len()).max(1) as f64;
-        let dh = volume_m3 / (n * self.cell * self.cell);
-        for iy in rows {
-            for ix in c0..=c1 {
-                self.h[iy * self.nx + ix] += dh;
-            }
-        }
     }
 
     /// Lets material flow downhill between neighbouring cells whose columns lie from
@@ -291,23 +228,22 @@ mod tests {
     }
 
     #[test]
-    fn a_cut_slumps_into_itself_and_mass_is_conserved() {
+    fn a_scoop_takes_the_band_the_opening_sweeps_and_the_face_slumps_into_it() {
         let mut c = wedge();
         let v0 = c.volume_m3();
-        let f = Footprint { lip: [3.0, 0.2], heel: [1.5, 0.2], half_width_m: 1.0 };
-        let removed = c.carve(&f, 100.0);
-        assert!(removed > 1.0, "{removed}");
-        assert!((c.volume_m3() + removed - v0).abs() < 1e-6 * v0);
-        assert!(c.height_at(2.5, 0.0) < 0.21);
+        // The lip 0.2 m up at x = 3 (surface 2.52 m), a 1 m opening, 2 m wide, swept
+        // over the whole cell: 0.1 m x 1 m x 2 m.
+        let taken = c.scoop(3.0, 0.2, 1.0, 1.0, 1.0, 100.0);
+        assert!((taken - 0.2).abs() < 0.01, "{taken}");
+        assert!((c.volume_m3() + taken - v0).abs() < 1e-9 * v0);
         // With less room, only that much leaves.
         let mut d = wedge();
-        assert!((d.carve(&f, 0.5) - 0.5).abs() < 1e-9);
-        assert!((d.volume_m3() + 0.5 - v0).abs() < 1e-6 * v0);
-        let v1 = c.volume_m3();
+        assert!((d.scoop(3.0, 0.2, 1.0, 1.0, 1.0, 0.05) - 0.05).abs() < 1e-12);
+        // The dent is steeper than the angle of repose: its sides run into it.
+        let (dent, v1) = (c.height_at(3.0, 0.0), c.volume_m3());
         assert!(c.relax(0.0, 5.0, 20, 0.4));
         assert!((c.volume_m3() - v1).abs() < 1e-9 * v1, "relaxation changed the volume");
-        // The cut's walls and the face ahead ran into it.
-        assert!(c.height_at(2.5, 0.0) > 0.3, "{}", c.height_at(2.5, 0.0));
+        assert!(c.height_at(3.0, 0.0) > dent, "{} vs {dent}", c.height_at(3.0, 0.0));
     }
 
     #[test]

@@ -5,11 +5,11 @@
 //! than 1,000x its speed).
 //!
 //! - The continuum (`continuum.rs`) is the pile's core of fines and small fragments:
-//!   a height field at the pile's bulk density. The bucket carves it, its cut's walls
-//!   and the face ahead of the lip flow into the bucket by an avalanche rule, and what
-//!   the bucket cannot hold is pushed ahead as surcharge. Its resistance is the
+//!   a height field at the pile's bulk density. The bucket's opening scoops the band
+//!   it sweeps through ahead of the lip (as the lip advances and curls), up to the
+//!   room left, and the face around the dent flows into it by an avalanche rule. Its resistance is the
 //!   FEE-shaped law of the reduced pile (with the same heterogeneity: cohesion,
-//!   settled state, fluctuation along the path) evaluated on the carved surface: the
+//!   settled state, fluctuation along the path) evaluated on the dug surface: the
 //!   depth of material standing ahead of the lip, not a fixed wedge.
 //! - The rigid fragments (rapier3d, the rock pile's hulls and load cell) are the coarse
 //!   layer on the surface and the oversize boulders under it, resting on the
@@ -30,7 +30,7 @@ use nalgebra::Vector2;
 use rapier3d::prelude::*;
 
 pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
-pub use continuum::{Continuum, Footprint, Wedge};
+pub use continuum::{Continuum, Wedge};
 pub use params::MultiscaleParams;
 
 use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, touches};
@@ -205,17 +205,22 @@ impl MultiscalePile {
         self.continuum.mean_height(lip.x + self.continuum.cell_m(), 0.5 * width_m) - lip.y
     }
 
-    /// Carves the bucket's footprint out of the continuum, as much as fits into the
+    /// Scoops the band the bucket's opening sweeps through, as much as fits into the
     /// bucket, and lets the material around the bucket flow; returns the bulk volume
-    /// that entered the bucket [m^3].
+    /// that entered the bucket [m^3]. (Measured: taking everything above the bucket's
+    /// floor between heel and lip instead, the column over the bucket included, filled
+    /// the ST14 with 6 t within 1.5 s of entry and 4 of its 10 study digs finished,
+    /// against 6 of 10 with the band.)
     fn dig_continuum(&mut self, sweep: &Sweep) -> f64 {
         let (lip, dir) = (sweep.lip_to, sweep.floor_dir);
         let heel = lip - dir * self.shape.floor_length_m;
         let half = 0.5 * self.shape.width_m;
-        let mut taken = self.continuum.carve(&Footprint { lip: [lip.x, lip.y], heel: [heel.x, heel.y], half_width_m: half }, sweep.room_m3);
-        // Curling sweeps the opening up through the material ahead of the lip.
-        let fraction = sweep.curl_arc_m / self.continuum.cell_m();
-        taken += self.continuum.scoop(lip.x, lip.y, sweep.opening_height_m, half, fraction, sweep.room_m3 - taken);
+        // The opening sweeps through the material ahead of the lip as the lip advances
+        // along the floor and as it curls up.
+        let moved = sweep.lip_to - sweep.lip_from;
+        let advance = moved.dot(&dir).max(0.0) + sweep.curl_arc_m;
+        let fraction = advance / self.continuum.cell_m();
+        let taken = self.continuum.scoop(lip.x, lip.y, sweep.opening_height_m, half, fraction, sweep.room_m3);
         let (lo, hi) = (lip.x.min(heel.x) - RELAX_REACH_M, lip.x.max(heel.x) + RELAX_REACH_M);
         let share = self.multiscale.flow_rate_per_s * self.plant_dt;
         let flowed = self.continuum.relax(lo, hi, self.multiscale.relax_sweeps, share);
@@ -331,7 +336,7 @@ impl Pile for MultiscalePile {
     }
 
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
-        // Material standing ahead of the lip on the carved continuum; penetration is
+        // Material standing ahead of the lip on the dug continuum; penetration is
         // measured from the continuum's face as built (the core stiffens with it).
         let depth = self.depth(lip, width_m);
         let face_x = self.snapshot.continuum_toe_m + lip.y.max(0.0) / self.snapshot.continuum_slope;
