@@ -248,7 +248,7 @@ const FOOT_SIZES: f64 = 0.08;
 /// The balls a fragment rests on the continuum with: one at every vertex of its hull,
 /// inside it and reaching it. The continuum's surface touches only these (a ball on a
 /// triangle is a cheap contact; a hull on a triangle costs a polyhedral clipping per
-/// triangle under it, which measured 5x the whole step's time on the coarse layer),
+/// triangle under it: 2.4x the whole step's time on the coarse layer, measured),
 /// while rock, bucket, floor and walls touch the hull. Massless: the hull carries the
 /// fragment's mass.
 fn feet(frag: &Fragment) -> SharedShape {
