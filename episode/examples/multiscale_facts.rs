@@ -1,7 +1,9 @@
 //! The multiscale pile as built for each machine's study pile: fragments, height,
-//! face, bulk density, and the time to build it.
+//! face, bulk density, and the time to build it (`SCALE=0.34` scales the layer's
+//! fragments; `PROFILE=1` prints a side profile).
 //! `cargo run --release -p loader-gym-episode --example multiscale_facts`
 use loader_gym_episode::StudySetup;
+use loader_gym_plant::pile::Pile;
 use loader_gym_plant::{PileModel, Plant};
 
 fn main() {
@@ -39,11 +41,9 @@ fn main() {
 
 /// Side profile of the built pile: per 0.5 m of x, the continuum's height on the
 /// centre line, the highest fragment top and the number of fragments.
-#[allow(dead_code)]
-pub fn profile(plant: &Plant) {
+fn profile(plant: &Plant) {
     let m = plant.pile().multiscale().unwrap();
     let mut discs = Vec::new();
-    use loader_gym_plant::pile::Pile;
     m.fragment_discs(&mut discs);
     for i in -8..24 {
         let x = i as f64 * 0.5;

@@ -7,22 +7,15 @@
 use std::sync::Arc;
 
 mod common;
-use common::displacements;
+use common::{body_params, displacements};
 use loader_gym_plant::pile::{Coupling, Pile, Sweep};
-use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams};
 use nalgebra::Vector2;
 
 const PILES: [(&str, &str); 2] = [("st14", "drift165_granite"), ("r520s", "queens_limestone")];
 
 fn params(machine: &str, pile: &str) -> PlantParams {
-    let mut p = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
-    p.pile_model = PileModel::Multiscale;
-    p.rocks.families = 1;
-    let (boom, bucket) = p.machine.linkage.level_bucket_extensions(0.05);
-    p.initial.boom_extension_m = boom;
-    p.initial.bucket_extension_m = bucket;
-    p.initial.lip_to_toe_m = 1.0;
-    p
+    body_params(machine, pile, PileModel::Multiscale)
 }
 
 #[test]

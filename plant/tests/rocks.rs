@@ -3,18 +3,11 @@
 //! for bit. One seed family keeps the pours (built once per test process) short.
 
 mod common;
-use common::displacements;
-use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, machine_preset, pile_preset};
+use common::{body_params, displacements};
+use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams};
 
 fn rock_params(machine: &str, pile: &str) -> PlantParams {
-    let mut p = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
-    p.pile_model = PileModel::Rocks;
-    p.rocks.families = 1;
-    let (boom, bucket) = p.machine.linkage.level_bucket_extensions(0.05);
-    p.initial.boom_extension_m = boom;
-    p.initial.bucket_extension_m = bucket;
-    p.initial.lip_to_toe_m = 1.0;
-    p
+    body_params(machine, pile, PileModel::Rocks)
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 #![allow(dead_code)]
 
-use loader_gym_plant::{Command, Gear, Plant, PlantParams, Variation, machine_preset, pile_preset};
+use loader_gym_plant::{Command, Gear, PileModel, Plant, PlantParams, Variation, machine_preset, pile_preset};
 
 /// Plant params for presets, with the bucket level and its lip 3 cm over the floor.
 pub fn params(machine: &str, pile: &str) -> PlantParams {
@@ -108,4 +108,17 @@ pub fn displacements(a: &[[f64; 3]], b: &[[f64; 3]]) -> Vec<f64> {
         a.iter().zip(b).map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()).collect();
     d.sort_by(f64::total_cmp);
     d
+}
+
+/// Plant params for a pile with bodies (`model`): one seed family (the builds run
+/// once per test process), the bucket level 5 cm over the floor, 1 m from the toe.
+pub fn body_params(machine: &str, pile: &str, model: PileModel) -> PlantParams {
+    let mut p = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
+    p.pile_model = model;
+    p.rocks.families = 1;
+    let (boom, bucket) = p.machine.linkage.level_bucket_extensions(0.05);
+    p.initial.boom_extension_m = boom;
+    p.initial.bucket_extension_m = bucket;
+    p.initial.lip_to_toe_m = 1.0;
+    p
 }

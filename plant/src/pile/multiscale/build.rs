@@ -16,7 +16,7 @@ use crate::pile::rocks::RockParams;
 use crate::pile::rocks::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use crate::pile::rocks::pour::POUR_DAMPING;
 use crate::pile::rocks::shared::shared;
-use crate::pile::rocks::world::{FEET, FragmentRecord, ROCKS, RockWorld, SURFACE};
+use crate::pile::rocks::world::{FEET, FragmentRecord, RockWorld, SURFACE};
 use crate::rng::Rng;
 use crate::streams;
 
@@ -110,21 +110,7 @@ fn build(spec: &BuildSpec) -> Snapshot {
     let count = (solid / mean_volume(mean, sd, r.max_size_sd)).round() as usize;
 
     let mut world = RockWorld::new(r.physics_dt_s, r.substeps);
-    let reach = back_x + 30.0;
-    world.add_ground_box(Vector::new(0.0, 0.0, -0.5), Vector::new(reach as f32, (width + 2.0) as f32, 0.5), r.rock_friction);
-    for side in [-1.0, 1.0] {
-        let y = side * (0.5 * width + 0.5);
-        world.add_ground_box(
-            Vector::new(0.5 * back_x as f32, y as f32, 2.0 * h as f32),
-            Vector::new(reach as f32, 0.5, 2.0 * h as f32),
-            r.rock_friction,
-        );
-    }
-    world.add_ground_box(
-        Vector::new((back_x + 0.5) as f32, 0.0, 2.0 * h as f32),
-        Vector::new(0.5, (0.5 * width + 1.0) as f32, 2.0 * h as f32),
-        r.rock_friction,
-    );
+    world.add_enclosure(width, back_x, h, r.rock_friction);
     let surface_stride = ((m.surface_spacing_sizes * mean / cell).floor() as usize).max(1);
     let (shape, pose) = continuum.collider(surface_stride);
     let surface = world.add_fixed(shape, pose, m.surface_friction, InteractionGroups::new(SURFACE, FEET, InteractionTestMode::And));
@@ -171,20 +157,9 @@ fn build(spec: &BuildSpec) -> Snapshot {
     for (centre, frag, big) in placed {
         let axis = Vector::new(rng.normal() as f32, rng.normal() as f32, rng.normal() as f32).normalize_or_zero();
         let rotation = Rotation::from_scaled_axis(axis * (rng.uniform() * std::f64::consts::PI) as f32);
-        let body = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(Pose::from_parts(centre, rotation))
-                .linear_damping(POUR_DAMPING)
-                .angular_damping(POUR_DAMPING)
-                .can_sleep(false),
-        );
         let feet = feet(&frag);
-        let collider = ColliderBuilder::new(frag.shape)
-            .density(p.rock_density_kg_m3 as f32)
-            .friction(r.rock_friction as f32)
-            .restitution(0.0)
-            .collision_groups(InteractionGroups::new(ROCKS, Group::ALL, InteractionTestMode::And));
-        let handle = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
+        let pose = Pose::from_parts(centre, rotation);
+        let (body, handle) = world.add_fragment(pose, frag.shape, p.rock_density_kg_m3, r.rock_friction, POUR_DAMPING, false);
         let feet =
             ColliderBuilder::new(feet).density(0.0).friction(m.surface_friction as f32).restitution(0.0).collision_groups(FEET_ON_SURFACE);
         let feet = world.colliders.insert_with_parent(feet, body, &mut world.bodies);

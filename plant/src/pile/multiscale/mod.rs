@@ -33,7 +33,7 @@ pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
 pub use continuum::{Continuum, Wedge};
 pub use params::MultiscaleParams;
 
-use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, touches};
+use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, settle as settle_world, touches};
 use super::rocks::world::RockWorld;
 use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};
 use crate::pile::rocks::RockParams;
@@ -185,24 +185,23 @@ impl MultiscalePile {
 
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
-        for _ in 0..(seconds / self.dt).round() as usize {
-            if let Some(cell) = &mut self.cell {
-                let pose = *self.world.bodies[cell.body].position();
-                cell.drive(&mut self.world, pose, self.dt as f32);
-            }
-            self.world.step();
-        }
+        settle_world(&mut self.world, self.cell.as_mut(), self.dt, seconds);
     }
 
-    /// Height of the material standing at the lip: the continuum's surface one cell
-    /// ahead of it, averaged across the cutting width, above the lip [m]. The cut's
-    /// face slumps towards the lip at the angle of repose, so this is the FEE's depth
-    /// of cut at the blade. (Measured alternatives, ten study digs each: the highest
-    /// surface within half an opening height ahead gave the ST14 11.6 t at 50 %
-    /// success, within one opening height 6.7 t at 80 % and the R520S 0.30 t: the
-    /// resistance of the whole face, not of the material at the blade.)
-    fn depth(&self, lip: Vector2<f64>, width_m: f64) -> f64 {
-        self.continuum.mean_height(lip.x + self.continuum.cell_m(), 0.5 * width_m) - lip.y
+    /// The lip's depth in the material and its penetration past the continuum's face
+    /// as built (along x; the core stiffens with it) [m]; the lip is in the material
+    /// when both are positive. The depth is the height of the material standing at the
+    /// lip: the continuum's surface one cell ahead of it, averaged across the cutting
+    /// width, above the lip. The cut's face slumps towards the lip at the angle of
+    /// repose, so this is the FEE's depth of cut at the blade. (Measured alternatives,
+    /// ten study digs each: the highest surface within half an opening height ahead
+    /// gave the ST14 11.6 t at 50 % success, within one opening height 6.7 t at 80 %
+    /// and the R520S 0.30 t: the resistance of the whole face, not of the material at
+    /// the blade.)
+    fn cut(&self, lip: Vector2<f64>, width_m: f64) -> (f64, f64) {
+        let depth = self.continuum.mean_height(lip.x + self.continuum.cell_m(), 0.5 * width_m) - lip.y;
+        let face_x = self.snapshot.continuum_toe_m + lip.y.max(0.0) / self.snapshot.continuum_slope;
+        (depth, lip.x - face_x)
     }
 
     /// Scoops the band the bucket's opening sweeps through, as much as fits into the
@@ -258,9 +257,7 @@ impl MultiscalePile {
         }
         self.held = held;
     }
-}
 
-impl MultiscalePile {
     /// Fragments the bucket touches are in the material it moves: the continuum
     /// yields to them (their feet leave its surface) until the bucket lets go, so a
     /// fragment the bucket pushes is carried through the fines, not jammed between the
@@ -336,11 +333,8 @@ impl Pile for MultiscalePile {
     }
 
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
-        // Material standing ahead of the lip on the dug continuum; penetration is
-        // measured from the continuum's face as built (the core stiffens with it).
-        let depth = self.depth(lip, width_m);
-        let face_x = self.snapshot.continuum_toe_m + lip.y.max(0.0) / self.snapshot.continuum_slope;
-        let mut eng = self.laws.laws(lip, width_m, depth, lip.x - face_x);
+        let (depth, penetration) = self.cut(lip, width_m);
+        let mut eng = self.laws.laws(lip, width_m, depth, penetration);
         let laws = match eng.coupling {
             Coupling::Laws(l) => l,
             _ => Default::default(),
@@ -358,7 +352,8 @@ impl Pile for MultiscalePile {
             }
             self.placed = true;
         }
-        if self.engagement(sweep.lip_to, sweep.width_m).in_pile {
+        let (depth, penetration) = self.cut(sweep.lip_to, sweep.width_m);
+        if depth > 0.0 && penetration > 0.0 {
             self.laws.advance_path((sweep.lip_to - sweep.lip_from).norm() + sweep.curl_arc_m);
         }
         let taken = self.dig_continuum(sweep);

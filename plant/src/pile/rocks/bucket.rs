@@ -116,6 +116,18 @@ impl BucketShape {
     }
 }
 
+/// Advances `world` by `seconds` in steps of `dt_s` with the bucket of `cell` (if
+/// any) held where it is.
+pub fn settle(world: &mut RockWorld, mut cell: Option<&mut LoadCell>, dt_s: f64, seconds: f64) {
+    for _ in 0..(seconds / dt_s).round() as usize {
+        if let Some(cell) = cell.as_deref_mut() {
+            let pose = *world.bodies[cell.body].position();
+            cell.drive(world, pose, dt_s as f32);
+        }
+        world.step();
+    }
+}
+
 impl LoadCell {
     /// Sets the bucket's velocity to reach `target` (bucket frame in the world) at the
     /// end of a step of `dt` seconds.

@@ -169,13 +169,7 @@ impl RockPile {
 
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
-        for _ in 0..(seconds / self.dt).round() as usize {
-            if let Some(cell) = &mut self.cell {
-                let pose = *self.world.bodies[cell.body].position();
-                cell.drive(&mut self.world, pose, self.dt as f32);
-            }
-            self.world.step();
-        }
+        bucket::settle(&mut self.world, self.cell.as_mut(), self.dt, seconds);
     }
 
     /// Angle of this episode's settled face, fitted to its surface [rad].

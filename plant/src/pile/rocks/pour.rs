@@ -11,7 +11,7 @@ use rapier3d::prelude::*;
 use super::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use super::params::RockParams;
 use super::shared::shared;
-use super::world::{FragmentRecord, ROCKS, RockWorld};
+use super::world::{FragmentRecord, RockWorld};
 use crate::pile::PileParams;
 use crate::rng::Rng;
 use crate::streams;
@@ -85,23 +85,7 @@ fn pour(spec: &PourSpec) -> Snapshot {
     let lay = layout(spec);
     let mut rng = Rng::stream(spec.family as u64 ^ if spec.settled { streams::ROCK_POUR_SETTLED } else { 0 }, streams::ROCK_POUR);
     let mut world = RockWorld::new(r.physics_dt_s, r.substeps);
-    let h = p.height_m;
-    let reach = lay.back_x + 30.0;
-    // Floor, side walls, back wall.
-    world.add_ground_box(Vector::new(0.0, 0.0, -0.5), Vector::new(reach as f32, (lay.width + 2.0) as f32, 0.5), r.rock_friction);
-    for side in [-1.0, 1.0] {
-        let y = side * (0.5 * lay.width + 0.5);
-        world.add_ground_box(
-            Vector::new(0.5 * lay.back_x as f32, y as f32, 2.0 * h as f32),
-            Vector::new(reach as f32, 0.5, 2.0 * h as f32),
-            r.rock_friction,
-        );
-    }
-    world.add_ground_box(
-        Vector::new((lay.back_x + 0.5) as f32, 0.0, 2.0 * h as f32),
-        Vector::new(0.5, (0.5 * lay.width + 1.0) as f32, 2.0 * h as f32),
-        r.rock_friction,
-    );
+    world.add_enclosure(lay.width, lay.back_x, p.height_m, r.rock_friction);
 
     // Oversize fragments first, at the bottom of the column, then the lattice.
     let friction = if spec.settled { r.settling_friction } else { r.rock_friction };
@@ -151,19 +135,8 @@ fn pour(spec: &PourSpec) -> Snapshot {
         let axis = Vector::new(rng.normal() as f32, rng.normal() as f32, rng.normal() as f32).normalize_or_zero();
         let rotation = Rotation::from_scaled_axis(axis * (rng.uniform() * std::f64::consts::PI) as f32);
         // Damped while poured so the collapse comes to rest in the settling time.
-        let body = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(Pose::from_parts(centre, rotation))
-                .linear_damping(POUR_DAMPING)
-                .angular_damping(POUR_DAMPING)
-                .can_sleep(r.sleep),
-        );
-        let collider = ColliderBuilder::new(frag.shape)
-            .density(p.rock_density_kg_m3 as f32)
-            .friction(friction as f32)
-            .restitution(0.0)
-            .collision_groups(InteractionGroups::new(ROCKS, Group::ALL, InteractionTestMode::And));
-        let handle = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
+        let pose = Pose::from_parts(centre, rotation);
+        let (body, handle) = world.add_fragment(pose, frag.shape, p.rock_density_kg_m3, friction, POUR_DAMPING, r.sleep);
         world.fragments.push(FragmentRecord { body, collider: handle, size_m: frag.size_m, oversize: big, frozen: false, feet: None });
     }
 

@@ -111,6 +111,50 @@ impl RockWorld {
         self.add_fixed(shape, pose, friction, InteractionGroups::new(GROUND, ROCKS, InteractionTestMode::And))
     }
 
+    /// Adds the enclosure a pile is built in: a floor reaching 30 m past `back_x_m`,
+    /// side walls `width_m` apart centred on y = 0, and a back wall at `back_x_m`,
+    /// the walls four times `height_m` tall.
+    pub fn add_enclosure(&mut self, width_m: f64, back_x_m: f64, height_m: f64, friction: f64) {
+        let (w, back, h) = (width_m, back_x_m, height_m);
+        let reach = back + 30.0;
+        self.add_ground_box(Vector::new(0.0, 0.0, -0.5), Vector::new(reach as f32, (w + 2.0) as f32, 0.5), friction);
+        for side in [-1.0, 1.0] {
+            let y = side * (0.5 * w + 0.5);
+            self.add_ground_box(
+                Vector::new(0.5 * back as f32, y as f32, 2.0 * h as f32),
+                Vector::new(reach as f32, 0.5, 2.0 * h as f32),
+                friction,
+            );
+        }
+        self.add_ground_box(
+            Vector::new((back + 0.5) as f32, 0.0, 2.0 * h as f32),
+            Vector::new(0.5, (0.5 * w + 1.0) as f32, 2.0 * h as f32),
+            friction,
+        );
+    }
+
+    /// Adds a fragment of `shape` at `pose`, damped by `damping_per_s` (linear and
+    /// angular) while it is poured; returns its body and collider.
+    pub fn add_fragment(
+        &mut self,
+        pose: Pose,
+        shape: SharedShape,
+        density: f64,
+        friction: f64,
+        damping_per_s: f32,
+        can_sleep: bool,
+    ) -> (RigidBodyHandle, ColliderHandle) {
+        let body = self.bodies.insert(
+            RigidBodyBuilder::dynamic().pose(pose).linear_damping(damping_per_s).angular_damping(damping_per_s).can_sleep(can_sleep),
+        );
+        let collider = ColliderBuilder::new(shape)
+            .density(density as f32)
+            .friction(friction as f32)
+            .restitution(0.0)
+            .collision_groups(InteractionGroups::new(ROCKS, Group::ALL, InteractionTestMode::And));
+        (body, self.colliders.insert_with_parent(collider, body, &mut self.bodies))
+    }
+
     /// Adds a fixed shape in `groups` at `pose`; returns its collider.
     pub fn add_fixed(&mut self, shape: SharedShape, pose: Pose, friction: f64, groups: InteractionGroups) -> ColliderHandle {
         let body = self.bodies.insert(RigidBodyBuilder::fixed().pose(pose));
