@@ -200,17 +200,20 @@ impl LinkageParams {
         let (curl_angle, curl_dir, bucket_arm) =
             self.bucket_triangle.solve_length(cache.retracted[1] + bucket_extension, cache.bucket_offset);
         let floor_dir = complex_mul(complex_mul(boom_dir, curl_dir), cache.pitch_offset);
-        Pose { boom_arm, bucket_arm, ..self.pose_from_dirs(boom_angle, boom_dir, curl_angle, floor_dir) }
+        self.pose_from_dirs([boom_angle, curl_angle], boom_dir, floor_dir, [boom_arm, bucket_arm])
     }
 
     /// The pose at the given joint angles [rad].
     pub fn pose_from_angles(&self, boom_angle: f64, curl_angle: f64) -> Pose {
         let dir = |a: f64| Vector2::new(a.cos(), a.sin());
         let pitch = boom_angle + curl_angle + self.bucket_pitch_offset_rad;
-        self.pose_from_dirs(boom_angle, dir(boom_angle), curl_angle, dir(pitch))
+        let arms = [self.boom_triangle.arm(boom_angle), self.bucket_triangle.arm(curl_angle)];
+        self.pose_from_dirs([boom_angle, curl_angle], dir(boom_angle), dir(pitch), arms)
     }
 
-    fn pose_from_dirs(&self, boom_angle: f64, dir: Vector2<f64>, curl_angle: f64, floor_dir: Vector2<f64>) -> Pose {
+    /// The pose from the joint angles [rad], the boom's and the bucket floor's
+    /// directions (cos, sin), and the cylinders' moment arms [m/rad].
+    fn pose_from_dirs(&self, [boom_angle, curl_angle]: [f64; 2], dir: Vector2<f64>, floor_dir: Vector2<f64>, arms: [f64; 2]) -> Pose {
         let pivot = self.boom_pivot();
         let bucket_pivot = pivot + dir * self.boom_length_m;
         let bucket_pitch = boom_angle + curl_angle + self.bucket_pitch_offset_rad;
@@ -225,8 +228,8 @@ impl LinkageParams {
             bucket_cg: bucket_pivot + rotate(self.bucket_cg_m, floor_dir),
             load_cg: bucket_pivot + rotate(self.load_cg_m, floor_dir),
             boom_cg: pivot + dir * (self.boom_length_m * self.boom_cg_fraction),
-            boom_arm: self.boom_triangle.arm(boom_angle),
-            bucket_arm: self.bucket_triangle.arm(curl_angle),
+            boom_arm: arms[0],
+            bucket_arm: arms[1],
         }
     }
 

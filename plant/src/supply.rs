@@ -105,12 +105,16 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
             // (fully at `bypass_closed_at`), so pressure builds as the spool opens and
             // a loaded cylinder starts moving later than a light one.
             let k_bypass = bypass_coefficient * (1.0 - max_open / bypass_closed_at).max(0.0).powi(2);
-            let excess = |p: f64| {
-                let (_, q) = solve_all(acts, p, tank_pa);
-                q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump
-            };
-            // Flow delivered rises with pressure; find where it equals pump flow.
-            let p = if excess(*relief_pa) <= 0.0 { *relief_pa } else { find_root(tank_pa, *relief_pa, excess) };
+            let excess_of = |q: f64, p: f64| q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump;
+            // Flow delivered rises with pressure; find where it equals pump flow. At
+            // the relief the solution is the step's own (every actuator stalled or
+            // slowed, the excess dumped), so it is kept rather than solved again.
+            let (at_relief, q_relief) = solve_all(acts, *relief_pa, tank_pa);
+            let excess_at_relief = excess_of(q_relief, *relief_pa);
+            if excess_at_relief <= 0.0 {
+                return (*relief_pa, at_relief);
+            }
+            let p = find_root(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(solve_all(acts, p, tank_pa).1, p));
             let (sols, _) = solve_all(acts, p, tank_pa);
             (p, sols)
         }
@@ -121,7 +125,7 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
                 return (*pressure_pa, sols);
             }
             // Demand beyond the pump's maximum flow: pressure sags until flow matches.
-            let p = find_root(tank_pa, *pressure_pa, |p| solve_all(acts, p, tank_pa).1 - q_max);
+            let p = find_root(tank_pa, (*pressure_pa, q - q_max), |p| solve_all(acts, p, tank_pa).1 - q_max);
             let (sols, _) = solve_all(acts, p, tank_pa);
             (p, sols)
         }
@@ -130,9 +134,10 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
 
 /// Root of an increasing function on [lo, hi] by the Illinois variant of regula
 /// falsi: superlinear, bracketed, so it cannot leave the interval. Stops when the
-/// bracket is narrower than 1 Pa (pressures here are 1e5-1e7 Pa).
-fn find_root(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+/// bracket is narrower than 1 Pa (pressures here are 1e5-1e7 Pa). `hi` comes with
+/// its value, which the caller has already evaluated.
+fn find_root(mut lo: f64, (mut hi, mut f_hi): (f64, f64), f: impl Fn(f64) -> f64) -> f64 {
+    let mut f_lo = f(lo);
     if f_lo >= 0.0 {
         return lo;
     }
