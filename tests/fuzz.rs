@@ -160,6 +160,7 @@ fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
                 handle: handle_of(r, &t),
                 seed: r.chance(0.7).then(|| r.next()),
                 mask: (0..r.pick(&[0, 0, 0, 1, 2, 5])).map(|_| r.chance(0.5)).collect(),
+                packed: r.chance(0.3),
             }
             .encode_to_vec()
         }
@@ -169,8 +170,16 @@ fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
                 Some(l) if r.chance(0.8) => l.actions,
                 _ => r.pick(&[0, 1, 2, 5, 3000]),
             };
-            let actions = (0..n).map(|_| if r.chance(0.95) { (r.next() % 2001) as f32 / 1000.0 - 1.0 } else { r.f32() }).collect();
-            pb::StepRequest { handle: handle_of(r, &t), actions }.encode_to_vec()
+            let actions: Vec<f32> =
+                (0..n).map(|_| if r.chance(0.95) { (r.next() % 2001) as f32 / 1000.0 - 1.0 } else { r.f32() }).collect();
+            // Some envs only, packed answers, packed (or broken packed) actions.
+            let env_ids = if r.chance(0.2) { r.pick(&[vec![0], vec![0, 0], vec![1, 0], vec![7], vec![u32::MAX]]) } else { vec![] };
+            let (actions, actions_packed) = match r.below(8) {
+                0 => (vec![], actions.iter().flat_map(|a| a.to_le_bytes()).collect()),
+                1 => (actions, (0..r.below(9)).map(|_| r.next() as u8).collect()),
+                _ => (actions, vec![]),
+            };
+            pb::StepRequest { handle: handle_of(r, &t), actions, actions_packed, env_ids, packed: r.chance(0.3) }.encode_to_vec()
         }
         "Close" => {
             let t = target(r);
@@ -212,11 +221,20 @@ fn request(r: &mut Rng, method: &str, live: &[Live]) -> Vec<u8> {
 
 fn session_request(r: &mut Rng, handles: &[Live]) -> Vec<u8> {
     use pb::session_request::Request as Q;
-    let inner = match r.below(5) {
+    let inner = match r.below(7) {
         0 => Some(Q::Create(pb::CreateEnvsRequest::decode(&request(r, "CreateEnvs", handles)[..]).unwrap())),
         1 => Some(Q::Reset(pb::ResetRequest::decode(&request(r, "Reset", handles)[..]).unwrap())),
         2 => Some(Q::Step(pb::StepRequest::decode(&request(r, "Step", handles)[..]).unwrap())),
         3 => Some(Q::Close(pb::CloseRequest::decode(&request(r, "Close", handles)[..]).unwrap())),
+        // Asynchronous steps: a send of what a step would carry, a recv of any size.
+        4 => {
+            let s = pb::StepRequest::decode(&request(r, "Step", handles)[..]).unwrap();
+            Some(Q::Send(pb::SendRequest { handle: s.handle, env_ids: s.env_ids, actions: s.actions, actions_packed: s.actions_packed }))
+        }
+        5 => {
+            let handle = pb::CloseRequest::decode(&request(r, "Close", handles)[..]).unwrap().handle;
+            Some(Q::Recv(pb::RecvRequest { handle, batch_size: r.pick(&[0, 0, 1, 2, 9, u32::MAX]), packed: r.chance(0.5) }))
+        }
         _ => None,
     };
     pb::SessionRequest { request: inner }.encode_to_vec()

@@ -172,7 +172,7 @@ async fn disabled_autoreset_refuses_steps_until_a_masked_reset() {
     assert_eq!(err.code(), Code::FailedPrecondition);
     assert!(err.message().contains(&format!("env {i}")) && err.message().contains("mask"), "{}", err.message());
     let mask = (0..2).map(|k| k == i).collect();
-    c.reset(pb::ResetRequest { handle: h.clone(), seed: None, mask }).await.unwrap();
+    c.reset(pb::ResetRequest { handle: h.clone(), seed: None, mask, ..Default::default() }).await.unwrap();
     step(&mut c, &h, vec![0.0, 0.0]).await.unwrap();
 }
 
@@ -321,7 +321,12 @@ async fn a_session_that_disconnects_frees_its_envs() {
         let r = responses.message().await.unwrap().unwrap();
         let Some(pb::session_response::Response::Create(made)) = r.response else { panic!("{r:?}") };
         let reset = pb::SessionRequest {
-            request: Some(pb::session_request::Request::Reset(pb::ResetRequest { handle: made.handle, seed: Some(1), mask: vec![] })),
+            request: Some(pb::session_request::Request::Reset(pb::ResetRequest {
+                handle: made.handle,
+                seed: Some(1),
+                mask: vec![],
+                ..Default::default()
+            })),
         };
         tx.send(reset).await.unwrap();
         assert!(matches!(responses.message().await.unwrap().unwrap().response, Some(pb::session_response::Response::Reset(_))));
@@ -347,7 +352,7 @@ async fn idle_handles_expire() {
     let mut c = client(&s).await;
     let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
     tokio::time::sleep(Duration::from_millis(700)).await;
-    let e = c.reset(pb::ResetRequest { handle: h, seed: Some(1), mask: vec![] }).await.unwrap_err();
+    let e = c.reset(pb::ResetRequest { handle: h, seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
 }
 

@@ -140,7 +140,7 @@ async fn a_session_fed_garbage_ends_with_an_error_status() {
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut replies = raw_stream(&ch, "Session", tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap();
     let bad = pb::SessionRequest {
-        request: Some(pb::session_request::Request::Step(pb::StepRequest { handle: "nope".into(), actions: vec![] })),
+        request: Some(pb::session_request::Request::Step(pb::StepRequest { handle: "nope".into(), actions: vec![], ..Default::default() })),
     };
     for _ in 0..2 {
         tx.send(bad.encode_to_vec()).await.unwrap();
@@ -207,7 +207,7 @@ async fn long_input_is_echoed_cut_and_size_limits_are_resource_exhausted() {
     let long = EnvConfig { machine: "m".repeat(7000), ..Default::default() };
     let e = c.get_spec(long).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message().contains("(7000 characters)") && e.message().len() < 400, "{}", e.message());
-    let e = c.step(pb::StepRequest { handle: "x".into(), actions: vec![0.0; 4000] }).await.unwrap_err();
+    let e = c.step(pb::StepRequest { handle: "x".into(), actions: vec![0.0; 4000], ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), Code::ResourceExhausted, "request over the limit: {}", e.message());
     // A response over the limit (an episode's trace) ends the stream alike.
     let eval = pb::EvaluateRequest {

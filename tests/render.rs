@@ -62,7 +62,7 @@ async fn another_principals_handle_is_not_found() {
     let (mut alice, mut bob) = (token_client(&s, &a).await, token_client(&s, &b).await);
     let made = alice.create_envs(pb::CreateEnvsRequest { config: Some(st14(AutoresetMode::NextStep)), num_envs: 1 }).await.unwrap();
     let h = made.into_inner().handle;
-    alice.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
+    alice.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
     alice.render(req(&h, 0, 0, 0)).await.unwrap();
     assert_eq!(bob.render(req(&h, 0, 0, 0)).await.unwrap_err().code(), Code::NotFound);
 }

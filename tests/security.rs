@@ -51,14 +51,14 @@ async fn tokens_name_principals_that_alone_reach_their_handles_within_their_quot
     let h = alice.create_envs(create_req(2)).await.unwrap().into_inner().handle;
     assert!(h.len() == 32 && h.chars().all(|c| c.is_ascii_hexdigit()), "{h}");
     // Bob cannot reset, step or close Alice's handle: to him it does not exist.
-    let e = bob.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap_err();
+    let e = bob.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
-    let e = bob.step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0] }).await.unwrap_err();
+    let e = bob.step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0], ..Default::default() }).await.unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
     let e = bob.close(pb::CloseRequest { handle: h.clone() }).await.unwrap_err();
     assert_eq!(e.code(), Code::NotFound);
-    alice.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
-    alice.step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0] }).await.unwrap();
+    alice.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
+    alice.step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0], ..Default::default() }).await.unwrap();
     // Alice's quota is 4 envs; Bob's is his own.
     alice.create_envs(create_req(2)).await.unwrap();
     let e = alice.create_envs(create_req(1)).await.unwrap_err();
@@ -110,9 +110,9 @@ async fn a_tls_client_works_end_to_end_and_a_plaintext_one_does_not() {
     let ch = tls_channel(&s, &p.ca, None).await.unwrap();
     let mut c = LoaderGymClient::with_interceptor(ch, Bearer(ALICE.into()));
     let h = c.create_envs(create_req(1)).await.unwrap().into_inner().handle;
-    let r = c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(3), mask: vec![] }).await.unwrap().into_inner();
+    let r = c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(3), mask: vec![], ..Default::default() }).await.unwrap().into_inner();
     assert_eq!(r.observations.len(), 14);
-    c.step(pb::StepRequest { handle: h, actions: vec![0.5] }).await.unwrap();
+    c.step(pb::StepRequest { handle: h, actions: vec![0.5], ..Default::default() }).await.unwrap();
     // Plaintext HTTP/2 to the TLS port gets nothing served.
     let plain = Endpoint::from_shared(s.addr.clone()).unwrap().connect_timeout(Duration::from_secs(2)).timeout(Duration::from_secs(5));
     if let Ok(ch) = plain.connect().await {

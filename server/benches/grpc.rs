@@ -86,8 +86,8 @@ async fn main() {
     // Single env: the echo floor, unary Step and the bidi Session step, measured in
     // alternating rounds so that a busy host slows the floor and the paths alike.
     let h = c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).await.unwrap().into_inner().handle;
-    c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
-    let req = pb::StepRequest { handle: h, actions: vec![0.5] };
+    c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
+    let req = pb::StepRequest { handle: h, actions: vec![0.5], ..Default::default() };
     let sample = c.step(req.clone()).await.unwrap().into_inner();
     let (req_bytes, resp_bytes) = (req.encoded_len(), sample.encoded_len());
     let echo_addr = echo_server().await;
@@ -146,10 +146,10 @@ async fn main() {
         for _ in 0..ROUNDS_BATCH {
             let h =
                 c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
-            c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
+            c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
             let t0 = Instant::now();
             for _ in 0..steps {
-                c.step(pb::StepRequest { handle: h.clone(), actions: actions.clone() }).await.unwrap();
+                c.step(pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() }).await.unwrap();
             }
             grpc.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
             c.close(pb::CloseRequest { handle: h }).await.unwrap();

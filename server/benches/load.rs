@@ -50,7 +50,7 @@ async fn bystander(c: &mut LoaderGymClient<Channel>, handle: &str) -> [f64; 4] {
         c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap();
         info.push(t.elapsed());
         let t = Instant::now();
-        c.step(pb::StepRequest { handle: handle.into(), actions: vec![(i % 5) as f32 / 4.0] }).await.unwrap();
+        c.step(pb::StepRequest { handle: handle.into(), actions: vec![(i % 5) as f32 / 4.0], ..Default::default() }).await.unwrap();
         step.push(t.elapsed());
     }
     [percentile(&mut info, 0.5), percentile(&mut info, 0.99), percentile(&mut step, 0.5), percentile(&mut step, 0.99)]
@@ -96,7 +96,7 @@ fn main() {
             let mut c = connect(&by_addr).await;
             let cfg = EnvConfig { machine: "st14".into(), ..Default::default() };
             let h = c.create_envs(pb::CreateEnvsRequest { config: Some(cfg), num_envs: 1 }).await.unwrap().into_inner().handle;
-            c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![] }).await.unwrap();
+            c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
             bystander(&mut c, &h).await; // warm-up
             ready_tx.send(()).unwrap();
             while let Some(reply) = measure_rx.recv().await {
@@ -139,7 +139,7 @@ fn main() {
             };
             let mut stream = c2.evaluate(eval).await.unwrap().into_inner();
             let reset = tokio::spawn(async move {
-                c.reset(pb::ResetRequest { handle: rocks_h, seed: Some(round as u64), mask: vec![] }).await.unwrap();
+                c.reset(pb::ResetRequest { handle: rocks_h, seed: Some(round as u64), mask: vec![], ..Default::default() }).await.unwrap();
             });
             // The Evaluate is streaming and the reset is under way.
             stream.message().await.unwrap();

@@ -179,6 +179,8 @@ impl From<BatchStep> for pb::StepResponse {
             has_final: s.has_final,
             final_observations: s.final_observations,
             final_info,
+            packed: None,
+            env_ids: s.env_ids,
         }
     }
 }
@@ -247,7 +249,7 @@ mod tests {
             let n = 16;
             let mut b = EnvBatch::new(cfg.clone(), n);
             let (observations, infos) = b.reset(Some(1), &[]).unwrap();
-            let mut worst = pb::ResetResponse { observations, info: Some(batch_info(&infos)) }.encoded_len();
+            let mut worst = pb::ResetResponse { observations, info: Some(batch_info(&infos)), ..Default::default() }.encoded_len();
             let actions = vec![0.0; n * cfg.action_len()];
             let mut ended = false;
             for _ in 0..400 {

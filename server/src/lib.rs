@@ -3,6 +3,7 @@
 //! `run(listener, shutdown, limits)`. The only crate that knows gRPC; the command
 //! line that starts it lives in the root binary.
 
+mod async_steps;
 mod conn;
 mod convert;
 pub mod dm;
@@ -10,6 +11,7 @@ mod evaluate;
 mod gate;
 pub mod gym;
 mod limits;
+mod packed;
 pub mod pb;
 mod principal;
 mod priority;

@@ -16,8 +16,10 @@ use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS};
 use tokio_stream::Stream;
 use tonic::{Request, Response, Status, Streaming};
 
+use crate::async_steps::AsyncSteps;
 use crate::convert::spec;
-use crate::gym::{EnvBatch, GymConfig, GymError, echo};
+use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, echo};
+use crate::packed;
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGym;
 use crate::principal::{Caller, ConnId, Principal};
@@ -27,6 +29,9 @@ use crate::state::compute;
 
 /// Protocol version of `proto/loadergym/v2`.
 pub const PROTOCOL_VERSION: u32 = 2;
+
+/// The optional protocol features this server has (`ServerInfo.features`).
+pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];
 
 /// Batches at least this large are heavy to step (they use every core).
 const HEAVY_STEP_ENVS: usize = 64;
@@ -87,7 +92,7 @@ impl Service {
     }
 
     /// Runs `f` on a handle's batch; a panic inside frees the handle and reports INTERNAL.
-    async fn with_batch<T: Send + 'static>(
+    pub(crate) async fn with_batch<T: Send + 'static>(
         &self,
         handle: &str,
         caller: &Caller,
@@ -115,16 +120,36 @@ impl Service {
         let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_RESET_ENVS;
         self.with_batch(&r.handle, caller, heavy, move |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
-            Ok(pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)) })
+            let resp = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)), packed: None };
+            Ok(if r.packed { packed::pack_reset(resp) } else { resp })
         })
         .await
     }
 
     pub(crate) async fn step(&self, r: pb::StepRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
         self.admit()?;
-        let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_STEP_ENVS;
-        let handle = r.handle.clone();
-        self.with_batch(&handle, caller, heavy, move |b| Ok(b.step(&r.actions)?.into())).await
+        let actions = packed::actions("actions", r.actions, &r.actions_packed)?;
+        let (ids, pack) = (r.env_ids, r.packed);
+        self.step_envs(&r.handle, caller, ids, actions, move |s| {
+            let resp = pb::StepResponse::from(s);
+            Ok(if pack { packed::pack_step(resp) } else { resp })
+        })
+        .await
+    }
+
+    /// Steps the envs `ids` of a handle (all when empty) and converts the result with
+    /// `then`, on the compute pool when the step is heavy.
+    pub(crate) async fn step_envs<T: Send + 'static>(
+        &self,
+        handle: &str,
+        caller: &Caller,
+        ids: Vec<u32>,
+        actions: Vec<f32>,
+        then: impl FnOnce(BatchStep) -> Result<T, GymError> + Send + 'static,
+    ) -> Result<T, GymError> {
+        let stepped = ids.len();
+        let heavy = move |b: &EnvBatch| b.config().rocks() || (if stepped == 0 { b.len() } else { stepped }) >= HEAVY_STEP_ENVS;
+        self.with_batch(handle, caller, heavy, move |b| then(b.step_envs(&ids, &actions)?)).await
     }
 
     async fn render(&self, r: pb::RenderRequest, caller: &Caller) -> Result<pb::RenderResponse, GymError> {
@@ -145,7 +170,13 @@ impl Service {
         Ok(pb::CloseResponse {})
     }
 
-    async fn session_one(&self, req: pb::SessionRequest, caller: &Caller, owned: &mut Vec<String>) -> pb::SessionResponse {
+    async fn session_one(
+        &self,
+        req: pb::SessionRequest,
+        caller: &Caller,
+        owned: &mut Vec<String>,
+        steps: &mut AsyncSteps,
+    ) -> pb::SessionResponse {
         use pb::session_request::Request as Q;
         use pb::session_response::Response as A;
         let result = match req.request {
@@ -153,10 +184,21 @@ impl Service {
                 owned.push(r.handle.clone());
                 A::Create(r)
             }),
-            Some(Q::Reset(r)) => self.reset(r, caller).await.map(A::Reset),
-            Some(Q::Step(s)) => self.step(s, caller).await.map(A::Step),
-            Some(Q::Close(c)) => self.close(c, caller).map(A::Close),
-            None => Err(GymError::InvalidArgument("request: one of create, reset, step, close is required".into())),
+            Some(Q::Reset(r)) => match steps.idle(&r.handle, "reset") {
+                Ok(()) => self.reset(r, caller).await.map(A::Reset),
+                Err(e) => Err(e),
+            },
+            Some(Q::Step(s)) => match steps.idle(&s.handle, "step") {
+                Ok(()) => self.step(s, caller).await.map(A::Step),
+                Err(e) => Err(e),
+            },
+            Some(Q::Close(c)) => {
+                steps.forget(&c.handle);
+                self.close(c, caller).map(A::Close)
+            }
+            Some(Q::Send(s)) => steps.send(self, s, caller).await.map(A::Send),
+            Some(Q::Recv(r)) => steps.recv(r).await.map(A::Recv),
+            None => Err(GymError::InvalidArgument("request: one of create, reset, step, close, send, recv is required".into())),
         };
         let response = result.unwrap_or_else(|e| {
             let s: Status = e.into();
@@ -198,6 +240,7 @@ impl LoaderGym for Service {
             max_connections: l.max_connections as u32,
             requires_token: self.state.requires_token,
             principal: caller_of(&r).principal.0,
+            features: FEATURES.iter().map(|s| s.to_string()).collect(),
         }))
     }
 
@@ -245,16 +288,18 @@ impl LoaderGym for Service {
         self.admit()?;
         let caller = caller_of(&r);
         let grace = self.registry.limits().shutdown_grace;
-        let handler = SessionHandler { svc: self.clone(), caller, owned: Vec::new() };
+        let handler = SessionHandler { svc: self.clone(), caller, owned: Vec::new(), steps: AsyncSteps::default() };
         Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), self.state.clone(), grace))))
     }
 }
 
-/// One Session stream: its caller and the handles it created.
+/// One Session stream: its caller, the handles it created, and its envs sent and
+/// not yet received.
 struct SessionHandler {
     svc: Service,
     caller: Caller,
     owned: Vec<String>,
+    steps: AsyncSteps,
 }
 
 impl crate::stream::StreamHandler for SessionHandler {
@@ -263,7 +308,7 @@ impl crate::stream::StreamHandler for SessionHandler {
     const NAME: &'static str = "session";
 
     async fn one(&mut self, req: pb::SessionRequest) -> pb::SessionResponse {
-        self.svc.session_one(req, &self.caller, &mut self.owned).await
+        self.svc.session_one(req, &self.caller, &mut self.owned, &mut self.steps).await
     }
 
     fn end(self) {
@@ -296,7 +341,7 @@ mod tests {
         let me = Caller::local();
         let a = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
         let b = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
-        svc.reset(pb::ResetRequest { handle: b.clone(), seed: Some(1), mask: vec![] }, &me).await.unwrap();
+        svc.reset(pb::ResetRequest { handle: b.clone(), seed: Some(1), mask: vec![], ..Default::default() }, &me).await.unwrap();
         // What a bug inside an env looks like to the service, inline and on the pool.
         for heavy in [false, true] {
             let h = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
@@ -304,10 +349,11 @@ mod tests {
             let status: Status = err.into();
             assert_eq!(status.code(), tonic::Code::Internal);
             assert!(status.message().contains(&h), "{}", status.message());
-            let gone: Status = svc.step(pb::StepRequest { handle: h, actions: vec![0.0] }, &me).await.unwrap_err().into();
+            let gone: Status =
+                svc.step(pb::StepRequest { handle: h, actions: vec![0.0], ..Default::default() }, &me).await.unwrap_err().into();
             assert_eq!(gone.code(), tonic::Code::NotFound);
         }
         let _ = a;
-        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5] }, &me).await.is_ok());
+        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5], ..Default::default() }, &me).await.is_ok());
     }
 }

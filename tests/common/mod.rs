@@ -119,11 +119,11 @@ pub async fn create(c: &mut LoaderGymClient<Channel>, config: EnvConfig, n: u32)
 }
 
 pub async fn reset(c: &mut LoaderGymClient<Channel>, handle: &str, seed: Option<u64>) -> pb::ResetResponse {
-    c.reset(pb::ResetRequest { handle: handle.into(), seed, mask: vec![] }).await.unwrap().into_inner()
+    c.reset(pb::ResetRequest { handle: handle.into(), seed, mask: vec![], ..Default::default() }).await.unwrap().into_inner()
 }
 
 pub async fn step(c: &mut LoaderGymClient<Channel>, handle: &str, actions: Vec<f32>) -> Result<pb::StepResponse, tonic::Status> {
-    c.step(pb::StepRequest { handle: handle.into(), actions }).await.map(|r| r.into_inner())
+    c.step(pb::StepRequest { handle: handle.into(), actions, ..Default::default() }).await.map(|r| r.into_inner())
 }
 
 /// The server's info now.

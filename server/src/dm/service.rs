@@ -162,7 +162,7 @@ impl Process {
         }
         let (obs, reward, state, baseline) = if j.starting {
             // The first step of a sequence starts it; its actions are ignored.
-            let req = lg::ResetRequest { handle: j.world.clone(), seed: j.seed.take(), mask: vec![] };
+            let req = lg::ResetRequest { handle: j.world.clone(), seed: j.seed.take(), ..Default::default() };
             match self.svc.reset(req, &self.caller).await {
                 Ok(r) => {
                     j.starting = false;
@@ -183,7 +183,11 @@ impl Process {
                     Err(m) => return invalid(m),
                 }
             }
-            match self.svc.step(lg::StepRequest { handle: j.world.clone(), actions: actions.clone() }, &self.caller).await {
+            match self
+                .svc
+                .step(lg::StepRequest { handle: j.world.clone(), actions: actions.clone(), ..Default::default() }, &self.caller)
+                .await
+            {
                 Ok(s) => {
                     j.actions = actions;
                     let (terminated, truncated) = (s.terminated.first() == Some(&true), s.truncated.first() == Some(&true));

@@ -5,31 +5,11 @@ use std::sync::Arc;
 
 use loader_gym_plant::View;
 
+use crate::gym::batch_step::BatchStep;
 use crate::gym::config::{AutoresetMode, GymConfig};
 use crate::gym::env::Env;
 use crate::gym::error::GymError;
 use crate::gym::info::{EnvPhase, StepInfo};
-
-/// The result of stepping a batch.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct BatchStep {
-    /// num_envs * observation size.
-    pub observations: Vec<f32>,
-    /// Rewards.
-    pub rewards: Vec<f32>,
-    /// Terminated flags.
-    pub terminated: Vec<bool>,
-    /// Truncated flags.
-    pub truncated: Vec<bool>,
-    /// Infos.
-    pub infos: Vec<StepInfo>,
-    /// SAME_STEP: which envs ended this step.
-    pub has_final: Vec<bool>,
-    /// SAME_STEP: their last observations (zeros elsewhere).
-    pub final_observations: Vec<f32>,
-    /// SAME_STEP: their last infos (defaults elsewhere).
-    pub final_infos: Vec<StepInfo>,
-}
 
 struct Slot {
     env: Env,
@@ -51,14 +31,14 @@ pub struct EnvBatch {
 const PARALLEL_FROM: usize = 64;
 
 /// One env's part of a batch step.
-struct SlotOut {
-    obs: Vec<f32>,
-    reward: f32,
-    terminated: bool,
-    truncated: bool,
-    info: StepInfo,
+pub(crate) struct SlotOut {
+    pub obs: Vec<f32>,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
     /// SAME_STEP: the ended episode's last observation and info.
-    last: Option<(Vec<f32>, StepInfo)>,
+    pub last: Option<(Vec<f32>, StepInfo)>,
 }
 
 /// Steps (or autoresets) one env.
@@ -170,13 +150,37 @@ impl EnvBatch {
         Ok((obs, infos))
     }
 
-    /// Checks and, if the config says so, clips the packed actions.
-    fn checked_actions(&self, actions: &[f32]) -> Result<Vec<f32>, GymError> {
-        let want = self.slots.len() * self.act_len;
+    /// The envs `env_ids` names (all, in order, when empty), checked: each in range
+    /// and at most once.
+    pub fn selected(&self, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
+        let n = self.slots.len();
+        if env_ids.is_empty() {
+            return Ok((0..n).collect());
+        }
+        let mut seen = vec![false; n];
+        env_ids
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| {
+                let i = id as usize;
+                if i >= n {
+                    return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", n - 1)));
+                }
+                if std::mem::replace(&mut seen[i], true) {
+                    return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
+                }
+                Ok(i)
+            })
+            .collect()
+    }
+
+    /// Checks and, if the config says so, clips the packed actions of the envs `ids`.
+    fn checked_actions(&self, ids: &[usize], actions: &[f32]) -> Result<Vec<f32>, GymError> {
+        let want = ids.len() * self.act_len;
         if actions.len() != want {
             return Err(GymError::InvalidArgument(format!(
                 "actions: expected {} envs x {} components = {want} floats, got {}",
-                self.slots.len(),
+                ids.len(),
                 self.act_len,
                 actions.len()
             )));
@@ -184,7 +188,7 @@ impl EnvBatch {
         let names = self.cfg.actions.components();
         let mut out = actions.to_vec();
         for (k, a) in out.iter_mut().enumerate() {
-            let (env, c) = (k / self.act_len, &names[k % self.act_len]);
+            let (env, c) = (ids[k / self.act_len], &names[k % self.act_len]);
             if !a.is_finite() {
                 return Err(GymError::InvalidArgument(format!(
                     "actions[{k}] (env {env}, {}) = {a}: allowed a finite number in [-1, 1]",
@@ -207,8 +211,16 @@ impl EnvBatch {
 
     /// Steps every env once with its slice of `actions`.
     pub fn step(&mut self, actions: &[f32]) -> Result<BatchStep, GymError> {
-        let actions = self.checked_actions(actions)?;
-        for (i, slot) in self.slots.iter().enumerate() {
+        self.step_envs(&[], actions)
+    }
+
+    /// Steps the envs `env_ids` (all, in order, when empty) once each, with their
+    /// slices of `actions` in that order; the result's arrays are in that order too.
+    pub fn step_envs(&mut self, env_ids: &[u32], actions: &[f32]) -> Result<BatchStep, GymError> {
+        let ids = self.selected(env_ids)?;
+        let actions = self.checked_actions(&ids, actions)?;
+        for &i in &ids {
+            let slot = &self.slots[i];
             if !slot.started {
                 return Err(GymError::FailedPrecondition(format!("env {i} has not been reset: call Reset before Step")));
             }
@@ -218,59 +230,84 @@ impl EnvBatch {
                 )));
             }
         }
-        let n = self.slots.len();
+        let m = ids.len();
         let (obs_len, act_len, mode) = (self.obs_len, self.act_len, self.cfg.autoreset);
         let run = |slot: &mut Slot, action: &[f32]| step_slot(slot, action, obs_len, mode);
+        // The selected slots in the request's order, each with its action.
+        let mut order = vec![usize::MAX; self.slots.len()];
+        for (k, &i) in ids.iter().enumerate() {
+            order[i] = k;
+        }
+        let mut work: Vec<(usize, &mut Slot)> =
+            self.slots.iter_mut().enumerate().filter(|(i, _)| order[*i] != usize::MAX).map(|(i, s)| (order[i], s)).collect();
+        work.sort_unstable_by_key(|(k, _)| *k);
+        let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
-        let threads = if n >= PARALLEL_FROM { std::thread::available_parallelism().map_or(1, |t| t.get()).min(n) } else { 1 };
+        let threads = if m >= PARALLEL_FROM { std::thread::available_parallelism().map_or(1, |t| t.get()).min(m) } else { 1 };
         let results: Vec<SlotOut> = if threads > 1 {
-            let chunk = n.div_ceil(threads);
+            let chunk = m.div_ceil(threads);
             std::thread::scope(|scope| {
-                let mut parts = self.slots.chunks_mut(chunk).zip(actions.chunks(chunk * act_len));
+                let mut parts = work.chunks_mut(chunk);
                 let first = parts.next().expect("a non-empty batch");
-                let others: Vec<_> = parts
-                    .map(|(slots, acts)| {
-                        scope.spawn(move || slots.iter_mut().zip(acts.chunks(act_len)).map(|(s, a)| run(s, a)).collect::<Vec<_>>())
-                    })
-                    .collect();
+                let others: Vec<_> = parts.map(|part| scope.spawn(move || part.iter_mut().map(step_one).collect::<Vec<_>>())).collect();
                 // The calling thread steps the first chunk itself.
-                let mut all: Vec<SlotOut> = first.0.iter_mut().zip(first.1.chunks(act_len)).map(|(s, a)| run(s, a)).collect();
+                let mut all: Vec<SlotOut> = first.iter_mut().map(step_one).collect();
                 for h in others {
                     all.extend(h.join().expect("env step thread"));
                 }
                 all
             })
         } else {
-            self.slots.iter_mut().zip(actions.chunks(act_len)).map(|(s, a)| run(s, a)).collect()
+            work.iter_mut().map(step_one).collect()
         };
-        let same_step = mode == AutoresetMode::SameStep;
-        let mut out = BatchStep {
-            observations: Vec::with_capacity(n * obs_len),
-            rewards: Vec::with_capacity(n),
-            terminated: Vec::with_capacity(n),
-            truncated: Vec::with_capacity(n),
-            infos: Vec::with_capacity(n),
-            has_final: vec![false; n],
-            final_observations: if same_step { vec![0.0; n * obs_len] } else { Vec::new() },
-            final_infos: Vec::new(),
-        };
-        for (i, r) in results.into_iter().enumerate() {
-            out.observations.extend_from_slice(&r.obs);
-            out.rewards.push(r.reward);
-            out.terminated.push(r.terminated);
-            out.truncated.push(r.truncated);
-            out.infos.push(r.info);
-            if same_step {
-                match r.last {
-                    Some((obs, info)) => {
-                        out.has_final[i] = true;
-                        out.final_observations[i * obs_len..(i + 1) * obs_len].copy_from_slice(&obs);
-                        out.final_infos.push(info);
-                    }
-                    None => out.final_infos.push(StepInfo::default()),
+        let env_ids = if env_ids.is_empty() { Vec::new() } else { env_ids.to_vec() };
+        Ok(BatchStep::collect(results, env_ids, obs_len, mode == AutoresetMode::SameStep))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gym::GymConfigInput;
+
+    #[test]
+    fn a_batch_stepped_on_threads_or_in_parts_gives_the_same_envs() {
+        let cfg = Arc::new(
+            GymConfig::from_input(GymConfigInput {
+                machine: "st14".into(),
+                autoreset: Some(AutoresetMode::SameStep),
+                ..Default::default()
+            })
+            .unwrap(),
+        );
+        let n = PARALLEL_FROM + 6;
+        let (mut whole, mut parts) = (EnvBatch::new(cfg.clone(), n), EnvBatch::new(cfg, n));
+        whole.reset(Some(4), &[]).unwrap();
+        parts.reset(Some(4), &[]).unwrap();
+        // The parts go in reverse env order, each under the threaded size.
+        let (back, front): (Vec<u32>, Vec<u32>) = ((n as u32 / 2..n as u32).rev().collect(), (0..n as u32 / 2).rev().collect());
+        for t in 0..20 {
+            let act = |e: u32| ((t as f32) * 0.3 + e as f32).sin();
+            let all = whole.step(&(0..n as u32).map(act).collect::<Vec<_>>()).unwrap();
+            for ids in [&back, &front] {
+                let some = parts.step_envs(ids, &ids.iter().map(|&e| act(e)).collect::<Vec<_>>()).unwrap();
+                assert_eq!(&some.env_ids, ids);
+                let k = whole.observation_len();
+                for (j, &e) in ids.iter().enumerate() {
+                    let e = e as usize;
+                    assert_eq!(some.observations[j * k..(j + 1) * k], all.observations[e * k..(e + 1) * k], "step {t} env {e}");
+                    assert_eq!(
+                        (some.rewards[j], some.terminated[j], some.infos[j].time_s),
+                        (all.rewards[e], all.terminated[e], all.infos[e].time_s)
+                    );
                 }
             }
         }
-        Ok(out)
+        let e = parts.step_envs(&[3, 3], &[0.0, 0.0]).unwrap_err().to_string();
+        assert!(e.contains("env_ids[1] = 3: repeats"), "{e}");
+        let e = parts.step_envs(&[n as u32], &[0.0]).unwrap_err().to_string();
+        assert!(e.contains(&format!("env_ids[0] = {n}: allowed 0 to {}", n - 1)), "{e}");
+        let e = parts.step_envs(&[1, 2], &[0.0]).unwrap_err().to_string();
+        assert!(e.contains("expected 2 envs x 1 components = 2 floats, got 1"), "{e}");
     }
 }

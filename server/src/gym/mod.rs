@@ -48,6 +48,7 @@
 
 mod action;
 mod batch;
+mod batch_step;
 mod config;
 mod env;
 mod error;
@@ -57,7 +58,8 @@ mod space;
 mod task;
 
 pub use action::ActionLayout;
-pub use batch::{BatchStep, EnvBatch};
+pub use batch::EnvBatch;
+pub use batch_step::BatchStep;
 pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS};
 pub use env::Env;
 pub use error::{ECHO_CHARS, GymError, cut, echo, field_of};

@@ -1,9 +1,16 @@
 """A Gymnasium vector env backed by one batched server handle (also the ids' vector
-entry point, so `gymnasium.make_vec(id)` uses it), and a stable-baselines3 VecEnv
-adapter (same-step reset, terminal_observation, Monitor-style episode statistics)."""
+entry point, so `gymnasium.make_vec(id)` uses it), with EnvPool's asynchronous
+`send`/`recv` beside `step`, and a stable-baselines3 VecEnv adapter (same-step reset,
+terminal_observation, Monitor-style episode statistics) whose `step_async` sends and
+`step_wait` receives.
+
+Arrays come packed from the server (little-endian bytes) and are read with
+`numpy.frombuffer`, no per-element conversion; the envs hand out writable copies
+(one memcpy per array), which torch and in-place wrappers need."""
 
 from __future__ import annotations
 
+import collections
 import time
 
 import numpy as np
@@ -12,8 +19,9 @@ from gymnasium.vector.utils import batch_space
 
 from loadergym.v2 import loadergym_pb2 as pb
 
-from .connection import Connection, call
+from .connection import Connection, LoaderGymError, call
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
+from .session import Session, reset_observations, step_arrays
 from .spaces import box, check_keywords, env_config, info_arrays, info_dict
 
 
@@ -35,24 +43,108 @@ class _Batch:
             raise
         self.handle, self.spec = made.handle, made.spec
         self.n, self.obs_len, self.act_len = num_envs, len(made.spec.observations), len(made.spec.actions)
+        features = set(getattr(self.conn.info, "features", ()))
+        self.packed, self.asynchronous = "packed_arrays" in features, "async_steps" in features
+        self.session = None
+        # The envs of each send not yet received, oldest first (a send's envs come
+        # back in its order, and sends finish in the order sent).
+        self._sends: collections.deque[list[int]] = collections.deque()
+        self._flying = np.zeros(num_envs, dtype=bool)
+
+    @property
+    def in_flight(self) -> int:
+        """Envs sent and not yet received."""
+        return int(self._flying.sum())
+
+    def _idle(self, what: str):
+        if self.in_flight:
+            raise RuntimeError(f"{what}: {self.in_flight} envs are sent and not yet received; recv them first")
 
     def reset(self, seed=None, mask=None):
-        req = pb.ResetRequest(handle=self.handle, mask=[] if mask is None else [bool(m) for m in mask])
+        self._idle("reset")
+        req = pb.ResetRequest(handle=self.handle, mask=[] if mask is None else [bool(m) for m in mask], packed=self.packed)
         if seed is not None:
             req.seed = int(seed)
         return call(self.conn.stub.Reset, req)
 
-    def step(self, actions):
-        a = np.asarray(actions, dtype=np.float32).reshape(-1)
-        return call(self.conn.stub.Step, pb.StepRequest(handle=self.handle, actions=a.tolist()))
+    def _actions(self, actions, envs: int) -> np.ndarray:
+        a = np.ascontiguousarray(actions, dtype="<f4")
+        if a.size != envs * self.act_len:
+            raise ValueError(f"actions: expected {envs} envs x {self.act_len} components, got shape {np.shape(actions)}")
+        return a.reshape(-1)
+
+    def _ids(self, env_ids) -> list[int]:
+        ids = [int(i) for i in np.asarray(env_ids).reshape(-1)]
+        bad = [i for i in ids if not 0 <= i < self.n]
+        if bad:
+            raise ValueError(f"env_id = {bad[0]}: allowed 0 to {self.n - 1}")
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"env_id: {ids} repeats an env; each env at most once")
+        return ids
+
+    def step(self, actions, env_ids=None):
+        self._idle("step")
+        ids = None if env_ids is None else self._ids(env_ids)
+        a = self._actions(actions, self.n if ids is None else len(ids))
+        req = pb.StepRequest(handle=self.handle, packed=self.packed, env_ids=ids or [])
+        if self.packed:
+            req.actions_packed = a.tobytes()
+        else:
+            req.actions.extend(a.tolist())
+        return call(self.conn.stub.Step, req)
+
+    def send(self, actions, env_ids=None):
+        """Starts stepping `env_ids` (all when None) on the server; returns at once."""
+        if not self.asynchronous:
+            raise RuntimeError("send: this server has no asynchronous steps (its ServerInfo.features lacks async_steps)")
+        ids = list(range(self.n)) if env_ids is None else self._ids(env_ids)
+        a = self._actions(actions, len(ids))
+        busy = [i for i in ids if self._flying[i]]
+        if busy:
+            raise ValueError(f"env_id = {busy[0]}: env {busy[0]} is sent and not yet received; recv it before sending it again")
+        if self.session is None:
+            self.session = Session(self.conn)
+        self.session.send(pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes()))
+        self._sends.append(ids)
+        self._flying[ids] = True
+
+    def recv(self, batch_size: int):
+        """The next `batch_size` envs stepped (a StepResponse with `env_ids`)."""
+        if not 1 <= batch_size <= self.in_flight:
+            raise ValueError(f"batch_size = {batch_size}: allowed 1 to {self.in_flight} (the envs sent and not yet received)")
+        try:
+            r = self.session.recv(pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True))
+        except LoaderGymError as e:
+            if "the send of envs" in e.message:
+                # The oldest send failed (bad actions, an env not reset): the server
+                # freed its envs.
+                self._flying[self._sends.popleft()] = False
+            else:
+                # The stream itself failed (the handle is gone, the server stops):
+                # nothing sent on it will come back.
+                self._sends.clear()
+                self._flying[:] = False
+                self.session.close()
+                self.session = None
+            raise
+        k = len(r.env_ids)
+        while k:
+            front = self._sends[0]
+            take = min(k, len(front))
+            self._flying[front[:take]] = False
+            del front[:take]
+            k -= take
+            if not front:
+                self._sends.popleft()
+        return r
 
     def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
         return frame(call(self.conn.stub.Render, pb.RenderRequest(handle=self.handle, env_index=i, width=size[0], height=size[1])))
 
-    def obs(self, flat):
-        return np.array(flat, dtype=np.float32).reshape(self.n, self.obs_len)
-
     def close(self):
+        if self.session is not None:
+            self.session.close()
+            self.session = None
         if self.conn is not None:
             if getattr(self, "handle", None) is not None:
                 try:
@@ -66,7 +158,13 @@ class _Batch:
 class LoaderGymVectorEnv(VectorEnv):
     """N envs in one server handle; autoreset "next_step" (Gymnasium's default) or
     "same_step". `render_mode="rgb_array"`: `render()` returns a tuple of each env's
-    frame, as gymnasium's own vector envs do."""
+    frame, as gymnasium's own vector envs do.
+
+    Asynchronous steps, as EnvPool's: `async_reset()`, then `recv()` returns the next
+    `batch_size` envs ready (`info["env_id"]` says which) and `send(actions, env_id)`
+    starts stepping them, so the learner's inference on one batch overlaps the
+    server's stepping of the others (`batch_size` below `num_envs`). `step` and
+    `reset` are refused while envs are sent and not received."""
 
     metadata = {"render_modes": RENDER_MODES, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -79,8 +177,11 @@ class LoaderGymVectorEnv(VectorEnv):
         autoreset: str = "next_step",
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 240),
+        batch_size: int | None = None,
         **config,
     ):
+        if batch_size is not None and (not isinstance(batch_size, int) or isinstance(batch_size, bool) or not 1 <= batch_size <= num_envs):
+            raise ValueError(f"batch_size = {batch_size!r}: allowed a whole number from 1 to num_envs ({num_envs}), or None for num_envs")
         if autoreset not in ("next_step", "same_step"):
             raise ValueError(f"autoreset = {autoreset!r}: allowed next_step, same_step (use reset with a mask for disabled)")
         check_render_mode(render_mode)
@@ -88,6 +189,10 @@ class LoaderGymVectorEnv(VectorEnv):
         self._render_size = size_pair(render_size)
         self._b = _Batch(type(self).__name__, num_envs, machine, task, address, autoreset, config)
         self.num_envs = num_envs
+        self.batch_size = num_envs if batch_size is None else batch_size
+        # async_reset's observations not yet handed out by recv, and the last recv's envs.
+        self._reset_left = None
+        self._last_ids = np.arange(num_envs, dtype=np.int32)
         self.single_observation_space = box(self._b.spec.observations)
         self.single_action_space = box(self._b.spec.actions)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
@@ -100,17 +205,51 @@ class LoaderGymVectorEnv(VectorEnv):
             seed = seed[0]
         mask = None if options is None else options.get("reset_mask")
         r = self._b.reset(seed, mask)
-        return self._b.obs(r.observations), info_arrays(r.info, self.num_envs, self._b.act_len)
+        self._reset_left = None
+        return reset_observations(r, self.num_envs, self._b.obs_len), info_arrays(r.info, self.num_envs, self._b.act_len)
 
     def step(self, actions):
-        r = self._b.step(actions)
-        infos = info_arrays(r.info, self.num_envs, self._b.act_len)
-        if r.HasField("final_info") and any(r.has_final):
-            final = self._b.obs(r.final_observations)
-            infos["final_obs"] = np.array([final[i] if r.has_final[i] else None for i in range(self.num_envs)], dtype=object)
-            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len) if r.has_final[i] else None for i in range(self.num_envs)], dtype=object)
-            infos["_final_obs"] = np.array(r.has_final, dtype=bool)
-        return self._b.obs(r.observations), np.array(r.rewards, dtype=np.float32), np.array(r.terminated, dtype=bool), np.array(r.truncated, dtype=bool), infos
+        return self._result(self._b.step(actions), self.num_envs)
+
+    def _result(self, r, n: int):
+        obs, rewards, terminated, truncated, has_final, final = step_arrays(r, n, self._b.obs_len)
+        infos = info_arrays(r.info, n, self._b.act_len)
+        if r.HasField("final_info") and has_final.any():
+            infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
+            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len) if has_final[i] else None for i in range(n)], dtype=object)
+            infos["_final_obs"] = has_final.copy()
+        return obs, rewards, terminated, truncated, infos
+
+    def async_reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Resets every env; the following `recv()`s return their first observations,
+        `batch_size` envs at a time (EnvPool's `async_reset`)."""
+        obs, info = self.reset(seed=seed, options=options)
+        self._reset_left = (0, obs, info)
+
+    def send(self, actions, env_id=None):
+        """Starts stepping the envs `env_id` (the last `recv()`'s when None) with
+        `actions` (one row per env) and returns at once."""
+        ids = self._last_ids if env_id is None else env_id
+        self._b.send(actions, ids)
+
+    def recv(self):
+        """The next `batch_size` envs ready: (obs, rewards, terminated, truncated,
+        infos), `infos["env_id"]` their ids, in the order they finished."""
+        if self._reset_left is not None:
+            start, obs, info = self._reset_left
+            end = min(start + self.batch_size, self.num_envs)
+            self._reset_left = None if end == self.num_envs else (end, obs, info)
+            self._last_ids = np.arange(start, end, dtype=np.int32)
+            k = end - start
+            infos = {key: v[start:end] for key, v in info.items()}
+            infos["env_id"] = self._last_ids
+            return obs[start:end], np.zeros(k, dtype=np.float32), np.zeros(k, dtype=bool), np.zeros(k, dtype=bool), infos
+        r = self._b.recv(min(self.batch_size, self._b.in_flight) if self._b.in_flight else self.batch_size)
+        n = len(r.env_ids)
+        obs, rewards, terminated, truncated, infos = self._result(r, n)
+        self._last_ids = np.array(r.env_ids, dtype=np.int32)
+        infos["env_id"] = self._last_ids
+        return obs, rewards, terminated, truncated, infos
 
     def render(self):
         if self.render_mode is None:
@@ -206,31 +345,33 @@ class SB3VecEnv(_SB3Base):
         r = self._b.reset(self._seed)
         self._returns[:] = 0.0
         self._lengths[:] = 0
-        return self._b.obs(r.observations)
+        return reset_observations(r, self.num_envs, self._b.obs_len)
 
     def step_async(self, actions):
-        self._actions = actions
+        # The server starts stepping now; step_wait collects the result.
+        if self._b.asynchronous:
+            self._b.send(actions)
+        else:
+            self._actions = actions
 
     def step_wait(self):
-        r = self._b.step(self._actions)
-        obs = self._b.obs(r.observations)
-        final = self._b.obs(r.final_observations) if any(r.has_final) else None
-        self._returns += np.array(r.rewards)
+        r = self._b.recv(self.num_envs) if self._b.asynchronous else self._b.step(self._actions)
+        obs, rewards, terminated, truncated, has_final, final = step_arrays(r, self.num_envs, self._b.obs_len)
+        self._returns += rewards
         self._lengths += 1
         infos = []
         for i in range(self.num_envs):
-            if r.has_final[i]:
+            if has_final[i]:
                 info = info_dict(r.final_info, i, self._b.act_len)
                 info["terminal_observation"] = final[i]
-                info["TimeLimit.truncated"] = bool(r.truncated[i]) and not bool(r.terminated[i])
+                info["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
                 # What SB3's Monitor would report, for its episode statistics.
                 info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._t0, 6)}
                 self._returns[i], self._lengths[i] = 0.0, 0
             else:
                 info = info_dict(r.info, i, self._b.act_len)
             infos.append(info)
-        dones = np.array(r.terminated, dtype=bool) | np.array(r.truncated, dtype=bool)
-        return obs, np.array(r.rewards, dtype=np.float32), dones, infos
+        return obs, rewards, terminated | truncated, infos
 
     def close(self):
         self._b.close()

@@ -1,0 +1,136 @@
+"""A Session stream (one bidirectional gRPC call) for asynchronous steps in EnvPool's
+manner, and the packed arrays a response carries.
+
+`send` starts stepping some envs of a handle and does not wait: the server answers
+it at once, and that answer is read (and any error in it raised) by the next call on
+the stream. `recv` waits until `batch_size` envs sent are stepped and returns them
+with their `env_ids`, in the order they finished. Responses come in request order,
+so one reader thread is all it takes."""
+
+from __future__ import annotations
+
+import queue
+
+import grpc
+import numpy as np
+
+from loadergym.v2 import loadergym_pb2 as pb
+
+from .connection import LoaderGymError, ServerUnavailable
+
+_CODES = {s.value[0]: s for s in grpc.StatusCode}
+_END = object()
+
+
+class Session:
+    """One Session stream on a connection; `close()` ends it (the server frees what
+    was created on it; handles created by unary calls stay)."""
+
+    def __init__(self, conn):
+        self._requests: queue.SimpleQueue = queue.SimpleQueue()
+        self._responses = conn.stub.Session(iter(self._requests.get, _END))
+        self._unread = 0
+        self._closed = False
+
+    def _next(self) -> pb.SessionResponse:
+        try:
+            return next(self._responses)
+        except grpc.RpcError as e:
+            if e.code() == grpc.StatusCode.UNAVAILABLE:
+                raise ServerUnavailable(e.details()) from None
+            raise LoaderGymError(e.code(), e.details()) from None
+
+    @staticmethod
+    def _unwrap(r: pb.SessionResponse, want: str):
+        kind = r.WhichOneof("response")
+        if kind == "error":
+            raise LoaderGymError(_CODES.get(r.error.code, grpc.StatusCode.UNKNOWN), r.error.message)
+        if kind != want:
+            raise LoaderGymError(grpc.StatusCode.INTERNAL, f"session: expected a {want} response, got {kind}")
+        return getattr(r, want)
+
+    def _acks(self):
+        """Reads the answers to earlier sends; raises the first error among them."""
+        first = None
+        while self._unread:
+            self._unread -= 1
+            try:
+                self._unwrap(self._next(), "send")
+            except LoaderGymError as e:
+                first = first or e
+        if first is not None:
+            raise first
+
+    def _put(self, **request):
+        if self._closed:
+            raise LoaderGymError(grpc.StatusCode.FAILED_PRECONDITION, "session: closed")
+        self._requests.put(pb.SessionRequest(**request))
+
+    def send(self, request: pb.SendRequest):
+        """Starts stepping; its answer (or error) is read by the next call."""
+        self._put(send=request)
+        self._unread += 1
+
+    def recv(self, request: pb.RecvRequest) -> pb.StepResponse:
+        """The next `batch_size` envs stepped."""
+        self._put(recv=request)
+        try:
+            self._acks()
+        except LoaderGymError:
+            self._next()  # the recv's own answer, read to keep the stream in step
+            raise
+        return self._unwrap(self._next(), "recv")
+
+    def close(self):
+        if not self._closed:
+            self._closed = True
+            self._requests.put(_END)
+            try:
+                self._responses.cancel()
+            except Exception:  # noqa: BLE001
+                pass
+
+
+def floats(b: bytes, shape) -> np.ndarray:
+    """Little-endian float32 bytes as an array, without copying (read-only)."""
+    return np.frombuffer(b, dtype="<f4").reshape(shape)
+
+
+def flags(b: bytes) -> np.ndarray:
+    """One byte 0 or 1 per flag, as booleans, without copying (read-only)."""
+    return np.frombuffer(b, dtype=np.bool_)
+
+
+def step_arrays(r: pb.StepResponse, n: int, obs_len: int, writable: bool = True):
+    """observations (n, K), rewards, terminated, truncated, has_final and final
+    observations (n, K) or None, from a packed or a plain step response. Packed
+    arrays are views of the response's bytes; `writable` copies them (one memcpy
+    each: what torch.as_tensor and in-place wrappers need)."""
+    if r.HasField("packed"):
+        p = r.packed
+        own = (lambda a: a.copy()) if writable else (lambda a: a)
+        final = own(floats(p.final_observations, (n, obs_len))) if p.final_observations else None
+        return (
+            own(floats(p.observations, (n, obs_len))),
+            own(floats(p.rewards, (n,))),
+            own(flags(p.terminated)),
+            own(flags(p.truncated)),
+            flags(p.has_final),
+            final,
+        )
+    final = np.array(r.final_observations, dtype=np.float32).reshape(n, obs_len) if len(r.final_observations) else None
+    return (
+        np.array(r.observations, dtype=np.float32).reshape(n, obs_len),
+        np.array(r.rewards, dtype=np.float32),
+        np.array(r.terminated, dtype=bool),
+        np.array(r.truncated, dtype=bool),
+        np.array(r.has_final, dtype=bool),
+        final,
+    )
+
+
+def reset_observations(r: pb.ResetResponse, n: int, obs_len: int) -> np.ndarray:
+    """The observations of a packed or a plain reset response, (n, K), writable."""
+    if r.HasField("packed"):
+        return floats(r.packed.observations, (n, obs_len)).copy()
+    return np.array(r.observations, dtype=np.float32).reshape(n, obs_len)

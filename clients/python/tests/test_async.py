@@ -1,0 +1,105 @@
+"""Asynchronous steps (EnvPool's send/recv, and SB3's step_async/step_wait) and packed
+arrays against a real server: the same trajectories as synchronous steps, envs
+returned in the order they finished, misuse refused with a message, the stream
+still serving."""
+
+import numpy as np
+import pytest
+
+from loader_gym import LoaderGymError, LoaderGymVectorEnv, SB3VecEnv
+
+SHORT = {"episode_time_limit_s": 2.0}
+
+
+def action(env: int, t: int) -> np.ndarray:
+    return np.array([np.sin(0.7 * env + 0.13 * t)], dtype=np.float32)
+
+
+def test_send_and_recv_follow_the_synchronous_trajectories(address):
+    n = 6
+    sync = LoaderGymVectorEnv(n, "st14", address=address, autoreset="same_step", **SHORT)
+    pool = LoaderGymVectorEnv(n, "st14", address=address, autoreset="same_step", batch_size=2, **SHORT)
+    assert sync._b.packed and pool._b.asynchronous
+    steps = 50
+    want = {e: [] for e in range(n)}
+    obs, _ = sync.reset(seed=11)
+    for e in range(n):
+        want[e].append((obs[e].copy(), 0.0, False))
+    for t in range(steps):
+        obs, rew, term, trunc, info = sync.step(np.stack([action(e, t) for e in range(n)]))
+        for e in range(n):
+            want[e].append((obs[e].copy(), float(rew[e]), bool(term[e] or trunc[e])))
+    assert any(done for e in range(n) for (_, _, done) in want[e]), "no episode ended"
+
+    got = {e: [] for e in range(n)}
+    sent = {e: 0 for e in range(n)}
+    order = []
+    pool.async_reset(seed=11)
+    while any(len(g) < steps + 1 for g in got.values()):
+        obs, rew, term, trunc, info = pool.recv()
+        ids = info["env_id"]
+        assert len(ids) == 2 and obs.shape == (2, 14)
+        order.append(tuple(ids))
+        for j, e in enumerate(ids):
+            got[e].append((obs[j].copy(), float(rew[j]), bool(term[j] or trunc[j])))
+        live = [e for e in ids if sent[e] < steps]
+        if live:
+            pool.send(np.stack([action(e, sent[e]) for e in live]), live)
+            for e in live:
+                sent[e] += 1
+    for e in range(n):
+        assert len(got[e]) == steps + 1
+        for (wo, wr, wd), (go, gr, gd) in zip(want[e], got[e]):
+            assert np.array_equal(wo, go) and wr == gr and wd == gd, f"env {e} diverged"
+    # async_reset hands out 0-1, 2-3, 4-5; then each pair comes back in the order sent.
+    assert order[:3] == [(0, 1), (2, 3), (4, 5)] and order[3:6] == [(0, 1), (2, 3), (4, 5)]
+    sync.close()
+    pool.close()
+
+
+def test_misuse_is_refused_and_the_env_goes_on(address):
+    env = LoaderGymVectorEnv(3, "st14", address=address, batch_size=1)
+    env.async_reset(seed=1)
+    with pytest.raises(ValueError, match=r"batch_size = 4: allowed a whole number from 1 to num_envs \(3\)"):
+        LoaderGymVectorEnv(3, "st14", address=address, batch_size=4)
+    for _ in range(3):
+        env.recv()
+    env.send(np.zeros((1, 1)), [2])
+    with pytest.raises(ValueError, match="env 2 is sent and not yet received"):
+        env.send(np.zeros((1, 1)), [2])
+    with pytest.raises(ValueError, match=r"env_id = 3: allowed 0 to 2"):
+        env.send(np.zeros((1, 1)), [3])
+    with pytest.raises(ValueError, match=r"actions: expected 2 envs x 1 components"):
+        env.send(np.zeros((3, 1)), [0, 1])
+    with pytest.raises(RuntimeError, match="1 envs are sent and not yet received"):
+        env.step(np.zeros((3, 1)))
+    # Out-of-range actions fail at their recv, naming the env; the env goes on.
+    env.send(np.full((1, 1), 5.0), [0])
+    assert list(env.recv()[4]["env_id"]) == [2]
+    with pytest.raises(LoaderGymError, match=r"actions\[0\] \(env 0, bucket_valve\) = 5"):
+        env.recv()
+    assert env._b.in_flight == 0
+    obs, rew, term, trunc, info = env.step(np.zeros((3, 1)))
+    assert obs.shape == (3, 14) and obs.flags.writeable
+    env.close()
+
+
+def test_sb3_step_async_overlaps_and_matches_step(address):
+    a = SB3VecEnv(3, "st14", address=address, **SHORT)
+    b = SB3VecEnv(3, "st14", address=address, **SHORT)
+    assert np.array_equal(a.reset(), b.reset())
+    for t in range(60):
+        acts = np.stack([action(e, t) for e in range(3)])
+        a.step_async(acts)
+        # The server is stepping `a` while this process works on `b`.
+        assert a._b.in_flight == 3
+        b._b.asynchronous = False  # b steps synchronously: the reference
+        b.step_async(acts)
+        ob, rb, db, ib = b.step_wait()
+        oa, ra, da, ia = a.step_wait()
+        assert np.array_equal(oa, ob) and np.array_equal(ra, rb) and np.array_equal(da, db)
+        for x, y in zip(ia, ib):
+            if "terminal_observation" in y:
+                assert np.array_equal(x["terminal_observation"], y["terminal_observation"])
+    a.close()
+    b.close()

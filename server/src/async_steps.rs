@@ -1,0 +1,152 @@
+//! Asynchronous steps on a Session stream, in EnvPool's manner: `send` starts
+//! stepping some envs of a handle and is answered at once; `recv` waits until
+//! `batch_size` of the envs sent are stepped and answers with them, in the order they
+//! finished, so that a learner's inference on one part of its envs overlaps the
+//! server's stepping of another.
+//!
+//! Each send is a task of its own, queued on the handle's lock behind earlier calls,
+//! so sends on one handle step in the order sent; its result waits in this stream's
+//! queue until a recv takes it. An env sent and not received cannot be sent again,
+//! and a synchronous step or reset of the handle on this stream is refused until
+//! every env sent is received. A failed send (bad actions, an env not reset) is
+//! reported by the recv that reaches it, and its envs are free again.
+
+use std::collections::{HashMap, VecDeque};
+
+use tokio::task::JoinHandle;
+
+use crate::gym::{BatchStep, GymError, echo};
+use crate::packed;
+use crate::pb;
+use crate::principal::Caller;
+use crate::service::Service;
+
+/// A send stepping on its own task.
+type Stepping = JoinHandle<Result<BatchStep, GymError>>;
+
+/// The envs of every handle sent on one stream and not yet received.
+#[derive(Default)]
+pub(crate) struct AsyncSteps {
+    handles: HashMap<String, Queue>,
+}
+
+/// One handle's sends in flight, in the order sent, and results not yet received.
+struct Queue {
+    /// Envs in the handle.
+    envs: usize,
+    /// Which envs are sent and not yet received.
+    in_flight: Vec<bool>,
+    /// How many.
+    count: usize,
+    /// The sends still stepping (or stepped and not yet collected), oldest first.
+    pending: VecDeque<(Vec<u32>, Stepping)>,
+    /// Stepped envs not yet received, oldest first.
+    ready: BatchStep,
+}
+
+impl AsyncSteps {
+    /// Refuses a synchronous `what` on a handle with envs in flight on this stream.
+    pub fn idle(&self, handle: &str, what: &str) -> Result<(), GymError> {
+        match self.handles.get(handle) {
+            Some(q) if q.count > 0 => Err(GymError::FailedPrecondition(format!(
+                "{what}: handle = {} has {} envs sent and not yet received on this stream: recv them first",
+                echo(handle),
+                q.count
+            ))),
+            _ => Ok(()),
+        }
+    }
+
+    /// Forgets a closed handle (its sends still running finish on their own).
+    pub fn forget(&mut self, handle: &str) {
+        self.handles.remove(handle);
+    }
+
+    /// Starts stepping the envs of `r` (all when it names none).
+    pub async fn send(&mut self, svc: &Service, r: pb::SendRequest, caller: &Caller) -> Result<pb::SendResponse, GymError> {
+        svc.admit()?;
+        let actions = packed::actions("actions", r.actions, &r.actions_packed)?;
+        if !self.handles.contains_key(&r.handle) {
+            // The handle's size, once (its owner is checked here too).
+            let envs = svc.with_batch(&r.handle, caller, |_| false, |b| Ok(b.len())).await?;
+            let q = Queue { envs, in_flight: vec![false; envs], count: 0, pending: VecDeque::new(), ready: BatchStep::default() };
+            self.handles.insert(r.handle.clone(), q);
+        }
+        let q = self.handles.get_mut(&r.handle).expect("inserted above");
+        let ids: Vec<u32> = if r.env_ids.is_empty() { (0..q.envs as u32).collect() } else { r.env_ids };
+        let mut seen = vec![false; q.envs];
+        for (k, &id) in ids.iter().enumerate() {
+            let i = id as usize;
+            if i >= q.envs {
+                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", q.envs - 1)));
+            }
+            if std::mem::replace(&mut seen[i], true) {
+                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
+            }
+            if q.in_flight[i] {
+                return Err(GymError::FailedPrecondition(format!(
+                    "env_ids[{k}] = {id}: env {id} is sent and not yet received; recv it before sending it again"
+                )));
+            }
+        }
+        for &id in &ids {
+            q.in_flight[id as usize] = true;
+        }
+        q.count += ids.len();
+        let (svc, caller, handle, sent) = (svc.clone(), caller.clone(), r.handle.clone(), ids.clone());
+        let task = tokio::spawn(async move { svc.step_envs(&handle, &caller, sent, actions, Ok).await });
+        q.pending.push_back((ids, task));
+        Ok(pb::SendResponse { in_flight: q.count as u32 })
+    }
+
+    /// Waits for `batch_size` envs sent on this stream and answers with them.
+    pub async fn recv(&mut self, r: pb::RecvRequest) -> Result<pb::StepResponse, GymError> {
+        let Some(q) = self.handles.get_mut(&r.handle).filter(|q| q.count > 0) else {
+            return Err(GymError::FailedPrecondition(format!(
+                "recv: handle = {} has no envs sent and not yet received on this stream: send first",
+                echo(&r.handle)
+            )));
+        };
+        let k = if r.batch_size == 0 { q.count } else { r.batch_size as usize };
+        if k > q.count {
+            return Err(GymError::InvalidArgument(format!(
+                "batch_size = {}: allowed 1 to {} (the envs sent and not yet received), or 0 for all of them",
+                r.batch_size, q.count
+            )));
+        }
+        while q.ready.len() < k {
+            let (ids, task) = q.pending.pop_front().expect("envs in flight are pending or ready");
+            let result = task.await.unwrap_or_else(|e| Err(GymError::Internal(format!("env work failed internally: {e}"))));
+            match result {
+                Ok(step) => q.ready.append(step),
+                Err(e) => {
+                    for &id in &ids {
+                        q.in_flight[id as usize] = false;
+                    }
+                    q.count -= ids.len();
+                    return Err(prefixed(e, &ids));
+                }
+            }
+        }
+        let out = q.ready.take_front(k);
+        for &id in &out.env_ids {
+            q.in_flight[id as usize] = false;
+        }
+        q.count -= k;
+        let resp = pb::StepResponse::from(out);
+        Ok(if r.packed { packed::pack_step(resp) } else { resp })
+    }
+}
+
+/// A failed send's error, saying which envs it was for.
+fn prefixed(e: GymError, ids: &[u32]) -> GymError {
+    let shown: Vec<String> = ids.iter().take(8).map(|i| i.to_string()).collect();
+    let more = if ids.len() > 8 { format!(", ... ({} envs)", ids.len()) } else { String::new() };
+    let which = format!("the send of envs [{}{more}] failed", shown.join(", "));
+    match e {
+        GymError::InvalidArgument(m) => GymError::InvalidArgument(format!("{m} ({which})")),
+        GymError::FailedPrecondition(m) => GymError::FailedPrecondition(format!("{which}: {m}")),
+        GymError::NotFound(m) => GymError::NotFound(format!("{which}: {m}")),
+        other => other,
+    }
+}

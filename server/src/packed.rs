@@ -1,0 +1,92 @@
+//! Arrays on the wire as little-endian bytes (`PackedArrays`), which numpy reads
+//! without copying: float32 observations, rewards and actions, one byte 0 or 1 per
+//! flag. A request asks for them with `packed`; actions may come either way.
+
+use crate::gym::GymError;
+use crate::pb;
+
+/// Little-endian float32 bytes of `v`.
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// One byte, 0 or 1, per flag.
+fn flag_bytes(v: &[bool]) -> Vec<u8> {
+    v.iter().map(|&b| b as u8).collect()
+}
+
+/// A step response with its arrays moved into `packed` (the repeated fields emptied).
+pub fn pack_step(mut r: pb::StepResponse) -> pb::StepResponse {
+    r.packed = Some(pb::PackedArrays {
+        observations: f32_bytes(&std::mem::take(&mut r.observations)),
+        rewards: f32_bytes(&std::mem::take(&mut r.rewards)),
+        terminated: flag_bytes(&std::mem::take(&mut r.terminated)),
+        truncated: flag_bytes(&std::mem::take(&mut r.truncated)),
+        has_final: flag_bytes(&std::mem::take(&mut r.has_final)),
+        final_observations: f32_bytes(&std::mem::take(&mut r.final_observations)),
+    });
+    r
+}
+
+/// A reset response with its observations moved into `packed`.
+pub fn pack_reset(mut r: pb::ResetResponse) -> pb::ResetResponse {
+    r.packed = Some(pb::PackedArrays { observations: f32_bytes(&std::mem::take(&mut r.observations)), ..Default::default() });
+    r
+}
+
+/// The actions of a request: `repeated` (field `name`) or `packed` (field
+/// `name_packed`), not both.
+pub fn actions(name: &str, repeated: Vec<f32>, packed: &[u8]) -> Result<Vec<f32>, GymError> {
+    if packed.is_empty() {
+        return Ok(repeated);
+    }
+    if !repeated.is_empty() {
+        return Err(GymError::InvalidArgument(format!("{name}_packed: set either {name} or {name}_packed, not both")));
+    }
+    if !packed.len().is_multiple_of(4) {
+        return Err(GymError::InvalidArgument(format!(
+            "{name}_packed: {} bytes; allowed a multiple of 4 (little-endian float32 values)",
+            packed.len()
+        )));
+    }
+    Ok(packed.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_actions_read_back_and_bad_ones_name_the_field() {
+        let v = vec![0.25f32, -1.0, 7.5e-3];
+        assert_eq!(actions("actions", vec![], &f32_bytes(&v)).unwrap(), v);
+        assert_eq!(actions("actions", v.clone(), &[]).unwrap(), v);
+        let e = actions("actions", vec![], &[0, 0, 128]).unwrap_err().to_string();
+        assert!(e.contains("actions_packed") && e.contains("3 bytes") && e.contains("multiple of 4"), "{e}");
+        let e = actions("actions", v.clone(), &f32_bytes(&v)).unwrap_err().to_string();
+        assert!(e.contains("not both"), "{e}");
+    }
+
+    #[test]
+    fn a_packed_step_holds_the_same_values() {
+        let r = pb::StepResponse {
+            observations: vec![1.0, 2.5, -3.0, 4.0],
+            rewards: vec![0.5, -0.25],
+            terminated: vec![true, false],
+            truncated: vec![false, true],
+            has_final: vec![false, true],
+            final_observations: vec![0.0, 0.0, 9.0, 8.0],
+            ..Default::default()
+        };
+        let p = pack_step(r.clone());
+        assert!(p.observations.is_empty() && p.rewards.is_empty() && p.terminated.is_empty());
+        let a = p.packed.unwrap();
+        let floats = |b: &[u8]| b.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect::<Vec<_>>();
+        assert_eq!(floats(&a.observations), r.observations);
+        assert_eq!(floats(&a.rewards), r.rewards);
+        assert_eq!(floats(&a.final_observations), r.final_observations);
+        assert_eq!(a.terminated, vec![1, 0]);
+        assert_eq!(a.truncated, vec![0, 1]);
+        assert_eq!(a.has_final, vec![0, 1]);
+    }
+}
