@@ -41,7 +41,7 @@ impl Session {
     }
 
     async fn recv(&mut self, handle: &str, batch_size: u32) -> A {
-        self.call(Q::Recv(pb::RecvRequest { handle: handle.into(), batch_size, packed: false })).await
+        self.call(Q::Recv(pb::RecvRequest { handle: handle.into(), batch_size, packed: false, send: None })).await
     }
 }
 
@@ -69,6 +69,52 @@ fn error(a: A) -> pb::SessionError {
     }
 }
 
+/// EnvPool's loop on a Session: two halves in flight, receive one half, send it on
+/// (alone, or carried by the next recv). Each env's steps, and the order of the recvs.
+async fn envpool_loop(srv: &Server, cfg: pb::EnvConfig, n: u32, steps: usize, combined: bool) -> (Vec<Vec<EnvStep>>, Vec<Vec<u32>>) {
+    let mut s = Session::open(srv).await;
+    let A::Create(made) = s.call(Q::Create(pb::CreateEnvsRequest { config: Some(cfg), num_envs: n })).await else { panic!() };
+    let h = made.handle;
+    let A::Reset(_) = s.call(Q::Reset(pb::ResetRequest { handle: h.clone(), seed: Some(3), ..Default::default() })).await else { panic!() };
+    let mut got: Vec<Vec<EnvStep>> = vec![Vec::new(); n as usize];
+    let mut next_t = vec![0usize; n as usize];
+    for half in [vec![2, 3], vec![0, 1]] {
+        let acts = half.iter().map(|&e: &u32| action(e, 0)).collect();
+        let A::Send(sent) = s.send(&h, half.clone(), acts).await else { panic!() };
+        assert!(sent.in_flight == 2 || sent.in_flight == 4, "{sent:?}");
+        for &e in &half {
+            next_t[e as usize] = 1;
+        }
+    }
+    let mut order = Vec::new();
+    let mut carried: Option<pb::SendRequest> = None;
+    while got.iter().any(|g| g.len() < steps) {
+        let A::Recv(r) = s.call(Q::Recv(pb::RecvRequest { handle: h.clone(), batch_size: 2, packed: false, send: carried.take() })).await
+        else {
+            panic!()
+        };
+        assert_eq!(r.env_ids.len(), 2, "{r:?}");
+        order.push(r.env_ids.clone());
+        for (e, st) in split(&r, &r.env_ids) {
+            got[e as usize].push(st);
+        }
+        let again: Vec<u32> = r.env_ids.iter().copied().filter(|&e| next_t[e as usize] < steps).collect();
+        if !again.is_empty() {
+            let actions = again.iter().map(|&e| action(e, next_t[e as usize])).collect();
+            let send = pb::SendRequest { handle: h.clone(), env_ids: again.clone(), actions, ..Default::default() };
+            if combined {
+                carried = Some(send);
+            } else {
+                let A::Send(_) = s.call(Q::Send(send)).await else { panic!() };
+            }
+            for &e in &again {
+                next_t[e as usize] += 1;
+            }
+        }
+    }
+    (got, order)
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn send_and_recv_give_the_synchronous_trajectories_in_the_order_envs_finished() {
     let mut srv = start(Limits::default()).await;
@@ -87,44 +133,15 @@ async fn send_and_recv_give_the_synchronous_trajectories_in_the_order_envs_finis
     }
     assert!(want[0].iter().any(|s| s.2 || s.3), "no episode ended: the test would not cover autoreset");
 
-    let mut s = Session::open(&srv).await;
-    let A::Create(made) = s.call(Q::Create(pb::CreateEnvsRequest { config: Some(cfg), num_envs: n })).await else { panic!() };
-    let h = made.handle;
-    let A::Reset(_) = s.call(Q::Reset(pb::ResetRequest { handle: h.clone(), seed: Some(3), ..Default::default() })).await else { panic!() };
-    // EnvPool's loop: two halves in flight, receive one half, send it on.
-    let mut got: Vec<Vec<EnvStep>> = vec![Vec::new(); n as usize];
-    let mut next_t = [0usize; 4];
-    for half in [vec![2, 3], vec![0, 1]] {
-        let acts = half.iter().map(|&e: &u32| action(e, 0)).collect();
-        let A::Send(sent) = s.send(&h, half.clone(), acts).await else { panic!() };
-        assert!(sent.in_flight == 2 || sent.in_flight == 4, "{sent:?}");
-        for &e in &half {
-            next_t[e as usize] = 1;
-        }
+    // Sends alone, then sends carried by the recv that follows them (one message).
+    for combined in [false, true] {
+        let (got, order) = envpool_loop(&srv, cfg.clone(), n, steps, combined).await;
+        assert_eq!(got, want, "asynchronous steps changed a trajectory (combined: {combined})");
+        // Sends on a handle finish in the order sent: the halves alternate, 2-3 first.
+        assert_eq!(order[0], vec![2, 3]);
+        assert_eq!(order[1], vec![0, 1]);
+        assert!(order.iter().zip(order.iter().skip(1)).all(|(a, b)| a != b), "{order:?}");
     }
-    let mut order = Vec::new();
-    while got.iter().any(|g| g.len() < steps) {
-        let A::Recv(r) = s.recv(&h, 2).await else { panic!() };
-        assert_eq!(r.env_ids.len(), 2, "{r:?}");
-        order.push(r.env_ids.clone());
-        for (e, st) in split(&r, &r.env_ids) {
-            got[e as usize].push(st);
-        }
-        let again: Vec<u32> = r.env_ids.iter().copied().filter(|&e| next_t[e as usize] < steps).collect();
-        if !again.is_empty() {
-            let acts = again.iter().map(|&e| action(e, next_t[e as usize])).collect();
-            let A::Send(_) = s.send(&h, again.clone(), acts).await else { panic!() };
-            for &e in &again {
-                next_t[e as usize] += 1;
-            }
-        }
-    }
-    assert_eq!(got, want, "asynchronous steps changed a trajectory");
-    // Sends on a handle finish in the order sent: the halves alternate, 2-3 first.
-    assert_eq!(order[0], vec![2, 3]);
-    assert_eq!(order[1], vec![0, 1]);
-    assert!(order.iter().zip(order.iter().skip(1)).all(|(a, b)| a != b), "{order:?}");
-    drop(s);
     assert!(srv.stop(Duration::from_secs(10)).await);
 }
 
@@ -209,6 +226,10 @@ async fn misuse_of_send_and_recv_is_answered_in_band_and_the_stream_goes_on() {
     assert!(e.code == precondition && e.message.contains("env 1 is sent and not yet received"), "{e:?}");
     let e = error(s.recv(&h, 2).await);
     assert!(e.code == invalid && e.message.contains("batch_size = 2: allowed 1 to 1"), "{e:?}");
+    // A recv whose carried send is refused answers with the send's error and receives nothing.
+    let bad = pb::SendRequest { handle: h.clone(), env_ids: vec![9], actions: vec![0.0], ..Default::default() };
+    let e = error(s.call(Q::Recv(pb::RecvRequest { handle: h.clone(), batch_size: 1, packed: false, send: Some(bad) })).await);
+    assert!(e.code == invalid && e.message.contains("env_ids[0] = 9: allowed 0 to 1"), "{e:?}");
     for q in [
         Q::Step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0], ..Default::default() }),
         Q::Reset(pb::ResetRequest { handle: h.clone(), ..Default::default() }),

@@ -233,7 +233,12 @@ fn session_request(r: &mut Rng, handles: &[Live]) -> Vec<u8> {
         }
         5 => {
             let handle = pb::CloseRequest::decode(&request(r, "Close", handles)[..]).unwrap().handle;
-            Some(Q::Recv(pb::RecvRequest { handle, batch_size: r.pick(&[0, 0, 1, 2, 9, u32::MAX]), packed: r.chance(0.5) }))
+            // Sometimes with a send to start first.
+            let send = r.chance(0.3).then(|| {
+                let s = pb::StepRequest::decode(&request(r, "Step", handles)[..]).unwrap();
+                pb::SendRequest { handle: s.handle, env_ids: s.env_ids, actions: s.actions, actions_packed: s.actions_packed }
+            });
+            Some(Q::Recv(pb::RecvRequest { handle, batch_size: r.pick(&[0, 0, 1, 2, 9, u32::MAX]), packed: r.chance(0.5), send }))
         }
         _ => None,
     };

@@ -1,12 +1,20 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task); then the time of one rgb_array frame (`env.render()`, the
-Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames.
+and 256 (ST14 dig task); a PPO-shaped loop (a policy forward pass of about 1 ms per
+batch between steps) with synchronous steps against EnvPool-style asynchronous
+ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
+the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames.
 `python clients/python/bench.py [ADDRESS]`."""
 
-import sys
-import time
+import os
 
-import numpy as np
+# The stand-in policy's matrix products on one thread, as a learner pinned to a core.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 from loader_gym import Connection, LoaderGymEnv, LoaderGymVectorEnv
 
@@ -43,6 +51,7 @@ def main():
     print("|---|---|---|")
     for name, n, r in rows:
         print(f"| {name} | {n} | {r:,.0f} |")
+    ppo_shaped(conn.address)
     print("\n| frame | size | ms per frame, median (min-max) over rounds |")
     print("|---|---|---|")
     for machine, pile, size in (("st14", "reduced", (480, 240)), ("st14", "reduced", (960, 480)), ("r520s", "reduced", (480, 240)), ("st14", "rocks", (480, 240))):
@@ -62,6 +71,80 @@ def main():
         print(f"| {machine} {pile} | {size[0]}x{size[1]} | {rounds[2]:.2f} ({rounds[0]:.2f}-{rounds[-1]:.2f}) |")
         e.close()
     conn.close()
+
+
+class Policy:
+    """A stand-in forward pass: matrix products (numpy releases the GIL in them, as
+    torch does), repeated to take about `seconds` per batch whatever its size."""
+
+    def __init__(self, seconds: float):
+        rng = np.random.default_rng(0)
+        self.w = rng.standard_normal((256, 256)).astype(np.float32) / 16
+        self.x = rng.standard_normal((64, 256)).astype(np.float32)
+        self.reps = 1
+        t0 = time.perf_counter()
+        for _ in range(50):
+            self._work()
+        per = (time.perf_counter() - t0) / 50
+        self.reps = max(1, round(seconds / per))
+
+    def _work(self):
+        y = self.x
+        for _ in range(self.reps):
+            y = np.tanh(y @ self.w)
+        return y
+
+    def __call__(self, obs):
+        self._work()
+        return np.clip(obs[:, :1] * 0.0 + 0.5, -1, 1).astype(np.float32)
+
+
+def ppo_shaped(address, batch=128, rounds=7, seconds=1.5):
+    """Env-steps per second of `obs -> policy -> step` over `batch` envs, against
+    EnvPool's asynchronous loop over 2 x `batch` envs with batch_size `batch`
+    (`recv -> policy -> send`): the same policy call per `batch` env-steps, but the
+    server steps one half while the policy runs on the other. Alternating rounds."""
+    policy = Policy(1e-3)
+    t0 = time.perf_counter()
+    for _ in range(20):
+        policy(np.zeros((batch, 14), dtype=np.float32))
+    infer_ms = (time.perf_counter() - t0) / 20 * 1e3
+    sync = LoaderGymVectorEnv(batch, "st14", address=address)
+    pool = LoaderGymVectorEnv(2 * batch, "st14", address=address, batch_size=batch)
+    obs, _ = sync.reset(seed=1)
+    pool.async_reset(seed=1)
+
+    def sync_round():
+        nonlocal obs
+        t0, k = time.perf_counter(), 0
+        while time.perf_counter() - t0 < seconds:
+            obs = sync.step(policy(obs))[0]
+            k += 1
+        return k * batch / (time.perf_counter() - t0)
+
+    def async_round():
+        t0, k = time.perf_counter(), 0
+        while time.perf_counter() - t0 < seconds:
+            o, _, _, _, info = pool.recv()
+            pool.send(policy(o), info["env_id"])
+            k += 1
+        return k * batch / (time.perf_counter() - t0)
+
+    sync_round(), async_round()  # warm up
+    s, a = [], []
+    for _ in range(rounds):
+        s.append(sync_round())
+        a.append(async_round())
+    ratio = sorted(x / y for x, y in zip(a, s))
+    med = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
+    print(f"\nPPO-shaped loop, {batch} envs per policy call ({infer_ms:.2f} ms per call), {rounds} alternating rounds of {seconds} s; host load {os.getloadavg()[0]:.2f}")
+    print("| loop | env-steps/s, median (min-max) |")
+    print("|---|---|")
+    print(f"| synchronous: step {batch} envs, then the policy | {med(s):,.0f} ({min(s):,.0f}-{max(s):,.0f}) |")
+    print(f"| asynchronous: {2 * batch} envs, recv/send {batch} (EnvPool) | {med(a):,.0f} ({min(a):,.0f}-{max(a):,.0f}) |")
+    print(f"| asynchronous / synchronous, median of per-round ratios | {med(ratio):.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+    sync.close()
+    pool.close()
 
 
 if __name__ == "__main__":

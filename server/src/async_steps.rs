@@ -99,8 +99,12 @@ impl AsyncSteps {
         Ok(pb::SendResponse { in_flight: q.count as u32 })
     }
 
-    /// Waits for `batch_size` envs sent on this stream and answers with them.
-    pub async fn recv(&mut self, r: pb::RecvRequest) -> Result<pb::StepResponse, GymError> {
+    /// Starts `r.send` if it has one, then waits for `batch_size` envs sent on this
+    /// stream and answers with them.
+    pub async fn recv(&mut self, svc: &Service, r: pb::RecvRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
+        if let Some(send) = r.send {
+            self.send(svc, send, caller).await?;
+        }
         let Some(q) = self.handles.get_mut(&r.handle).filter(|q| q.count > 0) else {
             return Err(GymError::FailedPrecondition(format!(
                 "recv: handle = {} has no envs sent and not yet received on this stream: send first",

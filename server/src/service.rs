@@ -197,7 +197,7 @@ impl Service {
                 self.close(c, caller).map(A::Close)
             }
             Some(Q::Send(s)) => steps.send(self, s, caller).await.map(A::Send),
-            Some(Q::Recv(r)) => steps.recv(r).await.map(A::Recv),
+            Some(Q::Recv(r)) => steps.recv(self, r, caller).await.map(A::Recv),
             None => Err(GymError::InvalidArgument("request: one of create, reset, step, close, send, recv is required".into())),
         };
         let response = result.unwrap_or_else(|e| {

@@ -84,14 +84,14 @@ def test_misuse_is_refused_and_the_env_goes_on(address):
     env.close()
 
 
-def test_sb3_step_async_overlaps_and_matches_step(address):
+def test_sb3_step_async_and_step_wait_send_and_receive_and_match_step(address):
     a = SB3VecEnv(3, "st14", address=address, **SHORT)
     b = SB3VecEnv(3, "st14", address=address, **SHORT)
     assert np.array_equal(a.reset(), b.reset())
     for t in range(60):
         acts = np.stack([action(e, t) for e in range(3)])
         a.step_async(acts)
-        # The server is stepping `a` while this process works on `b`.
+        # Sent (it travels with step_wait's recv, one message).
         assert a._b.in_flight == 3
         b._b.asynchronous = False  # b steps synchronously: the reference
         b.step_async(acts)

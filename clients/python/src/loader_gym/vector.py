@@ -50,6 +50,8 @@ class _Batch:
         # back in its order, and sends finish in the order sent).
         self._sends: collections.deque[list[int]] = collections.deque()
         self._flying = np.zeros(num_envs, dtype=bool)
+        # The last send, not yet transmitted: it goes with the next recv.
+        self._unsent = None
 
     @property
     def in_flight(self) -> int:
@@ -94,7 +96,9 @@ class _Batch:
         return call(self.conn.stub.Step, req)
 
     def send(self, actions, env_ids=None):
-        """Starts stepping `env_ids` (all when None) on the server; returns at once."""
+        """Starts stepping `env_ids` (all when None); returns at once. The request
+        travels with the next `recv` (one message, as EnvPool's loop sends a batch
+        and then waits for the next), or alone when another send comes first."""
         if not self.asynchronous:
             raise RuntimeError("send: this server has no asynchronous steps (its ServerInfo.features lacks async_steps)")
         ids = list(range(self.n)) if env_ids is None else self._ids(env_ids)
@@ -104,7 +108,9 @@ class _Batch:
             raise ValueError(f"env_id = {busy[0]}: env {busy[0]} is sent and not yet received; recv it before sending it again")
         if self.session is None:
             self.session = Session(self.conn)
-        self.session.send(pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes()))
+        if self._unsent is not None:
+            self.session.send(self._unsent)
+        self._unsent = pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes())
         self._sends.append(ids)
         self._flying[ids] = True
 
@@ -112,8 +118,12 @@ class _Batch:
         """The next `batch_size` envs stepped (a StepResponse with `env_ids`)."""
         if not 1 <= batch_size <= self.in_flight:
             raise ValueError(f"batch_size = {batch_size}: allowed 1 to {self.in_flight} (the envs sent and not yet received)")
+        request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
+        if self._unsent is not None:
+            request.send.CopyFrom(self._unsent)
+            self._unsent = None
         try:
-            r = self.session.recv(pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True))
+            r = self.session.recv(request)
         except LoaderGymError as e:
             if "the send of envs" in e.message:
                 # The oldest send failed (bad actions, an env not reset): the server
