@@ -74,15 +74,6 @@ impl ServerState {
     }
 }
 
-/// Decrements a counter when dropped.
-pub struct Counted<'a>(pub &'a AtomicUsize);
-
-impl Drop for Counted<'_> {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::SeqCst);
-    }
-}
-
 /// Runs env work: inline when light, else on the blocking pool within the compute
 /// slots; a panic becomes INTERNAL.
 pub async fn compute<T: Send + 'static>(

@@ -256,13 +256,13 @@ impl crate::stream::StreamHandler for Process {
 
 #[tonic::async_trait]
 impl pb::environment_server::Environment for DmEnvRpc {
-    type ProcessStream = tokio_stream::wrappers::ReceiverStream<Result<pb::EnvironmentResponse, Status>>;
+    type ProcessStream = std::pin::Pin<Box<dyn tokio_stream::Stream<Item = Result<pb::EnvironmentResponse, Status>> + Send>>;
 
     async fn process(&self, r: Request<Streaming<pb::EnvironmentRequest>>) -> Result<Response<Self::ProcessStream>, Status> {
         self.svc.admit()?;
         let caller = caller_of(&r);
         let handler = Process { svc: self.svc.clone(), caller, worlds: HashMap::new(), pending_seeds: HashMap::new(), joined: None };
         let (state, grace) = self.svc.stream_context();
-        Ok(Response::new(crate::stream::serve(handler, r.into_inner(), state, grace)))
+        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), state, grace))))
     }
 }
