@@ -133,13 +133,13 @@ async fn main() {
 
     println!();
     println!(
-        "batched env-steps per second (ST14 dig task, one handle, unary Step) vs the same batch in-process, {ROUNDS_BATCH} alternating rounds"
+        "batched env-steps per second (ST14 dig task, one handle, unary Step; packed: arrays as bytes) vs the same batch in-process, {ROUNDS_BATCH} alternating rounds"
     );
     println!(
         "| batch | gRPC env-steps/s, median (min-max) | in-process env-steps/s, median (min-max) | gRPC / in-process, median of per-round ratios (min-max) |"
     );
     println!("|---|---|---|---|");
-    for batch in [1usize, 4, 16, 64, 256, 1024] {
+    for (batch, packed) in [(1usize, false), (4, false), (16, false), (64, false), (256, false), (256, true), (1024, false), (1024, true)] {
         let steps = (30_000 / batch).clamp(30, 1000);
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
@@ -149,7 +149,17 @@ async fn main() {
             c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
             let t0 = Instant::now();
             for _ in 0..steps {
-                c.step(pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() }).await.unwrap();
+                let request = if packed {
+                    pb::StepRequest {
+                        handle: h.clone(),
+                        actions_packed: actions.iter().flat_map(|a| a.to_le_bytes()).collect(),
+                        packed,
+                        ..Default::default()
+                    }
+                } else {
+                    pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() }
+                };
+                c.step(request).await.unwrap();
             }
             grpc.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
             c.close(pb::CloseRequest { handle: h }).await.unwrap();
@@ -163,7 +173,8 @@ async fn main() {
             local.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
         }
         let ratio: Vec<f64> = grpc.iter().zip(&local).map(|(g, l)| g / l).collect();
-        println!("| {batch} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
+        let name = if packed { format!("{batch}, packed arrays") } else { batch.to_string() };
+        println!("| {name} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
     }
 }
 
