@@ -81,12 +81,16 @@ class Policy:
         rng = np.random.default_rng(0)
         self.w = rng.standard_normal((256, 256)).astype(np.float32) / 16
         self.x = rng.standard_normal((64, 256)).astype(np.float32)
+        # The median of 9 timings of 20 products, so a burst of other work does not
+        # skew the calibration.
         self.reps = 1
-        t0 = time.perf_counter()
-        for _ in range(50):
-            self._work()
-        per = (time.perf_counter() - t0) / 50
-        self.reps = max(1, round(seconds / per))
+        timings = []
+        for _ in range(9):
+            t0 = time.perf_counter()
+            for _ in range(20):
+                self._work()
+            timings.append((time.perf_counter() - t0) / 20)
+        self.reps = max(1, round(seconds / sorted(timings)[4]))
 
     def _work(self):
         y = self.x
@@ -105,10 +109,13 @@ def ppo_shaped(address, batch=128, rounds=7, seconds=1.5):
     (`recv -> policy -> send`): the same policy call per `batch` env-steps, but the
     server steps one half while the policy runs on the other. Alternating rounds."""
     policy = Policy(1e-3)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        policy(np.zeros((batch, 14), dtype=np.float32))
-    infer_ms = (time.perf_counter() - t0) / 20 * 1e3
+    calls = []
+    for _ in range(9):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            policy(np.zeros((batch, 14), dtype=np.float32))
+        calls.append((time.perf_counter() - t0) / 20)
+    infer_ms = sorted(calls)[4] * 1e3
     sync = LoaderGymVectorEnv(batch, "st14", address=address)
     pool = LoaderGymVectorEnv(2 * batch, "st14", address=address, batch_size=batch)
     obs, _ = sync.reset(seed=1)

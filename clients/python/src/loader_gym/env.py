@@ -8,6 +8,7 @@ import numpy as np
 from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, call
+from .session import Session
 from .spaces import box, check_keywords, env_config, info_dict
 
 RENDER_MODES = ["rgb_array"]
@@ -58,6 +59,7 @@ class LoaderGymEnv(gym.Env):
         **config,
     ):
         self._conn = None
+        self._session = None
         check_keywords(type(self).__name__, config)
         check_render_mode(render_mode)
         self.render_mode = render_mode
@@ -88,7 +90,14 @@ class LoaderGymEnv(gym.Env):
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32).reshape(-1)
-        r = call(self._conn.stub.Step, pb.StepRequest(handle=self._handle, actions=a.tolist()))
+        req = pb.StepRequest(handle=self._handle, actions=a.tolist())
+        if "async_steps" in getattr(self._conn.info, "features", ()):
+            # On a Session stream: one message each way, no call set up per step.
+            if self._session is None:
+                self._session = Session(self._conn)
+            r = self._session.call("step", req)
+        else:
+            r = call(self._conn.stub.Step, req)
         obs = np.array(r.observations, dtype=np.float32)
         return obs, float(r.rewards[0]), bool(r.terminated[0]), bool(r.truncated[0]), info_dict(r.info, 0, self._action_len)
 
@@ -101,6 +110,9 @@ class LoaderGymEnv(gym.Env):
         return frame(call(self._conn.stub.Render, pb.RenderRequest(handle=self._handle, env_index=0, width=w, height=h)))
 
     def close(self):
+        if getattr(self, "_session", None) is not None:
+            self._session.close()
+            self._session = None
         if self._conn is not None:
             if getattr(self, "_handle", None) is not None:
                 try:

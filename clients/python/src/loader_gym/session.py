@@ -10,6 +10,7 @@ so one reader thread is all it takes."""
 from __future__ import annotations
 
 import queue
+import weakref
 
 import grpc
 import numpy as np
@@ -29,6 +30,8 @@ class Session:
     def __init__(self, conn):
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
         self._responses = conn.stub.Session(iter(self._requests.get, _END))
+        # An abandoned session still ends its stream (and grpc's thread feeding it).
+        weakref.finalize(self, self._requests.put, _END)
         self._unread = 0
         self._closed = False
 
@@ -44,7 +47,10 @@ class Session:
     def _unwrap(r: pb.SessionResponse, want: str):
         kind = r.WhichOneof("response")
         if kind == "error":
-            raise LoaderGymError(_CODES.get(r.error.code, grpc.StatusCode.UNKNOWN), r.error.message)
+            code = _CODES.get(r.error.code, grpc.StatusCode.UNKNOWN)
+            if code == grpc.StatusCode.UNAVAILABLE:
+                raise ServerUnavailable(r.error.message)
+            raise LoaderGymError(code, r.error.message)
         if kind != want:
             raise LoaderGymError(grpc.StatusCode.INTERNAL, f"session: expected a {want} response, got {kind}")
         return getattr(r, want)
@@ -65,6 +71,16 @@ class Session:
         if self._closed:
             raise LoaderGymError(grpc.StatusCode.FAILED_PRECONDITION, "session: closed")
         self._requests.put(pb.SessionRequest(**request))
+
+    def call(self, kind: str, request):
+        """A synchronous request (`kind`: "step", "reset", ...) and its answer."""
+        self._put(**{kind: request})
+        try:
+            self._acks()
+        except LoaderGymError:
+            self._next()  # this request's own answer, read to keep the stream in step
+            raise
+        return self._unwrap(self._next(), kind)
 
     def send(self, request: pb.SendRequest):
         """Starts stepping; its answer (or error) is read by the next call."""

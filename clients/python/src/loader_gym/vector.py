@@ -93,7 +93,12 @@ class _Batch:
             req.actions_packed = a.tobytes()
         else:
             req.actions.extend(a.tolist())
-        return call(self.conn.stub.Step, req)
+        if not self.asynchronous:
+            return call(self.conn.stub.Step, req)
+        # On the Session stream: one message each way, no call set up per step.
+        if self.session is None:
+            self.session = Session(self.conn)
+        return self.session.call("step", req)
 
     def send(self, actions, env_ids=None):
         """Starts stepping `env_ids` (all when None); returns at once. The request
