@@ -12,14 +12,31 @@
 //! reported by the recv that reaches it, and its envs are free again.
 
 use std::collections::{HashMap, VecDeque};
+use std::future::Future;
 
 use tokio::task::JoinHandle;
 
-use crate::gym::{BatchStep, GymError, echo};
+use crate::gym::{BatchStep, GymError, echo, select_envs};
 use crate::packed;
 use crate::pb;
 use crate::principal::Caller;
-use crate::service::Service;
+
+/// What the asynchronous steps need of the service: admission, a handle's size, and
+/// a step of some of its envs (the service's own, with its locks and compute pool).
+pub(crate) trait Stepper: Clone + Send + Sync + 'static {
+    /// Refuses new work while the server shuts down.
+    fn admit(&self) -> Result<(), GymError>;
+    /// Envs in a handle the caller owns.
+    fn envs(&self, handle: &str, caller: &Caller) -> impl Future<Output = Result<usize, GymError>> + Send;
+    /// Steps the envs `ids` of a handle.
+    fn step(
+        &self,
+        handle: &str,
+        caller: &Caller,
+        ids: Vec<u32>,
+        actions: Vec<f32>,
+    ) -> impl Future<Output = Result<BatchStep, GymError>> + Send;
+}
 
 /// A send stepping on its own task.
 type Stepping = JoinHandle<Result<BatchStep, GymError>>;
@@ -63,45 +80,35 @@ impl AsyncSteps {
     }
 
     /// Starts stepping the envs of `r` (all when it names none).
-    pub async fn send(&mut self, svc: &Service, r: pb::SendRequest, caller: &Caller) -> Result<pb::SendResponse, GymError> {
+    pub async fn send(&mut self, svc: &impl Stepper, r: pb::SendRequest, caller: &Caller) -> Result<pb::SendResponse, GymError> {
         svc.admit()?;
         let actions = packed::actions("actions", r.actions, &r.actions_packed)?;
         if !self.handles.contains_key(&r.handle) {
             // The handle's size, once (its owner is checked here too).
-            let envs = svc.with_batch(&r.handle, caller, |_| false, |b| Ok(b.len())).await?;
+            let envs = svc.envs(&r.handle, caller).await?;
             let q = Queue { envs, in_flight: vec![false; envs], count: 0, pending: VecDeque::new(), ready: BatchStep::default() };
             self.handles.insert(r.handle.clone(), q);
         }
         let q = self.handles.get_mut(&r.handle).expect("inserted above");
-        let ids: Vec<u32> = if r.env_ids.is_empty() { (0..q.envs as u32).collect() } else { r.env_ids };
-        let mut seen = vec![false; q.envs];
-        for (k, &id) in ids.iter().enumerate() {
-            let i = id as usize;
-            if i >= q.envs {
-                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", q.envs - 1)));
-            }
-            if std::mem::replace(&mut seen[i], true) {
-                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
-            }
-            if q.in_flight[i] {
-                return Err(GymError::FailedPrecondition(format!(
-                    "env_ids[{k}] = {id}: env {id} is sent and not yet received; recv it before sending it again"
-                )));
-            }
+        let ids: Vec<u32> = select_envs(q.envs, &r.env_ids)?.into_iter().map(|i| i as u32).collect();
+        if let Some((k, &id)) = ids.iter().enumerate().find(|(_, id)| q.in_flight[**id as usize]) {
+            return Err(GymError::FailedPrecondition(format!(
+                "env_ids[{k}] = {id}: env {id} is sent and not yet received; recv it before sending it again"
+            )));
         }
         for &id in &ids {
             q.in_flight[id as usize] = true;
         }
         q.count += ids.len();
         let (svc, caller, handle, sent) = (svc.clone(), caller.clone(), r.handle.clone(), ids.clone());
-        let task = tokio::spawn(async move { svc.step_envs(&handle, &caller, sent, actions, Ok).await });
+        let task = tokio::spawn(async move { svc.step(&handle, &caller, sent, actions).await });
         q.pending.push_back((ids, task));
         Ok(pb::SendResponse { in_flight: q.count as u32 })
     }
 
     /// Starts `r.send` if it has one, then waits for `batch_size` envs sent on this
     /// stream and answers with them.
-    pub async fn recv(&mut self, svc: &Service, r: pb::RecvRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
+    pub async fn recv(&mut self, svc: &impl Stepper, r: pb::RecvRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
         if let Some(send) = r.send {
             self.send(svc, send, caller).await?;
         }

@@ -16,7 +16,7 @@ use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS};
 use tokio_stream::Stream;
 use tonic::{Request, Response, Status, Streaming};
 
-use crate::async_steps::AsyncSteps;
+use crate::async_steps::{AsyncSteps, Stepper};
 use crate::convert::spec;
 use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, echo};
 use crate::packed;
@@ -29,6 +29,21 @@ use crate::state::compute;
 
 /// Protocol version of `proto/loadergym/v2`.
 pub const PROTOCOL_VERSION: u32 = 2;
+
+/// The service as the asynchronous steps see it.
+impl Stepper for Service {
+    fn admit(&self) -> Result<(), GymError> {
+        Service::admit(self)
+    }
+
+    async fn envs(&self, handle: &str, caller: &Caller) -> Result<usize, GymError> {
+        self.with_batch(handle, caller, |_| false, |b| Ok(b.len())).await
+    }
+
+    async fn step(&self, handle: &str, caller: &Caller, ids: Vec<u32>, actions: Vec<f32>) -> Result<BatchStep, GymError> {
+        self.step_envs(handle, caller, ids, actions, Ok).await
+    }
+}
 
 /// The optional protocol features this server has (`ServerInfo.features`).
 pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use loader_gym_plant::View;
 
-use crate::gym::batch_step::BatchStep;
+use crate::gym::batch_step::{BatchStep, SlotOut};
 use crate::gym::config::{AutoresetMode, GymConfig};
 use crate::gym::env::Env;
 use crate::gym::error::GymError;
@@ -30,15 +30,27 @@ pub struct EnvBatch {
 /// Batches at least this large step their envs on several threads.
 const PARALLEL_FROM: usize = 64;
 
-/// One env's part of a batch step.
-pub(crate) struct SlotOut {
-    pub obs: Vec<f32>,
-    pub reward: f32,
-    pub terminated: bool,
-    pub truncated: bool,
-    pub info: StepInfo,
-    /// SAME_STEP: the ended episode's last observation and info.
-    pub last: Option<(Vec<f32>, StepInfo)>,
+/// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
+/// range and at most once.
+pub fn select_envs(n: usize, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
+    if env_ids.is_empty() {
+        return Ok((0..n).collect());
+    }
+    let mut seen = vec![false; n];
+    env_ids
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| {
+            let i = id as usize;
+            if i >= n {
+                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", n - 1)));
+            }
+            if std::mem::replace(&mut seen[i], true) {
+                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
+            }
+            Ok(i)
+        })
+        .collect()
 }
 
 /// Steps (or autoresets) one env.
@@ -150,28 +162,9 @@ impl EnvBatch {
         Ok((obs, infos))
     }
 
-    /// The envs `env_ids` names (all, in order, when empty), checked: each in range
-    /// and at most once.
+    /// The envs `env_ids` names (all, in order, when empty), checked.
     pub fn selected(&self, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
-        let n = self.slots.len();
-        if env_ids.is_empty() {
-            return Ok((0..n).collect());
-        }
-        let mut seen = vec![false; n];
-        env_ids
-            .iter()
-            .enumerate()
-            .map(|(k, &id)| {
-                let i = id as usize;
-                if i >= n {
-                    return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", n - 1)));
-                }
-                if std::mem::replace(&mut seen[i], true) {
-                    return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
-                }
-                Ok(i)
-            })
-            .collect()
+        select_envs(self.slots.len(), env_ids)
     }
 
     /// Checks and, if the config says so, clips the packed actions of the envs `ids`.

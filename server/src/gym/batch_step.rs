@@ -2,8 +2,18 @@
 //! observation at `[k * K, (k + 1) * K)`), and how results of several steps are
 //! queued and cut into batches (the asynchronous steps' `recv`).
 
-use crate::gym::batch::SlotOut;
 use crate::gym::info::StepInfo;
+
+/// One env's part of a batch step.
+pub(crate) struct SlotOut {
+    pub obs: Vec<f32>,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
+    /// SAME_STEP: the ended episode's last observation and info.
+    pub last: Option<(Vec<f32>, StepInfo)>,
+}
 
 /// The result of stepping envs of a batch.
 #[derive(Debug, Clone, PartialEq, Default)]
