@@ -59,6 +59,8 @@ def test_send_and_recv_follow_the_synchronous_trajectories(address):
 
 def test_misuse_is_refused_and_the_env_goes_on(address):
     env = LoaderGymVectorEnv(3, "st14", address=address, batch_size=1)
+    with pytest.raises(RuntimeError, match=r"recv: no envs are sent and not yet received; call async_reset\(\) or send\(\) first"):
+        env.recv()
     env.async_reset(seed=1)
     with pytest.raises(ValueError, match=r"batch_size = 4: allowed a whole number from 1 to num_envs \(3\)"):
         LoaderGymVectorEnv(3, "st14", address=address, batch_size=4)

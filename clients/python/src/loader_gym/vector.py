@@ -248,8 +248,9 @@ class LoaderGymVectorEnv(VectorEnv):
         self._b.send(actions, ids)
 
     def recv(self):
-        """The next `batch_size` envs ready: (obs, rewards, terminated, truncated,
-        infos), `infos["env_id"]` their ids, in the order they finished."""
+        """The next `batch_size` envs ready (all that are in flight when fewer):
+        (obs, rewards, terminated, truncated, infos), `infos["env_id"]` their ids,
+        in the order they finished."""
         if self._reset_left is not None:
             start, obs, info = self._reset_left
             end = min(start + self.batch_size, self.num_envs)
@@ -259,7 +260,9 @@ class LoaderGymVectorEnv(VectorEnv):
             infos = {key: v[start:end] for key, v in info.items()}
             infos["env_id"] = self._last_ids
             return obs[start:end], np.zeros(k, dtype=np.float32), np.zeros(k, dtype=bool), np.zeros(k, dtype=bool), infos
-        r = self._b.recv(min(self.batch_size, self._b.in_flight) if self._b.in_flight else self.batch_size)
+        if not self._b.in_flight:
+            raise RuntimeError("recv: no envs are sent and not yet received; call async_reset() or send() first")
+        r = self._b.recv(min(self.batch_size, self._b.in_flight))
         n = len(r.env_ids)
         obs, rewards, terminated, truncated, infos = self._result(r, n)
         self._last_ids = np.array(r.env_ids, dtype=np.int32)
