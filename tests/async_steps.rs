@@ -176,8 +176,33 @@ async fn some_envs_and_packed_arrays_carry_the_same_values() {
         assert_eq!(p.truncated, plain.truncated.iter().map(|&x| x as u8).collect::<Vec<_>>());
         assert_eq!(p.has_final, plain.has_final.iter().map(|&x| x as u8).collect::<Vec<_>>());
         assert_eq!(floats(&p.final_observations), plain.final_observations);
-        // (Compared as bytes: unset values are NaN.)
-        assert_eq!(info(&packed.info).encode_to_vec(), info(&plain.info).encode_to_vec());
+        // The info: its float64 columns packed in the stated order, the rest as is
+        // (compared as bytes: unset values are NaN).
+        let plain_info = info(&plain.info);
+        let columns = [
+            &plain_info.dig_time_s,
+            &plain_info.dig_work,
+            &plain_info.payload_weighed_kg,
+            &plain_info.payload_true_kg,
+            &plain_info.reward_time,
+            &plain_info.reward_work,
+            &plain_info.reward_payload,
+            &plain_info.reward_failure,
+            &plain_info.time_s,
+        ];
+        let want: Vec<u8> = columns.into_iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        assert_eq!(p.info_f64, want);
+        let rest = |i: &pb::BatchInfo| pb::BatchInfo {
+            phase: i.phase.clone(),
+            failure: i.failure.clone(),
+            baseline_action: i.baseline_action.clone(),
+            episode: i.episode.clone(),
+            ..Default::default()
+        };
+        assert_eq!(info(&packed.info).encode_to_vec(), rest(plain_info).encode_to_vec());
+        if let Some(f) = &plain.final_info {
+            assert_eq!(p.final_info_f64.len(), 8 * 9 * f.time_s.len());
+        }
     }
     // A step of some envs moves only those, in the order asked.
     let before = step(&mut c, &a, vec![0.0; 3]).await.unwrap();

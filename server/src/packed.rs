@@ -15,6 +15,24 @@ fn flag_bytes(v: &[bool]) -> Vec<u8> {
     v.iter().map(|&b| b as u8).collect()
 }
 
+/// An info's float64 columns moved out as little-endian bytes, in the field order
+/// `PackedArrays.info_f64` states.
+fn info_f64(info: &mut Option<pb::BatchInfo>) -> Vec<u8> {
+    let Some(i) = info.as_mut() else { return Vec::new() };
+    let columns = [
+        &mut i.dig_time_s,
+        &mut i.dig_work,
+        &mut i.payload_weighed_kg,
+        &mut i.payload_true_kg,
+        &mut i.reward_time,
+        &mut i.reward_work,
+        &mut i.reward_payload,
+        &mut i.reward_failure,
+        &mut i.time_s,
+    ];
+    columns.into_iter().flat_map(|c| std::mem::take(c).into_iter().flat_map(f64::to_le_bytes)).collect()
+}
+
 /// A step response with its arrays moved into `packed` (the repeated fields emptied).
 pub fn pack_step(mut r: pb::StepResponse) -> pb::StepResponse {
     r.packed = Some(pb::PackedArrays {
@@ -24,13 +42,19 @@ pub fn pack_step(mut r: pb::StepResponse) -> pb::StepResponse {
         truncated: flag_bytes(&std::mem::take(&mut r.truncated)),
         has_final: flag_bytes(&std::mem::take(&mut r.has_final)),
         final_observations: f32_bytes(&std::mem::take(&mut r.final_observations)),
+        info_f64: info_f64(&mut r.info),
+        final_info_f64: info_f64(&mut r.final_info),
     });
     r
 }
 
-/// A reset response with its observations moved into `packed`.
+/// A reset response with its observations and info columns moved into `packed`.
 pub fn pack_reset(mut r: pb::ResetResponse) -> pb::ResetResponse {
-    r.packed = Some(pb::PackedArrays { observations: f32_bytes(&std::mem::take(&mut r.observations)), ..Default::default() });
+    r.packed = Some(pb::PackedArrays {
+        observations: f32_bytes(&std::mem::take(&mut r.observations)),
+        info_f64: info_f64(&mut r.info),
+        ..Default::default()
+    });
     r
 }
 
@@ -88,5 +112,45 @@ mod tests {
         assert_eq!(a.terminated, vec![1, 0]);
         assert_eq!(a.truncated, vec![0, 1]);
         assert_eq!(a.has_final, vec![0, 1]);
+    }
+
+    #[test]
+    fn packed_info_columns_hold_the_same_values_in_the_stated_order() {
+        let info = pb::BatchInfo {
+            dig_time_s: vec![f64::NAN, 7.5],
+            dig_work: vec![1.0, 2.0],
+            payload_weighed_kg: vec![3.0, 4.0],
+            payload_true_kg: vec![5.0, 6.0],
+            reward_time: vec![-0.1, -0.2],
+            reward_work: vec![0.0, -1e-3],
+            reward_payload: vec![0.5, 0.25],
+            reward_failure: vec![0.0, -1.0],
+            time_s: vec![10.0, 20.0],
+            phase: vec![1, 2],
+            episode: vec![3, 4],
+            ..Default::default()
+        };
+        let p = pack_step(pb::StepResponse { info: Some(info.clone()), ..Default::default() });
+        let doubles: Vec<f64> = p.packed.unwrap().info_f64.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let want: Vec<f64> = [
+            &info.dig_time_s,
+            &info.dig_work,
+            &info.payload_weighed_kg,
+            &info.payload_true_kg,
+            &info.reward_time,
+            &info.reward_work,
+            &info.reward_payload,
+            &info.reward_failure,
+            &info.time_s,
+        ]
+        .into_iter()
+        .flatten()
+        .copied()
+        .collect();
+        assert_eq!(doubles.len(), want.len());
+        assert!(doubles.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()));
+        let left = p.info.unwrap();
+        assert!(left.dig_time_s.is_empty() && left.time_s.is_empty());
+        assert_eq!((left.phase, left.episode), (info.phase, info.episode));
     }
 }

@@ -57,6 +57,36 @@ def test_send_and_recv_follow_the_synchronous_trajectories(address):
     pool.close()
 
 
+def test_packed_infos_equal_plain_ones(address):
+    packed = LoaderGymVectorEnv(3, "st14", address=address, autoreset="same_step", **SHORT)
+    plain = LoaderGymVectorEnv(3, "st14", address=address, autoreset="same_step", **SHORT)
+    plain._b.packed = False
+    plain._b.asynchronous = False  # unary steps with repeated fields: the reference
+
+    def same(a, b):
+        assert a.keys() == b.keys()
+        for k in a:
+            if k in ("final_info", "final_obs"):
+                for x, y in zip(a[k], b[k]):
+                    if isinstance(x, dict):
+                        assert x.keys() == y.keys() and all(np.array_equal(x[j], y[j]) or x[j] == y[j] for j in x if x[j] is not None), k
+                    else:
+                        assert np.array_equal(x, y), k
+            else:
+                assert np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f"), k
+
+    same(packed.reset(seed=4)[1], plain.reset(seed=4)[1])
+    ended = 0
+    for t in range(60):
+        acts = np.stack([action(e, t) for e in range(3)])
+        a, b = packed.step(acts), plain.step(acts)
+        same(a[4], b[4])
+        ended += int(a[2].any() or a[3].any())
+    assert ended, "no episode ended: final infos not compared"
+    packed.close()
+    plain.close()
+
+
 def test_misuse_is_refused_and_the_env_goes_on(address):
     env = LoaderGymVectorEnv(3, "st14", address=address, batch_size=1)
     with pytest.raises(RuntimeError, match=r"recv: no envs are sent and not yet received; call async_reset\(\) or send\(\) first"):

@@ -62,40 +62,42 @@ def _opt(x: float):
     return None if math.isnan(x) else x
 
 
-def info_dict(info: pb.BatchInfo, i: int, action_len: int) -> dict:
-    """Env i's info (no timestamps: identical for identical seeds and actions)."""
-    return {
-        "phase": PHASES.get(info.phase[i], "unknown"),
-        "failure": info.failure[i],
-        "dig_time_s": _opt(info.dig_time_s[i]),
-        "dig_work": _opt(info.dig_work[i]),
-        "payload_weighed_kg": _opt(info.payload_weighed_kg[i]),
-        "payload_true_kg": info.payload_true_kg[i],
-        "baseline_action": np.array(info.baseline_action[i * action_len : (i + 1) * action_len], dtype=np.float32),
-        "reward_time": info.reward_time[i],
-        "reward_work": info.reward_work[i],
-        "reward_payload": info.reward_payload[i],
-        "reward_failure": info.reward_failure[i],
-        "time_s": info.time_s[i],
-        # Not "episode": that key belongs to Monitor / RecordEpisodeStatistics.
-        "episode_index": info.episode[i],
-    }
+#: The info's float64 columns, in BatchInfo's (and `PackedArrays.info_f64`'s) order.
+F64_COLUMNS = ("dig_time_s", "dig_work", "payload_weighed_kg", "payload_true_kg", "reward_time", "reward_work", "reward_payload", "reward_failure", "time_s")
+#: Those unset (NaN) until an episode reaches breakout.
+_OPTIONAL = ("dig_time_s", "dig_work", "payload_weighed_kg")
 
 
-def info_arrays(info: pb.BatchInfo, n: int, action_len: int) -> dict:
-    """The infos of n envs as a dict of arrays (Gymnasium vector-env layout)."""
+def f64_columns(info: pb.BatchInfo, n: int, packed: bytes = b"") -> dict:
+    """The info's float64 columns as arrays: from `packed` (PackedArrays.info_f64,
+    one memcpy) when given, else from the repeated fields."""
+    if packed:
+        block = np.frombuffer(packed, dtype="<f8").reshape(len(F64_COLUMNS), n).copy()
+        return dict(zip(F64_COLUMNS, block))
+    return {k: np.array(getattr(info, k), dtype=np.float64) for k in F64_COLUMNS}
+
+
+def info_dict(info: pb.BatchInfo, i: int, action_len: int, columns: dict | None = None) -> dict:
+    """Env i's info (no timestamps: identical for identical seeds and actions);
+    `columns` are the float64 columns when they came packed."""
+    value = (lambda k: float(columns[k][i])) if columns is not None else (lambda k: getattr(info, k)[i])
+    out = {"phase": PHASES.get(info.phase[i], "unknown"), "failure": info.failure[i]}
+    for k in F64_COLUMNS:
+        out[k] = _opt(value(k)) if k in _OPTIONAL else value(k)
+        if k == "payload_true_kg":
+            out["baseline_action"] = np.array(info.baseline_action[i * action_len : (i + 1) * action_len], dtype=np.float32)
+    # Not "episode": that key belongs to Monitor / RecordEpisodeStatistics.
+    out["episode_index"] = info.episode[i]
+    return out
+
+
+def info_arrays(info: pb.BatchInfo, n: int, action_len: int, packed: bytes = b"") -> dict:
+    """The infos of n envs as a dict of arrays (Gymnasium vector-env layout);
+    `packed`: the float64 columns as PackedArrays.info_f64."""
     out = {
         "phase": np.array([PHASES.get(p, "unknown") for p in info.phase], dtype=object),
         "failure": np.array(list(info.failure), dtype=object),
-        "dig_time_s": np.array(info.dig_time_s, dtype=np.float64),
-        "dig_work": np.array(info.dig_work, dtype=np.float64),
-        "payload_weighed_kg": np.array(info.payload_weighed_kg, dtype=np.float64),
-        "payload_true_kg": np.array(info.payload_true_kg, dtype=np.float64),
-        "reward_time": np.array(info.reward_time),
-        "reward_work": np.array(info.reward_work),
-        "reward_payload": np.array(info.reward_payload),
-        "reward_failure": np.array(info.reward_failure),
-        "time_s": np.array(info.time_s),
+        **f64_columns(info, n, packed),
         "episode_index": np.array(info.episode, dtype=np.int64),
     }
     if len(info.baseline_action) == n * action_len:

@@ -22,7 +22,7 @@ from loadergym.v2 import loadergym_pb2 as pb
 from .connection import Connection, LoaderGymError, call
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
 from .session import Session, reset_observations, step_arrays
-from .spaces import box, check_keywords, env_config, info_arrays, info_dict
+from .spaces import box, check_keywords, env_config, f64_columns, info_arrays, info_dict
 
 
 class _Batch:
@@ -221,17 +221,20 @@ class LoaderGymVectorEnv(VectorEnv):
         mask = None if options is None else options.get("reset_mask")
         r = self._b.reset(seed, mask)
         self._reset_left = None
-        return reset_observations(r, self.num_envs, self._b.obs_len), info_arrays(r.info, self.num_envs, self._b.act_len)
+        f64 = r.packed.info_f64 if r.HasField("packed") else b""
+        return reset_observations(r, self.num_envs, self._b.obs_len), info_arrays(r.info, self.num_envs, self._b.act_len, f64)
 
     def step(self, actions):
         return self._result(self._b.step(actions), self.num_envs)
 
     def _result(self, r, n: int):
         obs, rewards, terminated, truncated, has_final, final = step_arrays(r, n, self._b.obs_len)
-        infos = info_arrays(r.info, n, self._b.act_len)
+        packed = r.packed if r.HasField("packed") else None
+        infos = info_arrays(r.info, n, self._b.act_len, packed.info_f64 if packed else b"")
         if r.HasField("final_info") and has_final.any():
+            columns = f64_columns(r.final_info, n, packed.final_info_f64) if packed else None
             infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
-            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len) if has_final[i] else None for i in range(n)], dtype=object)
+            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len, columns) if has_final[i] else None for i in range(n)], dtype=object)
             infos["_final_obs"] = has_final.copy()
         return obs, rewards, terminated, truncated, infos
 
@@ -366,7 +369,7 @@ class SB3VecEnv(_SB3Base):
         return reset_observations(r, self.num_envs, self._b.obs_len)
 
     def step_async(self, actions):
-        # The server starts stepping now; step_wait collects the result.
+        # Sent now, transmitted with step_wait's recv (one message each way).
         if self._b.asynchronous:
             self._b.send(actions)
         else:
@@ -377,17 +380,20 @@ class SB3VecEnv(_SB3Base):
         obs, rewards, terminated, truncated, has_final, final = step_arrays(r, self.num_envs, self._b.obs_len)
         self._returns += rewards
         self._lengths += 1
+        packed = r.packed if r.HasField("packed") else None
+        columns = f64_columns(r.info, self.num_envs, packed.info_f64) if packed else None
+        final_columns = f64_columns(r.final_info, self.num_envs, packed.final_info_f64) if packed and has_final.any() else None
         infos = []
         for i in range(self.num_envs):
             if has_final[i]:
-                info = info_dict(r.final_info, i, self._b.act_len)
+                info = info_dict(r.final_info, i, self._b.act_len, final_columns)
                 info["terminal_observation"] = final[i]
                 info["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
                 # What SB3's Monitor would report, for its episode statistics.
                 info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._t0, 6)}
                 self._returns[i], self._lengths[i] = 0.0, 0
             else:
-                info = info_dict(r.info, i, self._b.act_len)
+                info = info_dict(r.info, i, self._b.act_len, columns)
             infos.append(info)
         return obs, rewards, terminated | truncated, infos
 
