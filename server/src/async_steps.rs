@@ -53,22 +53,27 @@ struct Queue {
     envs: usize,
     /// Which envs are sent and not yet received.
     in_flight: Vec<bool>,
-    /// How many.
-    count: usize,
     /// The sends still stepping (or stepped and not yet collected), oldest first.
     pending: VecDeque<(Vec<u32>, Stepping)>,
     /// Stepped envs not yet received, oldest first.
     ready: BatchStep,
 }
 
+impl Queue {
+    /// Envs sent and not yet received.
+    fn count(&self) -> usize {
+        self.in_flight.iter().filter(|&&f| f).count()
+    }
+}
+
 impl AsyncSteps {
     /// Refuses a synchronous `what` on a handle with envs in flight on this stream.
     pub fn idle(&self, handle: &str, what: &str) -> Result<(), GymError> {
         match self.handles.get(handle) {
-            Some(q) if q.count > 0 => Err(GymError::FailedPrecondition(format!(
+            Some(q) if q.count() > 0 => Err(GymError::FailedPrecondition(format!(
                 "{what}: handle = {} has {} envs sent and not yet received on this stream: recv them first",
                 echo(handle),
-                q.count
+                q.count()
             ))),
             _ => Ok(()),
         }
@@ -86,7 +91,7 @@ impl AsyncSteps {
         if !self.handles.contains_key(&r.handle) {
             // The handle's size, once (its owner is checked here too).
             let envs = svc.envs(&r.handle, caller).await?;
-            let q = Queue { envs, in_flight: vec![false; envs], count: 0, pending: VecDeque::new(), ready: BatchStep::default() };
+            let q = Queue { envs, in_flight: vec![false; envs], pending: VecDeque::new(), ready: BatchStep::default() };
             self.handles.insert(r.handle.clone(), q);
         }
         let q = self.handles.get_mut(&r.handle).expect("inserted above");
@@ -99,11 +104,10 @@ impl AsyncSteps {
         for &id in &ids {
             q.in_flight[id as usize] = true;
         }
-        q.count += ids.len();
         let (svc, caller, handle, sent) = (svc.clone(), caller.clone(), r.handle.clone(), ids.clone());
         let task = tokio::spawn(async move { svc.step(&handle, &caller, sent, actions).await });
         q.pending.push_back((ids, task));
-        Ok(pb::SendResponse { in_flight: q.count as u32 })
+        Ok(pb::SendResponse { in_flight: q.count() as u32 })
     }
 
     /// Starts `r.send` if it has one, then waits for `batch_size` envs sent on this
@@ -112,17 +116,18 @@ impl AsyncSteps {
         if let Some(send) = r.send {
             self.send(svc, send, caller).await?;
         }
-        let Some(q) = self.handles.get_mut(&r.handle).filter(|q| q.count > 0) else {
+        let Some(q) = self.handles.get_mut(&r.handle).filter(|q| q.count() > 0) else {
             return Err(GymError::FailedPrecondition(format!(
                 "recv: handle = {} has no envs sent and not yet received on this stream: send first",
                 echo(&r.handle)
             )));
         };
-        let k = if r.batch_size == 0 { q.count } else { r.batch_size as usize };
-        if k > q.count {
+        let in_flight = q.count();
+        let k = if r.batch_size == 0 { in_flight } else { r.batch_size as usize };
+        if k > in_flight {
             return Err(GymError::InvalidArgument(format!(
-                "batch_size = {}: allowed 1 to {} (the envs sent and not yet received), or 0 for all of them",
-                r.batch_size, q.count
+                "batch_size = {}: allowed 1 to {in_flight} (the envs sent and not yet received), or 0 for all of them",
+                r.batch_size
             )));
         }
         while q.ready.len() < k {
@@ -134,7 +139,6 @@ impl AsyncSteps {
                     for &id in &ids {
                         q.in_flight[id as usize] = false;
                     }
-                    q.count -= ids.len();
                     return Err(prefixed(e, &ids));
                 }
             }
@@ -143,7 +147,6 @@ impl AsyncSteps {
         for &id in &out.env_ids {
             q.in_flight[id as usize] = false;
         }
-        q.count -= k;
         let resp = pb::StepResponse::from(out);
         Ok(if r.packed { packed::pack_step(resp) } else { resp })
     }

@@ -199,14 +199,18 @@ impl Service {
                 owned.push(r.handle.clone());
                 A::Create(r)
             }),
-            Some(Q::Reset(r)) => match steps.idle(&r.handle, "reset") {
-                Ok(()) => self.reset(r, caller).await.map(A::Reset),
-                Err(e) => Err(e),
-            },
-            Some(Q::Step(s)) => match steps.idle(&s.handle, "step") {
-                Ok(()) => self.step(s, caller).await.map(A::Step),
-                Err(e) => Err(e),
-            },
+            Some(Q::Reset(r)) => async {
+                steps.idle(&r.handle, "reset")?;
+                self.reset(r, caller).await
+            }
+            .await
+            .map(A::Reset),
+            Some(Q::Step(s)) => async {
+                steps.idle(&s.handle, "step")?;
+                self.step(s, caller).await
+            }
+            .await
+            .map(A::Step),
             Some(Q::Close(c)) => {
                 steps.forget(&c.handle);
                 self.close(c, caller).map(A::Close)

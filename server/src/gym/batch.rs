@@ -162,11 +162,6 @@ impl EnvBatch {
         Ok((obs, infos))
     }
 
-    /// The envs `env_ids` names (all, in order, when empty), checked.
-    pub fn selected(&self, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
-        select_envs(self.slots.len(), env_ids)
-    }
-
     /// Checks and, if the config says so, clips the packed actions of the envs `ids`.
     fn checked_actions(&self, ids: &[usize], actions: &[f32]) -> Result<Vec<f32>, GymError> {
         let want = ids.len() * self.act_len;
@@ -210,7 +205,7 @@ impl EnvBatch {
     /// Steps the envs `env_ids` (all, in order, when empty) once each, with their
     /// slices of `actions` in that order; the result's arrays are in that order too.
     pub fn step_envs(&mut self, env_ids: &[u32], actions: &[f32]) -> Result<BatchStep, GymError> {
-        let ids = self.selected(env_ids)?;
+        let ids = select_envs(self.slots.len(), env_ids)?;
         let actions = self.checked_actions(&ids, actions)?;
         for &i in &ids {
             let slot = &self.slots[i];
@@ -226,14 +221,10 @@ impl EnvBatch {
         let m = ids.len();
         let (obs_len, act_len, mode) = (self.obs_len, self.act_len, self.cfg.autoreset);
         let run = |slot: &mut Slot, action: &[f32]| step_slot(slot, action, obs_len, mode);
-        // The selected slots in the request's order, each with its action.
-        let mut order = vec![usize::MAX; self.slots.len()];
-        for (k, &i) in ids.iter().enumerate() {
-            order[i] = k;
-        }
+        // The selected slots in the request's order, each with its action's index.
+        let mut slots: Vec<Option<&mut Slot>> = self.slots.iter_mut().map(Some).collect();
         let mut work: Vec<(usize, &mut Slot)> =
-            self.slots.iter_mut().enumerate().filter(|(i, _)| order[*i] != usize::MAX).map(|(i, s)| (order[i], s)).collect();
-        work.sort_unstable_by_key(|(k, _)| *k);
+            ids.iter().enumerate().map(|(k, &i)| (k, slots[i].take().expect("select_envs names each env once"))).collect();
         let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
         let threads = if m >= PARALLEL_FROM { std::thread::available_parallelism().map_or(1, |t| t.get()).min(m) } else { 1 };
@@ -253,8 +244,7 @@ impl EnvBatch {
         } else {
             work.iter_mut().map(step_one).collect()
         };
-        let env_ids = if env_ids.is_empty() { Vec::new() } else { env_ids.to_vec() };
-        Ok(BatchStep::collect(results, env_ids, obs_len, mode == AutoresetMode::SameStep))
+        Ok(BatchStep::collect(results, env_ids.to_vec(), obs_len, mode == AutoresetMode::SameStep))
     }
 }
 

@@ -73,7 +73,7 @@ class Session:
         self._requests.put(pb.SessionRequest(**request))
 
     def call(self, kind: str, request):
-        """A synchronous request (`kind`: "step", "reset", ...) and its answer."""
+        """A request (`kind`: "step", "recv", ...) and its answer."""
         self._put(**{kind: request})
         try:
             self._acks()
@@ -89,13 +89,7 @@ class Session:
 
     def recv(self, request: pb.RecvRequest) -> pb.StepResponse:
         """The next `batch_size` envs stepped."""
-        self._put(recv=request)
-        try:
-            self._acks()
-        except LoaderGymError:
-            self._next()  # the recv's own answer, read to keep the stream in step
-            raise
-        return self._unwrap(self._next(), "recv")
+        return self.call("recv", request)
 
     def close(self):
         if not self._closed:

@@ -91,13 +91,23 @@ def info_dict(info: pb.BatchInfo, i: int, action_len: int, columns: dict | None 
     return out
 
 
-def info_arrays(info: pb.BatchInfo, n: int, action_len: int, packed: bytes = b"") -> dict:
+def info_columns(r, n: int):
+    """The float64 columns of a step or reset response's info and final info (None
+    without one), packed or plain."""
+    packed = r.packed if r.HasField("packed") else None
+    info = f64_columns(r.info, n, packed.info_f64 if packed else b"")
+    has_final = hasattr(r, "final_info") and r.HasField("final_info")
+    final = f64_columns(r.final_info, n, packed.final_info_f64 if packed else b"") if has_final else None
+    return info, final
+
+
+def info_arrays(info: pb.BatchInfo, n: int, action_len: int, columns: dict | None = None) -> dict:
     """The infos of n envs as a dict of arrays (Gymnasium vector-env layout);
-    `packed`: the float64 columns as PackedArrays.info_f64."""
+    `columns`: the float64 columns (`info_columns`), else read from `info`."""
     out = {
         "phase": np.array([PHASES.get(p, "unknown") for p in info.phase], dtype=object),
         "failure": np.array(list(info.failure), dtype=object),
-        **f64_columns(info, n, packed),
+        **(columns if columns is not None else f64_columns(info, n)),
         "episode_index": np.array(info.episode, dtype=np.int64),
     }
     if len(info.baseline_action) == n * action_len:

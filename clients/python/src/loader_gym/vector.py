@@ -22,7 +22,7 @@ from loadergym.v2 import loadergym_pb2 as pb
 from .connection import Connection, LoaderGymError, call
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
 from .session import Session, reset_observations, step_arrays
-from .spaces import box, check_keywords, env_config, f64_columns, info_arrays, info_dict
+from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dict
 
 
 class _Batch:
@@ -221,20 +221,19 @@ class LoaderGymVectorEnv(VectorEnv):
         mask = None if options is None else options.get("reset_mask")
         r = self._b.reset(seed, mask)
         self._reset_left = None
-        f64 = r.packed.info_f64 if r.HasField("packed") else b""
-        return reset_observations(r, self.num_envs, self._b.obs_len), info_arrays(r.info, self.num_envs, self._b.act_len, f64)
+        columns, _ = info_columns(r, self.num_envs)
+        return reset_observations(r, self.num_envs, self._b.obs_len), info_arrays(r.info, self.num_envs, self._b.act_len, columns)
 
     def step(self, actions):
         return self._result(self._b.step(actions), self.num_envs)
 
     def _result(self, r, n: int):
         obs, rewards, terminated, truncated, has_final, final = step_arrays(r, n, self._b.obs_len)
-        packed = r.packed if r.HasField("packed") else None
-        infos = info_arrays(r.info, n, self._b.act_len, packed.info_f64 if packed else b"")
-        if r.HasField("final_info") and has_final.any():
-            columns = f64_columns(r.final_info, n, packed.final_info_f64) if packed else None
+        columns, final_columns = info_columns(r, n)
+        infos = info_arrays(r.info, n, self._b.act_len, columns)
+        if final_columns is not None and has_final.any():
             infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
-            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len, columns) if has_final[i] else None for i in range(n)], dtype=object)
+            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len, final_columns) if has_final[i] else None for i in range(n)], dtype=object)
             infos["_final_obs"] = has_final.copy()
         return obs, rewards, terminated, truncated, infos
 
@@ -380,9 +379,7 @@ class SB3VecEnv(_SB3Base):
         obs, rewards, terminated, truncated, has_final, final = step_arrays(r, self.num_envs, self._b.obs_len)
         self._returns += rewards
         self._lengths += 1
-        packed = r.packed if r.HasField("packed") else None
-        columns = f64_columns(r.info, self.num_envs, packed.info_f64) if packed else None
-        final_columns = f64_columns(r.final_info, self.num_envs, packed.final_info_f64) if packed and has_final.any() else None
+        columns, final_columns = info_columns(r, self.num_envs)
         infos = []
         for i in range(self.num_envs):
             if has_final[i]:
