@@ -210,6 +210,7 @@ pub fn episode(m: &DigMetrics, trace: &[TraceRow]) -> pb::EvaluateEpisode {
         payload_weighed_kg: m.payload_weighed_kg,
         payload_true_kg: m.payload_true_kg,
         saturation_fraction: m.saturation_fraction,
+        digging_s: m.digging_s,
         trace: trace
             .iter()
             .flat_map(|r| {

@@ -3,7 +3,7 @@
 import numpy as np
 import optuna
 
-from loader_gym import evaluate
+from loader_gym import evaluate, score
 
 
 def test_evaluate_returns_dig_efficiency_arrays(server):
@@ -26,3 +26,16 @@ def test_a_short_optuna_study_improves_on_its_first_trial(server):
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=0))
     study.optimize(objective, n_trials=10)
     assert study.best_value > study.trials[0].value, (study.trials[0].value, study.best_value)
+
+
+def test_evaluate_reports_the_time_in_the_dig_and_the_protocols_score(server):
+    r = evaluate({"target": 11e6}, episodes=4, connection=server)
+    ok = r["success"]
+    # A successful dig's time in the dig is its td (entry to breakout).
+    np.testing.assert_allclose(r["digging_s"][ok], r["dig_time_s"][ok])
+    assert (r["digging_s"] > 1.0).all()
+    expected = r["payload_weighed_kg"][ok].sum() / 1000.0 / r["digging_s"].sum()
+    assert score(r) == expected and 0.5 < expected < 5.0
+    # A failed dig counts its time and no payload.
+    failed = dict(r, success=np.array([False, *ok[1:]]))
+    assert score(failed) < score(r)

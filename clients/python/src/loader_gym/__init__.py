@@ -20,7 +20,7 @@ from gymnasium.envs.registration import register
 from .compare import ComparisonError, compare, protocol
 from .connection import Connection, LoaderGymError, ProtocolMismatch, ServerNotFound, ServerUnavailable
 from .env import LoaderGymEnv
-from .tune import evaluate
+from .tune import evaluate, score
 from .vector import LoaderGymVectorEnv, SB3VecEnv
 
 #: The current version of every id.
@@ -42,4 +42,4 @@ for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
                     kwargs={**kwargs, **_learnable},
                 )
 
-__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "VERSION", "evaluate"]
+__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "VERSION", "evaluate", "score"]

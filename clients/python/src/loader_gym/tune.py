@@ -9,11 +9,22 @@ from loadergym.v2 import loadergym_pb2 as pb
 from .connection import Connection, LoaderGymError
 
 
+def score(result: dict) -> float:
+    """The evaluation protocol's score of an `evaluate` result: the weighed payload of
+    the successful digs per second in the dig, failures counted (their time, no
+    payload) [t/s]; NaN if no dig entered the pile."""
+    pay = np.where(result["success"], np.nan_to_num(result["payload_weighed_kg"]), 0.0).sum()
+    time = float(np.sum(result["digging_s"]))
+    return float(pay / 1000.0 / time) if time > 0.0 else float("nan")
+
+
 def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, connection: Connection | None = None) -> dict:
     """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
     brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
     returns arrays: seed, success, dig_time_s, dig_work, payload_weighed_kg,
-    payload_true_kg, saturation_fraction (NaN where a dig did not get that far)."""
+    payload_true_kg, saturation_fraction (NaN where a dig did not get that far), and
+    digging_s (time in the dig: entry to breakout or to the failure, 0 if never
+    entered). `score(r)` gives the evaluation protocol's score of such a result."""
     own = connection is None
     conn = connection or Connection()
     try:
@@ -33,6 +44,7 @@ def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "
             "payload_weighed_kg": np.array([opt(r, "payload_weighed_kg") for r in rows]),
             "payload_true_kg": np.array([r.payload_true_kg for r in rows]),
             "saturation_fraction": np.array([r.saturation_fraction for r in rows]),
+            "digging_s": np.array([r.digging_s for r in rows]),
         }
     finally:
         if own:
