@@ -2,7 +2,9 @@
 and 256 (ST14 dig task); a PPO-shaped loop (a policy forward pass of about 1 ms per
 batch between steps) with synchronous steps against EnvPool-style asynchronous
 ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
-the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames.
+the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames;
+last, what a connection costs: to a running server, and with an embedded server
+started and stopped (alternating, median and range of 30 each).
 `python clients/python/bench.py [ADDRESS]`."""
 
 import os
@@ -26,6 +28,24 @@ def rate(step, n_envs, seconds=3.0):
         step()
         k += 1
     return k * n_envs / (time.perf_counter() - t0)
+
+
+def connect_costs(address, rounds=30):
+    """ms per Connection to the running server (connect, GetServerInfo, close) and per
+    embedded server (start, connect, stop), alternating."""
+    running, embedded = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        Connection(address).close()
+        running.append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        Connection().close()
+        embedded.append((time.perf_counter() - t0) * 1e3)
+    print("\n| connection | ms, median (min-max) |")
+    print("|---|---|")
+    for name, r in (("to a running server", running), ("embedded server started and stopped", embedded)):
+        r.sort()
+        print(f"| {name} | {r[len(r) // 2]:.1f} ({r[0]:.1f}-{r[-1]:.1f}) |")
 
 
 def main():
@@ -70,6 +90,7 @@ def main():
         rounds.sort()
         print(f"| {machine} {pile} | {size[0]}x{size[1]} | {rounds[2]:.2f} ({rounds[0]:.2f}-{rounds[-1]:.2f}) |")
         e.close()
+    connect_costs(conn.address)
     conn.close()
 
 

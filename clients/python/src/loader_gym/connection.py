@@ -219,12 +219,16 @@ class Connection:
             self._raw_channel = self.channel
             if token:
                 self.channel = grpc.intercept_channel(self.channel, _Bearer(token))
-            try:
-                grpc.channel_ready_future(self._raw_channel).result(timeout=connect_timeout_s)
-            except grpc.FutureTimeoutError:
-                raise ServerUnavailable(f"no loader-gym server reachable at {address} within {connect_timeout_s} s") from None
             self.stub = pb_grpc.LoaderGymStub(self.channel)
-            info = call(self.stub.GetServerInfo, pb.GetServerInfoRequest())
+            # The first call waits for the channel to connect. (grpc's
+            # channel_ready_future polls the channel's state every 0.2 s, which made
+            # every connection take 200 ms.)
+            try:
+                info = self.stub.GetServerInfo(pb.GetServerInfoRequest(), timeout=connect_timeout_s, wait_for_ready=True)
+            except grpc.RpcError as e:
+                if e.code() in (grpc.StatusCode.DEADLINE_EXCEEDED, grpc.StatusCode.UNAVAILABLE):
+                    raise ServerUnavailable(f"no loader-gym server reachable at {address} within {connect_timeout_s} s") from None
+                raise LoaderGymError(e.code(), e.details()) from None
             if info.protocol_version != PROTOCOL_VERSION:
                 raise ProtocolMismatch(f"server at {address} speaks protocol {info.protocol_version}, this client speaks {PROTOCOL_VERSION}")
             self.info = info
