@@ -1,6 +1,8 @@
 """Throughput of a Ray Tune search over Evaluate on a local cluster of two simulated
 nodes (1 CPU each): one server per node (`loader_gym.ray`) against one server per
-trial (each trial starts its own embedded `loader-gym serve`), with a trial that
+trial (each trial starts its own embedded `loader-gym serve`), trial actors reused
+(`reuse_actors=True`: without it Ray starts a process per trial, about 1 trial/s
+here whatever the trial does), with a trial that
 does nothing as the floor (Ray Tune's own cost per trial). Alternating rounds in
 one run; trials per second per round, the median and range, and the median of the
 per-round ratios.
@@ -59,7 +61,7 @@ def fit(trainable, trials):
     tuner = tune.Tuner(
         trainable,
         param_space=space,
-        tune_config=tune.TuneConfig(num_samples=trials, metric="score", mode="max"),
+        tune_config=tune.TuneConfig(num_samples=trials, metric="score", mode="max", reuse_actors=True),
         run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-bench-"), verbose=0),
     )
     t0 = time.perf_counter()

@@ -70,11 +70,11 @@ def nodes():
     return sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
 
 
-def tuner(trainable, param_space, samples, search_alg=None):
+def tuner(trainable, param_space, samples, search_alg=None, reuse_actors=False):
     return tune.Tuner(
         trainable,
         param_space=param_space,
-        tune_config=tune.TuneConfig(search_alg=search_alg, num_samples=samples, metric="score", mode="max"),
+        tune_config=tune.TuneConfig(search_alg=search_alg, num_samples=samples, metric="score", mode="max", reuse_actors=reuse_actors),
         run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-tune-"), verbose=0, failure_config=tune.FailureConfig(max_failures=3)),
     )
 
