@@ -255,6 +255,7 @@ async fn misuse_of_send_and_recv_is_answered_in_band_and_the_stream_goes_on() {
     let bad = pb::SendRequest { handle: h.clone(), env_ids: vec![9], actions: vec![0.0], ..Default::default() };
     let e = error(s.call(Q::Recv(pb::RecvRequest { handle: h.clone(), batch_size: 1, packed: false, send: Some(bad) })).await);
     assert!(e.code == invalid && e.message.contains("env_ids[0] = 9: allowed 0 to 1"), "{e:?}");
+    assert!(e.failed_send_env_ids.is_empty(), "a refused carried send was never in flight: {e:?}");
     for q in [
         Q::Step(pb::StepRequest { handle: h.clone(), actions: vec![0.0, 0.0], ..Default::default() }),
         Q::Reset(pb::ResetRequest { handle: h.clone(), ..Default::default() }),
@@ -268,6 +269,7 @@ async fn misuse_of_send_and_recv_is_answered_in_band_and_the_stream_goes_on() {
     assert_eq!(r.env_ids, vec![1]);
     let e = error(s.recv(&h, 1).await);
     assert!(e.code == invalid && e.message.starts_with("actions[0] (env 0, bucket_valve) = 3"), "{e:?}");
+    assert_eq!(e.failed_send_env_ids, vec![0], "a failed send names its envs, freed");
     // The stream still serves, and both envs step again.
     let A::Step(r) = s.call(Q::Step(pb::StepRequest { handle: h.clone(), actions: vec![0.1, 0.1], ..Default::default() })).await else {
         panic!()

@@ -112,7 +112,7 @@ impl AsyncSteps {
 
     /// Starts `r.send` if it has one, then waits for `batch_size` envs sent on this
     /// stream and answers with them.
-    pub async fn recv(&mut self, svc: &impl Stepper, r: pb::RecvRequest, caller: &Caller) -> Result<pb::StepResponse, GymError> {
+    pub async fn recv(&mut self, svc: &impl Stepper, r: pb::RecvRequest, caller: &Caller) -> Result<pb::StepResponse, RecvError> {
         if let Some(send) = r.send {
             self.send(svc, send, caller).await?;
         }
@@ -120,7 +120,8 @@ impl AsyncSteps {
             return Err(GymError::FailedPrecondition(format!(
                 "recv: handle = {} has no envs sent and not yet received on this stream: send first",
                 echo(&r.handle)
-            )));
+            ))
+            .into());
         };
         let in_flight = q.count();
         let k = if r.batch_size == 0 { in_flight } else { r.batch_size as usize };
@@ -128,7 +129,8 @@ impl AsyncSteps {
             return Err(GymError::InvalidArgument(format!(
                 "batch_size = {}: allowed 1 to {in_flight} (the envs sent and not yet received), or 0 for all of them",
                 r.batch_size
-            )));
+            ))
+            .into());
         }
         while q.ready.len() < k {
             let (ids, task) = q.pending.pop_front().expect("envs in flight are pending or ready");
@@ -139,7 +141,7 @@ impl AsyncSteps {
                     for &id in &ids {
                         q.in_flight[id as usize] = false;
                     }
-                    return Err(prefixed(e, &ids));
+                    return Err(RecvError { error: prefixed(e, &ids), failed_send: ids });
                 }
             }
         }
@@ -149,6 +151,20 @@ impl AsyncSteps {
         }
         let resp = pb::StepResponse::from(out);
         Ok(if r.packed { packed::pack_step(resp) } else { resp })
+    }
+}
+
+/// A recv's error: its own, or that of the earlier send it reached, whose envs
+/// (`failed_send`) are free again.
+#[derive(Debug)]
+pub struct RecvError {
+    pub error: GymError,
+    pub failed_send: Vec<u32>,
+}
+
+impl From<GymError> for RecvError {
+    fn from(error: GymError) -> Self {
+        RecvError { error, failed_send: Vec::new() }
     }
 }
 

@@ -194,6 +194,7 @@ impl Service {
     ) -> pb::SessionResponse {
         use pb::session_request::Request as Q;
         use pb::session_response::Response as A;
+        let mut failed_send = Vec::new();
         let result = match req.request {
             Some(Q::Create(c)) => self.create(c, caller).await.map(|r| {
                 owned.push(r.handle.clone());
@@ -216,12 +217,15 @@ impl Service {
                 self.close(c, caller).map(A::Close)
             }
             Some(Q::Send(s)) => steps.send(self, s, caller).await.map(A::Send),
-            Some(Q::Recv(r)) => steps.recv(self, r, caller).await.map(A::Recv),
+            Some(Q::Recv(r)) => steps.recv(self, r, caller).await.map(A::Recv).map_err(|e| {
+                failed_send = e.failed_send;
+                e.error
+            }),
             None => Err(GymError::InvalidArgument("request: one of create, reset, step, close, send, recv is required".into())),
         };
         let response = result.unwrap_or_else(|e| {
             let s: Status = e.into();
-            A::Error(pb::SessionError { code: s.code() as i32, message: s.message().to_string() })
+            A::Error(pb::SessionError { code: s.code() as i32, message: s.message().to_string(), failed_send_env_ids: failed_send })
         });
         pb::SessionResponse { response: Some(response) }
     }

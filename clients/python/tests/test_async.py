@@ -108,9 +108,10 @@ def test_misuse_is_refused_and_the_env_goes_on(address):
     # Out-of-range actions fail at their recv, naming the env; the env goes on.
     env.send(np.full((1, 1), 5.0), [0])
     assert list(env.recv()[4]["env_id"]) == [2]
-    with pytest.raises(LoaderGymError, match=r"actions\[0\] \(env 0, bucket_valve\) = 5"):
+    with pytest.raises(LoaderGymError, match=r"actions\[0\] \(env 0, bucket_valve\) = 5") as failed:
         env.recv()
-    assert env._b.in_flight == 0
+    assert failed.value.failed_send_env_ids == (0,)
+    assert env._b.in_flight == 0 and env._b.session is not None  # the stream goes on
     obs, rew, term, trunc, info = env.step(np.zeros((3, 1)))
     assert obs.shape == (3, 14) and obs.flags.writeable
     env.close()

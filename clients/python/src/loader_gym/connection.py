@@ -31,12 +31,15 @@ PROTOCOL_VERSION = 2
 
 
 class LoaderGymError(RuntimeError):
-    """A server error, carrying the gRPC status code and the server's message."""
+    """A server error, carrying the gRPC status code and the server's message; on a
+    recv, `failed_send_env_ids` names the envs of the earlier send that failed (they
+    are no longer in flight), else it is empty."""
 
-    def __init__(self, code: grpc.StatusCode, message: str):
+    def __init__(self, code: grpc.StatusCode, message: str, failed_send_env_ids: tuple[int, ...] = ()):
         super().__init__(f"{code.name}: {message}")
         self.code = code
         self.message = message
+        self.failed_send_env_ids = tuple(failed_send_env_ids)
 
 
 class ServerNotFound(RuntimeError):

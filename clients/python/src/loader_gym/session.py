@@ -50,7 +50,7 @@ class Session:
             code = _CODES.get(r.error.code, grpc.StatusCode.UNKNOWN)
             if code == grpc.StatusCode.UNAVAILABLE:
                 raise ServerUnavailable(r.error.message)
-            raise LoaderGymError(code, r.error.message)
+            raise LoaderGymError(code, r.error.message, tuple(r.error.failed_send_env_ids))
         if kind != want:
             raise LoaderGymError(grpc.StatusCode.INTERNAL, f"session: expected a {want} response, got {kind}")
         return getattr(r, want)

@@ -130,10 +130,11 @@ class _Batch:
         try:
             r = self.session.recv(request)
         except LoaderGymError as e:
-            if "the send of envs" in e.message:
+            if e.failed_send_env_ids:
                 # The oldest send failed (bad actions, an env not reset): the server
                 # freed its envs.
-                self._flying[self._sends.popleft()] = False
+                self._sends.popleft()
+                self._flying[list(e.failed_send_env_ids)] = False
             else:
                 # The stream itself failed (the handle is gone, the server stops):
                 # nothing sent on it will come back.
