@@ -144,6 +144,27 @@ def test_a_killed_server_is_replaced_and_its_trial_completes(ray_job):
         assert after[other]["pid"] == before[other]["pid"]
 
 
+def test_a_node_that_joins_later_gets_its_own_server_and_one_that_leaves_is_forgotten(ray_job):
+    with lgr.serve() as servers:
+        assert len(servers.info()) == 2
+        before = set(nodes())
+        node = ray_job.add_node(num_cpus=1)
+        ray_job.wait_for_nodes()
+        (joined,) = set(nodes()) - before
+        pin = ray.util.scheduling_strategies.NodeAffinitySchedulingStrategy(joined, soft=False)
+        node_id, address = ray.get(node_and_address.options(scheduling_strategy=pin).remote())
+        info = {s["node_id"]: s for s in servers.info()}
+        assert node_id == joined and set(info) == set(nodes()) and info[joined]["address"] == address
+        ray_job.remove_node(node)
+        deadline = time.monotonic() + 30.0
+        while joined in nodes() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert joined not in nodes()
+        # The servers of the nodes still there answer; the departed one is dropped.
+        assert {s["node_id"] for s in servers.info()} == before
+        assert not alive(info[joined]["pid"]) or gone([info[joined]["pid"]])
+
+
 def test_a_dead_server_under_a_live_actor_is_restarted_on_lookup(ray_job):
     with lgr.serve() as servers:
         info = servers.info()[0]

@@ -19,6 +19,7 @@ gives a trial or env runner its own node's server.
 
 from __future__ import annotations
 
+import asyncio
 import os
 import time
 
@@ -68,7 +69,9 @@ class NodeServer:
 
 @ray.remote(num_cpus=0, max_restarts=-1, max_task_retries=-1)
 class _Registry:
-    """The server actor of each node, created on the first lookup from that node."""
+    """The server actor of each node, created on the first lookup from that node.
+    An async actor: a lookup waiting on one node's (re)starting server holds up no
+    other node's lookup."""
 
     def __init__(self, binary: str | None, shutdown_grace_s: float):
         self._binary = binary
@@ -83,24 +86,30 @@ class _Registry:
             self._servers[node_id] = actor
         return actor
 
-    def address(self, node_id: str) -> str:
-        return ray.get(self._server(node_id).address.remote())
+    async def address(self, node_id: str) -> str:
+        return await self._server(node_id).address.remote()
 
-    def info(self, node_id: str) -> dict:
-        return ray.get(self._server(node_id).info.remote())
+    def _prune(self):
+        """Forgets the servers of nodes that have left the cluster (their actors
+        cannot be restarted anywhere: they are pinned)."""
+        alive = {n["NodeID"] for n in ray.nodes() if n["Alive"]}
+        for node_id in [n for n in self._servers if n not in alive]:
+            ray.kill(self._servers.pop(node_id), no_restart=True)
 
-    def servers(self) -> list[dict]:
-        """Every server started so far, one per node."""
-        return ray.get([a.info.remote() for a in self._servers.values()])
+    async def servers(self) -> list[dict]:
+        """The server of every node that has one, one per node."""
+        self._prune()
+        return list(await asyncio.gather(*[a.info.remote() for a in self._servers.values()]))
 
-    def actor(self, node_id: str):
+    async def actor(self, node_id: str):
         return self._server(node_id)
 
-    def stop(self):
+    async def stop(self):
         """Stops every server and ends their actors."""
+        self._prune()
         actors = list(self._servers.values())
         self._servers.clear()
-        ray.get([a.stop.remote() for a in actors])
+        await asyncio.gather(*[a.stop.remote() for a in actors])
         for a in actors:
             ray.kill(a, no_restart=True)
 
