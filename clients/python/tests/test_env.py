@@ -83,6 +83,16 @@ def test_missing_unreachable_and_foreign_servers_raise_clear_exceptions(monkeypa
     assert "protocol 2" in str(e.value)
 
 
+def test_a_server_error_pickles_whole():
+    import pickle
+
+    import grpc
+
+    e = loader_gym.LoaderGymError(grpc.StatusCode.INVALID_ARGUMENT, "kp = 5 is invalid", (3, 4))
+    again = pickle.loads(pickle.dumps(e))
+    assert (again.code, again.message, again.failed_send_env_ids, str(again)) == (e.code, e.message, (3, 4), str(e))
+
+
 def test_the_embedded_server_starts_and_stops_with_the_env():
     env = LoaderGymEnv("r520s")
     proc = env._conn.process

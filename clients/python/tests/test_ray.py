@@ -70,12 +70,12 @@ def nodes():
     return sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
 
 
-def tuner(trainable, param_space, samples, search_alg=None, reuse_actors=False):
+def tuner(trainable, param_space, samples, search_alg=None, reuse_actors=False, max_failures=3):
     return tune.Tuner(
         trainable,
         param_space=param_space,
         tune_config=tune.TuneConfig(search_alg=search_alg, num_samples=samples, metric="score", mode="max", reuse_actors=reuse_actors),
-        run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-tune-"), verbose=0, failure_config=tune.FailureConfig(max_failures=3)),
+        run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-tune-"), verbose=0, failure_config=tune.FailureConfig(max_failures=max_failures)),
     )
 
 
@@ -239,3 +239,28 @@ def rllib_runner_envs(worker_index: int, num_envs: int):
         return obs, [seen[0] + i for i in range(num_envs)], (info.live_handles, info.live_envs)
     finally:
         env.close()
+
+
+def test_bad_arguments_are_refused_naming_the_field(ray_job):
+    with pytest.raises(ValueError, match=r"episodes = 0: allowed a whole number from 1"):
+        lgr.trainable(episodes=0)
+    with lgr.serve():
+        for config, needle in (
+            ({"env_id": "CartPole-v1"}, r"env_config\['env_id'\] = 'CartPole-v1': allowed a loader-gym id"),
+            ({"env_id": "LoaderGym/Nope-v9"}, r"env_config\['env_id'\] = 'LoaderGym/Nope-v9': allowed a registered loader-gym id"),
+            ({"address": "10.0.0.1:1"}, r"env_config\['address'\]: not allowed"),
+            ({"episode_time_limit_s": -1.0}, r"episode_time_limit_s"),
+        ):
+            with pytest.raises(Exception, match=needle):
+                ray.get(make_env_remote.remote({**config, "num_envs": 2}))
+        # A trial with a parameter out of range errors with the server's message; the search goes on.
+        results = tuner(lgr.trainable(episodes=2), {"kp": tune.grid_search([5.0, 2e-9])}, 1, max_failures=0).fit()
+        assert results.num_errors == 1 and len(results) == 2
+        assert 'params["kp"]: "law.law.kp" = 5 is invalid: allowed a finite number in [0, 1]' in str(results.errors[0]), results.errors[0]
+        assert max(r.metrics.get("score", 0.0) for r in results if r.error is None) > 0.5
+
+
+@ray.remote(num_cpus=0)
+def make_env_remote(config):
+    env = lgr.make_env(config)
+    env.close()

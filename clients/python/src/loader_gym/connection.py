@@ -41,6 +41,10 @@ class LoaderGymError(RuntimeError):
         self.message = message
         self.failed_send_env_ids = tuple(failed_send_env_ids)
 
+    def __reduce__(self):
+        # Pickles whole (Ray and multiprocessing send exceptions between processes).
+        return (type(self), (self.code, self.message, self.failed_send_env_ids))
+
 
 class ServerNotFound(RuntimeError):
     """No `loader-gym` binary to start an embedded server with."""
