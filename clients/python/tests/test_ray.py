@@ -106,6 +106,33 @@ def test_one_server_per_node_and_a_tune_search_improves_on_the_preset(ray_job):
     assert gone(pids), "servers or their actors outlived servers.stop()"
 
 
+def test_reports_as_digs_stream_in_let_asha_stop_poor_trials_early(ray_job):
+    from ray.tune.schedulers import ASHAScheduler
+    from ray.tune.search import BasicVariantGenerator
+
+    with lgr.serve():
+        preset = score(evaluate({}, policy="case3", episodes=12, connection=None))
+        asha = ASHAScheduler(time_attr="training_iteration", max_t=3, grace_period=1, reduction_factor=2)
+        space = {"target": tune.uniform(8.5e6, 12e6), "kp": tune.loguniform(0.5e-9, 2.5e-9)}
+        run = tune.Tuner(
+            lgr.trainable(policy="case3", episodes=12, report_every=4),
+            param_space=space,
+            tune_config=tune.TuneConfig(search_alg=BasicVariantGenerator(random_state=0), scheduler=asha, num_samples=12, metric="score", mode="max", reuse_actors=True),
+            run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-asha-"), verbose=0),
+        )
+        results = run.fit()
+        assert results.num_errors == 0 and len(results) == 12
+        iterations = [r.metrics["training_iteration"] for r in results]
+        assert min(iterations) < 3 and max(iterations) == 3, iterations
+        # Each report covers the digs so far: 4, 8, 12.
+        full = next(r for r in results if r.metrics["training_iteration"] == 3)
+        assert list(full.metrics_dataframe["digs"]) == [4, 8, 12]
+        # A finished trial's last report is the whole evaluation of its config.
+        again = lgr.summary(evaluate(full.config, policy="case3", episodes=12, connection=None))
+        assert full.metrics["score"] == again["score"] and full.metrics["Md"] == again["Md"]
+        assert results.get_best_result(scope="last").metrics["score"] > preset
+
+
 def test_a_killed_server_is_replaced_and_its_trial_completes(ray_job):
     with lgr.serve() as servers:
         before = {s["node_id"]: s for s in servers.info()}

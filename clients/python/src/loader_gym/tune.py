@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import grpc
 import numpy as np
 
 from loadergym.v2 import loadergym_pb2 as pb
@@ -18,6 +19,31 @@ def score(result: dict) -> float:
     return float(pay / 1000.0 / time) if time > 0.0 else float("nan")
 
 
+def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20):
+    """Yields each dig's result (an `EvaluateEpisode`) as the server streams it, in
+    seed order; `arrays(rows)` turns those so far into `evaluate`'s arrays."""
+    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes)
+    try:
+        yield from connection.stub.Evaluate(req)
+    except grpc.RpcError as e:
+        raise LoaderGymError(e.code(), e.details()) from None
+
+
+def arrays(rows) -> dict:
+    """Dig results as `evaluate` returns them (NaN where a dig did not get that far)."""
+    opt = lambda m, f: getattr(m, f) if m.HasField(f) else np.nan  # noqa: E731
+    return {
+        "seed": np.array([r.seed for r in rows]),
+        "success": np.array([r.success for r in rows], dtype=bool),
+        "dig_time_s": np.array([opt(r, "dig_time_s") for r in rows], dtype=np.float64),
+        "dig_work": np.array([opt(r, "dig_work") for r in rows], dtype=np.float64),
+        "payload_weighed_kg": np.array([opt(r, "payload_weighed_kg") for r in rows], dtype=np.float64),
+        "payload_true_kg": np.array([r.payload_true_kg for r in rows], dtype=np.float64),
+        "saturation_fraction": np.array([r.saturation_fraction for r in rows], dtype=np.float64),
+        "digging_s": np.array([r.digging_s for r in rows], dtype=np.float64),
+    }
+
+
 def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, connection: Connection | None = None) -> dict:
     """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
     brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
@@ -28,24 +54,7 @@ def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "
     own = connection is None
     conn = connection or Connection()
     try:
-        req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes)
-        rows = []
-        try:
-            for e in conn.stub.Evaluate(req):
-                rows.append(e)
-        except Exception as e:  # grpc.RpcError
-            raise LoaderGymError(e.code(), e.details()) from None
-        opt = lambda m, f: getattr(m, f) if m.HasField(f) else np.nan  # noqa: E731
-        return {
-            "seed": np.array([r.seed for r in rows]),
-            "success": np.array([r.success for r in rows]),
-            "dig_time_s": np.array([opt(r, "dig_time_s") for r in rows]),
-            "dig_work": np.array([opt(r, "dig_work") for r in rows]),
-            "payload_weighed_kg": np.array([opt(r, "payload_weighed_kg") for r in rows]),
-            "payload_true_kg": np.array([r.payload_true_kg for r in rows]),
-            "saturation_fraction": np.array([r.saturation_fraction for r in rows]),
-            "digging_s": np.array([r.digging_s for r in rows]),
-        }
+        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes)))
     finally:
         if own:
             conn.close()

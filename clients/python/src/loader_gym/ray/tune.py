@@ -17,7 +17,7 @@ import numpy as np
 import ray
 from ray import tune
 
-from ..tune import evaluate, score
+from ..tune import arrays, digs, score
 from .servers import connection
 
 #: The metrics each trial reports.
@@ -44,20 +44,29 @@ def summary(result: dict) -> dict:
     }
 
 
-def trainable(*, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", episodes: int = 10, seed: int = 1):
+def trainable(*, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", episodes: int = 10, seed: int = 1, report_every: int | None = None):
     """A Tune function trainable: evaluates the trial's config (parameter overrides
     of `policy`) on `episodes` digs from `seed` on its node's server and reports
-    `summary()`'s metrics once, with the node's id and the server's address
-    (`node_id`, `server`). Bad parameters raise the server's error naming the
-    field and its allowed range (the trial errors; the search goes on)."""
+    `summary()`'s metrics of the digs so far, with the node's id and the server's
+    address (`node_id`, `server`): once at the end, or every `report_every` digs as
+    they stream in (each report a training iteration, so a scheduler such as ASHA
+    can stop a poor trial after its first digs). Bad parameters raise the server's
+    error naming the field and its allowed range (the trial errors; the search goes
+    on)."""
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes = {episodes!r}: allowed a whole number from 1")
+    every = episodes if report_every is None else report_every
+    if not isinstance(every, int) or isinstance(every, bool) or not 1 <= every <= episodes:
+        raise ValueError(f"report_every = {report_every!r}: allowed a whole number from 1 to episodes ({episodes}), or None for once at the end")
 
     def evaluate_trial(config: dict):
         with connection() as conn:
-            result = evaluate(dict(config), machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, connection=conn)
             where = {"node_id": ray.get_runtime_context().get_node_id(), "server": conn.address}
-        tune.report({**summary(result), **where})
+            rows = []
+            for row in digs(dict(config), connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes):
+                rows.append(row)
+                if len(rows) % every == 0 or len(rows) == episodes:
+                    tune.report({**summary(arrays(rows)), **where})
 
     evaluate_trial.__name__ = f"loader_gym_{machine}_{policy}"
     return evaluate_trial
