@@ -1,20 +1,26 @@
-//! `loader-gym calibrate`: the reduced pile refitted against the rock pile.
+//! `loader-gym calibrate`: the reduced pile refitted against the rock pile or the
+//! multiscale pile.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use loader_gym_episode::{StudySetup, default_threads};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantParams, machine_preset, pile_preset};
 
-/// Calibrates a machine on its study pile (or `pile`) and writes the report to `out`.
-pub fn calibrate(machine: &str, pile: Option<String>, episodes: u64, out: PathBuf, threads: Option<usize>) -> Result<()> {
+/// Calibrates a machine on its study pile (or `pile`) against the pile model
+/// `against` (rocks or multiscale) and writes the report to `out`.
+pub fn calibrate(machine: &str, pile: Option<String>, against: &str, episodes: u64, out: PathBuf, threads: Option<usize>) -> Result<()> {
+    let target = match PileModel::from_name(against) {
+        Some(m @ (PileModel::Rocks | PileModel::Multiscale)) => m,
+        _ => anyhow::bail!("--against {against}: allowed rocks, multiscale"),
+    };
     let m = machine_preset(machine).with_context(|| format!("unknown machine `{machine}`: allowed {}", MACHINE_PRESETS.join(", ")))?;
     let setup = StudySetup::of(&m).expect("every machine preset has a study setup");
     let pile = pile.unwrap_or_else(|| setup.pile.to_string());
     let pp = pile_preset(&pile).with_context(|| format!("unknown pile `{pile}`: allowed {}", PILE_PRESETS.join(", ")))?;
     let base = PlantParams::new(m, pp);
     let seeds: Vec<u64> = (1..=episodes.max(1)).collect();
-    let c = loader_gym_report::calibrate(&base, setup.calibration_policies, &seeds, threads.unwrap_or_else(default_threads));
+    let c = loader_gym_report::calibrate(&base, target, setup.calibration_policies, &seeds, threads.unwrap_or_else(default_threads));
     print!("{}", loader_gym_report::write_calibration(&c, &base, &out).map_err(anyhow::Error::msg)?);
     Ok(())
 }

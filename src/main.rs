@@ -76,8 +76,9 @@ enum Cmd {
         /// The TOML file.
         file: PathBuf,
     },
-    /// Calibrate the reduced pile against the rock pile: the same digs on both, the
-    /// reduced pile refitted, a Markdown report with a force-profile figure.
+    /// Calibrate the reduced pile against the rock pile (or the multiscale pile): the
+    /// same digs on both, the reduced pile refitted, a Markdown report with the field's
+    /// figures beside them and a force-profile figure.
     Calibrate {
         /// Machine preset (its field-study pile unless --pile).
         #[arg(long, default_value = "st14")]
@@ -85,6 +86,9 @@ enum Cmd {
         /// Pile preset.
         #[arg(long)]
         pile: Option<String>,
+        /// The pile model to calibrate against: rocks, or multiscale (experimental).
+        #[arg(long, default_value = "rocks")]
+        against: String,
         /// Digs per policy (seeds 1..=N).
         #[arg(long, default_value_t = 6)]
         episodes: u64,
@@ -110,6 +114,8 @@ fn main() -> Result<()> {
         Cmd::Preset { name } => presets::preset(&name),
         Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),
         Cmd::CheckConfig { file } => presets::check_config(&file),
-        Cmd::Calibrate { machine, pile, episodes, out, threads } => calibrate::calibrate(&machine, pile, episodes, out, threads),
+        Cmd::Calibrate { machine, pile, against, episodes, out, threads } => {
+            calibrate::calibrate(&machine, pile, &against, episodes, out, threads)
+        }
     }
 }

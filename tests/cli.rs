@@ -183,3 +183,21 @@ fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
     assert!(ok && out.contains("\"first_evaluation_seed\": 1000000"), "{out}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn calibrate_against_the_multiscale_pile_reports_the_gap_and_the_field() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-calib-{}", std::process::id()));
+    let (ok, _, err) = loader_gym(&["calibrate", "--machine", "st14", "--against", "sand", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--against sand: allowed rocks, multiscale"), "{err}");
+    let (ok, out, err) =
+        loader_gym(&["calibrate", "--machine", "st14", "--against", "multiscale", "--episodes", "2", "--out", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let md = std::fs::read_to_string(dir.join("st14_multiscale.md")).unwrap();
+    assert_eq!(md, out);
+    assert!(md.starts_with("# Reduced pile vs multiscale pile: st14 on drift165_granite"), "{md}");
+    assert!(md.contains("Multiscale pile as built (seed 1): ") && md.contains("| case3 | multiscale | "), "{md}");
+    assert!(md.contains("| case3 | reduced (refitted) | ") && md.contains("gap to multiscale td / Wd / Md"), "{md}");
+    assert!(md.contains("- case3: Md 13.4-15.6 t") && md.contains("; multiscale Md -"), "{md}");
+    assert!(dir.join("st14_multiscale_force.png").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
