@@ -595,6 +595,31 @@ async fn scaled_observations_are_the_raw_ones_mapped_onto_minus_one_to_one() {
 }
 
 #[tokio::test]
+async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    for bad in [0.5, 601.0, f64::NAN, -3.0] {
+        let e = c.get_spec(EnvConfig { alc_pose_timeout_s: bad, ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+        assert!(
+            e.code() == Code::InvalidArgument && e.message() == format!("config.alc_pose_timeout_s = {bad}: allowed [1, 600]"),
+            "{}",
+            e.message()
+        );
+    }
+    // Unset is v2's 15 s: the same episode as asking for 15 explicitly.
+    let (h0, h15) = (
+        create(&mut c, st14(AutoresetMode::NextStep), 1).await,
+        create(&mut c, EnvConfig { alc_pose_timeout_s: 15.0, ..st14(AutoresetMode::NextStep) }, 1).await,
+    );
+    let (a, b) = (reset(&mut c, &h0, Some(9)).await.observations, reset(&mut c, &h15, Some(9)).await.observations);
+    assert_eq!(a, b);
+    for _ in 0..100 {
+        let (x, y) = (step(&mut c, &h0, vec![0.6]).await.unwrap(), step(&mut c, &h15, vec![0.6]).await.unwrap());
+        assert_eq!((x.observations, x.rewards), (y.observations, y.rewards));
+    }
+}
+
+#[tokio::test]
 async fn the_payload_reward_as_captured_leaves_every_return_unchanged() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;

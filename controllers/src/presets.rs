@@ -76,7 +76,13 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
             deadband_compensation: (machine.boom_valve.deadband + 0.1).min(0.95),
             tolerance_m: 0.003,
         },
-        pose_timeout_s: 15.0,
+        // Estimate: twice the slowest approach measured. A loaded ST14 raising its boom
+        // from the dig to the weighing pose takes 14.8-15.0 s (the proportional
+        // approach crawls over its last centimetres). At 15 s (v2 and before) that
+        // approach timed out in 3 of 100 study digs on the reduced pile and in 6 of 20
+        // on the multiscale pile, a failure the field never reported (its failed digs
+        // failed at entry).
+        pose_timeout_s: 30.0,
         // Estimates: about twice the empty bucket's holding force at the entry pose.
         entry_force: if surface { 55e3 } else { 4.0e6 },
         approach_timeout_s: 20.0,

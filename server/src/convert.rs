@@ -89,6 +89,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             nominal: c.nominal,
             observation_scaling: c.observation_scaling,
             payload_reward_as_captured: c.payload_reward_as_captured,
+            alc_pose_timeout_s: c.alc_pose_timeout_s,
         })
     }
 }

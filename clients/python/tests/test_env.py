@@ -137,5 +137,36 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.warns(DeprecationWarning, match="v2"), pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v3"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)
+
+
+def follow_the_alc(env_id, seed, address):
+    """One dig by the ALC's own commands (info["baseline_action"]): the observations
+    of every step, and the last info."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # v2 is out of date
+        env = gym.make(env_id, address=address)
+    obs, info = env.reset(seed=seed)
+    seen = [obs]
+    while True:
+        obs, _, term, trunc, info = env.step(info["baseline_action"])
+        seen.append(obs)
+        if term or trunc:
+            env.close()
+            return np.array(seen), info
+
+
+def test_v3_weighs_the_loads_whose_weighing_pose_v2_timed_out(address):
+    # Evaluation seeds on which v2's ALC took over 15 s to its weighing pose.
+    for seed in (1_000_017, 1_000_020):
+        obs2, end2 = follow_the_alc("LoaderGym/ST14-Dig-v2", seed, address)
+        obs3, end3 = follow_the_alc("LoaderGym/ST14-Dig-v3", seed, address)
+        assert end2["failure"] == "lift capacity exceeded (lift capacity)" and end2["payload_weighed_kg"] is None
+        assert end3["failure"] == "" and end3["payload_weighed_kg"] > 13_000, end3
+        # The dig itself is the same; only the weighing after it (inside the last
+        # step) differs.
+        assert len(obs2) == len(obs3)
+        np.testing.assert_array_equal(obs2[:-1], obs3[:-1])
+        assert not np.array_equal(obs2[-1], obs3[-1])
+        assert end3["time_s"] > end2["time_s"]

@@ -12,7 +12,7 @@ use crate::pb::{AutoresetMode, EnvConfig};
 /// String settings, as the `EnvConfig` field of the same name.
 const STRINGS: [&str; 6] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy"];
 /// Number settings [SI units, as the field].
-const NUMBERS: [&str; 2] = ["control_period_s", "episode_time_limit_s"];
+const NUMBERS: [&str; 3] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s"];
 /// Bool settings.
 const BOOLS: [&str; 4] = ["clip_actions", "agent_commands_boom", "nominal", "payload_reward_as_captured"];
 
@@ -38,6 +38,7 @@ pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, Str
             "baseline_policy" => c.baseline_policy = string_setting(&what, t)?,
             "control_period_s" => c.control_period_s = number_setting(&what, t)?,
             "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
+            "alc_pose_timeout_s" => c.alc_pose_timeout_s = number_setting(&what, t)?,
             "clip_actions" => c.clip_actions = bool_setting(&what, t)?,
             "agent_commands_boom" => c.agent_commands_boom = bool_setting(&what, t)?,
             "nominal" => c.nominal = bool_setting(&what, t)?,

@@ -78,7 +78,14 @@ pub struct GymConfigInput {
     pub observation_scaling: String,
     /// Pay the payload reward as material is captured (settled at the end).
     pub payload_reward_as_captured: bool,
+    /// The ALC's time to reach a pose (driver and baseline) [s]; 0 for
+    /// `V2_POSE_TIMEOUT_S`.
+    pub alc_pose_timeout_s: f64,
 }
+
+/// The env's ALC's time to reach a pose when a config does not set it [s]: the value
+/// of the ids up to v2 (the controller presets' is 30 since v3).
+pub const V2_POSE_TIMEOUT_S: f64 = 15.0;
 
 /// A validated env configuration.
 #[derive(Debug, Clone)]
@@ -157,11 +164,15 @@ impl GymConfig {
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
         let m = plant.machine.clone();
-        let driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
+        let pose_timeout_s = if i.alc_pose_timeout_s == 0.0 { V2_POSE_TIMEOUT_S } else { i.alc_pose_timeout_s };
+        in_range("alc_pose_timeout_s", pose_timeout_s, 1.0, 600.0)?;
+        let mut driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
+        driver.pose_timeout_s = pose_timeout_s;
         let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
-        let baseline = alc_preset(&m, &baseline_name).ok_or_else(|| {
+        let mut baseline = alc_preset(&m, &baseline_name).ok_or_else(|| {
             invalid(format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", ")))
         })?;
+        baseline.pose_timeout_s = pose_timeout_s;
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
         in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
         let time_limit_s = if i.episode_time_limit_s == 0.0 { setup.episode_time_limit_s } else { i.episode_time_limit_s };

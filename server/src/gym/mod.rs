@@ -38,13 +38,16 @@
 //! `GymConfigInput` (the proto's `EnvConfig`).
 //!
 //! # Version History
+//! v3 (the Python ids' settings): v2's, and the ALC's pose timeout at the presets' 30
+//! s (`alc_pose_timeout_s`): v2's 15 s timed out a loaded ST14's approach to the
+//! weighing pose (14.8-15.0 s), failing digs the field would have weighed.
 //! v2 (the Python ids' settings over this server's defaults): observations scaled
 //! onto [-1, 1] (`observation_scaling = "scaled"`) and the payload reward paid as
 //! captured (`payload_reward_as_captured`); the plant as v1. v1: digs vary and fail
 //! by physical causes (see `Variation`), the R520S refitted to the field, an
 //! operator who is a person, textbook drift densities, a failed dig ending on the
-//! step its failure is detected. v0, the first plant. A config with neither v2
-//! setting behaves as v1.
+//! step its failure is detected. v0, the first plant. A config with none of the v2 or v3
+//! settings behaves as v1.
 
 mod action;
 mod batch;
