@@ -1,5 +1,5 @@
 """Trains a PPO agent with stable-baselines3's default hyperparameters on the ST14
-dig task with the v2 ids' settings (observations scaled onto [-1, 1] by the server,
+dig task with the v3 ids' settings (observations scaled onto [-1, 1] by the server,
 the payload reward paid as material is captured), through the SB3 VecEnv adapter
 (8 envs in one server handle), and compares it with the built-in ALC under the
 evaluation protocol (`loader_gym.compare`: 100 seeds, paired bootstrap intervals,
@@ -16,7 +16,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 import loader_gym
-from loader_gym import V2, Connection, SB3VecEnv
+from loader_gym import V3, Connection, SB3VecEnv
 
 
 
@@ -45,15 +45,16 @@ def main():
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 300_000
     out = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "reports")
     conn = Connection()
-    # The v2 ids' settings: scaled observations, the payload reward paid as captured.
-    venv = SB3VecEnv(8, "st14", address=conn.address, seed=1, **V2)
+    # The v3 ids' settings: scaled observations, the payload reward paid as captured,
+    # the ALC given 30 s to reach the weighing pose.
+    venv = SB3VecEnv(8, "st14", address=conn.address, seed=1, **V3)
     model = PPO("MlpPolicy", venv, verbose=0, seed=1)
     t0 = time.time()
     model.learn(total_timesteps=steps, callback=Progress())
     print(f"trained {steps} steps in {time.time() - t0:.0f} s")
     model.save(out / "ppo_st14")
     # Under the evaluation protocol: the agent and the ALC on the same 100 seeds.
-    summary = loader_gym.compare(model, "LoaderGym/ST14-Dig-v2", out=out / "ppo_vs_alc", label="PPO", address=conn.address)
+    summary = loader_gym.compare(model, "LoaderGym/ST14-Dig-v3", out=out / "ppo_vs_alc", label="PPO", address=conn.address)
     print(open(summary["report"]).read())
     venv.close()
     conn.close()
