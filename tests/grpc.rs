@@ -606,17 +606,31 @@ async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
             e.message()
         );
     }
-    // Unset is v2's 15 s: the same episode as asking for 15 explicitly.
-    let (h0, h15) = (
-        create(&mut c, st14(AutoresetMode::NextStep), 1).await,
-        create(&mut c, EnvConfig { alc_pose_timeout_s: 15.0, ..st14(AutoresetMode::NextStep) }, 1).await,
-    );
-    let (a, b) = (reset(&mut c, &h0, Some(9)).await.observations, reset(&mut c, &h15, Some(9)).await.observations);
-    assert_eq!(a, b);
-    for _ in 0..100 {
-        let (x, y) = (step(&mut c, &h0, vec![0.6]).await.unwrap(), step(&mut c, &h15, vec![0.6]).await.unwrap());
-        assert_eq!((x.observations, x.rewards), (y.observations, y.rewards));
+    // The ALC's own dig on an evaluation seed whose weighing pose takes over 15 s:
+    // unset gives the same episode as 15, bit for bit, and fails at the weighing
+    // pose; 30 weighs the load.
+    let mut ends = Vec::new();
+    for timeout in [0.0, 15.0, 30.0] {
+        let h = create(&mut c, EnvConfig { alc_pose_timeout_s: timeout, ..st14(AutoresetMode::Disabled) }, 1).await;
+        let r = reset(&mut c, &h, Some(1_000_017)).await;
+        let mut action = info(&r.info).baseline_action.clone();
+        let mut rewards = Vec::new();
+        loop {
+            let r = step(&mut c, &h, action).await.unwrap();
+            rewards.push(r.rewards[0]);
+            let i = info(&r.info);
+            if r.terminated[0] || r.truncated[0] {
+                // The weighed payload as bits: NaN (nothing weighed) equals itself.
+                ends.push((rewards, r.observations, i.failure[0].clone(), i.payload_weighed_kg[0].to_bits()));
+                break;
+            }
+            action = i.baseline_action.clone();
+        }
     }
+    assert_eq!(ends[0], ends[1], "unset is not 15 s");
+    let weighed = |k: usize| f64::from_bits(ends[k].3);
+    assert!(ends[0].2.starts_with("lift capacity exceeded") && weighed(0).is_nan(), "{:?}", (&ends[0].2, weighed(0)));
+    assert!(ends[2].2.is_empty() && weighed(2) > 13_000.0, "{:?}", (&ends[2].2, weighed(2)));
 }
 
 #[tokio::test]

@@ -70,11 +70,11 @@ def nodes():
     return sorted(n["NodeID"] for n in ray.nodes() if n["Alive"])
 
 
-def tuner(trainable, param_space, samples, search_alg=None, reuse_actors=False, max_failures=3):
+def tuner(trainable, param_space, samples, search_alg=None, reuse_actors=False, max_failures=3, scheduler=None):
     return tune.Tuner(
         trainable,
         param_space=param_space,
-        tune_config=tune.TuneConfig(search_alg=search_alg, num_samples=samples, metric="score", mode="max", reuse_actors=reuse_actors),
+        tune_config=tune.TuneConfig(search_alg=search_alg, scheduler=scheduler, num_samples=samples, metric="score", mode="max", reuse_actors=reuse_actors),
         run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-tune-"), verbose=0, failure_config=tune.FailureConfig(max_failures=max_failures)),
     )
 
@@ -114,13 +114,8 @@ def test_reports_as_digs_stream_in_let_asha_stop_poor_trials_early(ray_job):
         preset = score(evaluate({}, policy="case3", episodes=12, connection=None))
         asha = ASHAScheduler(time_attr="training_iteration", max_t=3, grace_period=1, reduction_factor=2)
         space = {"target": tune.uniform(8.5e6, 12e6), "kp": tune.loguniform(0.5e-9, 2.5e-9)}
-        run = tune.Tuner(
-            lgr.trainable(policy="case3", episodes=12, report_every=4),
-            param_space=space,
-            tune_config=tune.TuneConfig(search_alg=BasicVariantGenerator(random_state=0), scheduler=asha, num_samples=12, metric="score", mode="max", reuse_actors=True),
-            run_config=tune.RunConfig(storage_path=tempfile.mkdtemp(prefix="lg-asha-"), verbose=0),
-        )
-        results = run.fit()
+        trainable = lgr.trainable(policy="case3", episodes=12, report_every=4)
+        results = tuner(trainable, space, 12, BasicVariantGenerator(random_state=0), reuse_actors=True, max_failures=0, scheduler=asha).fit()
         assert results.num_errors == 0 and len(results) == 12
         iterations = [r.metrics["training_iteration"] for r in results]
         assert min(iterations) < 3 and max(iterations) == 3, iterations
@@ -189,7 +184,7 @@ def test_a_node_that_joins_later_gets_its_own_server_and_one_that_leaves_is_forg
         assert joined not in nodes()
         # The servers of the nodes still there answer; the departed one is dropped.
         assert {s["node_id"] for s in servers.info()} == before
-        assert not alive(info[joined]["pid"]) or gone([info[joined]["pid"]])
+        assert gone([info[joined]["pid"]])
 
 
 def test_a_dead_server_under_a_live_actor_is_restarted_on_lookup(ray_job):

@@ -68,9 +68,11 @@ class SeedByRunner(VectorWrapper):
         return self.env.reset(seed=seed, options=options)
 
 
-def _kwargs(env_config: dict) -> dict:
+def _split(env_config: dict) -> tuple[int | None, dict]:
+    """RLlib's `num_envs` (None without it) and the envs' keywords: the id's own,
+    overridden by the rest of `env_config`."""
     config = dict(env_config)
-    config.pop("num_envs", None)
+    num_envs = config.pop("num_envs", None)
     env_id = config.pop("env_id", DEFAULT_ID)
     try:
         spec = gym.spec(env_id)
@@ -80,15 +82,14 @@ def _kwargs(env_config: dict) -> dict:
         raise ValueError(f"env_config['env_id'] = {env_id!r}: allowed a loader-gym id (LoaderGym/...), not {spec.entry_point}")
     if "address" in config:
         raise ValueError("env_config['address']: not allowed; the env runner uses its own node's server")
-    return {**spec.kwargs, **config}
+    return num_envs, {**spec.kwargs, **config}
 
 
 def make_env(env_config: dict):
     """RLlib's env creator. With `num_envs` in the config (RLlib's vector entry point):
     a `LoaderGymVectorEnv` of that many envs under one handle on this node's server,
     seeded by `SeedByRunner`; without it, one `LoaderGymEnv` there."""
-    num_envs = dict(env_config).get("num_envs")
-    kwargs = _kwargs(env_config)
+    num_envs, kwargs = _split(env_config)
     address = node_address()
     if num_envs is None:
         return LoaderGymEnv(address=address, **kwargs)

@@ -179,12 +179,9 @@ def connection(retries: int = 3, backoff_s: float = 0.5) -> Connection:
     """A connection to this node's server. A server found dead is replaced by its
     actor on the next lookup, so a failed connect looks up again (up to `retries`
     times)."""
-    for attempt in range(retries + 1):
-        address = node_address()
+    for attempt in range(retries):
         try:
-            return Connection(address)
+            return Connection(node_address())
         except ConnectionError:
-            if attempt == retries:
-                raise
             time.sleep(backoff_s * (attempt + 1))
-    raise AssertionError("unreachable")
+    return Connection(node_address())
