@@ -1,6 +1,8 @@
 //! The study's ALC on the multiscale pile for both machines (ST14 Case 3 on Drift 165
 //! granite, R520S Case 2 on the Queen's pile), seeds 1..=N, against the field's
 //! payloads. `cargo run --release -p loader-gym-episode --example multiscale_alc -- 10`
+//! (then optionally pile models, `reduced,multiscale`, and one machine, `st14`);
+//! `TARGET_N=11e6` sets Case 3's target force [N] (the study's 11 MN for the ST14).
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
@@ -21,7 +23,12 @@ fn main() {
         for &model in &models {
             let st = StudySetup::named(machine).unwrap();
             let pp = st.plant_params(model);
-            let p = alc_preset(&pp.machine, policy).unwrap();
+            let mut p = alc_preset(&pp.machine, policy).unwrap();
+            if let Some(f) = std::env::var("TARGET_N").ok().and_then(|s| s.parse::<f64>().ok())
+                && let DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target, .. }, .. } = &mut p.law
+            {
+                *target = f;
+            }
             let opts =
                 EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
             let seeds: Vec<u64> = (1..=n).collect();
@@ -29,7 +36,10 @@ fn main() {
             let eps = run_batch(&Arc::new(pp), &Alc::new(p), &seeds, 2, &opts);
             for e in &eps {
                 let m = &e.metrics;
-                println!("   {} td {:.2?} Md {:.0?} true {:.0}", m.outcome, m.dig_time_s, m.payload_weighed_kg, m.payload_true_kg);
+                println!(
+                    "   seed {}: {} td {:.2?} Md {:.0?} true {:.0}",
+                    m.seed, m.outcome, m.dig_time_s, m.payload_weighed_kg, m.payload_true_kg
+                );
             }
             let s = Summary::of(&eps.into_iter().map(|e| e.metrics).collect::<Vec<_>>());
             println!(

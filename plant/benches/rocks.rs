@@ -4,7 +4,8 @@
 //! (fragments beyond 8 m frozen, resting fragments may sleep), with every fragment
 //! awake and unfrozen, and that with one solver substep; the multiscale pile with its
 //! defaults, all awake, and all awake with the coarse layer resolved in fragments a
-//! third of the field's size (over 1,000 bodies); the reduced pile on the same dig
+//! third of the field's size (over 1,000 bodies), and that at a physics step of the
+//! ST14's sensor period (20 ms, 50 Hz); the reduced pile on the same dig
 //! for comparison. Also memory per env, from the resident set of the process.
 //! Run: `cargo bench -p loader-gym-plant --bench rocks`.
 
@@ -44,9 +45,10 @@ fn resident_bytes() -> f64 {
     statm.split_whitespace().nth(1).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0) * 4096.0
 }
 
-fn params(model: PileModel, all_awake: bool, substeps: usize, body_size_scale: f64) -> PlantParams {
+fn params(model: PileModel, all_awake: bool, physics_dt_s: f64, substeps: usize, body_size_scale: f64) -> PlantParams {
     let mut p = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
     p.pile_model = model;
+    p.rocks.physics_dt_s = physics_dt_s;
     p.rocks.substeps = substeps;
     p.multiscale.body_size_scale = body_size_scale;
     if all_awake {
@@ -65,16 +67,18 @@ fn main() {
         "| pile | fragments | awake (median over the dig) | plant dt ms | physics dt ms x substeps | wall ms (median) | real-time factor (median) | payload kg (last run) |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    for (name, model, all_awake, substeps, scale) in [
-        ("reduced", PileModel::Reduced, false, 2, 1.0),
-        ("rocks (defaults)", PileModel::Rocks, false, 2, 1.0),
-        ("rocks, all awake", PileModel::Rocks, true, 2, 1.0),
-        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 1, 1.0),
-        ("multiscale (defaults)", PileModel::Multiscale, false, 2, 1.0),
-        ("multiscale, all awake", PileModel::Multiscale, true, 2, 1.0),
-        ("multiscale, all awake, fragments x0.34", PileModel::Multiscale, true, 2, 0.34),
+    for (name, model, all_awake, dt, substeps, scale) in [
+        ("reduced", PileModel::Reduced, false, 0.01, 2, 1.0),
+        ("rocks (defaults)", PileModel::Rocks, false, 0.01, 2, 1.0),
+        ("rocks, all awake", PileModel::Rocks, true, 0.01, 2, 1.0),
+        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 0.01, 1, 1.0),
+        ("multiscale (defaults)", PileModel::Multiscale, false, 0.01, 2, 1.0),
+        ("multiscale, all awake", PileModel::Multiscale, true, 0.01, 2, 1.0),
+        ("multiscale, all awake, fragments x0.34", PileModel::Multiscale, true, 0.01, 2, 0.34),
+        // The ST14's sensors sample at 50 Hz: one physics step per sample.
+        ("multiscale, all awake, fragments x0.34, physics at the sensors' 50 Hz", PileModel::Multiscale, true, 0.02, 2, 0.34),
     ] {
-        let p = params(model, all_awake, substeps, scale);
+        let p = params(model, all_awake, dt, substeps, scale);
         let mut plant = Plant::new(p.clone(), 0).unwrap();
         let mut walls = Vec::new();
         let (mut payload, mut awake) = (0.0, 0);
@@ -101,7 +105,7 @@ fn main() {
     println!();
     // Enough plants that their growth outruns the heap the timed runs freed.
     for (name, model, n) in [("multiscale", PileModel::Multiscale, 64), ("rock-pile", PileModel::Rocks, 8)] {
-        let p = params(model, false, 2, 1.0);
+        let p = params(model, false, 0.01, 2, 1.0);
         let first = Plant::new(p.clone(), 0).unwrap();
         let before = resident_bytes();
         let plants: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();

@@ -5,12 +5,14 @@
 //! a snapshot. Snapshots are built once per process for each (pile, parameters,
 //! bucket width, family) and shared; every episode clones one.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use rapier3d::prelude::*;
 
 use super::continuum::{Continuum, Wedge};
 use super::params::MultiscaleParams;
+use super::surface::Surface;
 use crate::pile::PileParams;
 use crate::pile::rocks::RockParams;
 use crate::pile::rocks::fragments::{Fragment, fragment, mean_volume, ordinary_size};
@@ -43,10 +45,10 @@ pub struct BuildSpec {
 pub struct Snapshot {
     /// The rapier world: floor, walls, the continuum's surface, the fragments.
     pub world: RockWorld,
-    /// The collider of the continuum's surface.
-    pub surface: ColliderHandle,
-    /// Continuum cells per vertex of that surface [-].
-    pub surface_stride: usize,
+    /// The continuum's surface as the fragments' feet meet it.
+    pub surface: Surface,
+    /// Index in `world.fragments` of each fragment's (hull) collider.
+    pub fragment_of: HashMap<ColliderHandle, usize>,
     /// The continuum.
     pub continuum: Continuum,
     /// Where the continuum's face meets the floor [m].
@@ -112,8 +114,7 @@ fn build(spec: &BuildSpec) -> Snapshot {
     let mut world = RockWorld::new(r.physics_dt_s, r.substeps);
     world.add_enclosure(width, back_x, h, r.rock_friction);
     let surface_stride = ((m.surface_spacing_sizes * mean / cell).floor() as usize).max(1);
-    let (shape, pose) = continuum.collider(surface_stride);
-    let surface = world.add_fixed(shape, pose, m.surface_friction, InteractionGroups::new(SURFACE, FEET, InteractionTestMode::And));
+    let surface = Surface::build(&mut world, &continuum, surface_stride, m.surface_tile_m, m.surface_friction);
 
     // Oversize boulders first, on the continuum's face where a bucket digs, then the
     // layer rained over the footprint in sheets following the surface, largest first.
@@ -198,10 +199,11 @@ fn build(spec: &BuildSpec) -> Snapshot {
     let continuum_mass = continuum.volume_m3() * p.rock_density_kg_m3 * (1.0 - p.porosity);
     let built = measure(&world, &continuum, back_x, width, mean);
     let bulk_density_kg_m3 = (body_mass + continuum_mass) / (built.section_m2 * width).max(1e-9);
+    let fragment_of = world.fragments.iter().enumerate().map(|(i, f)| (f.collider, i)).collect();
     Snapshot {
         world,
         surface,
-        surface_stride,
+        fragment_of,
         continuum,
         continuum_toe_m: setback,
         continuum_slope: slope,

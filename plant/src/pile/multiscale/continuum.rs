@@ -6,12 +6,10 @@
 //! cells is steeper than the angle of repose, material moves downhill until it is
 //! not (an avalanche rule, mass conserving), so the face ahead of the lip runs into
 //! the dent the bucket made.
-//! The rigid fragments rest on this surface through a rapier height field built
-//! from it (`collider`).
+//! The rigid fragments rest on this surface through rapier height fields built
+//! from it (`surface.rs`).
 //!
 //! Frame: the pile frame, x from the toe into the pile, y across, z up.
-
-use rapier3d::prelude::*;
 
 /// Largest share of a neighbour pair's excess height moved per relaxation sweep [-]:
 /// half of it would level the pair exactly; less keeps the sweep order from biasing
@@ -174,29 +172,10 @@ impl Continuum {
         true
     }
 
-    /// The height field as a fixed collider's shape and pose in the world (z up),
-    /// with a vertex every `stride` cells (a coarser surface for the fragments to rest
-    /// on costs fewer triangles per contact): parry's height fields are y-up with rows
-    /// along local z, so the shape is turned a quarter about x and its rows run along
-    /// -y. The vertices reach a spacing beyond the grid on every side, repeating the
-    /// edge heights, so the surface runs into the walls with no gap a fragment could
-    /// fall through.
-    pub fn collider(&self, stride: usize) -> (SharedShape, Pose) {
-        let s = stride.max(1) as f64 * self.cell;
-        let along = |first: f64, n: usize| -> Vec<f64> {
-            let m = (((n - 1) as f64 * self.cell / s).ceil() as usize) + 1;
-            (0..=m + 1).map(|j| first + (j as f64 - 1.0) * s).collect()
-        };
-        let (xs, ys) = (along(self.x0, self.nx), along(self.y0, self.ny));
-        let (nc, nr) = (xs.len(), ys.len());
-        // Local z = -world y: local row r is world y ys[nr - 1 - r]. parry's Array2 is
-        // column-major: element (r, c) at r + c * nrows.
-        let data = (0..nc * nr).map(|k| (k % nr, k / nr)).map(|(r, c)| self.height_at(xs[c], ys[nr - 1 - r]) as f32).collect();
-        let heights = Array2::new(nr, nc, data);
-        let scale = Vector::new(((nc - 1) as f64 * s) as f32, 1.0, ((nr - 1) as f64 * s) as f32);
-        let centre = Vector::new((0.5 * (xs[0] + xs[nc - 1])) as f32, (0.5 * (ys[0] + ys[nr - 1])) as f32, 0.0);
-        let pose = Pose::from_parts(centre, Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
-        (SharedShape::heightfield(heights, scale), pose)
+    /// The first and last cell centres: (x first, y first, x last, y last) [m].
+    pub fn extent(&self) -> (f64, f64, f64, f64) {
+        let (nx, ny) = ((self.nx - 1) as f64, (self.ny - 1) as f64);
+        (self.x0, self.y0, self.x0 + nx * self.cell, self.y0 + ny * self.cell)
     }
 }
 
@@ -244,17 +223,5 @@ mod tests {
         assert!(c.relax(0.0, 5.0, 20, 0.4));
         assert!((c.volume_m3() - v1).abs() < 1e-9 * v1, "relaxation changed the volume");
         assert!(c.height_at(3.0, 0.0) > dent, "{} vs {dent}", c.height_at(3.0, 0.0));
-    }
-
-    #[test]
-    fn the_collider_stands_where_the_grid_says() {
-        let c = wedge();
-        let (shape, pose) = c.collider(1);
-        for (x, y) in [(1.0, 0.5), (2.0, -1.5), (5.0, 1.0), (5.9, 1.95)] {
-            let ray = Ray::new(Vector::new(x as f32, y as f32, 10.0), Vector::new(0.0, 0.0, -1.0));
-            let toi = shape.cast_ray(&pose, &ray, 100.0, true).expect("the ray meets the surface");
-            let z = 10.0 - toi as f64;
-            assert!((z - c.height_at(x, y)).abs() < 0.1, "at ({x}, {y}): {z} vs {}", c.height_at(x, y));
-        }
     }
 }

@@ -23,6 +23,7 @@
 mod build;
 mod continuum;
 mod params;
+mod surface;
 
 use std::sync::Arc;
 
@@ -32,8 +33,9 @@ use rapier3d::prelude::*;
 pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
 pub use continuum::{Continuum, Wedge};
 pub use params::MultiscaleParams;
+use surface::Surface;
 
-use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, settle as settle_world, touches};
+use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, settle as settle_world};
 use super::rocks::world::RockWorld;
 use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};
 use crate::pile::rocks::RockParams;
@@ -65,7 +67,9 @@ pub struct MultiscalePile {
     /// The continuum's laws and heterogeneity (its own wedge is not used).
     laws: ReducedPile,
     continuum: Continuum,
-    /// True when the continuum changed since the surface collider was rebuilt.
+    /// The fragments' feet rest on this surface of the continuum.
+    surface: Surface,
+    /// True when the continuum changed since the surface was rebuilt.
     surface_stale: bool,
     /// Time since the surface collider was rebuilt [s].
     since_surface_s: f64,
@@ -100,6 +104,7 @@ impl MultiscalePile {
         let mut p = MultiscalePile {
             laws: ReducedPile::new(law_params, seed, sample_volume_m3),
             continuum: snapshot.continuum.clone(),
+            surface: snapshot.surface.clone(),
             world: snapshot.world.clone(),
             snapshot,
             pile,
@@ -232,8 +237,7 @@ impl MultiscalePile {
         self.since_surface_s += self.dt;
         if self.surface_stale && self.since_surface_s + 1e-9 >= self.multiscale.surface_update_s {
             self.since_surface_s = 0.0;
-            let (shape, _) = self.continuum.collider(self.snapshot.surface_stride);
-            self.world.colliders[self.snapshot.surface].set_shape(shape);
+            self.surface.update(&mut self.world, &self.continuum);
             self.surface_stale = false;
         }
         let Some(cell) = &mut self.cell else { return };
@@ -274,9 +278,21 @@ impl MultiscalePile {
         }
     }
 
-    /// Whether each fragment is in contact with the bucket now.
+    /// Whether each fragment is in contact with the bucket now: the fragments among
+    /// the plates' contact pairs with active contacts.
     fn touching(&self, bucket: RigidBodyHandle) -> Vec<bool> {
-        self.world.fragments.iter().map(|f| touches(&self.world, f.collider, bucket)).collect()
+        let mut touching = vec![false; self.world.fragments.len()];
+        for &plate in self.world.bodies[bucket].colliders() {
+            for pair in self.world.narrow_phase.contact_pairs_with(plate) {
+                let other = if pair.collider1 == plate { pair.collider2 } else { pair.collider1 };
+                if let Some(&i) = self.snapshot.fragment_of.get(&other)
+                    && pair.has_any_active_contact()
+                {
+                    touching[i] = true;
+                }
+            }
+        }
+        touching
     }
 }
 
@@ -302,6 +318,7 @@ impl Pile for MultiscalePile {
         let (mut rng, snap) = pick(&p, &self.rocks, &self.multiscale, self.shape.width_m, self.dt, seed);
         self.laws.reset(seed, sample_volume_m3, variation);
         self.continuum = snap.continuum.clone();
+        self.surface = snap.surface.clone();
         self.world = snap.world.clone();
         self.snapshot = snap;
         self.surface_stale = false;

@@ -45,6 +45,13 @@ pub struct MultiscaleParams {
     /// continuum's height field sampled every so many cells (at least every cell). A
     /// fragment then touches a few triangles rather than dozens. 0.5.
     pub surface_spacing_sizes: f64,
+    /// Side of the square tiles that surface is built from [m]: a tile is rebuilt only
+    /// when the continuum under it changed, and rapier keeps a resting fragment's
+    /// contacts (skips their recomputation) only while the pair's relative rotation
+    /// times the colliders' extents stays under 5 cm, which small tiles allow and a
+    /// whole pile's height field does not. 1 m: a few fragments of the ST14's coarse
+    /// layer (0.5-0.8 m), a bucket's width across the R520S's.
+    pub surface_tile_m: f64,
     /// Longest time the surface the fragments rest on lags the continuum [s]: it is
     /// rebuilt at most this often while the continuum changes (rebuilding resets the
     /// contacts of every fragment on it). 0.05: the bucket moves 2-3 cm meanwhile.
@@ -69,6 +76,7 @@ impl Default for MultiscaleParams {
             surface_friction: 1.2,
             repose_margin_rad: 0.05,
             surface_spacing_sizes: 0.5,
+            surface_tile_m: 1.0,
             surface_update_s: 0.05,
             relax_sweeps: 1,
             flow_rate_per_s: 80.0,
@@ -87,6 +95,7 @@ impl MultiscaleParams {
         check::range(&p("surface_friction"), self.surface_friction, 0.0, 1.5)?;
         check::range(&p("repose_margin_rad"), self.repose_margin_rad, 0.0, 0.3)?;
         check::range(&p("surface_spacing_sizes"), self.surface_spacing_sizes, 0.0, 4.0)?;
+        check::range(&p("surface_tile_m"), self.surface_tile_m, 0.1, 100.0)?;
         check::range(&p("surface_update_s"), self.surface_update_s, 0.0, 1.0)?;
         check::range(&p("relax_sweeps"), self.relax_sweeps as f64, 0.0, 16.0)?;
         check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)
