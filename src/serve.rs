@@ -73,6 +73,11 @@ pub struct Settings {
     /// Heavy env jobs at once [default: one per core].
     #[arg(long)]
     compute_threads: Option<usize>,
+    /// Threads that answer calls (the async runtime's workers), 1 to 1024 [default:
+    /// one per core]. Light calls (a single env's step) run on them; heavy env work
+    /// runs on the compute threads.
+    #[arg(long)]
+    io_threads: Option<usize>,
     /// Niceness of the threads that run env work, 0 to 19 [default 19]: below the
     /// priority of the threads that answer calls, so light calls are answered at once
     /// while every core computes. On a machine whose other processes are busy too,
@@ -204,6 +209,12 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
     Ok((listen, ServeConfig { limits, tls, tokens, compute_slots, compute_nice }))
 }
 
+/// The async runtime's worker threads the settings ask for (default one per core).
+fn io_threads_of(s: &Settings) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    usize_count("io_threads", s.io_threads, cores, 1024)
+}
+
 /// Why a bound address may not serve as configured, if it may not.
 fn exposure(addr: SocketAddr, c: &ServeConfig, insecure: bool) -> Option<String> {
     if addr.ip().is_loopback() || insecure {
@@ -232,13 +243,13 @@ pub fn serve(a: ServeArgs) -> Result<()> {
     };
     let s = merge!(a.flags, file; listen, max_envs, max_batch, max_message_bytes, idle_timeout_s, max_envs_per_client, memory_budget_mb,
         max_evaluates, max_evaluate_episodes, max_connections, max_streams_per_connection, handshake_timeout_s, keepalive_interval_s,
-        keepalive_timeout_s, request_timeout_s, orphan_grace_s, shutdown_grace_s, compute_threads, compute_nice, token_file, tls_cert, tls_key, tls_client_ca);
+        keepalive_timeout_s, request_timeout_s, orphan_grace_s, shutdown_grace_s, compute_threads, io_threads, compute_nice, token_file, tls_cert, tls_key, tls_client_ca);
     let (addr, config) = config_of(&s)?;
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
         .init();
-    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(io_threads_of(&s)?).enable_all().build()?;
     rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind(&addr).await.with_context(|| format!("listening on {addr}"))?;
         let bound = listener.local_addr()?;
@@ -285,5 +296,10 @@ mod tests {
         assert_eq!(bad(Settings { max_envs_per_client: Some(0), ..Default::default() }), "max_envs_per_client = 0: allowed 1 to 1048576");
         assert!(bad(Settings { tls_cert: Some("c.pem".into()), ..Default::default() }).contains("both or neither"));
         assert!(bad(Settings { compute_threads: Some(0), ..Default::default() }).contains("compute_threads = 0"));
+        let io = |n| io_threads_of(&Settings { io_threads: n, ..Default::default() });
+        assert_eq!(io(Some(0)).unwrap_err().to_string(), "io_threads = 0: allowed 1 to 1024");
+        assert_eq!(io(Some(2000)).unwrap_err().to_string(), "io_threads = 2000: allowed 1 to 1024");
+        assert_eq!(io(Some(3)).unwrap(), 3);
+        assert!(io(None).unwrap() >= 1);
     }
 }

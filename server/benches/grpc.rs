@@ -4,7 +4,8 @@
 //! for batches of 1 to 1024 over gRPC against the same batch stepped in-process.
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
-//! ratio against it).
+//! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
+//! (`loader-gym serve --io-threads`) side by side; the batches use the second.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -73,64 +74,94 @@ async fn echo_latency(addr: &str, request: usize, response: usize, n: usize) -> 
     t
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
-async fn main() {
-    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = format!("http://{}", listener.local_addr().unwrap());
-    tokio::spawn(loader_gym_server::run(listener, std::future::pending(), Limits::default()));
-    tokio::time::sleep(Duration::from_millis(100)).await;
-    let channel = tonic::transport::Endpoint::from_shared(addr.clone()).unwrap().tcp_nodelay(true).connect().await.unwrap();
-    let mut c = LoaderGymClient::new(channel).max_decoding_message_size(64 << 20);
-    let n = 7000;
+/// A server and a TCP echo on a runtime of their own with `io_threads` workers, as
+/// `loader-gym serve --io-threads` runs them; returns the runtime (keep it) and the
+/// gRPC and echo addresses.
+fn server(io_threads: usize) -> (tokio::runtime::Runtime, String, String) {
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(io_threads).enable_all().build().unwrap();
+    let (addr, echo) = rt.block_on(async {
+        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let addr = format!("http://{}", listener.local_addr().unwrap());
+        tokio::spawn(loader_gym_server::run(listener, std::future::pending(), Limits::default()));
+        (addr, echo_server().await)
+    });
+    (rt, addr, echo)
+}
 
-    // Single env: the echo floor, unary Step and the bidi Session step, measured in
-    // alternating rounds so that a busy host slows the floor and the paths alike.
-    let h = c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).await.unwrap().into_inner().handle;
-    c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
-    let req = pb::StepRequest { handle: h, actions: vec![0.5], ..Default::default() };
-    let sample = c.step(req.clone()).await.unwrap().into_inner();
-    let (req_bytes, resp_bytes) = (req.encoded_len(), sample.encoded_len());
-    let echo_addr = echo_server().await;
-    let (tx, rx) = tokio::sync::mpsc::channel(1);
-    let mut resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+/// Servers with these I/O threads, side by side; the client runs on a current-thread
+/// runtime of its own, as another process would.
+const IO_THREADS: [usize; 2] = [1, 2];
+
+fn main() {
+    let servers: Vec<_> = IO_THREADS.iter().map(|&n| server(n)).collect();
+    let client = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+    client.block_on(measure(servers.iter().map(|(_, a, e)| (a.clone(), e.clone())).collect()));
+    drop(servers);
+}
+
+async fn measure(servers: Vec<(String, String)>) {
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let n = 7000;
     let per_round = n / ROUNDS;
-    // Per round: p50 of echo, unary, bidi [us].
-    let mut rounds: Vec<[f64; 3]> = Vec::new();
-    for _ in 0..ROUNDS {
-        let mut echo = echo_latency(&echo_addr, req_bytes, resp_bytes, per_round).await;
-        let mut unary = Vec::with_capacity(per_round);
-        for _ in 0..per_round {
-            let t0 = Instant::now();
-            c.step(req.clone()).await.unwrap();
-            unary.push(t0.elapsed());
-        }
-        let mut streaming = Vec::with_capacity(per_round);
-        for _ in 0..per_round {
-            let t0 = Instant::now();
-            tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
-            resp.message().await.unwrap().unwrap();
-            streaming.push(t0.elapsed());
-        }
-        rounds.push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
+    // Per server: its client, the echo's address, a step request and an open Session.
+    let mut paths = Vec::new();
+    let (mut req_bytes, mut resp_bytes) = (0, 0);
+    for (addr, echo) in &servers {
+        let channel = tonic::transport::Endpoint::from_shared(addr.clone()).unwrap().tcp_nodelay(true).connect().await.unwrap();
+        let mut c = LoaderGymClient::new(channel).max_decoding_message_size(64 << 20);
+        let h = c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }).await.unwrap().into_inner().handle;
+        c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
+        let req = pb::StepRequest { handle: h, actions: vec![0.5], ..Default::default() };
+        let sample = c.step(req.clone()).await.unwrap().into_inner();
+        (req_bytes, resp_bytes) = (req.encoded_len(), sample.encoded_len());
+        let (tx, rx) = tokio::sync::mpsc::channel(1);
+        let resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+        paths.push((c, echo.clone(), req, tx, resp));
     }
-    drop(tx);
+    // Single env: per server, the echo floor, unary Step and the bidi Session step, in
+    // alternating rounds so that a busy host slows the floor and the paths alike.
+    // Per round and server: p50 of echo, unary, bidi [us].
+    let mut rounds: Vec<Vec<[f64; 3]>> = vec![Vec::new(); paths.len()];
+    for _ in 0..ROUNDS {
+        for (k, (c, echo_addr, req, tx, resp)) in paths.iter_mut().enumerate() {
+            let mut echo = echo_latency(echo_addr, req_bytes, resp_bytes, per_round).await;
+            let mut unary = Vec::with_capacity(per_round);
+            for _ in 0..per_round {
+                let t0 = Instant::now();
+                c.step(req.clone()).await.unwrap();
+                unary.push(t0.elapsed());
+            }
+            let mut streaming = Vec::with_capacity(per_round);
+            for _ in 0..per_round {
+                let t0 = Instant::now();
+                tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
+                resp.message().await.unwrap().unwrap();
+                streaming.push(t0.elapsed());
+            }
+            rounds[k].push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
+        }
+    }
+    // The batches on the server with 2 I/O threads: one per core on a 2-core host, the default.
+    let mut c = paths[1].0.clone();
+    drop(paths);
 
     println!("host load average: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
     println!(
-        "single-env step round trip on loopback, {ROUNDS} alternating rounds of {per_round} calls of each, ST14 dig task (protobuf: {req_bytes} B request, {resp_bytes} B response)"
+        "single-env step round trip on loopback, {ROUNDS} alternating rounds of {per_round} calls of each, ST14 dig task (protobuf: {req_bytes} B request, {resp_bytes} B response); each server and its echo on a runtime with that many I/O threads, the client on a current-thread runtime of its own"
     );
-    println!("| path | p50 us, median over rounds (min-max) | p50 / echo p50, median of per-round ratios (min-max) |");
-    println!("|---|---|---|");
-    for (k, name) in [
-        (0, format!("TCP echo, {} B (floor)", req_bytes.max(resp_bytes))),
-        (1, "gRPC unary Step".into()),
-        (2, "gRPC bidi Session step".into()),
-    ] {
-        let p50: Vec<f64> = rounds.iter().map(|r| r[k]).collect();
-        let ratio: Vec<f64> = rounds.iter().map(|r| r[k] / r[0]).collect();
-        println!("| {name} | {} | {} |", spread(&p50, 1), spread(&ratio, 2));
+    println!("| server I/O threads | path | p50 us, median over rounds (min-max) | p50 / echo p50, median of per-round ratios (min-max) |");
+    println!("|---|---|---|---|");
+    for (s, io) in IO_THREADS.iter().enumerate() {
+        for (k, name) in [
+            (0, format!("TCP echo, {} B (floor)", req_bytes.max(resp_bytes))),
+            (1, "gRPC unary Step".into()),
+            (2, "gRPC bidi Session step".into()),
+        ] {
+            let p50: Vec<f64> = rounds[s].iter().map(|r| r[k]).collect();
+            let ratio: Vec<f64> = rounds[s].iter().map(|r| r[k] / r[0]).collect();
+            println!("| {io} | {name} | {} | {} |", spread(&p50, 1), spread(&ratio, 2));
+        }
     }
-
     println!();
     println!(
         "batched env-steps per second (ST14 dig task, one handle, unary Step; packed: arrays as bytes) vs the same batch in-process, {ROUNDS_BATCH} alternating rounds"
