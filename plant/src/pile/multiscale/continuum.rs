@@ -179,21 +179,28 @@ impl Continuum {
     }
 }
 
+/// A wedge for tests: 7 m long from x = -1 m, 4 m wide, 0.1 m cells, its face from
+/// x = 0 at rise 0.84 to a 3 m top, the angle of repose at rise 0.9.
+#[cfg(test)]
+pub(crate) fn test_wedge() -> Continuum {
+    Continuum::wedge(&Wedge {
+        front_m: -1.0,
+        back_m: 6.0,
+        width_m: 4.0,
+        cell_m: 0.1,
+        toe_m: 0.0,
+        face_slope: 0.84,
+        height_m: 3.0,
+        repose_slope: 0.9,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn wedge() -> Continuum {
-        Continuum::wedge(&Wedge {
-            front_m: -1.0,
-            back_m: 6.0,
-            width_m: 4.0,
-            cell_m: 0.1,
-            toe_m: 0.0,
-            face_slope: 0.84,
-            height_m: 3.0,
-            repose_slope: 0.9,
-        })
+        test_wedge()
     }
 
     #[test]

@@ -121,20 +121,7 @@ impl Surface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pile::multiscale::continuum::Wedge;
-
-    fn wedge() -> Continuum {
-        Continuum::wedge(&Wedge {
-            front_m: -1.0,
-            back_m: 6.0,
-            width_m: 4.0,
-            cell_m: 0.1,
-            toe_m: 0.0,
-            face_slope: 0.84,
-            height_m: 3.0,
-            repose_slope: 0.9,
-        })
-    }
+    use crate::pile::multiscale::continuum::test_wedge as wedge;
 
     /// Height of the surface under (x, y), cast from above onto every tile [m].
     fn cast(world: &RockWorld, x: f64, y: f64) -> Option<f64> {
