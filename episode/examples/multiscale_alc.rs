@@ -24,7 +24,10 @@ fn main() {
             let st = StudySetup::named(machine).unwrap();
             let pp = st.plant_params(model);
             let mut p = alc_preset(&pp.machine, policy).unwrap();
-            if let Some(f) = std::env::var("TARGET_N").ok().and_then(|s| s.parse::<f64>().ok())
+            let target_n = std::env::var("TARGET_N")
+                .ok()
+                .map(|s| s.parse::<f64>().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6")));
+            if let Some(f) = target_n
                 && let DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target, .. }, .. } = &mut p.law
             {
                 *target = f;

@@ -5,7 +5,7 @@
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
-//! (`loader-gym serve --io-threads`) side by side; the batches use the second.
+//! (`loader-gym serve --io-threads`) side by side; the batches use the one with 2.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -92,6 +92,10 @@ fn server(io_threads: usize) -> (tokio::runtime::Runtime, String, String) {
 /// runtime of its own, as another process would.
 const IO_THREADS: [usize; 2] = [1, 2];
 
+/// The batches run on the server with this many I/O threads: one per core on a
+/// 2-core host, the default.
+const BATCH_IO_THREADS: usize = 2;
+
 fn main() {
     let servers: Vec<_> = IO_THREADS.iter().map(|&n| server(n)).collect();
     let client = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
@@ -141,8 +145,8 @@ async fn measure(servers: Vec<(String, String)>) {
             rounds[k].push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
         }
     }
-    // The batches on the server with 2 I/O threads: one per core on a 2-core host, the default.
-    let mut c = paths[1].0.clone();
+    let batch_server = IO_THREADS.iter().position(|&n| n == BATCH_IO_THREADS).expect("a server with BATCH_IO_THREADS");
+    let mut c = paths[batch_server].0.clone();
     drop(paths);
 
     println!("host load average: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());

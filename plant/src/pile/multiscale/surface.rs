@@ -26,11 +26,17 @@ use crate::pile::rocks::world::{FEET, RockWorld, SURFACE};
 /// The tiled surface and what each tile was last built from.
 #[derive(Debug, Clone)]
 pub struct Surface {
+    grid: Grid,
+    tiles: Vec<Tile>,
+}
+
+/// Where the surface's vertices are.
+#[derive(Debug, Clone)]
+struct Grid {
     /// x of every vertex column [m].
     xs: Vec<f64>,
     /// y of every vertex row [m].
     ys: Vec<f64>,
-    tiles: Vec<Tile>,
 }
 
 #[derive(Debug, Clone)]
@@ -52,46 +58,48 @@ impl Surface {
             let m = ((last - first) / s).ceil() as usize;
             (0..=m + 2).map(|j| first + (j as f64 - 1.0) * s).collect()
         };
-        let (xs, ys) = (along(x0, x1), along(y0, y1));
+        let grid = Grid { xs: along(x0, x1), ys: along(y0, y1) };
         let quads = ((tile_m / s).round() as usize).max(1);
         let spans = |n: usize| -> Vec<RangeInclusive<usize>> { (0..n - 1).step_by(quads).map(|a| a..=(a + quads).min(n - 1)).collect() };
-        let mut surface = Surface { tiles: Vec::new(), xs, ys };
         let groups = InteractionGroups::new(SURFACE, FEET, InteractionTestMode::And);
-        for rows in spans(surface.ys.len()) {
-            for cols in spans(surface.xs.len()) {
-                let heights = surface.heights(continuum, &cols, &rows);
-                let (shape, pose) = surface.shape(&cols, &rows, &heights);
+        let mut tiles = Vec::new();
+        for rows in spans(grid.ys.len()) {
+            for cols in spans(grid.xs.len()) {
+                let heights = grid.heights(continuum, &cols, &rows);
+                let (shape, pose) = grid.shape(&cols, &rows, &heights);
                 let collider = world.add_fixed(shape, pose, friction, groups);
-                surface.tiles.push(Tile { cols, rows: rows.clone(), collider, heights });
+                tiles.push(Tile { cols, rows: rows.clone(), collider, heights });
             }
         }
-        surface
+        Surface { grid, tiles }
     }
 
     /// Number of tiles.
-    pub fn tile_count(&self) -> usize {
+    #[cfg(test)]
+    fn tile_count(&self) -> usize {
         self.tiles.len()
     }
 
     /// Rebuilds the tiles whose heights differ from `continuum`'s now; returns how many.
     pub fn update(&mut self, world: &mut RockWorld, continuum: &Continuum) -> usize {
         let mut rebuilt = 0;
-        for i in 0..self.tiles.len() {
-            let (cols, rows) = (self.tiles[i].cols.clone(), self.tiles[i].rows.clone());
-            let heights = self.heights(continuum, &cols, &rows);
-            if heights == self.tiles[i].heights {
+        for tile in &mut self.tiles {
+            let heights = self.grid.heights(continuum, &tile.cols, &tile.rows);
+            if heights == tile.heights {
                 continue;
             }
-            let (shape, pose) = self.shape(&cols, &rows, &heights);
-            let c = &mut world.colliders[self.tiles[i].collider];
+            let (shape, pose) = self.grid.shape(&tile.cols, &tile.rows, &heights);
+            let c = &mut world.colliders[tile.collider];
             c.set_shape(shape);
             c.set_position(pose);
-            self.tiles[i].heights = heights;
+            tile.heights = heights;
             rebuilt += 1;
         }
         rebuilt
     }
+}
 
+impl Grid {
     /// The continuum's heights at a tile's vertices, column-major over (local row,
     /// column), local row r at world y `ys[rows.end() - r]`.
     fn heights(&self, continuum: &Continuum, cols: &RangeInclusive<usize>, rows: &RangeInclusive<usize>) -> Vec<f32> {
