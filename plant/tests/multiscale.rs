@@ -42,23 +42,35 @@ fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
 fn a_settled_pile_left_alone_stays_at_rest() {
     for (machine, pile) in PILES {
         // The machine parked 3 m from the toe (clear of the strays in front of it),
-        // nothing commanded, for 3 s.
+        // nothing commanded, for 3 s; each episode's fragments with their own
+        // densities and friction (the layer resettles under them at reset).
         let mut p = params(machine, pile);
         p.initial.lip_to_toe_m = 3.0;
-        let mut plant = Plant::new(p, 3).unwrap();
-        let ms = plant.pile().multiscale().unwrap();
-        let (before, volume) = (ms.fragment_positions(), ms.continuum().volume_m3());
-        for _ in 0..30 {
-            plant.step(&Command::default(), 0.1).unwrap();
+        let mut plant = Plant::new(p, 1).unwrap();
+        for seed in 1..=4 {
+            plant.reset(seed);
+            let ms = plant.pile().multiscale().unwrap();
+            let (before, volume) = (ms.fragment_positions(), ms.continuum().volume_m3());
+            let mut at_2s = Vec::new();
+            for k in 0..30 {
+                plant.step(&Command::default(), 0.1).unwrap();
+                if k == 19 {
+                    at_2s = plant.pile().multiscale().unwrap().fragment_positions();
+                }
+            }
+            let ms = plant.pile().multiscale().unwrap();
+            let after = ms.fragment_positions();
+            let d = displacements(&before, &after);
+            let (median, p99, max) = (d[d.len() / 2], d[d.len() * 99 / 100], d[d.len() - 1]);
+            // Nothing creeps or flies: over the 3 s, and over the last second, when
+            // nothing may still be travelling. (Travel, not the speed at the end: a
+            // small fragment wedged on the face can wobble in place at a few cm/s.)
+            let at = format!("{machine}, seed {seed} (resettled {:.1} s)", ms.resettled_s());
+            assert!(median < 2e-4 && p99 < 5e-3 && max < 0.1, "{at}: displacement median {median} p99 {p99} max {max} m");
+            let last = displacements(&at_2s, &after);
+            assert!(last[last.len() - 1] < 0.03, "{at}: a fragment travelled {} m in the last second", last[last.len() - 1]);
+            assert_eq!(ms.continuum().volume_m3(), volume, "{at}: the continuum moved untouched");
         }
-        let ms = plant.pile().multiscale().unwrap();
-        let after = ms.fragment_positions();
-        let d = displacements(&before, &after);
-        let (median, p99, max) = (d[d.len() / 2], d[d.len() * 99 / 100], d[d.len() - 1]);
-        // Nothing creeps or flies.
-        assert!(median < 2e-4 && p99 < 5e-3 && max < 0.1, "{machine}: displacement median {median} p99 {p99} max {max} m");
-        assert!(ms.max_fragment_speed() < 0.05, "{machine}: max speed {} m/s", ms.max_fragment_speed());
-        assert_eq!(ms.continuum().volume_m3(), volume, "{machine}: the continuum moved untouched");
     }
 }
 

@@ -82,6 +82,8 @@ pub struct MultiscalePile {
     held: (usize, f64, f64),
     /// Continuum moved into the bucket this episode: bulk volume [m^3].
     continuum_in_m3: f64,
+    /// Time the coarse layer resettled for at the last reset [s].
+    resettled_s: f64,
 }
 
 impl MultiscalePile {
@@ -123,6 +125,7 @@ impl MultiscalePile {
             oversize_contact: false,
             held: (0, 0.0, 0.0),
             continuum_in_m3: 0.0,
+            resettled_s: 0.0,
         };
         p.reset(seed, sample_volume_m3, &Variation::default());
         p
@@ -191,6 +194,25 @@ impl MultiscalePile {
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
         settle_world(&mut self.world, self.cell.as_mut(), self.dt, seconds);
+    }
+
+    /// Lets the coarse layer come to rest under this episode's densities and friction:
+    /// `RockParams::resettle_s`, then on in steps of 0.1 s while a fragment moves
+    /// faster than `MultiscaleParams::resettle_speed_mps`, up to `resettle_max_s`.
+    fn resettle(&mut self) {
+        let m = self.multiscale.clone();
+        let mut t = self.rocks.resettle_s;
+        self.settle(t);
+        while t + 1e-9 < m.resettle_max_s && self.max_fragment_speed() > m.resettle_speed_mps {
+            self.settle(0.1);
+            t += 0.1;
+        }
+        self.resettled_s = t;
+    }
+
+    /// Simulated time the coarse layer resettled for at the last reset [s].
+    pub fn resettled_s(&self) -> f64 {
+        self.resettled_s
     }
 
     /// The lip's depth in the material and its penetration past the continuum's face
@@ -346,7 +368,7 @@ impl Pile for MultiscalePile {
         self.oversize_contact = false;
         self.held = (0, 0.0, 0.0);
         self.continuum_in_m3 = 0.0;
-        self.settle(self.rocks.resettle_s);
+        self.resettle();
     }
 
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {

@@ -35,7 +35,8 @@ pub struct MultiscaleParams {
     /// Friction of a fragment on the continuum's surface [-]: a fragment bedded into
     /// fines, which conform around it, grips more than rock on rock. 1.2: the least of
     /// 0.9, 1.0 and 1.2 at which the coarse layer stands still on both presets' faces
-    /// (at 0.9 a few ST14 fragments slid 0.2-0.3 m within 3 s; at 1.0 the R520S's crept).
+    /// (at 0.9 a few ST14 fragments slid 0.2-0.3 m within 3 s; at 1.0 the R520S's crept;
+    /// measured on the two-sided surface, before the resettling at reset).
     pub surface_friction: f64,
     /// Angle of repose of the continuum above the pile's face angle [rad]: the face
     /// as built is stable; a cut's walls and the face ahead of the lip steeper than
@@ -56,6 +57,20 @@ pub struct MultiscaleParams {
     /// rebuilt at most this often while the continuum changes (rebuilding resets the
     /// contacts of every fragment on it). 0.05: the bucket moves 2-3 cm meanwhile.
     pub surface_update_s: f64,
+    /// Longest time the coarse layer resettles at reset [s]. An episode gives each
+    /// fragment its own density and friction, so the poured layer, at rest under the
+    /// family's, adjusts: it resettles for `RockParams::resettle_s`, then on in steps
+    /// of 0.1 s while any fragment moves faster than `resettle_speed_mps`, up to this.
+    /// 4: measured over seeds 1-10 with the machine parked, after 0.3 s a few
+    /// fragments on the faces slid and rolled on for 1-2 s (up to 0.4 m on the ST14,
+    /// 0.56 m on the R520S); with the stop below and this cap no ST14 fragment moved
+    /// in the 3 s after and no R520S one over 0.06 m (the ST14 stopped after 0.5-2 s,
+    /// the R520S mostly took the 4 s: one small fragment wedged on its face can wobble
+    /// in place at a few cm/s).
+    pub resettle_max_s: f64,
+    /// Speed under which every fragment must be to end the resettling early [m/s].
+    /// 0.003: at 0.01 a few R520S fragments crept on by 1-2 cm.
+    pub resettle_speed_mps: f64,
     /// Relaxation sweeps of the continuum per plant step around the bucket [-].
     pub relax_sweeps: usize,
     /// Rate at which material above the angle of repose flows [1/s]: each sweep moves
@@ -78,6 +93,8 @@ impl Default for MultiscaleParams {
             surface_spacing_sizes: 0.5,
             surface_tile_m: 1.0,
             surface_update_s: 0.05,
+            resettle_max_s: 4.0,
+            resettle_speed_mps: 0.003,
             relax_sweeps: 1,
             flow_rate_per_s: 80.0,
         }
@@ -97,6 +114,8 @@ impl MultiscaleParams {
         check::range(&p("surface_spacing_sizes"), self.surface_spacing_sizes, 0.0, 4.0)?;
         check::range(&p("surface_tile_m"), self.surface_tile_m, 0.1, 100.0)?;
         check::range(&p("surface_update_s"), self.surface_update_s, 0.0, 1.0)?;
+        check::range(&p("resettle_max_s"), self.resettle_max_s, 0.0, 20.0)?;
+        check::range(&p("resettle_speed_mps"), self.resettle_speed_mps, 0.0, 1.0)?;
         check::range(&p("relax_sweeps"), self.relax_sweeps as f64, 0.0, 16.0)?;
         check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)
     }

@@ -13,6 +13,21 @@
 //! whole pile's height field (extent 10-15 m) exceeds at the slightest rotation.
 //! Each tile's origin sits at its centre and mid height for the same reason.
 //!
+//! One-sided: the fines hold a fragment up from below and never press it down. A
+//! foot whose centre is under the surface is inside the fines, which flow around it:
+//! parry's internal-edge fix (`HeightFieldFlags::FIX_INTERNAL_EDGES`) drops every
+//! contact whose normal points to a triangle's underside, where a plain height field
+//! pushes the foot down with whatever force holds it. That rigid ceiling stood over
+//! the load a height field cannot hollow out: lifting, the bucket met the contents'
+//! feet pressed down by the surface (seed 2 of the ST14's Case 3 at 10 MN: 79-95 kN
+//! down and 69-83 kN forward, against the 65 kN the contents weigh) and the boom
+//! stalled at its relief. Measured, ST14 seeds 1-20, one-sided against two-sided:
+//! success at 11 MN 90-100 % against 60-90 % over tiles of 0.5, 1 and 2 m and one
+//! height field, at 10 MN 85-95 % against 55-90 %; one "lift capacity exceeded" in
+//! those 160 digs, against all the failures before. The same fix keeps a foot
+//! resting on the surface from being pushed sideways by a neighbouring triangle's
+//! edge (a plain height field tilts its normal 63 deg on flat ground).
+//!
 //! parry's height fields are y-up with rows along local z, so each tile is turned a
 //! quarter about x and its rows run along -y.
 
@@ -122,7 +137,7 @@ impl Grid {
         let scale = Vector::new((xb - xa) as f32, 1.0, (yb - ya) as f32);
         let centre = Vector::new((0.5 * (xa + xb)) as f32, (0.5 * (ya + yb)) as f32, mid);
         let pose = Pose::from_parts(centre, Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
-        (SharedShape::heightfield(Array2::new(nr, nc, data), scale), pose)
+        (SharedShape::heightfield_with_flags(Array2::new(nr, nc, data), scale, HeightFieldFlags::FIX_INTERNAL_EDGES), pose)
     }
 }
 
@@ -153,6 +168,45 @@ mod tests {
                 assert!((z - expect).abs() < 0.1, "at ({x}, {y}): {z} vs {expect}");
             }
         }
+    }
+
+    /// Whether a foot of radius 0.1 m with its centre `dz` above the surface at (x, y)
+    /// touches the surface after one step, and the contact normal's z on the foot.
+    fn foot_contact(dz: f64) -> Option<f32> {
+        let c = wedge();
+        let mut world = RockWorld::new(0.01, 1);
+        Surface::build(&mut world, &c, 1, 1.0, 1.0);
+        // On the flat top. Dynamic: rapier finds no contacts between two bodies that
+        // are not (one step under gravity moves it 1 mm).
+        let (x, y) = (4.55, 0.35);
+        let z = c.height_at(x, y) + dz;
+        let body = world.bodies.insert(RigidBodyBuilder::dynamic().translation(Vector::new(x as f32, y as f32, z as f32)));
+        let foot = ColliderBuilder::ball(0.1).collision_groups(crate::pile::multiscale::FEET_ON_SURFACE);
+        let foot = world.colliders.insert_with_parent(foot, body, &mut world.bodies);
+        world.step();
+        let mut normal = None;
+        for pair in world.narrow_phase.contact_pairs_with(foot) {
+            for m in pair.manifolds() {
+                if !m.points.is_empty() {
+                    // The manifold's normal points from collider1 to collider2.
+                    let n = if pair.collider1 == foot { -m.data.normal.z } else { m.data.normal.z };
+                    normal = Some(n);
+                }
+            }
+        }
+        normal
+    }
+
+    #[test]
+    fn the_surface_holds_a_foot_up_and_never_presses_it_down() {
+        // Resting on the surface: pushed up.
+        let above = foot_contact(0.05).expect("a foot 5 cm over the surface touches it");
+        assert!(above > 0.9, "normal z on the foot {above}");
+        // Its centre under the surface: inside the fines, no contact at all. (A plain
+        // height field pushes it down here, normal z -0.45 on the foot, and tilts the
+        // normal of the foot resting on it to 0.45 by an internal edge.)
+        assert_eq!(foot_contact(-0.05), None);
+        assert_eq!(foot_contact(-0.09), None);
     }
 
     #[test]
