@@ -200,10 +200,10 @@ impl MultiscalePile {
     /// `RockParams::resettle_s`, then on in steps of 0.1 s while a fragment moves
     /// faster than `MultiscaleParams::resettle_speed_mps`, up to `resettle_max_s`.
     fn resettle(&mut self) {
-        let m = self.multiscale.clone();
+        let (max_s, speed) = (self.multiscale.resettle_max_s, self.multiscale.resettle_speed_mps);
         let mut t = self.rocks.resettle_s;
         self.settle(t);
-        while t + 1e-9 < m.resettle_max_s && self.max_fragment_speed() > m.resettle_speed_mps {
+        while t + 1e-9 < max_s && self.max_fragment_speed() > speed {
             self.settle(0.1);
             t += 0.1;
         }

@@ -170,14 +170,14 @@ mod tests {
         }
     }
 
-    /// Whether a foot of radius 0.1 m with its centre `dz` above the surface at (x, y)
-    /// touches the surface after one step, and the contact normal's z on the foot.
+    /// The z of the contact normal on a foot of radius 0.1 m whose centre is `dz`
+    /// above the flat top of the test wedge, after one step; `None` without contact.
     fn foot_contact(dz: f64) -> Option<f32> {
         let c = wedge();
         let mut world = RockWorld::new(0.01, 1);
         Surface::build(&mut world, &c, 1, 1.0, 1.0);
-        // On the flat top. Dynamic: rapier finds no contacts between two bodies that
-        // are not (one step under gravity moves it 1 mm).
+        // Dynamic: rapier finds no contacts between two bodies that are not (one step
+        // under gravity moves it half a millimetre).
         let (x, y) = (4.55, 0.35);
         let z = c.height_at(x, y) + dz;
         let body = world.bodies.insert(RigidBodyBuilder::dynamic().translation(Vector::new(x as f32, y as f32, z as f32)));
@@ -199,8 +199,8 @@ mod tests {
 
     #[test]
     fn the_surface_holds_a_foot_up_and_never_presses_it_down() {
-        // Resting on the surface: pushed up.
-        let above = foot_contact(0.05).expect("a foot 5 cm over the surface touches it");
+        // Its centre over the surface, the foot 5 cm into it: pushed straight up.
+        let above = foot_contact(0.05).expect("a foot 5 cm into the surface touches it");
         assert!(above > 0.9, "normal z on the foot {above}");
         // Its centre under the surface: inside the fines, no contact at all. (A plain
         // height field pushes it down here, normal z -0.45 on the foot, and tilts the
