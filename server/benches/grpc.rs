@@ -6,6 +6,8 @@
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
 //! (`loader-gym serve --io-threads`) side by side; the batches use the one with 2.
+//! Last, the cost of handing work to another thread on this host (spawning one, or
+//! waking one that runs), the floor under each hop between threads.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -101,6 +103,72 @@ fn main() {
     let client = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
     client.block_on(measure(servers.iter().map(|(_, a, e)| (a.clone(), e.clone())).collect()));
     drop(servers);
+    thread_handoffs();
+}
+
+/// What handing work to another thread costs on this host, the floor under every
+/// hop a step makes between threads (connection task, compute pool, the batch's
+/// step threads): a scoped thread spawned and joined, as `EnvBatch` steps a large
+/// batch, against a round trip over channels to a thread already running, as a
+/// worker pool would; back to back, and with the threads idle 0.5 ms between
+/// hand-offs, as between a server's batch steps. Alternating rounds; p50 and mean
+/// per round (a hand-off to a thread that has parked is the slow mode).
+fn thread_handoffs() {
+    let per_round = 300;
+    let (to_worker, inbox) = std::sync::mpsc::channel::<u32>();
+    let (to_caller, replies) = std::sync::mpsc::channel::<u32>();
+    let worker = std::thread::spawn(move || {
+        while let Ok(v) = inbox.recv() {
+            if to_caller.send(v).is_err() {
+                break;
+            }
+        }
+    });
+    let spawn = || {
+        std::thread::scope(|s| s.spawn(|| std::hint::black_box(1)).join().expect("a trivial thread"));
+    };
+    let pool = |i| {
+        to_worker.send(i).expect("the worker runs");
+        replies.recv().expect("the worker answers");
+    };
+    // Per case: p50s and means over rounds [us].
+    let mut rows: [(Vec<f64>, Vec<f64>); 4] = Default::default();
+    for _ in 0..ROUNDS {
+        for (k, row) in rows.iter_mut().enumerate() {
+            let idle = k >= 2;
+            let mut t: Vec<Duration> = (0..per_round)
+                .map(|i| {
+                    if idle {
+                        std::thread::sleep(Duration::from_micros(500));
+                    }
+                    let t0 = Instant::now();
+                    if k % 2 == 0 {
+                        spawn()
+                    } else {
+                        pool(i)
+                    }
+                    t0.elapsed()
+                })
+                .collect();
+            row.1.push(t.iter().map(Duration::as_secs_f64).sum::<f64>() / per_round as f64 * 1e6);
+            row.0.push(percentile(&mut t, 0.5));
+        }
+    }
+    drop(to_worker);
+    worker.join().expect("the worker ends");
+    println!();
+    println!("handing work to another thread, {ROUNDS} alternating rounds of {per_round}");
+    println!("| hand-off | p50 us, median over rounds (min-max) | mean us, median over rounds (min-max) |");
+    println!("|---|---|---|");
+    let names = [
+        "scoped thread spawned and joined, back to back",
+        "round trip to a running thread over channels, back to back",
+        "scoped thread spawned and joined, 0.5 ms apart",
+        "round trip to a running thread over channels, 0.5 ms apart",
+    ];
+    for (name, (p50, mean)) in names.iter().zip(&rows) {
+        println!("| {name} | {} | {} |", spread(p50, 1), spread(mean, 1));
+    }
 }
 
 async fn measure(servers: Vec<(String, String)>) {
