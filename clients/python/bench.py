@@ -71,7 +71,7 @@ def main():
     print("|---|---|---|")
     for name, n, r in rows:
         print(f"| {name} | {n} | {r:,.0f} |")
-    ppo_shaped(conn.address)
+    ppo_shaped(conn.address, conn.process.pid if conn.process is not None else None)
     print("\n| frame | size | ms per frame, median (min-max) over rounds |")
     print("|---|---|---|")
     for machine, pile, size in (("st14", "reduced", (480, 240)), ("st14", "reduced", (960, 480)), ("r520s", "reduced", (480, 240)), ("st14", "rocks", (480, 240))):
@@ -124,11 +124,25 @@ class Policy:
         return np.clip(obs[:, :1] * 0.0 + 0.5, -1, 1).astype(np.float32)
 
 
-def ppo_shaped(address, batch=128, rounds=7, seconds=1.5):
+def cpu_s(pid):
+    """CPU time a process has used [s] (Linux), or None."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def ppo_shaped(address, server_pid=None, batch=128, rounds=7, seconds=1.5):
     """Env-steps per second of `obs -> policy -> step` over `batch` envs, against
     EnvPool's asynchronous loop over 2 x `batch` envs with batch_size `batch`
     (`recv -> policy -> send`): the same policy call per `batch` env-steps, but the
-    server steps one half while the policy runs on the other. Alternating rounds."""
+    server steps one half while the policy runs on the other. Alternating rounds.
+    With the server's PID (an embedded server), also the CPU each side spends per
+    policy call, and the best the overlap could give on this host's cores: the sync
+    loop's time over the busier side's CPU time (the policy and the client on one
+    core, the server on the others)."""
     policy = Policy(1e-3)
     calls = []
     for _ in range(9):
@@ -142,27 +156,33 @@ def ppo_shaped(address, batch=128, rounds=7, seconds=1.5):
     obs, _ = sync.reset(seed=1)
     pool.async_reset(seed=1)
 
-    def sync_round():
+    # Per round of each loop: ms of wall, client CPU and server CPU per policy call.
+    costs = {"sync": [], "async": []}
+
+    def timed(loop, one):
+        t0, c0, s0, k = time.perf_counter(), time.process_time(), cpu_s(server_pid), 0
+        while time.perf_counter() - t0 < seconds:
+            one()
+            k += 1
+        wall, s1 = time.perf_counter() - t0, cpu_s(server_pid)
+        server = (s1 - s0) / k * 1e3 if s0 is not None and s1 is not None else float("nan")
+        costs[loop].append((wall / k * 1e3, (time.process_time() - c0) / k * 1e3, server))
+        return k * batch / wall
+
+    def sync_one():
         nonlocal obs
-        t0, k = time.perf_counter(), 0
-        while time.perf_counter() - t0 < seconds:
-            obs = sync.step(policy(obs))[0]
-            k += 1
-        return k * batch / (time.perf_counter() - t0)
+        obs = sync.step(policy(obs))[0]
 
-    def async_round():
-        t0, k = time.perf_counter(), 0
-        while time.perf_counter() - t0 < seconds:
-            o, _, _, _, info = pool.recv()
-            pool.send(policy(o), info["env_id"])
-            k += 1
-        return k * batch / (time.perf_counter() - t0)
+    def async_one():
+        o, _, _, _, info = pool.recv()
+        pool.send(policy(o), info["env_id"])
 
-    sync_round(), async_round()  # warm up
+    timed("sync", sync_one), timed("async", async_one)  # warm up
+    costs = {"sync": [], "async": []}
     s, a = [], []
     for _ in range(rounds):
-        s.append(sync_round())
-        a.append(async_round())
+        s.append(timed("sync", sync_one))
+        a.append(timed("async", async_one))
     ratio = sorted(x / y for x, y in zip(a, s))
     med = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
     print(f"\nPPO-shaped loop, {batch} envs per policy call ({infer_ms:.2f} ms per call), {rounds} alternating rounds of {seconds} s; host load {os.getloadavg()[0]:.2f}")
@@ -171,6 +191,14 @@ def ppo_shaped(address, batch=128, rounds=7, seconds=1.5):
     print(f"| synchronous: step {batch} envs, then the policy | {med(s):,.0f} ({min(s):,.0f}-{max(s):,.0f}) |")
     print(f"| asynchronous: {2 * batch} envs, recv/send {batch} (EnvPool) | {med(a):,.0f} ({min(a):,.0f}-{max(a):,.0f}) |")
     print(f"| asynchronous / synchronous, median of per-round ratios | {med(ratio):.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+    if server_pid is not None:
+        print(f"\nCPU per policy call ({batch} env-steps), median over rounds; {os.cpu_count()} cores")
+        print("| loop | wall ms | client CPU ms (policy included) | server CPU ms |")
+        print("|---|---|---|---|")
+        for loop, rows in costs.items():
+            print(f"| {loop} | {med([r[0] for r in rows]):.2f} | {med([r[1] for r in rows]):.2f} | {med([r[2] for r in rows]):.2f} |")
+        bound = sorted(w / max(c, sv) for w, c, sv in costs["sync"])
+        print(f"| best overlap: sync wall / the busier side's CPU, median (min-max) | {med(bound):.2f}x ({bound[0]:.2f}-{bound[-1]:.2f}) | | |")
     sync.close()
     pool.close()
 
