@@ -120,3 +120,17 @@ impl MultiscaleParams {
         check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resettle_out_of_range_is_refused_naming_the_field_and_its_range() {
+        assert!(MultiscaleParams::default().validate("multiscale").is_ok());
+        let e = MultiscaleParams { resettle_max_s: -1.0, ..Default::default() }.validate("multiscale").unwrap_err().to_string();
+        assert!(e.contains("multiscale.resettle_max_s") && e.contains("20"), "{e}");
+        let e = MultiscaleParams { resettle_speed_mps: f64::NAN, ..Default::default() }.validate("multiscale").unwrap_err().to_string();
+        assert!(e.contains("multiscale.resettle_speed_mps"), "{e}");
+    }
+}
