@@ -125,7 +125,9 @@ class Policy:
 
 
 def cpu_s(pid):
-    """CPU time a process has used [s] (Linux), or None."""
+    """CPU time a process has used [s] (Linux), or None (no PID, or no /proc)."""
+    if pid is None:
+        return None
     try:
         with open(f"/proc/{pid}/stat") as f:
             fields = f.read().rsplit(")", 1)[1].split()
@@ -178,7 +180,8 @@ def ppo_shaped(address, server_pid=None, batch=128, rounds=7, seconds=1.5):
         pool.send(policy(o), info["env_id"])
 
     timed("sync", sync_one), timed("async", async_one)  # warm up
-    costs = {"sync": [], "async": []}
+    for rows in costs.values():
+        rows.clear()
     s, a = [], []
     for _ in range(rounds):
         s.append(timed("sync", sync_one))

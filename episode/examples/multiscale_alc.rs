@@ -24,13 +24,9 @@ fn main() {
             let st = StudySetup::named(machine).unwrap();
             let pp = st.plant_params(model);
             let mut p = alc_preset(&pp.machine, policy).unwrap();
-            let target_n = std::env::var("TARGET_N")
-                .ok()
-                .map(|s| s.parse::<f64>().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6")));
-            if let Some(f) = target_n
-                && let DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target, .. }, .. } = &mut p.law
-            {
-                *target = f;
+            if let Ok(s) = std::env::var("TARGET_N") {
+                let f = s.parse::<f64>().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6"));
+                p = p.with("target", f).unwrap_or_else(|e| panic!("TARGET_N: {e}"));
             }
             let opts =
                 EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };

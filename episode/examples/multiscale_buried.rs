@@ -30,10 +30,9 @@ fn main() {
     let policy = if machine == "st14" { "case3" } else { "case2" };
     let pp = Arc::new(StudySetup::named(&machine).expect("st14 or r520s").plant_params(PileModel::Multiscale));
     let mut p = alc_preset(&pp.machine, policy).unwrap();
-    if let Ok(s) = std::env::var("TARGET_N")
-        && let DigLaw::Admittance { law: AdmittanceLaw::TwoSidedP { target, .. }, .. } = &mut p.law
-    {
-        *target = s.parse().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6"));
+    if let Ok(s) = std::env::var("TARGET_N") {
+        let f = s.parse::<f64>().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6"));
+        p = p.with("target", f).unwrap_or_else(|e| panic!("TARGET_N: {e}"));
     }
     let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 60.0, record_trace: false, randomisation: None };
     let mut sums = [0usize; 4];

@@ -71,7 +71,7 @@ pub struct MultiscalePile {
     surface: Surface,
     /// True when the continuum changed since the surface was rebuilt.
     surface_stale: bool,
-    /// Time since the surface collider was rebuilt [s].
+    /// Time since the surface was last updated [s].
     since_surface_s: f64,
     world: RockWorld,
     cell: Option<LoadCell>,

@@ -170,8 +170,8 @@ mod tests {
         }
     }
 
-    /// The z of the contact normal on a foot of radius 0.1 m whose centre is `dz`
-    /// above the flat top of the test wedge, after one step; `None` without contact.
+    /// The lowest z of the contact normals on a foot of radius 0.1 m whose centre is
+    /// `dz` above the flat top of the test wedge, after one step; `None` without contact.
     fn foot_contact(dz: f64) -> Option<f32> {
         let c = wedge();
         let mut world = RockWorld::new(0.01, 1);
@@ -184,17 +184,15 @@ mod tests {
         let foot = ColliderBuilder::ball(0.1).collision_groups(crate::pile::multiscale::FEET_ON_SURFACE);
         let foot = world.colliders.insert_with_parent(foot, body, &mut world.bodies);
         world.step();
-        let mut normal = None;
+        let mut lowest: Option<f32> = None;
         for pair in world.narrow_phase.contact_pairs_with(foot) {
-            for m in pair.manifolds() {
-                if !m.points.is_empty() {
-                    // The manifold's normal points from collider1 to collider2.
-                    let n = if pair.collider1 == foot { -m.data.normal.z } else { m.data.normal.z };
-                    normal = Some(n);
-                }
+            for m in pair.manifolds().iter().filter(|m| !m.points.is_empty()) {
+                // The manifold's normal points from collider1 to collider2.
+                let n = if pair.collider1 == foot { -m.data.normal.z } else { m.data.normal.z };
+                lowest = Some(lowest.map_or(n, |l| l.min(n)));
             }
         }
-        normal
+        lowest
     }
 
     #[test]
