@@ -6,8 +6,8 @@
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
 //! (`loader-gym serve --io-threads`) side by side; the batches use the one with 2.
-//! Last, the cost of handing work to another thread on this host (spawning one, or
-//! waking one that runs), the floor under each hop between threads.
+//! Last, whether two halves of a batch's work really run on two cores: on a thread
+//! spawned for them, against the env step pool.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -103,71 +103,86 @@ fn main() {
     let client = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
     client.block_on(measure(servers.iter().map(|(_, a, e)| (a.clone(), e.clone())).collect()));
     drop(servers);
-    thread_handoffs();
+    parallel_work();
 }
 
-/// What handing work to another thread costs on this host, the floor under every
-/// hop a step makes between threads (connection task, compute pool, the batch's
-/// step threads): a scoped thread spawned and joined, as `EnvBatch` steps a large
-/// batch, against a round trip over channels to a thread already running, as a
-/// worker pool would; back to back, and with the threads idle 0.5 ms between
-/// hand-offs, as between a server's batch steps. Alternating rounds; p50 and mean
-/// per round (a hand-off to a thread that has parked is the slow mode).
-fn thread_handoffs() {
-    let per_round = 300;
-    let (to_worker, inbox) = std::sync::mpsc::channel::<u32>();
-    let (to_caller, replies) = std::sync::mpsc::channel::<u32>();
-    let worker = std::thread::spawn(move || {
-        while let Ok(v) = inbox.recv() {
-            if to_caller.send(v).is_err() {
-                break;
+/// Whether two halves of a batch really run on two cores, the floor under a large
+/// batch's step: two items of the same CPU work (about 300 us each, as a 128-env
+/// batch's halves) on one thread, on the calling thread and a scoped thread spawned
+/// for the step (how `EnvBatch` stepped before the step pool), and on the env step
+/// pool (`gym::pool`); back to back, and 0.5 ms apart, as between a server's batch
+/// steps. Alternating rounds; wall p50 per round and its speed-up over one thread.
+/// On a 2-core VM whose kernel puts a woken or new thread on its waker's core, the
+/// scoped thread's speed-up is near 1.
+fn parallel_work() {
+    let per_round = 200;
+    let work = |n: u64| {
+        let mut x = 1u64;
+        for i in 0..n {
+            x = std::hint::black_box(x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(i));
+        }
+        x
+    };
+    // Iterations for about 300 us on this host (median of 9 timings of 1e6).
+    let mut t: Vec<Duration> = (0..9)
+        .map(|_| {
+            let t0 = Instant::now();
+            work(1_000_000);
+            t0.elapsed()
+        })
+        .collect();
+    let n = (300.0 / percentile(&mut t, 0.5) * 1e6) as u64;
+    let serial = || {
+        work(n);
+        work(n);
+    };
+    let scoped = || {
+        std::thread::scope(|s| {
+            let other = s.spawn(|| work(n));
+            work(n);
+            other.join().expect("the scoped thread");
+        })
+    };
+    let pooled = || {
+        std::hint::black_box(loader_gym_server::gym::pool::map_each(&mut [n, n], |&mut n| work(n)));
+    };
+    let cases: [&dyn Fn(); 3] = [&serial, &scoped, &pooled];
+    // Per (gap, case): p50 per round [us].
+    let mut p50: [[Vec<f64>; 3]; 2] = Default::default();
+    for _ in 0..ROUNDS {
+        for (g, rows) in p50.iter_mut().enumerate() {
+            for (case, row) in cases.iter().zip(rows.iter_mut()) {
+                let mut t: Vec<Duration> = (0..per_round)
+                    .map(|_| {
+                        if g == 1 {
+                            std::thread::sleep(Duration::from_micros(500));
+                        }
+                        let t0 = Instant::now();
+                        case();
+                        t0.elapsed()
+                    })
+                    .collect();
+                row.push(percentile(&mut t, 0.5));
             }
         }
-    });
-    let spawn = || {
-        std::thread::scope(|s| s.spawn(|| std::hint::black_box(1)).join().expect("a trivial thread"));
-    };
-    let pool = |i| {
-        to_worker.send(i).expect("the worker runs");
-        replies.recv().expect("the worker answers");
-    };
-    // Per case: p50s and means over rounds [us].
-    let mut rows: [(Vec<f64>, Vec<f64>); 4] = Default::default();
-    for _ in 0..ROUNDS {
-        for (k, row) in rows.iter_mut().enumerate() {
-            let idle = k >= 2;
-            let mut t: Vec<Duration> = (0..per_round)
-                .map(|i| {
-                    if idle {
-                        std::thread::sleep(Duration::from_micros(500));
-                    }
-                    let t0 = Instant::now();
-                    if k % 2 == 0 {
-                        spawn()
-                    } else {
-                        pool(i)
-                    }
-                    t0.elapsed()
-                })
-                .collect();
-            row.1.push(t.iter().map(Duration::as_secs_f64).sum::<f64>() / per_round as f64 * 1e6);
-            row.0.push(percentile(&mut t, 0.5));
-        }
     }
-    drop(to_worker);
-    worker.join().expect("the worker ends");
     println!();
-    println!("handing work to another thread, {ROUNDS} alternating rounds of {per_round}");
-    println!("| hand-off | p50 us, median over rounds (min-max) | mean us, median over rounds (min-max) |");
-    println!("|---|---|---|");
-    let names = [
-        "scoped thread spawned and joined, back to back",
-        "round trip to a running thread over channels, back to back",
-        "scoped thread spawned and joined, 0.5 ms apart",
-        "round trip to a running thread over channels, 0.5 ms apart",
-    ];
-    for (name, (p50, mean)) in names.iter().zip(&rows) {
-        println!("| {name} | {} | {} |", spread(p50, 1), spread(mean, 1));
+    println!(
+        "two items of about 300 us of CPU work each, {ROUNDS} alternating rounds of {per_round}; {} cores, step pool of {} workers",
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        loader_gym_server::gym::pool::workers()
+    );
+    println!(
+        "| how | between runs | wall p50 us, median over rounds (min-max) | speed-up over one thread, median of per-round ratios (min-max) |"
+    );
+    println!("|---|---|---|---|");
+    let names = ["one thread, one item after the other", "the caller and a scoped thread spawned for it", "the env step pool"];
+    for (g, rows) in p50.iter().enumerate() {
+        for (name, row) in names.iter().zip(rows) {
+            let speedup: Vec<f64> = rows[0].iter().zip(row).map(|(one, this)| one / this).collect();
+            let gap = if g == 0 { "back to back" } else { "0.5 ms idle" };
+            println!("| {name} | {gap} | {} | {} |", spread(row, 0), spread(&speedup, 2));
+        }
     }
 }
 

@@ -10,6 +10,7 @@ use crate::gym::config::{AutoresetMode, GymConfig};
 use crate::gym::env::Env;
 use crate::gym::error::GymError;
 use crate::gym::info::{EnvPhase, StepInfo};
+use crate::gym::pool;
 
 struct Slot {
     env: Env,
@@ -27,7 +28,7 @@ pub struct EnvBatch {
     act_len: usize,
 }
 
-/// Batches at least this large step their envs on several threads.
+/// Batches at least this large step their envs on the step pool's threads.
 const PARALLEL_FROM: usize = 64;
 
 /// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
@@ -227,23 +228,8 @@ impl EnvBatch {
             ids.iter().enumerate().map(|(k, &i)| (k, slots[i].take().expect("select_envs names each env once"))).collect();
         let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
-        let threads = if m >= PARALLEL_FROM { std::thread::available_parallelism().map_or(1, |t| t.get()).min(m) } else { 1 };
-        let results: Vec<SlotOut> = if threads > 1 {
-            let chunk = m.div_ceil(threads);
-            std::thread::scope(|scope| {
-                let mut parts = work.chunks_mut(chunk);
-                let first = parts.next().expect("a non-empty batch");
-                let others: Vec<_> = parts.map(|part| scope.spawn(move || part.iter_mut().map(step_one).collect::<Vec<_>>())).collect();
-                // The calling thread steps the first chunk itself.
-                let mut all: Vec<SlotOut> = first.iter_mut().map(step_one).collect();
-                for h in others {
-                    all.extend(h.join().expect("env step thread"));
-                }
-                all
-            })
-        } else {
-            work.iter_mut().map(step_one).collect()
-        };
+        let results: Vec<SlotOut> =
+            if m >= PARALLEL_FROM { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
         Ok(BatchStep::collect(results, env_ids.to_vec(), obs_len, mode == AutoresetMode::SameStep))
     }
 }

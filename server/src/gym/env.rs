@@ -128,12 +128,15 @@ impl Env {
         }
         // Captured material is paid for from the agent's first step on.
         self.paid_up_to_kg = self.sim.truth().payload_kg;
-        // What the baseline would command now, without advancing its state.
-        let r = *self.sim.readings();
-        let cmd = self.baseline.act(&mut self.baseline_state.clone(), &r);
         let mut info = self.info(0.0, 0.0, 0.0, 0.0);
-        info.baseline_action = cfg.actions.encode(&cmd);
+        info.baseline_action = self.baseline_now();
         info
+    }
+
+    /// What the baseline would command now, as an action, without advancing its state.
+    fn baseline_now(&self) -> Vec<f32> {
+        let r = *self.sim.readings();
+        self.cfg.actions.encode(&self.baseline.act(&mut self.baseline_state.clone(), &r))
     }
 
     /// The current observation, clipped into the space's bounds (and mapped onto
@@ -222,9 +225,12 @@ impl Env {
         let cfg = self.cfg.clone();
         let w = cfg.reward;
         if self.failure.is_some() {
-            // The dig failed before the agent could act (e.g. at entry).
+            // The dig failed before the agent could act (e.g. at entry). The info still
+            // carries a baseline action: a batch's column holds one per env.
             self.ended = true;
-            return EnvStep { reward: -w.failure, terminated: true, truncated: false, info: self.info(0.0, 0.0, 0.0, -w.failure) };
+            let mut info = self.info(0.0, 0.0, 0.0, -w.failure);
+            info.baseline_action = self.baseline_now();
+            return EnvStep { reward: -w.failure, terminated: true, truncated: false, info };
         }
         let driver_cmd = self.sim.act();
         let r = *self.sim.readings();
@@ -329,5 +335,26 @@ impl Env {
                 true
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gym::{EnvPhase, GymConfigInput};
+
+    #[test]
+    fn a_dig_failed_before_the_agent_acts_still_reports_a_baseline_action() {
+        // ST14 seed 27: the ALC spills before entry, so the episode has failed when
+        // the agent's first step comes.
+        let cfg = Arc::new(GymConfig::from_input(GymConfigInput { machine: "st14".into(), ..Default::default() }).unwrap());
+        let act_len = cfg.actions.size();
+        let mut env = Env::new(cfg);
+        let info = env.reset(27, 0);
+        assert_eq!(info.phase, EnvPhase::Failed, "seed 27 should fail at entry: {}", info.failure);
+        assert_eq!(info.baseline_action.len(), act_len);
+        let s = env.step(&vec![0.5; act_len]);
+        assert!(s.terminated);
+        assert_eq!(s.info.baseline_action.len(), act_len, "one baseline action per env, failed or not");
     }
 }

@@ -57,6 +57,7 @@ mod env;
 mod error;
 mod info;
 mod observation;
+pub mod pool;
 mod space;
 mod task;
 

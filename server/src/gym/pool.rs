@@ -1,0 +1,135 @@
+//! The env step pool: one worker thread per core, kept for the life of the process
+//! and shared by every batch in it, that steps a large batch's envs in parallel.
+//! Each env is a work item that whichever worker is free takes (rayon's work
+//! stealing), so a batch whose envs cost unevenly (most steps take microseconds; a
+//! reset, which runs the ALC to entry, or the weighing at a dig's end takes a
+//! millisecond or more) keeps every core busy to its end. Results come back in the
+//! batch's order whichever worker stepped them.
+//!
+//! Why a pool and not threads spawned for each step (the batch used to step one
+//! half on the calling thread and the other on a scoped thread): on this project's
+//! 2-core virtual machines (Firecracker) the kernel puts a new or woken thread on
+//! the core of the thread that woke it, not on the idle one, and does not move it
+//! for milliseconds, so the two halves mostly ran one after the other.
+//! `server/benches/grpc.rs` measures it last: two items of 300 us of CPU work took
+//! 0.83-0.89x the time of one thread doing both, caller and scoped thread, in every
+//! run; on this pool 1.5-1.9x when its workers sit on both cores, and 0.8-0.9x in
+//! the runs where the kernel had put both on one (they stay where they last ran).
+//! A 128-env batch stepped 1 ms apart in-process, p50: 944 and 832 us with the
+//! scoped thread, 712 and 555 us on this pool; the Python 256-env vector env over
+//! gRPC ran 1.38x as many env-steps per second (median of 7 alternating rounds).
+//!
+//! Tried and not adopted, measured the same ways:
+//! - Workers pinned one per core: best on an idle machine (340 us of work on each
+//!   side in 430-510 us), but with another process busy on one core, the worker
+//!   pinned there waits for its time slice holding envs: the 128-env step went from
+//!   0.85 ms to 6-7 ms.
+//! - Moving each worker to its own core at the start of a batch (pinning it, then
+//!   unpinning): the move itself costs more than it gains here (0.53-0.63x).
+//! - Workers spinning up to 2 ms after a batch, waiting for the next: 1.2-1.4x on
+//!   the in-process batch 1 ms apart, no gain for the Python vector env (0.96x), and
+//!   0.8x with another process busy on a core.
+//!
+//! Niceness: a worker takes the niceness of the thread that hands it a batch
+//! (lowering only, as `priority` does), so in the server env work runs at the
+//! compute threads' niceness, and a batch stepped in-process at the caller's.
+
+use std::sync::OnceLock;
+
+use rayon::prelude::*;
+
+use crate::priority;
+
+/// The process's step pool, built on first use with one worker per core.
+fn pool() -> &'static rayon::ThreadPool {
+    static POOL: OnceLock<rayon::ThreadPool> = OnceLock::new();
+    POOL.get_or_init(|| {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(cores)
+            .thread_name(|i| format!("env-step-{i}"))
+            .build()
+            .expect("the env step pool's threads start")
+    })
+}
+
+/// Worker threads in the pool (one per core).
+pub fn workers() -> usize {
+    pool().current_num_threads()
+}
+
+/// `f` applied to every item on the pool's workers, one item at a time, the
+/// results in the items' order. The calling thread waits (it steps nothing
+/// itself, so it competes with no worker for a core). A panic in `f` is raised
+/// again on the calling thread, once the other items are done.
+pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
+    let nice = priority::this_thread_nice();
+    pool().install(|| {
+        items
+            .par_iter_mut()
+            .with_max_len(1)
+            .map(|item| {
+                priority::lower_this_thread(nice);
+                f(item)
+            })
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_come_back_in_the_items_order_each_item_once() {
+        let mut items: Vec<(usize, u32)> = (0..300).map(|i| (i, 0)).collect();
+        let out = map_each(&mut items, |(i, seen)| {
+            *seen += 1;
+            // Uneven costs, so workers finish items out of order.
+            let mut x = 0u64;
+            for k in 0..(*i % 7) * 2_000 {
+                x = std::hint::black_box(x.wrapping_add(k as u64));
+            }
+            *i * 3
+        });
+        assert_eq!(out, (0..300).map(|i| i * 3).collect::<Vec<_>>());
+        assert!(items.iter().all(|&(_, seen)| seen == 1), "every item stepped exactly once");
+    }
+
+    #[test]
+    fn a_panic_reaches_the_caller_and_the_pool_still_works() {
+        let mut items = vec![1, 2, 3, 4];
+        let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            map_each(&mut items, |x| {
+                if *x == 3 {
+                    panic!("injected");
+                }
+                *x
+            })
+        }));
+        assert!(caught.is_err());
+        assert_eq!(map_each(&mut items, |x| *x + 1), vec![2, 3, 4, 5]);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn workers_take_the_callers_niceness() {
+        let niceness = std::thread::spawn(|| {
+            // The pool built first, from a thread at the usual niceness, so its
+            // workers cannot have inherited the niceness set next.
+            assert!(workers() >= 1);
+            priority::lower_this_thread(1);
+            let mut items = vec![(); 64];
+            map_each(&mut items, |_| {
+                // SAFETY: gettid and getpriority take plain integers and touch no memory.
+                unsafe {
+                    let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+                    libc::getpriority(libc::PRIO_PROCESS, tid)
+                }
+            })
+        })
+        .join()
+        .unwrap();
+        assert!(niceness.iter().all(|&n| n >= 1), "worker niceness {niceness:?}, the caller's was 1");
+    }
+}
