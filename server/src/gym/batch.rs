@@ -31,6 +31,9 @@ pub struct EnvBatch {
 /// Batches at least this large step their envs on the step pool's threads.
 const PARALLEL_FROM: usize = 64;
 
+/// Batches at least this large reset their envs on the step pool's threads.
+const PARALLEL_RESET_FROM: usize = 8;
+
 /// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
 /// range and at most once.
 pub fn select_envs(n: usize, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
@@ -138,14 +141,13 @@ impl EnvBatch {
                 mask.len()
             )));
         }
-        let mut obs = vec![0.0f32; self.slots.len() * self.obs_len];
-        let mut infos = Vec::with_capacity(self.slots.len());
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            let selected = mask.is_empty() || mask[i];
+        let obs_len = self.obs_len;
+        let reset_one = |(i, slot): &mut (usize, &mut Slot)| {
+            let selected = mask.is_empty() || mask[*i];
             let info = if selected {
                 match seed {
                     Some(s) => {
-                        slot.base_seed = s.wrapping_add(i as u64);
+                        slot.base_seed = s.wrapping_add(*i as u64);
                         slot.episode = 0;
                     }
                     None if slot.started => slot.episode += 1,
@@ -157,7 +159,18 @@ impl EnvBatch {
             } else {
                 StepInfo { phase: EnvPhase::Entry, episode: slot.episode, ..Default::default() }
             };
-            slot.env.observe(&mut obs[i * self.obs_len..(i + 1) * self.obs_len]);
+            let mut obs = vec![0.0f32; obs_len];
+            slot.env.observe(&mut obs);
+            (obs, info)
+        };
+        let mut work: Vec<(usize, &mut Slot)> = self.slots.iter_mut().enumerate().collect();
+        // A dig reset runs the ALC to entry (about a millisecond): several share the cores.
+        let done: Vec<(Vec<f32>, StepInfo)> =
+            if work.len() >= PARALLEL_RESET_FROM { pool::map_each(&mut work, reset_one) } else { work.iter_mut().map(reset_one).collect() };
+        let mut obs = Vec::with_capacity(done.len() * obs_len);
+        let mut infos = Vec::with_capacity(done.len());
+        for (o, info) in done {
+            obs.extend_from_slice(&o);
             infos.push(info);
         }
         Ok((obs, infos))
@@ -278,5 +291,28 @@ mod tests {
         assert!(e.contains(&format!("env_ids[0] = {n}: allowed 0 to {}", n - 1)), "{e}");
         let e = parts.step_envs(&[1, 2], &[0.0]).unwrap_err().to_string();
         assert!(e.contains("expected 2 envs x 1 components = 2 floats, got 1"), "{e}");
+    }
+
+    #[test]
+    fn a_batch_reset_on_the_pool_gives_each_env_what_it_gets_alone() {
+        let cfg = Arc::new(GymConfig::from_input(GymConfigInput { machine: "st14".into(), ..Default::default() }).unwrap());
+        let n = PARALLEL_RESET_FROM + 4;
+        let mut batch = EnvBatch::new(cfg.clone(), n);
+        let (obs, infos) = batch.reset(Some(20), &[]).unwrap();
+        let k = batch.observation_len();
+        for i in 0..n {
+            let (alone_obs, alone) = EnvBatch::new(cfg.clone(), 1).reset(Some(20 + i as u64), &[]).unwrap();
+            assert_eq!(obs[i * k..(i + 1) * k], alone_obs[..], "env {i}");
+            assert_eq!(infos[i], alone[0], "env {i}");
+        }
+        // A masked reset leaves the others' observations and counts as they were.
+        let mask: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let (again, infos) = batch.reset(None, &mask).unwrap();
+        for i in 0..n {
+            assert_eq!(infos[i].episode, u32::from(mask[i]), "env {i}");
+            if !mask[i] {
+                assert_eq!(again[i * k..(i + 1) * k], obs[i * k..(i + 1) * k], "env {i} not reset");
+            }
+        }
     }
 }
