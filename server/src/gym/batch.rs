@@ -29,7 +29,10 @@ pub struct EnvBatch {
 }
 
 /// Batches at least this large step their envs on the step pool's threads.
-const PARALLEL_FROM: usize = 64;
+/// Measured in-process, batches stepped 0.3 ms apart, 7 alternating rounds: the
+/// pool gives 0.57x serial stepping at 8 envs, 0.88x at 16, 1.19x at 32 (1.00-1.61)
+/// and 1.63x at 64.
+const PARALLEL_FROM: usize = 32;
 
 /// Batches at least this large reset their envs on the step pool's threads.
 const PARALLEL_RESET_FROM: usize = 8;
