@@ -18,7 +18,7 @@ use tonic::{Request, Response, Status, Streaming};
 
 use crate::async_steps::{AsyncSteps, Stepper};
 use crate::convert::spec;
-use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, echo};
+use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, PARALLEL_RESET_FROM, PARALLEL_STEP_FROM, echo};
 use crate::packed;
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGym;
@@ -48,10 +48,13 @@ impl Stepper for Service {
 /// The optional protocol features this server has (`ServerInfo.features`).
 pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];
 
-/// Batches at least this large are heavy to step (they use every core).
-const HEAVY_STEP_ENVS: usize = 64;
-/// Batches at least this large are heavy to reset (a dig reset runs the ALC to entry).
-const HEAVY_RESET_ENVS: usize = 8;
+/// Batches at least this large are heavy to step: they step on the env step pool,
+/// whose workers then run at the compute threads' niceness, so the work of a light
+/// call on an async worker never waits behind them.
+const HEAVY_STEP_ENVS: usize = PARALLEL_STEP_FROM;
+/// Batches at least this large are heavy to reset (a dig reset runs the ALC to
+/// entry; they reset on the pool).
+const HEAVY_RESET_ENVS: usize = PARALLEL_RESET_FROM;
 
 /// The service: the registry of env batches and the shared state.
 #[derive(Clone)]

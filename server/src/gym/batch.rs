@@ -32,10 +32,10 @@ pub struct EnvBatch {
 /// Measured in-process, batches stepped 0.3 ms apart, 7 alternating rounds: the
 /// pool gives 0.57x serial stepping at 8 envs, 0.88x at 16, 1.19x at 32 (1.00-1.61)
 /// and 1.63x at 64.
-const PARALLEL_FROM: usize = 32;
+pub const PARALLEL_STEP_FROM: usize = 32;
 
 /// Batches at least this large reset their envs on the step pool's threads.
-const PARALLEL_RESET_FROM: usize = 8;
+pub const PARALLEL_RESET_FROM: usize = 8;
 
 /// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
 /// range and at most once.
@@ -245,7 +245,7 @@ impl EnvBatch {
         let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
         let results: Vec<SlotOut> =
-            if m >= PARALLEL_FROM { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
+            if m >= PARALLEL_STEP_FROM { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
         Ok(BatchStep::collect(results, env_ids.to_vec(), obs_len, mode == AutoresetMode::SameStep))
     }
 }
@@ -265,7 +265,7 @@ mod tests {
             })
             .unwrap(),
         );
-        let n = PARALLEL_FROM + 6;
+        let n = PARALLEL_STEP_FROM + 6;
         let (mut whole, mut parts) = (EnvBatch::new(cfg.clone(), n), EnvBatch::new(cfg, n));
         whole.reset(Some(4), &[]).unwrap();
         parts.reset(Some(4), &[]).unwrap();
