@@ -11,10 +11,13 @@
 //! 2-core virtual machines (Firecracker) the kernel puts a new or woken thread on
 //! the core of the thread that woke it, not on the idle one, and does not move it
 //! for milliseconds, so the two halves mostly ran one after the other.
-//! `server/benches/grpc.rs` measures it last: two items of 300 us of CPU work took
-//! 0.83-0.89x the time of one thread doing both, caller and scoped thread, in every
-//! run; on this pool 1.5-1.9x when its workers sit on both cores, and 0.8-0.9x in
-//! the runs where the kernel had put both on one (they stay where they last ran).
+//! `server/benches/grpc.rs` measures it last, two items of 300 us of CPU work
+//! against one thread doing both. With 0.5 ms idle between runs, as between a
+//! server's batch steps, the caller and a scoped thread gave 0.88-0.89x in each of
+//! 5 runs; back to back 0.76-0.86x in 4 runs of 5 (1.30x in one). The pool gave
+//! 1.51-1.87x in the runs where its workers sat on both cores (6 of 9 back to
+//! back, 4 of 9 with idle gaps) and 0.74-0.93x where the kernel had put both on
+//! one; they stay where they last ran.
 //! A 128-env batch stepped 1 ms apart in-process, p50: 944 and 832 us with the
 //! scoped thread, 712 and 555 us on this pool; the Python 256-env vector env over
 //! gRPC ran 1.38x as many env-steps per second (median of 7 alternating rounds).
