@@ -160,7 +160,9 @@ impl EnvBatch {
                 slot.pending_reset = false;
                 slot.env.reset(episode_seed(slot.base_seed, slot.episode), slot.episode)
             } else {
-                StepInfo { phase: EnvPhase::Entry, episode: slot.episode, ..Default::default() }
+                // Not reset: a placeholder, with a baseline action so that the batch's
+                // flat column holds one per env.
+                StepInfo { phase: EnvPhase::Entry, episode: slot.episode, baseline_action: slot.env.baseline_now(), ..Default::default() }
             };
             let mut obs = vec![0.0f32; obs_len];
             slot.env.observe(&mut obs);
@@ -313,6 +315,7 @@ mod tests {
         let (again, infos) = batch.reset(None, &mask).unwrap();
         for i in 0..n {
             assert_eq!(infos[i].episode, u32::from(mask[i]), "env {i}");
+            assert_eq!(infos[i].baseline_action.len(), batch.act_len, "env {i}: one baseline action per env, reset or not");
             if !mask[i] {
                 assert_eq!(again[i * k..(i + 1) * k], obs[i * k..(i + 1) * k], "env {i} not reset");
             }

@@ -134,7 +134,7 @@ impl Env {
     }
 
     /// What the baseline would command now, as an action, without advancing its state.
-    fn baseline_now(&self) -> Vec<f32> {
+    pub(crate) fn baseline_now(&self) -> Vec<f32> {
         let r = *self.sim.readings();
         self.cfg.actions.encode(&self.baseline.act(&mut self.baseline_state.clone(), &r))
     }
