@@ -168,10 +168,11 @@ impl EnvBatch {
             slot.env.observe(&mut obs);
             (obs, info)
         };
+        let parallel_from = self.parallel_from(PARALLEL_RESET_FROM);
         let mut work: Vec<(usize, &mut Slot)> = self.slots.iter_mut().enumerate().collect();
         // A dig reset runs the ALC to entry (about a millisecond): several share the cores.
         let done: Vec<(Vec<f32>, StepInfo)> =
-            if work.len() >= PARALLEL_RESET_FROM { pool::map_each(&mut work, reset_one) } else { work.iter_mut().map(reset_one).collect() };
+            if work.len() >= parallel_from { pool::map_each(&mut work, reset_one) } else { work.iter_mut().map(reset_one).collect() };
         let mut obs = Vec::with_capacity(done.len() * obs_len);
         let mut infos = Vec::with_capacity(done.len());
         for (o, info) in done {
@@ -179,6 +180,16 @@ impl EnvBatch {
             infos.push(info);
         }
         Ok((obs, infos))
+    }
+
+    /// The fewest envs that go to the step pool: `reduced` for the reduced pile; 2
+    /// for a pile of rigid bodies, whose every env steps for a millisecond or more.
+    /// Measured on 4 ST14 envs against serial stepping, 3 alternating runs: the rock
+    /// pile's step 1.22-1.64x and its reset 1.31-1.75x; the multiscale pile's step
+    /// 0.86-1.80x (median 1.0, the pool's placement on these VMs) and reset
+    /// 1.05-1.26x.
+    fn parallel_from(&self, reduced: usize) -> usize {
+        if self.cfg.rocks() { 2 } else { reduced }
     }
 
     /// Checks and, if the config says so, clips the packed actions of the envs `ids`.
@@ -239,6 +250,7 @@ impl EnvBatch {
         }
         let m = ids.len();
         let (obs_len, act_len, mode) = (self.obs_len, self.act_len, self.cfg.autoreset);
+        let parallel_from = self.parallel_from(PARALLEL_STEP_FROM);
         let run = |slot: &mut Slot, action: &[f32]| step_slot(slot, action, obs_len, mode);
         // The selected slots in the request's order, each with its action's index.
         let mut slots: Vec<Option<&mut Slot>> = self.slots.iter_mut().map(Some).collect();
@@ -247,7 +259,7 @@ impl EnvBatch {
         let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
         let results: Vec<SlotOut> =
-            if m >= PARALLEL_STEP_FROM { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
+            if m >= parallel_from { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
         Ok(BatchStep::collect(results, env_ids.to_vec(), obs_len, mode == AutoresetMode::SameStep))
     }
 }
