@@ -18,7 +18,7 @@ use tonic::{Request, Response, Status, Streaming};
 
 use crate::async_steps::{AsyncSteps, Stepper};
 use crate::convert::spec;
-use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, PARALLEL_RESET_FROM, PARALLEL_STEP_FROM, echo};
+use crate::gym::{BatchStep, EnvBatch, GymConfig, GymError, echo};
 use crate::packed;
 use crate::pb;
 use crate::pb::loader_gym_server::LoaderGym;
@@ -48,13 +48,12 @@ impl Stepper for Service {
 /// The optional protocol features this server has (`ServerInfo.features`).
 pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];
 
-/// Batches at least this large are heavy to step: they step on the env step pool,
-/// whose workers then run at the compute threads' niceness, so the work of a light
-/// call on an async worker never waits behind them.
-const HEAVY_STEP_ENVS: usize = PARALLEL_STEP_FROM;
-/// Batches at least this large are heavy to reset (a dig reset runs the ALC to
-/// entry; they reset on the pool).
-const HEAVY_RESET_ENVS: usize = PARALLEL_RESET_FROM;
+/// Creating at least this many reduced-pile envs is heavy (a rock pile's always is).
+/// A step or reset is heavy when it runs on the env step pool
+/// (`EnvBatch::steps_on_pool`, `resets_on_pool`), whose workers then run at the
+/// compute threads' niceness, so the work of a light call on an async worker never
+/// waits behind them.
+const HEAVY_CREATE_ENVS: usize = 64;
 
 /// The service: the registry of env batches and the shared state.
 #[derive(Clone)]
@@ -101,7 +100,7 @@ impl Service {
             )));
         }
         let reservation = self.registry.reserve(&caller.principal, n, cfg.env_bytes())?;
-        let heavy = cfg.rocks() || n >= HEAVY_STEP_ENVS;
+        let heavy = cfg.rocks() || n >= HEAVY_CREATE_ENVS;
         let c = cfg.clone();
         let batch = compute(&self.state, heavy, move || Ok(EnvBatch::new(c, n))).await?;
         let handle = self.registry.insert(reservation, batch, caller);
@@ -135,7 +134,7 @@ impl Service {
 
     pub(crate) async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
         self.admit()?;
-        let heavy = |b: &EnvBatch| b.config().rocks() || b.len() >= HEAVY_RESET_ENVS;
+        let heavy = |b: &EnvBatch| b.config().rocks() || b.resets_on_pool();
         self.with_batch(&r.handle, caller, heavy, move |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
             let resp = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)), packed: None };
@@ -166,7 +165,7 @@ impl Service {
         then: impl FnOnce(BatchStep) -> Result<T, GymError> + Send + 'static,
     ) -> Result<T, GymError> {
         let stepped = ids.len();
-        let heavy = move |b: &EnvBatch| b.config().rocks() || (if stepped == 0 { b.len() } else { stepped }) >= HEAVY_STEP_ENVS;
+        let heavy = move |b: &EnvBatch| b.config().rocks() || b.steps_on_pool(if stepped == 0 { b.len() } else { stepped });
         self.with_batch(handle, caller, heavy, move |b| then(b.step_envs(&ids, &actions)?)).await
     }
 

@@ -32,10 +32,10 @@ pub struct EnvBatch {
 /// Measured in-process, batches stepped 0.3 ms apart, 7 alternating rounds: the
 /// pool gives 0.57x serial stepping at 8 envs, 0.88x at 16, 1.19x at 32 (1.00-1.61)
 /// and 1.63x at 64.
-pub const PARALLEL_STEP_FROM: usize = 32;
+const PARALLEL_STEP_FROM: usize = 32;
 
 /// Batches at least this large reset their envs on the step pool's threads.
-pub const PARALLEL_RESET_FROM: usize = 8;
+const PARALLEL_RESET_FROM: usize = 8;
 
 /// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
 /// range and at most once.
@@ -168,11 +168,11 @@ impl EnvBatch {
             slot.env.observe(&mut obs);
             (obs, info)
         };
-        let parallel_from = self.parallel_from(PARALLEL_RESET_FROM);
+        let pooled = self.resets_on_pool();
         let mut work: Vec<(usize, &mut Slot)> = self.slots.iter_mut().enumerate().collect();
         // A dig reset runs the ALC to entry (about a millisecond): several share the cores.
         let done: Vec<(Vec<f32>, StepInfo)> =
-            if work.len() >= parallel_from { pool::map_each(&mut work, reset_one) } else { work.iter_mut().map(reset_one).collect() };
+            if pooled { pool::map_each(&mut work, reset_one) } else { work.iter_mut().map(reset_one).collect() };
         let mut obs = Vec::with_capacity(done.len() * obs_len);
         let mut infos = Vec::with_capacity(done.len());
         for (o, info) in done {
@@ -190,6 +190,16 @@ impl EnvBatch {
     /// 1.05-1.26x.
     fn parallel_from(&self, reduced: usize) -> usize {
         if self.cfg.rocks() { 2 } else { reduced }
+    }
+
+    /// Whether a step of `envs` of this batch's envs runs on the step pool.
+    pub fn steps_on_pool(&self, envs: usize) -> bool {
+        envs >= self.parallel_from(PARALLEL_STEP_FROM)
+    }
+
+    /// Whether a reset of this batch runs on the step pool.
+    pub fn resets_on_pool(&self) -> bool {
+        self.slots.len() >= self.parallel_from(PARALLEL_RESET_FROM)
     }
 
     /// Checks and, if the config says so, clips the packed actions of the envs `ids`.
@@ -250,7 +260,7 @@ impl EnvBatch {
         }
         let m = ids.len();
         let (obs_len, act_len, mode) = (self.obs_len, self.act_len, self.cfg.autoreset);
-        let parallel_from = self.parallel_from(PARALLEL_STEP_FROM);
+        let pooled = self.steps_on_pool(m);
         let run = |slot: &mut Slot, action: &[f32]| step_slot(slot, action, obs_len, mode);
         // The selected slots in the request's order, each with its action's index.
         let mut slots: Vec<Option<&mut Slot>> = self.slots.iter_mut().map(Some).collect();
@@ -258,8 +268,7 @@ impl EnvBatch {
             ids.iter().enumerate().map(|(k, &i)| (k, slots[i].take().expect("select_envs names each env once"))).collect();
         let step_one = |(k, slot): &mut (usize, &mut Slot)| run(slot, &actions[*k * act_len..(*k + 1) * act_len]);
         // Envs are independent: large batches step on every core, in env order.
-        let results: Vec<SlotOut> =
-            if m >= parallel_from { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
+        let results: Vec<SlotOut> = if pooled { pool::map_each(&mut work, step_one) } else { work.iter_mut().map(step_one).collect() };
         Ok(BatchStep::collect(results, env_ids.to_vec(), obs_len, mode == AutoresetMode::SameStep))
     }
 }

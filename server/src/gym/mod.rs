@@ -62,7 +62,7 @@ mod space;
 mod task;
 
 pub use action::ActionLayout;
-pub use batch::{EnvBatch, PARALLEL_RESET_FROM, PARALLEL_STEP_FROM, select_envs};
+pub use batch::{EnvBatch, select_envs};
 pub use batch_step::BatchStep;
 pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS};
 pub use env::Env;

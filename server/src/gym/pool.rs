@@ -19,8 +19,10 @@
 //! back, 4 of 9 with idle gaps) and 0.74-0.93x where the kernel had put both on
 //! one; they stay where they last ran.
 //! A 128-env batch stepped 1 ms apart in-process, p50: 944 and 832 us with the
-//! scoped thread, 712 and 555 us on this pool; the Python 256-env vector env over
-//! gRPC ran 1.38x as many env-steps per second (median of 7 alternating rounds).
+//! scoped thread, 712 and 555 us on this pool. The Python 256-env vector env over
+//! gRPC ran 1.38x as many env-steps per second as with the scoped thread in the
+//! same build, and 1.29x (1.13-1.69) against the previous server's build (medians
+//! of 7 alternating rounds).
 //!
 //! Tried and not adopted, measured the same ways:
 //! - Workers pinned one per core: best on an idle machine (340 us of work on each
