@@ -1,7 +1,8 @@
 //! gRPC round trips and batched throughput, measured side by side in one run, in
 //! alternating rounds: single-env step latency (unary and bidi streaming) against a
 //! plain TCP echo of the same number of bytes (the floor), and env-steps per second
-//! for batches of 1 to 1024 over gRPC against the same batch stepped in-process.
+//! for batches of 1 to 1024 over gRPC (unary, and in two halves sent asynchronously
+//! on a Session) against the same batch stepped in-process.
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
@@ -251,13 +252,24 @@ async fn measure(servers: Vec<(String, String)>) {
     }
     println!();
     println!(
-        "batched env-steps per second (ST14 dig task, one handle, unary Step; packed: arrays as bytes) vs the same batch in-process, {ROUNDS_BATCH} alternating rounds"
+        "batched env-steps per second (ST14 dig task, one handle: unary Step of every env; packed: arrays as bytes; two halves: EnvPool's loop on a Session, one half stepping while the other's results travel) vs the same batch stepped whole in-process, {ROUNDS_BATCH} alternating rounds"
     );
     println!(
         "| batch | gRPC env-steps/s, median (min-max) | in-process env-steps/s, median (min-max) | gRPC / in-process, median of per-round ratios (min-max) |"
     );
     println!("|---|---|---|---|");
-    for (batch, packed) in [(1usize, false), (4, false), (16, false), (64, false), (256, false), (256, true), (1024, false), (1024, true)] {
+    for (batch, mode) in [
+        (1usize, Mode::Unary),
+        (4, Mode::Unary),
+        (16, Mode::Unary),
+        (64, Mode::Unary),
+        (256, Mode::Unary),
+        (256, Mode::Packed),
+        (256, Mode::AsyncHalves),
+        (1024, Mode::Unary),
+        (1024, Mode::Packed),
+        (1024, Mode::AsyncHalves),
+    ] {
         let steps = (30_000 / batch).clamp(30, 1000);
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
@@ -266,16 +278,19 @@ async fn measure(servers: Vec<(String, String)>) {
                 c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
             c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
             let t0 = Instant::now();
+            if mode == Mode::AsyncHalves {
+                async_halves(&mut c, &h, batch, steps).await;
+            }
             for _ in 0..steps {
-                let request = if packed {
-                    pb::StepRequest {
+                let request = match mode {
+                    Mode::Packed => pb::StepRequest {
                         handle: h.clone(),
                         actions_packed: actions.iter().flat_map(|a| a.to_le_bytes()).collect(),
-                        packed,
+                        packed: true,
                         ..Default::default()
-                    }
-                } else {
-                    pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() }
+                    },
+                    Mode::Unary => pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() },
+                    Mode::AsyncHalves => break,
                 };
                 c.step(request).await.unwrap();
             }
@@ -291,8 +306,50 @@ async fn measure(servers: Vec<(String, String)>) {
             local.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
         }
         let ratio: Vec<f64> = grpc.iter().zip(&local).map(|(g, l)| g / l).collect();
-        let name = if packed { format!("{batch}, packed arrays") } else { batch.to_string() };
+        let name = match mode {
+            Mode::Unary => batch.to_string(),
+            Mode::Packed => format!("{batch}, packed arrays"),
+            Mode::AsyncHalves => format!("{batch}, two halves sent asynchronously on a Session"),
+        };
         println!("| {name} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
+    }
+}
+
+/// How the batched rows step over gRPC.
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    /// Unary Step of every env, arrays as repeated fields.
+    Unary,
+    /// Unary Step of every env, arrays as packed bytes.
+    Packed,
+    /// On a Session stream, in EnvPool's manner: both halves sent, then each recv of
+    /// one half sends that half's next actions with it, so the server steps one half
+    /// while the other's results travel. The same env-steps as the unary rows.
+    AsyncHalves,
+}
+
+/// `steps` steps of every env of `handle` (`batch` envs), as `Mode::AsyncHalves`.
+async fn async_halves(c: &mut LoaderGymClient<tonic::transport::Channel>, handle: &str, batch: usize, steps: usize) {
+    use pb::session_request::Request;
+    let half = batch / 2;
+    let send = |ids: Vec<u32>| pb::SendRequest { handle: handle.into(), actions: vec![0.5; ids.len()], env_ids: ids, ..Default::default() };
+    let (tx, rx) = tokio::sync::mpsc::channel(4);
+    let mut resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+    for ids in [(0..half as u32).collect(), (half as u32..batch as u32).collect()] {
+        tx.send(pb::SessionRequest { request: Some(Request::Send(send(ids))) }).await.unwrap();
+        resp.message().await.unwrap().unwrap();
+    }
+    let mut ids: Vec<u32> = Vec::new();
+    // Two recvs a step of every env. Each recv but the first and the last sends the
+    // half the one before it received: 2 + (2 steps - 2) halves sent, 2 steps received.
+    for k in 0..2 * steps {
+        let next = if k == 0 || k == 2 * steps - 1 { None } else { Some(send(std::mem::take(&mut ids))) };
+        let recv = pb::RecvRequest { handle: handle.into(), batch_size: half as u32, send: next, ..Default::default() };
+        tx.send(pb::SessionRequest { request: Some(Request::Recv(recv)) }).await.unwrap();
+        match resp.message().await.unwrap().unwrap().response {
+            Some(pb::session_response::Response::Recv(r)) => ids = r.env_ids,
+            other => panic!("a recv's answer: {other:?}"),
+        }
     }
 }
 

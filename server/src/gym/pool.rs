@@ -64,8 +64,9 @@ pub fn workers() -> usize {
 }
 
 /// `f` applied to every item on the pool's workers, one item at a time, the
-/// results in the items' order. The calling thread waits (it steps nothing
-/// itself, so it competes with no worker for a core). A panic in `f` is raised
+/// results in the items' order. A calling thread outside the pool waits (it steps
+/// nothing itself, so it competes with no worker for a core); a worker of the pool
+/// (work handed over by `spawn`) takes items itself. A panic in `f` is raised
 /// again on the calling thread, once the other items are done.
 pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
     let nice = priority::this_thread_nice();
@@ -79,6 +80,14 @@ pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Syn
             })
             .collect()
     })
+}
+
+/// Runs `f` on one of the pool's workers, without waiting for it. A batch it
+/// steps there (`map_each`) is shared out from that worker, which takes items
+/// itself. `f` must not panic (the process would abort): callers catch panics
+/// inside it.
+pub fn spawn(f: impl FnOnce() + Send + 'static) {
+    pool().spawn(f);
 }
 
 #[cfg(test)]
