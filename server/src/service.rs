@@ -1,13 +1,11 @@
 //! The gRPC service: thin handlers that convert, call the domain, and convert back.
 //!
 //! Env work runs off the async workers: anything heavier than a small reduced-pile
-//! batch (a rock pile, a reset that runs the ALC to entry, a large batch) runs within
-//! the compute slots (`state::compute`): straight on the env step pool when the pool
-//! steps its envs in parallel, else on a blocking thread; so a long call on one
-//! handle holds up no other handle beyond the CPU it shares; a small step stays
-//! inline, where it takes a few microseconds. A panic in env work becomes INTERNAL
-//! (and frees the handle it happened on), never a lost reply. Evaluate is
-//! `evaluate`.
+//! batch (a rock pile, a reset that runs the ALC to entry, a large batch) goes to the
+//! compute pool (`state::compute`), so a long call on one handle holds up no other
+//! handle beyond the CPU it shares; a small step stays inline, where it takes a few
+//! microseconds. A panic in env work becomes INTERNAL (and frees the handle it
+//! happened on), never a lost reply. Evaluate is `evaluate`.
 
 use std::pin::Pin;
 use std::sync::Arc;
@@ -27,7 +25,7 @@ use crate::pb::loader_gym_server::LoaderGym;
 use crate::principal::{Caller, ConnId, Principal};
 use crate::registry::Registry;
 pub use crate::state::ServerState;
-use crate::state::{Place, compute};
+use crate::state::compute;
 
 /// Protocol version of `proto/loadergym/v2`.
 pub const PROTOCOL_VERSION: u32 = 2;
@@ -39,7 +37,7 @@ impl Stepper for Service {
     }
 
     async fn envs(&self, handle: &str, caller: &Caller) -> Result<usize, GymError> {
-        self.with_batch(handle, caller, |_| Place::Inline, |b| Ok(b.len())).await
+        self.with_batch(handle, caller, |_| false, |b| Ok(b.len())).await
     }
 
     async fn step(&self, handle: &str, caller: &Caller, ids: Vec<u32>, actions: Vec<f32>) -> Result<BatchStep, GymError> {
@@ -56,19 +54,6 @@ pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];
 /// compute threads' niceness, so the work of a light call on an async worker never
 /// waits behind them.
 const HEAVY_CREATE_ENVS: usize = 64;
-
-/// Where a call on a batch runs: on the env step pool when the pool steps its envs
-/// in parallel, else on a blocking thread when it is heavy all the same (a rock
-/// pile's env steps for milliseconds), else inline.
-fn placed(on_pool: bool, heavy: bool) -> Place {
-    if on_pool {
-        Place::Pool
-    } else if heavy {
-        Place::Blocking
-    } else {
-        Place::Inline
-    }
-}
 
 /// The service: the registry of env batches and the shared state.
 #[derive(Clone)]
@@ -117,8 +102,7 @@ impl Service {
         let reservation = self.registry.reserve(&caller.principal, n, cfg.env_bytes())?;
         let heavy = cfg.rocks() || n >= HEAVY_CREATE_ENVS;
         let c = cfg.clone();
-        let place = if heavy { Place::Blocking } else { Place::Inline };
-        let batch = compute(&self.state, place, move || Ok(EnvBatch::new(c, n))).await?;
+        let batch = compute(&self.state, heavy, move || Ok(EnvBatch::new(c, n))).await?;
         let handle = self.registry.insert(reservation, batch, caller);
         tracing::info!(num_envs = n, machine = %cfg.plant.machine.name, principal = %caller.principal.0, "created env batch");
         Ok(pb::CreateEnvsResponse { handle, spec: Some(spec(&cfg)) })
@@ -129,14 +113,14 @@ impl Service {
         &self,
         handle: &str,
         caller: &Caller,
-        place: impl FnOnce(&EnvBatch) -> Place,
+        heavy: impl FnOnce(&EnvBatch) -> bool,
         f: impl FnOnce(&mut EnvBatch) -> Result<T, GymError> + Send + 'static,
     ) -> Result<T, GymError> {
         let batch = self.registry.get(handle, caller)?;
         // Calls on one handle queue here, without holding a worker thread.
         let mut guard = batch.lock_owned().await;
-        let place = place(&guard);
-        let result = compute(&self.state, place, move || f(&mut guard)).await;
+        let is_heavy = heavy(&guard);
+        let result = compute(&self.state, is_heavy, move || f(&mut guard)).await;
         if let Err(GymError::Internal(_)) = &result {
             self.registry.discard(handle);
             tracing::error!(handle, "env batch failed internally; handle closed");
@@ -150,8 +134,8 @@ impl Service {
 
     pub(crate) async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
         self.admit()?;
-        let place = |b: &EnvBatch| placed(b.resets_on_pool(), b.config().rocks());
-        self.with_batch(&r.handle, caller, place, move |b| {
+        let heavy = |b: &EnvBatch| b.config().rocks() || b.resets_on_pool();
+        self.with_batch(&r.handle, caller, heavy, move |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
             let resp = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)), packed: None };
             Ok(if r.packed { packed::pack_reset(resp) } else { resp })
@@ -181,8 +165,8 @@ impl Service {
         then: impl FnOnce(BatchStep) -> Result<T, GymError> + Send + 'static,
     ) -> Result<T, GymError> {
         let stepped = ids.len();
-        let place = move |b: &EnvBatch| placed(b.steps_on_pool(if stepped == 0 { b.len() } else { stepped }), b.config().rocks());
-        self.with_batch(handle, caller, place, move |b| then(b.step_envs(&ids, &actions)?)).await
+        let heavy = move |b: &EnvBatch| b.config().rocks() || b.steps_on_pool(if stepped == 0 { b.len() } else { stepped });
+        self.with_batch(handle, caller, heavy, move |b| then(b.step_envs(&ids, &actions)?)).await
     }
 
     async fn render(&self, r: pb::RenderRequest, caller: &Caller) -> Result<pb::RenderResponse, GymError> {
@@ -190,8 +174,8 @@ impl Service {
         let size = crate::convert::render_size(r.width, r.height, self.registry.limits().max_message_bytes)?;
         let index = r.env_index as usize;
         // A rock pile's thousand fragments take a millisecond or two to draw.
-        let place = |b: &EnvBatch| placed(false, b.config().rocks());
-        self.with_batch(&r.handle, caller, place, move |b| {
+        let heavy = |b: &EnvBatch| b.config().rocks();
+        self.with_batch(&r.handle, caller, heavy, move |b| {
             let frame = loader_gym_render::draw(&b.view(index)?, size);
             Ok(pb::RenderResponse { width: size.width as u32, height: size.height as u32, rgb: frame.rgb() })
         })
@@ -383,11 +367,10 @@ mod tests {
         let a = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
         let b = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
         svc.reset(pb::ResetRequest { handle: b.clone(), seed: Some(1), mask: vec![], ..Default::default() }, &me).await.unwrap();
-        // What a bug inside an env looks like to the service, inline, on a blocking
-        // thread and on the env step pool (whose worker must survive it).
-        for place in [Place::Inline, Place::Blocking, Place::Pool] {
+        // What a bug inside an env looks like to the service, inline and on the pool.
+        for heavy in [false, true] {
             let h = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 1 }, &me).await.unwrap().handle;
-            let err = svc.with_batch::<()>(&h, &me, |_| place, |_| panic!("injected")).await.unwrap_err();
+            let err = svc.with_batch::<()>(&h, &me, |_| heavy, |_| panic!("injected")).await.unwrap_err();
             let status: Status = err.into();
             assert_eq!(status.code(), tonic::Code::Internal);
             assert!(status.message().contains(&h), "{}", status.message());
@@ -396,11 +379,6 @@ mod tests {
             assert_eq!(gone.code(), tonic::Code::NotFound);
         }
         let _ = a;
-        assert!(svc.step(pb::StepRequest { handle: b.clone(), actions: vec![0.5], ..Default::default() }, &me).await.is_ok());
-        // The pool still steps after the panic: a batch big enough to step there.
-        let big = svc.create(pb::CreateEnvsRequest { config: Some(config()), num_envs: 64 }, &me).await.unwrap().handle;
-        svc.reset(pb::ResetRequest { handle: big.clone(), seed: Some(1), mask: vec![], ..Default::default() }, &me).await.unwrap();
-        let stepped = svc.step(pb::StepRequest { handle: big, actions: vec![0.5; 64], ..Default::default() }, &me).await.unwrap();
-        assert_eq!(stepped.rewards.len(), 64);
+        assert!(svc.step(pb::StepRequest { handle: b, actions: vec![0.5], ..Default::default() }, &me).await.is_ok());
     }
 }

@@ -1,10 +1,21 @@
 //! The env step pool: one worker thread per core, kept for the life of the process
 //! and shared by every batch in it, that steps a large batch's envs in parallel.
-//! Each env is a work item that whichever worker is free takes (rayon's work
-//! stealing), so a batch whose envs cost unevenly (most steps take microseconds; a
-//! reset, which runs the ALC to entry, or the weighing at a dig's end takes a
-//! millisecond or more) keeps every core busy to its end. Results come back in the
-//! batch's order whichever worker stepped them.
+//! Each env is a job that whichever worker is free takes next, so a batch whose
+//! envs cost unevenly (most steps take microseconds; a reset, which runs the ALC to
+//! entry, or the weighing at a dig's end takes a millisecond or more) keeps every
+//! core busy to its end. Results come back in the batch's order whichever worker
+//! stepped them.
+//!
+//! Jobs queue first in, first out across batches, and no worker ever waits inside
+//! a batch. The pool's first form handed each batch to the workers as one parallel
+//! iterator: a worker that finished its share waited for the rest, and rayon lets a
+//! waiting worker take up any queued job meanwhile, another client's whole batch
+//! included (a 256-env reset takes 115 ms). A batch of 4 x 2 ms items then answered
+//! after 104 ms in 2 of 6 tries, behind a 100 ms job handed over 0.5 ms after it;
+//! `a_batch_never_waits_for_a_job_handed_over_after_it` fails on that form. One job
+//! per env costs nothing measurable: 1.02x, 1.03x and 1.02x the first form's speed
+//! on 32, 64 and 256 items of 4 us with one in 16 of 1 ms (medians of 9 alternating
+//! rounds).
 //!
 //! Why a pool and not threads spawned for each step (the batch used to step one
 //! half on the calling thread and the other on a scoped thread): on this project's
@@ -34,14 +45,17 @@
 //! - Workers spinning up to 2 ms after a batch, waiting for the next: 1.2-1.4x on
 //!   the in-process batch 1 ms apart, no gain for the Python vector env (0.96x), and
 //!   0.8x with another process busy on a core.
+//! - The server handing a call to a worker straight from its async worker (no
+//!   blocking thread waiting between them: two wake-ups fewer a call): a Rust
+//!   client's unary steps of 256, 64 and 32 envs 1.04x, 1.04x and 1.09x (ranges
+//!   0.75-1.38), the Python 256-env vector env 0.99x; but that worker then waits
+//!   inside the batch, the inversion above.
 //!
 //! Niceness: a worker takes the niceness of the thread that hands it a batch
 //! (lowering only, as `priority` does), so in the server env work runs at the
 //! compute threads' niceness, and a batch stepped in-process at the caller's.
 
 use std::sync::OnceLock;
-
-use rayon::prelude::*;
 
 use crate::priority;
 
@@ -64,30 +78,26 @@ pub fn workers() -> usize {
 }
 
 /// `f` applied to every item on the pool's workers, one item at a time, the
-/// results in the items' order. A calling thread outside the pool waits (it steps
-/// nothing itself, so it competes with no worker for a core); a worker of the pool
-/// (work handed over by `spawn`) takes items itself. A panic in `f` is raised
-/// again on the calling thread, once the other items are done.
+/// results in the items' order. Each item is a job of its own, queued first in,
+/// first out behind the jobs of batches handed over before; the calling thread
+/// waits (it steps nothing itself, so it competes with no worker for a core). A
+/// worker never waits inside a batch, so it never takes up another batch's jobs
+/// while holding this one's: a batch finishes after its own items and at most the
+/// items already running, whatever else is queued. A panic in `f` is raised again
+/// on the calling thread, once the other items are done.
 pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
     let nice = priority::this_thread_nice();
-    pool().install(|| {
-        items
-            .par_iter_mut()
-            .with_max_len(1)
-            .map(|item| {
+    let mut out: Vec<Option<R>> = std::iter::repeat_with(|| None).take(items.len()).collect();
+    let f = &f;
+    pool().in_place_scope(|scope| {
+        for (item, slot) in items.iter_mut().zip(out.iter_mut()) {
+            scope.spawn(move |_| {
                 priority::lower_this_thread(nice);
-                f(item)
-            })
-            .collect()
-    })
-}
-
-/// Runs `f` on one of the pool's workers, without waiting for it. A batch it
-/// steps there (`map_each`) is shared out from that worker, which takes items
-/// itself. `f` must not panic (the process would abort): callers catch panics
-/// inside it.
-pub fn spawn(f: impl FnOnce() + Send + 'static) {
-    pool().spawn(f);
+                *slot = Some(f(item));
+            });
+        }
+    });
+    out.into_iter().map(|r| r.expect("every item ran: a panic would have been raised")).collect()
 }
 
 #[cfg(test)]
@@ -108,6 +118,43 @@ mod tests {
         });
         assert_eq!(out, (0..300).map(|i| i * 3).collect::<Vec<_>>());
         assert!(items.iter().all(|&(_, seen)| seen == 1), "every item stepped exactly once");
+    }
+
+    #[test]
+    fn a_batch_never_waits_for_a_job_handed_over_after_it() {
+        use std::sync::Arc;
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::mpsc;
+        use std::time::Duration;
+        // A batch of short items, then, once it runs, another batch whose one item
+        // blocks until the first batch has answered. If a worker holding the first
+        // batch took up the second's item while it waited, the first could answer
+        // only when that item gave up (here after 2 s): 20 rounds catch that.
+        for round in 0..20 {
+            let started = Arc::new(AtomicBool::new(false));
+            let (done_tx, done_rx) = mpsc::channel::<()>();
+            let first = {
+                let started = started.clone();
+                std::thread::spawn(move || {
+                    let mut items = [0u64; 8];
+                    map_each(&mut items, |x| {
+                        started.store(true, Ordering::SeqCst);
+                        let t = std::time::Instant::now();
+                        while t.elapsed() < Duration::from_millis(1) {
+                            *x = std::hint::black_box(*x + 1);
+                        }
+                    });
+                    // The second batch has given up if it timed out.
+                    let _ = done_tx.send(());
+                })
+            };
+            while !started.load(Ordering::SeqCst) {
+                std::thread::yield_now();
+            }
+            let second = std::thread::spawn(move || map_each(&mut [done_rx], |rx| rx.recv_timeout(Duration::from_secs(2)).is_ok()));
+            first.join().expect("the first batch");
+            assert_eq!(second.join().expect("the second batch"), vec![true], "round {round}: the first batch waited behind the second");
+        }
     }
 
     #[test]
