@@ -17,6 +17,15 @@
 //! on 32, 64 and 256 items of 4 us with one in 16 of 1 ms (medians of 9 alternating
 //! rounds).
 //!
+//! A batch handed over while the pool is busy with another steps on its caller's
+//! thread instead of queuing behind everything handed over before it, so the
+//! operating system shares the cores between the two. With one Python client
+//! resetting 256 envs over and over, another's 32-env steps took p50 100-108 ms
+//! (p99 123 ms) queued behind the resets, and take 0.9-1.0 ms (p99 10 ms) this way;
+//! the resets take 128 ms instead of 110 ms, as they now share the cores (medians
+//! of 4 alternating rounds against the build before). A lone client always finds
+//! the pool free.
+//!
 //! Why a pool and not threads spawned for each step (the batch used to step one
 //! half on the calling thread and the other on a scoped thread): on this project's
 //! 2-core virtual machines (Firecracker) the kernel puts a new or woken thread on
@@ -56,6 +65,7 @@
 //! compute threads' niceness, and a batch stepped in-process at the caller's.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::priority;
 
@@ -77,6 +87,30 @@ pub fn workers() -> usize {
     pool().current_num_threads()
 }
 
+/// Items handed to the pool and not yet finished, over every batch in the process.
+static OUTSTANDING: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts an item finished when dropped, a panicking one too.
+struct Finished;
+
+impl Drop for Finished {
+    fn drop(&mut self) {
+        OUTSTANDING.fetch_sub(1, Ordering::Release);
+    }
+}
+
+/// `f` applied to every item, the results in the items' order: on the pool's
+/// workers when the pool is free, else on the calling thread. A batch handed to a
+/// busy pool would queue behind every item handed over before it (a 32-env step
+/// waited 79 ms behind another client's 256-env reset); stepping it here instead,
+/// the operating system shares the cores between it and the pool's workers.
+pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
+    if OUTSTANDING.load(Ordering::Acquire) > 0 {
+        return items.iter_mut().map(f).collect();
+    }
+    on_pool(items, f)
+}
+
 /// `f` applied to every item on the pool's workers, one item at a time, the
 /// results in the items' order. Each item is a job of its own, queued first in,
 /// first out behind the jobs of batches handed over before; the calling thread
@@ -85,13 +119,15 @@ pub fn workers() -> usize {
 /// while holding this one's: a batch finishes after its own items and at most the
 /// items already running, whatever else is queued. A panic in `f` is raised again
 /// on the calling thread, once the other items are done.
-pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
+fn on_pool<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
     let nice = priority::this_thread_nice();
     let mut out: Vec<Option<R>> = std::iter::repeat_with(|| None).take(items.len()).collect();
     let f = &f;
+    OUTSTANDING.fetch_add(items.len(), Ordering::AcqRel);
     pool().in_place_scope(|scope| {
         for (item, slot) in items.iter_mut().zip(out.iter_mut()) {
             scope.spawn(move |_| {
+                let _finished = Finished;
                 priority::lower_this_thread(nice);
                 *slot = Some(f(item));
             });
@@ -107,7 +143,7 @@ mod tests {
     #[test]
     fn results_come_back_in_the_items_order_each_item_once() {
         let mut items: Vec<(usize, u32)> = (0..300).map(|i| (i, 0)).collect();
-        let out = map_each(&mut items, |(i, seen)| {
+        let out = on_pool(&mut items, |(i, seen)| {
             *seen += 1;
             // Uneven costs, so workers finish items out of order.
             let mut x = 0u64;
@@ -137,7 +173,7 @@ mod tests {
                 let started = started.clone();
                 std::thread::spawn(move || {
                     let mut items = [0u64; 8];
-                    map_each(&mut items, |x| {
+                    on_pool(&mut items, |x| {
                         started.store(true, Ordering::SeqCst);
                         let t = std::time::Instant::now();
                         while t.elapsed() < Duration::from_millis(1) {
@@ -151,17 +187,49 @@ mod tests {
             while !started.load(Ordering::SeqCst) {
                 std::thread::yield_now();
             }
-            let second = std::thread::spawn(move || map_each(&mut [done_rx], |rx| rx.recv_timeout(Duration::from_secs(2)).is_ok()));
+            let second = std::thread::spawn(move || on_pool(&mut [done_rx], |rx| rx.recv_timeout(Duration::from_secs(2)).is_ok()));
             first.join().expect("the first batch");
             assert_eq!(second.join().expect("the second batch"), vec![true], "round {round}: the first batch waited behind the second");
         }
     }
 
     #[test]
+    fn a_batch_handed_over_while_the_pool_is_busy_steps_on_the_calling_thread() {
+        use std::sync::mpsc;
+        let (started_tx, started_rx) = mpsc::channel::<()>();
+        let (release_tx, release_rx) = mpsc::channel::<()>();
+        // Another batch holds a worker until released.
+        let busy = std::thread::spawn(move || {
+            on_pool(&mut [(started_tx, release_rx)], |(started, release)| {
+                started.send(()).unwrap();
+                release.recv().unwrap();
+            })
+        });
+        started_rx.recv().unwrap();
+        let here = std::thread::current().id();
+        let mut items = [0u32; 40];
+        let ran_on = map_each(&mut items, |x| {
+            *x += 1;
+            std::thread::current().id()
+        });
+        assert!(ran_on.iter().all(|&t| t == here), "a batch behind a busy pool steps on its caller's thread");
+        assert!(items.iter().all(|&x| x == 1));
+        release_tx.send(()).unwrap();
+        busy.join().unwrap();
+        // Free again (once the other tests' batches are done): the pool steps.
+        let mut items = [(); 64];
+        let on_workers = (0..2000).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            map_each(&mut items, |_| std::thread::current().name().unwrap_or("").starts_with("env-step-")).into_iter().all(|w| w)
+        });
+        assert!(on_workers, "a free pool steps the batch on its workers");
+    }
+
+    #[test]
     fn a_panic_reaches_the_caller_and_the_pool_still_works() {
         let mut items = vec![1, 2, 3, 4];
         let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            map_each(&mut items, |x| {
+            on_pool(&mut items, |x| {
                 if *x == 3 {
                     panic!("injected");
                 }
@@ -169,7 +237,7 @@ mod tests {
             })
         }));
         assert!(caught.is_err());
-        assert_eq!(map_each(&mut items, |x| *x + 1), vec![2, 3, 4, 5]);
+        assert_eq!(on_pool(&mut items, |x| *x + 1), vec![2, 3, 4, 5]);
     }
 
     #[cfg(target_os = "linux")]
@@ -181,7 +249,7 @@ mod tests {
             assert!(workers() >= 1);
             priority::lower_this_thread(1);
             let mut items = vec![(); 64];
-            map_each(&mut items, |_| {
+            on_pool(&mut items, |_| {
                 // SAFETY: gettid and getpriority take plain integers and touch no memory.
                 unsafe {
                     let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
