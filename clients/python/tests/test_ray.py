@@ -22,11 +22,29 @@ import loader_gym.ray as lgr
 from loader_gym import evaluate, score
 
 
+def _start_cluster():
+    c = Cluster(initialize_head=False)
+    try:
+        c.add_node(num_cpus=1, include_dashboard=False)
+        c.add_node(num_cpus=1)
+        c.wait_for_nodes()
+    except Exception:
+        c.shutdown()
+        raise
+    return c
+
+
 @pytest.fixture(scope="module")
 def cluster():
-    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
-    c.add_node(num_cpus=1)
-    c.wait_for_nodes()
+    # Ray gives a starting node 30 s to register (its own constant); on a busy
+    # 2-core CI machine a node once missed it ("The current node timed out during
+    # startup") and every test here errored. A second start is Ray's, not ours.
+    try:
+        c = _start_cluster()
+    except Exception as e:  # noqa: BLE001
+        if "timed out during startup" not in str(e):
+            raise
+        c = _start_cluster()
     yield c
     c.shutdown()
 
