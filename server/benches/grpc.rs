@@ -278,21 +278,23 @@ async fn measure(servers: Vec<(String, String)>) {
                 c.create_envs(pb::CreateEnvsRequest { config: Some(config()), num_envs: batch as u32 }).await.unwrap().into_inner().handle;
             c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
             let t0 = Instant::now();
-            if mode == Mode::AsyncHalves {
-                async_halves(&mut c, &h, batch, steps).await;
-            }
-            for _ in 0..steps {
-                let request = match mode {
-                    Mode::Packed => pb::StepRequest {
-                        handle: h.clone(),
-                        actions_packed: actions.iter().flat_map(|a| a.to_le_bytes()).collect(),
-                        packed: true,
-                        ..Default::default()
-                    },
-                    Mode::Unary => pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() },
-                    Mode::AsyncHalves => break,
-                };
-                c.step(request).await.unwrap();
+            match mode {
+                Mode::AsyncHalves => async_halves(&mut c, &h, batch, steps).await,
+                Mode::Unary | Mode::Packed => {
+                    for _ in 0..steps {
+                        let request = if mode == Mode::Packed {
+                            pb::StepRequest {
+                                handle: h.clone(),
+                                actions_packed: actions.iter().flat_map(|a| a.to_le_bytes()).collect(),
+                                packed: true,
+                                ..Default::default()
+                            }
+                        } else {
+                            pb::StepRequest { handle: h.clone(), actions: actions.clone(), ..Default::default() }
+                        };
+                        c.step(request).await.unwrap();
+                    }
+                }
             }
             grpc.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
             c.close(pb::CloseRequest { handle: h }).await.unwrap();

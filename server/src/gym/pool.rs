@@ -20,8 +20,8 @@
 //! A batch handed over while the pool is busy with another steps on its caller's
 //! thread instead of queuing behind everything handed over before it, so the
 //! operating system shares the cores between the two. With one Python client
-//! resetting 256 envs over and over, another's 32-env steps took p50 100-108 ms
-//! (p99 123 ms) queued behind the resets, and take 0.9-1.0 ms (p99 10 ms) this way;
+//! resetting 256 envs over and over, another's 32-env steps took p50 79-108 ms
+//! over three runs (p99 97-124 ms) queued behind the resets, and take 0.9-1.0 ms (p99 10 ms) this way;
 //! the resets take 128 ms instead of 110 ms, as they now share the cores (medians
 //! of 4 alternating rounds against the build before). A lone client always finds
 //! the pool free.
@@ -102,8 +102,8 @@ impl Drop for Finished {
 /// `f` applied to every item, the results in the items' order: on the pool's
 /// workers when the pool is free, else on the calling thread. A batch handed to a
 /// busy pool would queue behind every item handed over before it (a 32-env step
-/// waited 79 ms behind another client's 256-env reset); stepping it here instead,
-/// the operating system shares the cores between it and the pool's workers.
+/// waited 79-108 ms behind another client's 256-env resets); stepping it here
+/// instead, the operating system shares the cores between it and the pool's workers.
 pub fn map_each<T: Send, R: Send>(items: &mut [T], f: impl Fn(&mut T) -> R + Sync) -> Vec<R> {
     if OUTSTANDING.load(Ordering::Acquire) > 0 {
         return items.iter_mut().map(f).collect();
