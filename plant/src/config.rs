@@ -5,6 +5,7 @@
 //! machine = "st14"                 # or a full [machine_params] table
 //! pile = "drift165_granite"        # or a full [pile_params] table
 //! dt_s = 0.002                     # optional (default: see `default_dt`)
+//! free_air_steps = 4               # optional (default 1: see `PlantParams::free_air_steps`)
 //! pile_model = "rocks"             # optional: "reduced" (default), "rocks" or "multiscale"
 //! [rocks]                          # optional: how the rock pile is built (`RockParams`)
 //! families = 1
@@ -41,6 +42,8 @@ pub struct PlantConfig {
     pub initial: Option<InitialParams>,
     /// Physics step [s]; default `default_dt` of the machine.
     pub dt_s: Option<f64>,
+    /// Physics steps integrated as one while nothing touches the bucket [-]; default 1.
+    pub free_air_steps: Option<usize>,
     /// Pile model: "reduced" (default), "rocks" (rigid fragments in rapier3d) or
     /// "multiscale" (a continuum with rigid fragments).
     pub pile_model: Option<String>,
@@ -92,6 +95,9 @@ impl PlantConfig {
         }
         if let Some(dt) = self.dt_s {
             params.dt_s = dt;
+        }
+        if let Some(k) = self.free_air_steps {
+            params.free_air_steps = k;
         }
         if let Some(name) = self.pile_model.as_deref() {
             params.pile_model = PileModel::from_name(name).ok_or_else(|| ParamError {

@@ -44,6 +44,25 @@ pub struct PlantParams {
     /// (used when `pile_model` is multiscale; its rapier world is stepped by `rocks`).
     #[serde(default)]
     pub multiscale: MultiscaleParams,
+    /// Physics steps integrated as one while nothing touches the bucket [-]. After a
+    /// step in which the bucket met neither the pile nor the floor (nor spill on it),
+    /// the plant integrates the next `free_air_steps` steps as one step of
+    /// `free_air_steps * dt_s`: the approach, the lift and the weighing, where the
+    /// machine's dynamics (spool lag, drive, quasi-static hydraulics) are slow next to
+    /// the step. 1 (the default): every step at `dt_s`. Allowed 1 to 16, and at most
+    /// the fastest sensor's period, so no sample is lost (R520S and ST14: 4). Piles
+    /// with bodies step every physics step, whatever this is: their fragments move
+    /// whether or not the bucket touches them. Measured at 4 against 1, seeds 1-64 per
+    /// policy (`episode/examples/free_air.rs`): whole episodes 1.0-1.9x faster; every
+    /// policy's mean td, Wd and Md within 0.9 % (halving `dt_s` moves them up to 1.1 %
+    /// on the ST14, 2.3 % on the R520S); success equal on the ST14 and within one dig
+    /// of 64 on the R520S but for Case 1 (47 against 50; at half `dt_s` 50).
+    #[serde(default = "one_step")]
+    pub free_air_steps: usize,
+}
+
+fn one_step() -> usize {
+    1
 }
 
 impl PlantParams {
@@ -57,7 +76,16 @@ impl PlantParams {
             bucket_extension_m: 0.5 * machine.bucket_cylinder.stroke_m,
         };
         let rocks = RockParams::for_bucket(&machine.bucket);
-        PlantParams { machine, pile, initial, dt_s, pile_model: PileModel::Reduced, rocks, multiscale: MultiscaleParams::default() }
+        PlantParams {
+            machine,
+            pile,
+            initial,
+            dt_s,
+            pile_model: PileModel::Reduced,
+            rocks,
+            multiscale: MultiscaleParams::default(),
+            free_air_steps: 1,
+        }
     }
 
     /// The bucket as the rock world sees it: plates from the lip to the heel, the
@@ -83,8 +111,19 @@ impl PlantParams {
         check::range("initial.boom_extension_m", self.initial.boom_extension_m, 0.0, self.machine.boom_cylinder.stroke_m)?;
         check::range("initial.bucket_extension_m", self.initial.bucket_extension_m, 0.0, self.machine.bucket_cylinder.stroke_m)?;
         check::range("dt_s", self.dt_s, 1e-4, 0.01)?;
+        check::range("free_air_steps", self.free_air_steps as f64, 1.0, self.max_free_air_steps() as f64)?;
         self.rocks.validate("rocks")?;
         self.multiscale.validate("multiscale")
+    }
+}
+
+impl PlantParams {
+    /// The most physics steps a free-air step may span: 16, and no longer than the
+    /// fastest sensor's period (a longer step would lose samples).
+    pub fn max_free_air_steps(&self) -> usize {
+        let s = &self.machine.sensors;
+        let period = 1.0 / s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
+        ((period / self.dt_s + 1e-9).floor() as usize).clamp(1, 16)
     }
 }
 

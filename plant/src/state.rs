@@ -28,6 +28,8 @@ pub(crate) struct Derived {
     pub linkage: LinkageCache,
     /// Boom and bucket spool lag per step [-].
     pub spool_fraction: [f64; 2],
+    /// The same over a free-air step (`PlantParams::free_air_steps` steps) [-].
+    pub free_air_spool_fraction: [f64; 2],
     /// Bucket pivot to lip [m].
     pub lip_radius: f64,
     /// Lip travel over which the curl resistance mobilises [m].
@@ -45,6 +47,10 @@ impl Derived {
             curl_mobilisation: p.pile.curl_mobilisation_m,
             floor_length: (Vector2::from(m.linkage.lip_m) - Vector2::from(m.linkage.heel_m)).norm(),
             spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
+            free_air_spool_fraction: {
+                let dt = p.dt_s * p.free_air_steps as f64;
+                [m.boom_valve.spool_step_fraction(dt), m.bucket_valve.spool_step_fraction(dt)]
+            },
         }
     }
 }
@@ -93,6 +99,9 @@ pub(crate) struct State {
     pub clock: SampleClock,
     pub readings: Readings,
     pub truth: Truth,
+    /// True when the last physics step's bucket met neither the pile nor the floor
+    /// (the next may be a free-air step).
+    pub free_air: bool,
     pub ended: Option<EndReason>,
 }
 
@@ -217,6 +226,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         clock: SampleClock::default(),
         readings: Readings::default(),
         truth: Truth::default(),
+        free_air: false,
         ended: None,
     };
     // Settle the hydraulics at rest so the first readings are the holding pressures.
@@ -250,6 +260,8 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         bucket_deadband,
         ..Truth::default()
     };
+    // An episode that starts clear of pile and floor may start with a free-air step.
+    s.free_air = loads.floor_force == 0.0 && !pile.engagement(lip, m.bucket.width_m).in_pile && !pile.has_bodies();
     s.sample_sensors(m, m.engine.idle_speed_rad_s, &Command::default());
     s
 }

@@ -32,13 +32,19 @@ struct Hydraulics {
 }
 
 impl<P: Pile> Plant<P> {
-    /// Advances the plant by one physics step under `cmd`.
-    pub(crate) fn substep(&mut self, cmd: &Command) {
+    /// Advances the plant by one physics step under `cmd`; a free-air step spans
+    /// `PlantParams::free_air_steps` of them.
+    pub(crate) fn substep(&mut self, cmd: &Command, free_air: bool) {
         let params = &*self.params;
-        let (m, d, dt) = (&params.machine, &self.derived, params.dt_s);
+        let (m, d) = (&params.machine, &self.derived);
+        let (dt, spool_fraction) = if free_air {
+            (params.dt_s * params.free_air_steps as f64, &d.free_air_spool_fraction)
+        } else {
+            (params.dt_s, &d.spool_fraction)
+        };
         let s = &mut self.state;
 
-        let openings = valves(d, s, cmd);
+        let openings = valves(spool_fraction, s, cmd);
         // Pile engagement at the lip (pile frame: from the toe along the ground, height
         // above the floor under it); the mobilised curl resistance cannot exceed what
         // the material can give here.
@@ -74,16 +80,18 @@ impl<P: Pile> Plant<P> {
         s.bucket_sol = hyd.bucket;
         s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
         s.sample_sensors(m, engine_speed, cmd);
+        // Nothing touched the bucket: the next step may span several.
+        s.free_air = !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies();
         s.ended = check_state(s);
     }
 }
 
 /// Valves: the servos follow their commands through their backlash, the spools lag
 /// the servos; the deadband gives the metering openings.
-fn valves(d: &Derived, s: &mut State, cmd: &Command) -> [f64; 2] {
+fn valves(spool_fraction: &[f64; 2], s: &mut State, cmd: &Command) -> [f64; 2] {
     s.servo = [servo_output(s.backlash[0], s.servo[0], cmd.boom), servo_output(s.backlash[1], s.servo[1], cmd.bucket)];
-    s.boom_spool = advance_spool(d.spool_fraction[0], s.boom_spool, s.servo[0]);
-    s.bucket_spool = advance_spool(d.spool_fraction[1], s.bucket_spool, s.servo[1]);
+    s.boom_spool = advance_spool(spool_fraction[0], s.boom_spool, s.servo[0]);
+    s.bucket_spool = advance_spool(spool_fraction[1], s.bucket_spool, s.servo[1]);
     [opening(s.boom_spool, s.boom_deadband), opening(s.bucket_spool, s.bucket_deadband)]
 }
 
