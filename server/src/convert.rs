@@ -90,6 +90,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             observation_scaling: c.observation_scaling,
             payload_reward_as_captured: c.payload_reward_as_captured,
             alc_pose_timeout_s: c.alc_pose_timeout_s,
+            free_air_steps: c.free_air_steps,
         })
     }
 }

@@ -137,7 +137,7 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.warns(DeprecationWarning, match="v3"), pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v4"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)
 
 
@@ -170,3 +170,20 @@ def test_v3_weighs_the_loads_whose_weighing_pose_v2_timed_out(address):
         np.testing.assert_array_equal(obs2[:-1], obs3[:-1])
         assert not np.array_equal(obs2[-1], obs3[-1])
         assert end3["time_s"] > end2["time_s"]
+
+
+def test_v4_is_v3_with_free_air_steps(address):
+    assert gym.spec("LoaderGym/ST14-Dig-v4").kwargs == {**gym.spec("LoaderGym/ST14-Dig-v3").kwargs, "free_air_steps": 4}
+    for machine in ("ST14", "R520S"):
+        v3 = gym.make(f"LoaderGym/{machine}-Dig-v3", address=address)
+        v4 = gym.make(f"LoaderGym/{machine}-Dig-v4", address=address)
+        assert v3.observation_space == v4.observation_space and v3.action_space == v4.action_space
+        v3.close()
+        v4.close()
+        # The ALC's dig from the same seed: the approach in free-air steps reaches the
+        # pile a little differently, and the dig still weighs its load.
+        obs3, end3 = follow_the_alc(f"LoaderGym/{machine}-Dig-v3", 5, address)
+        obs4, end4 = follow_the_alc(f"LoaderGym/{machine}-Dig-v4", 5, address)
+        assert not np.array_equal(obs3[0], obs4[0]), machine
+        assert end3["failure"] == end4["failure"] == "", (end3, end4)
+        assert end4["payload_weighed_kg"] > 0.5 * end3["payload_weighed_kg"] > 0, (end3, end4)

@@ -266,7 +266,7 @@ def rllib_runner_envs(worker_index: int, num_envs: int):
 
     from loader_gym.connection import call
 
-    env = gym.make_vec("loader_gym.ray.rllib:LoaderGym-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", env_id="LoaderGym/ST14-Dig-v3")
+    env = gym.make_vec("loader_gym.ray.rllib:LoaderGym-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", env_id="LoaderGym/ST14-Dig-v4")
     try:
         seen = []
         inner = env.unwrapped

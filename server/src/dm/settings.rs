@@ -6,18 +6,20 @@
 use std::collections::HashMap;
 
 use super::pb::Tensor;
-use super::tensor::{bool_setting, number_setting, seed_setting, string_setting};
+use super::tensor::{bool_setting, count_setting, number_setting, seed_setting, string_setting};
 use crate::pb::{AutoresetMode, EnvConfig};
 
 /// String settings, as the `EnvConfig` field of the same name.
 const STRINGS: [&str; 6] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy"];
 /// Number settings [SI units, as the field].
 const NUMBERS: [&str; 3] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s"];
+/// Whole-number settings.
+const COUNTS: [&str; 1] = ["free_air_steps"];
 /// Bool settings.
 const BOOLS: [&str; 4] = ["clip_actions", "agent_commands_boom", "nominal", "payload_reward_as_captured"];
 
 fn allowed() -> String {
-    STRINGS.iter().chain(&NUMBERS).chain(&BOOLS).copied().collect::<Vec<_>>().join(", ")
+    STRINGS.iter().chain(&NUMBERS).chain(&COUNTS).chain(&BOOLS).copied().collect::<Vec<_>>().join(", ")
 }
 
 /// A world's config from `CreateWorld` settings; in sorted order of names, so the
@@ -39,6 +41,7 @@ pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, Str
             "control_period_s" => c.control_period_s = number_setting(&what, t)?,
             "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
             "alc_pose_timeout_s" => c.alc_pose_timeout_s = number_setting(&what, t)?,
+            "free_air_steps" => c.free_air_steps = count_setting(&what, t)?,
             "clip_actions" => c.clip_actions = bool_setting(&what, t)?,
             "agent_commands_boom" => c.agent_commands_boom = bool_setting(&what, t)?,
             "nominal" => c.nominal = bool_setting(&what, t)?,
@@ -59,4 +62,28 @@ pub fn seed(settings: &HashMap<String, Tensor>) -> Result<Option<u64>, String> {
         }
     }
     Ok(seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dm::pb::tensor::Payload;
+
+    fn tensor(p: Payload) -> Tensor {
+        Tensor { payload: Some(p), shape: vec![] }
+    }
+
+    #[test]
+    fn free_air_steps_take_one_whole_number_of_any_numeric_dtype() {
+        use crate::dm::pb::tensor::{DoubleArray, Int64Array};
+        let four = [("free_air_steps".to_string(), tensor(Payload::Int64s(Int64Array { array: vec![4] })))].into();
+        assert_eq!(world_config(&four).unwrap().free_air_steps, 4);
+        for bad in [2.5, -1.0, f64::NAN, 5e9] {
+            let s = [("free_air_steps".to_string(), tensor(Payload::Doubles(DoubleArray { array: vec![bad] })))].into();
+            let e = world_config(&s).unwrap_err();
+            assert!(e.starts_with("settings[\"free_air_steps\"] = ") && e.contains("allowed a whole number in [0, 4294967295]"), "{e}");
+        }
+        let e = world_config(&[("colour".to_string(), tensor(Payload::Int64s(Int64Array { array: vec![1] })))].into()).unwrap_err();
+        assert!(e.contains("free_air_steps"), "the allowed settings name it: {e}");
+    }
 }

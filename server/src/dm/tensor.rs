@@ -108,6 +108,16 @@ pub fn number_setting(what: &str, t: &Tensor) -> Result<f64, String> {
     }
 }
 
+/// A count setting: one whole number in [0, 2^32), of any numeric dtype.
+pub fn count_setting(what: &str, t: &Tensor) -> Result<u32, String> {
+    let v = number_setting(what, t)?;
+    if v.fract() == 0.0 && (0.0..=u32::MAX as f64).contains(&v) {
+        Ok(v as u32)
+    } else {
+        Err(format!("{what} = {v}: allowed a whole number in [0, {}]", u32::MAX))
+    }
+}
+
 /// A seed setting: a whole number in [0, 2^63).
 pub fn seed_setting(what: &str, t: &Tensor) -> Result<u64, String> {
     let exact = match &t.payload {

@@ -81,6 +81,9 @@ pub struct GymConfigInput {
     /// The ALC's time to reach a pose (driver and baseline) [s]; 0 for
     /// `V2_POSE_TIMEOUT_S`.
     pub alc_pose_timeout_s: f64,
+    /// Physics steps integrated as one while nothing touches the bucket; 0 for 1
+    /// (every step at the plant's `dt_s`, the ids up to v3).
+    pub free_air_steps: u32,
 }
 
 /// The env's ALC's time to reach a pose when a config does not set it [s]: the value
@@ -163,6 +166,11 @@ impl GymConfig {
             PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
+        let most = plant.max_free_air_steps();
+        if i.free_air_steps as usize > most {
+            return Err(invalid(format!("config.free_air_steps = {}: allowed [0, {most}] (0 for 1)", i.free_air_steps)));
+        }
+        plant.free_air_steps = i.free_air_steps.max(1) as usize;
         let m = plant.machine.clone();
         let pose_timeout_s = if i.alc_pose_timeout_s == 0.0 { V2_POSE_TIMEOUT_S } else { i.alc_pose_timeout_s };
         in_range("alc_pose_timeout_s", pose_timeout_s, 1.0, 600.0)?;

@@ -1,11 +1,17 @@
 """loader-gym: Gymnasium environments for autonomous bucket loading over gRPC.
 
-`gymnasium.make("LoaderGym/ST14-Dig-v3")` starts a local `loader-gym serve` (the
+`gymnasium.make("LoaderGym/ST14-Dig-v4")` starts a local `loader-gym serve` (the
 binary built into this package, or $LOADER_GYM_BIN, the PATH or a cargo target
 directory) unless `address=` is given; `gymnasium.make_vec(id, n)` puts n envs in
 one server handle.
 
 Version history of the ids:
+- v4: v3's settings, and free-air steps of 4 (`free_air_steps=4`): while nothing
+  touches the bucket (the approach, the lift, the weighing) the plant integrates
+  four physics steps as one, so a dig-task episode runs 1.3-1.5x faster; the ALC's
+  mean dig time, work and payload over seeds 1-64 move by under 0.9 %, within the
+  plant's own step error. Every step of the dig itself is a physics step as before;
+  spaces and rewards as v3.
 - v3: v2's settings, and the env's ALC (which weighs the load after the agent's
   breakout, and gives `info["baseline_action"]`) allows 30 s to reach a pose
   (`alc_pose_timeout_s=30`, the controller presets' value): v2's 15 s timed out a
@@ -29,7 +35,7 @@ from .tune import evaluate, score
 from .vector import LoaderGymVectorEnv, SB3VecEnv
 
 #: The current version of every id.
-VERSION = 3
+VERSION = 4
 
 #: What the v2 ids set over v1: what a learner with no tuning needs to learn.
 V2 = {"observation_scaling": "scaled", "payload_reward_as_captured": True}
@@ -37,12 +43,15 @@ V2 = {"observation_scaling": "scaled", "payload_reward_as_captured": True}
 #: What the v3 ids set: v2's, and the ALC's time to reach a pose at the presets' 30 s.
 V3 = {**V2, "alc_pose_timeout_s": 30.0}
 
+#: What the v4 ids set: v3's, and four physics steps as one while nothing touches the bucket.
+V4 = {**V3, "free_air_steps": 4}
+
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
         for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
             # The rock-pile ids: rigid fragments in rapier3d, about 3x real time per env.
             kwargs = {"machine": _machine, "task": _task, **({"pile_model": "rocks"} if _pile == "rocks" else {})}
-            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2), (3, V3)):
+            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2), (3, V3), (4, V4)):
                 register(
                     id=f"LoaderGym/{_name}-{_pname}{_tname}-v{_version}",
                     entry_point="loader_gym.env:LoaderGymEnv",
@@ -50,4 +59,4 @@ for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
                     kwargs={**kwargs, **_learnable},
                 )
 
-__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "VERSION", "evaluate", "score"]
+__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "VERSION", "evaluate", "score"]

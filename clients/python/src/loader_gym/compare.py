@@ -119,7 +119,7 @@ class _Dig:
         )
 
 
-def compare(agent, env_id: str = "LoaderGym/ST14-Dig-v3", *, digs: int | None = None, seeds=None, out="reports/compare", label: str = "agent",
+def compare(agent, env_id: str = "LoaderGym/ST14-Dig-v4", *, digs: int | None = None, seeds=None, out="reports/compare", label: str = "agent",
             address: str | None = None, progress: bool = True, **env_kwargs) -> dict:
     """Runs `agent` and the ALC on the same seeds of `env_id` and writes the report
     folder `out` (report.md, digs.csv, traces.csv, summary.json, figures).

@@ -1,0 +1,59 @@
+//! `EnvConfig.free_air_steps` end to end, on the real server: checked by name, unset
+//! is every step at the physics step bit for bit, 4 (what the -v4 ids ask for) is
+//! wired to the plant: the ALC's dig of the same seed changes and still weighs a load.
+
+mod common;
+
+use common::{client, create, info, reset, st14, start, step};
+use loader_gym_server::Limits;
+use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
+use loader_gym_server::pb::{AutoresetMode, EnvConfig};
+use tonic::Code;
+use tonic::transport::Channel;
+
+/// The ALC's own dig from `seed` (the env's baseline action every step): the
+/// observations and rewards of every step as bits, the failure, and the weighed
+/// payload at the end.
+async fn baseline_dig(c: &mut LoaderGymClient<Channel>, config: EnvConfig, seed: u64) -> (Vec<u32>, String, f64) {
+    let h = create(c, config, 1).await;
+    let r = reset(c, &h, Some(seed)).await;
+    let mut action = info(&r.info).baseline_action.clone();
+    let mut bits = Vec::new();
+    loop {
+        let r = step(c, &h, action).await.unwrap();
+        bits.extend(r.observations.iter().chain(&r.rewards).map(|v| v.to_bits()));
+        let i = info(&r.info);
+        if r.terminated[0] || r.truncated[0] {
+            return (bits, i.failure[0].clone(), i.payload_weighed_kg[0]);
+        }
+        action = i.baseline_action.clone();
+    }
+}
+
+#[tokio::test]
+async fn free_air_steps_are_checked_unset_is_every_step_and_four_reaches_the_plant() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    for (machine, bad) in [("st14", 5), ("r520s", 5), ("st14", u32::MAX)] {
+        let config = EnvConfig { machine: machine.into(), free_air_steps: bad, ..st14(AutoresetMode::NextStep) };
+        let e = c.get_spec(config).await.unwrap_err();
+        assert!(
+            e.code() == Code::InvalidArgument && e.message() == format!("config.free_air_steps = {bad}: allowed [0, 4] (0 for 1)"),
+            "{}",
+            e.message()
+        );
+    }
+    for machine in ["st14", "r520s"] {
+        let config = |k: u32| EnvConfig { machine: machine.into(), free_air_steps: k, ..st14(AutoresetMode::Disabled) };
+        let unset = baseline_dig(&mut c, config(0), 7).await;
+        let one = baseline_dig(&mut c, config(1), 7).await;
+        let four = baseline_dig(&mut c, config(4), 7).await;
+        assert_eq!(unset, one, "{machine}: unset is not every step at the physics step");
+        assert!(unset.1.is_empty() && four.1.is_empty(), "{machine}: the dig failed: {:?} {:?}", unset.1, four.1);
+        assert_ne!(unset.0, four.0, "{machine}: free-air steps changed nothing");
+        // One dig is chaotic (a small change of the entry moves the dig's path): both
+        // weigh a load; the ALC's metrics over many seeds are compared in
+        // `episode/tests/free_air.rs`.
+        assert!(unset.2 > 100.0 && four.2 > 100.0, "{machine}: weighed {} kg and {} kg", unset.2, four.2);
+    }
+}
