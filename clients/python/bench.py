@@ -1,5 +1,6 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task); a PPO-shaped loop (a policy forward pass of about 1 ms per
+and 256 (ST14 dig task); the 256-env vector env following the ALC with the v3 ids'
+settings against the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per
 batch between steps) with synchronous steps against EnvPool-style asynchronous
 ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
 the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames;
@@ -18,7 +19,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import Connection, LoaderGymEnv, LoaderGymVectorEnv
+from loader_gym import V3, V4, Connection, LoaderGymEnv, LoaderGymVectorEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -48,6 +49,31 @@ def connect_costs(address, rounds=30):
         print(f"| {name} | {r[len(r) // 2]:.1f} ({r[0]:.1f}-{r[-1]:.1f}) |")
 
 
+def by_version(address, n=256, rounds=7, seconds=2.0):
+    """The n-env vector env with the v3 and the v4 ids' settings, alternating rounds,
+    each env stepped with the ALC's own command (`info["baseline_action"]`), so its
+    episodes dig, break out and weigh as the study's controller does."""
+    envs = {name: LoaderGymVectorEnv(n, "st14", address=address, **settings) for name, settings in (("v3", V3), ("v4", V4))}
+    acts = {name: v.reset(seed=1)[1]["baseline_action"] for name, v in envs.items()}
+    rates = {name: [] for name in envs}
+
+    def follow(name):
+        acts[name] = envs[name].step(acts[name])[4]["baseline_action"]
+
+    for _ in range(rounds):
+        for name in envs:
+            rates[name].append(rate(lambda: follow(name), n, seconds))
+    for v in envs.values():
+        v.close()
+    ratio = sorted(b / a for a, b in zip(rates["v3"], rates["v4"]))
+    print(f"\n| {n}-env vector env following the ALC, {rounds} alternating rounds | env-steps/s, median (min-max) |")
+    print("|---|---|")
+    for name, r in rates.items():
+        r = sorted(r)
+        print(f"| {name} settings | {r[len(r) // 2]:,.0f} ({r[0]:,.0f}-{r[-1]:,.0f}) |")
+    print(f"| v4 / v3, median of per-round ratios | {ratio[len(ratio) // 2]:.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+
+
 def main():
     conn = Connection(sys.argv[1] if len(sys.argv) > 1 else None)
     env = LoaderGymEnv("st14", address=conn.address, episode_time_limit_s=3600.0)
@@ -71,6 +97,7 @@ def main():
     print("|---|---|---|")
     for name, n, r in rows:
         print(f"| {name} | {n} | {r:,.0f} |")
+    by_version(conn.address)
     ppo_shaped(conn.address, conn.process.pid if conn.process is not None else None)
     print("\n| frame | size | ms per frame, median (min-max) over rounds |")
     print("|---|---|---|")
