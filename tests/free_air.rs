@@ -1,13 +1,14 @@
-//! `EnvConfig.free_air_steps` end to end, on the real server: checked by name, unset
-//! is every step at the physics step bit for bit, 4 (what the -v4 ids ask for) is
-//! wired to the plant: the ALC's dig of the same seed changes and still weighs a load.
+//! `EnvConfig.free_air_steps` and `EvaluateRequest.free_air_steps` end to end, on the
+//! real server: checked by name, unset is every step at the physics step bit for bit,
+//! 4 (what the -v4 ids ask for) is wired to the plant: the ALC's dig of the same seed
+//! changes and still weighs a load, and Evaluate gives what the harness gives.
 
 mod common;
 
 use common::{client, create, info, reset, st14, start, step};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
-use loader_gym_server::pb::{AutoresetMode, EnvConfig};
+use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
 use tonic::Code;
 use tonic::transport::Channel;
 
@@ -55,5 +56,43 @@ async fn free_air_steps_are_checked_unset_is_every_step_and_four_reaches_the_pla
         // weigh a load; the ALC's metrics over many seeds are compared in
         // `episode/tests/free_air.rs`.
         assert!(unset.2 > 100.0 && four.2 > 100.0, "{machine}: weighed {} kg and {} kg", unset.2, four.2);
+    }
+}
+
+#[tokio::test]
+async fn evaluate_takes_free_air_steps_and_gives_what_the_harness_gives() {
+    use loader_gym_controllers::{Alc, alc_preset};
+    use loader_gym_episode::{EpisodeOptions, run_batch};
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let req = |k: u32| pb::EvaluateRequest {
+        machine: "r520s".into(),
+        pile: "queens_limestone".into(),
+        policy: "case2".into(),
+        seed: 3,
+        episodes: 4,
+        free_air_steps: k,
+        ..Default::default()
+    };
+    let e = c.evaluate(req(5)).await.unwrap_err();
+    assert!(e.code() == Code::InvalidArgument && e.message() == "free_air_steps = 5: allowed [0, 4] (0 for 1)", "{}", e.message());
+    let mut stream = c.evaluate(req(4)).await.unwrap().into_inner();
+    let mut got = Vec::new();
+    while let Some(e) = stream.message().await.unwrap() {
+        got.push(e);
+    }
+    let m = loader_gym_plant::r520s();
+    let p = alc_preset(&m, "case2").unwrap();
+    let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("queens_limestone").unwrap());
+    plant.initial.lip_to_toe_m = 1.5;
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
+    let every_step = run_batch(&std::sync::Arc::new(plant.clone()), &Alc::new(p.clone()), &[3, 4, 5, 6], 1, &opts);
+    plant.free_air_steps = 4;
+    let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[3, 4, 5, 6], 1, &opts);
+    let key = |m: &loader_gym_controllers::DigMetrics| (m.dig_time_s, m.payload_weighed_kg);
+    assert_ne!(want.iter().map(|e| key(&e.metrics)).collect::<Vec<_>>(), every_step.iter().map(|e| key(&e.metrics)).collect::<Vec<_>>());
+    assert_eq!(got.len(), 4);
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!((g.seed, g.dig_time_s, g.payload_weighed_kg), (w.metrics.seed, w.metrics.dig_time_s, w.metrics.payload_weighed_kg));
     }
 }

@@ -2,8 +2,9 @@
 
 import numpy as np
 import optuna
+import pytest
 
-from loader_gym import evaluate, score
+from loader_gym import LoaderGymError, evaluate, score
 
 
 def test_evaluate_returns_dig_efficiency_arrays(server):
@@ -39,3 +40,16 @@ def test_evaluate_reports_the_time_in_the_dig_and_the_protocols_score(server):
     # A failed dig counts its time and no payload.
     failed = dict(r, success=np.array([False, *ok[1:]]))
     assert score(failed) < score(r)
+
+
+def test_evaluate_takes_free_air_steps_checked_by_the_server(server):
+    every = evaluate({"target": 11e6}, episodes=6, connection=server)
+    spanning = evaluate({"target": 11e6}, episodes=6, free_air_steps=4, connection=server)
+    assert spanning["success"].all() and (spanning["payload_weighed_kg"] > 10_000).all()
+    # The same digs integrated differently off the pile: not the same bits, close on average.
+    assert not np.array_equal(every["payload_weighed_kg"], spanning["payload_weighed_kg"])
+    assert abs(spanning["payload_weighed_kg"].mean() / every["payload_weighed_kg"].mean() - 1) < 0.05
+    with pytest.raises(LoaderGymError, match=r"free_air_steps = 5: allowed \[0, 4\]"):
+        evaluate(episodes=1, free_air_steps=5, connection=server)
+    with pytest.raises(ValueError, match="free_air_steps = -1"):
+        evaluate(episodes=1, free_air_steps=-1, connection=server)

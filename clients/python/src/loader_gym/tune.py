@@ -19,10 +19,12 @@ def score(result: dict) -> float:
     return float(pay / 1000.0 / time) if time > 0.0 else float("nan")
 
 
-def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20):
+def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0):
     """Yields each dig's result (an `EvaluateEpisode`) as the server streams it, in
     seed order; `arrays(rows)` turns those so far into `evaluate`'s arrays."""
-    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes)
+    if not isinstance(free_air_steps, int) or isinstance(free_air_steps, bool) or free_air_steps < 0:
+        raise ValueError(f"free_air_steps = {free_air_steps!r}: allowed a whole number from 0 (the server checks the upper bound)")
+    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes, free_air_steps=free_air_steps)
     try:
         yield from connection.stub.Evaluate(req)
     except grpc.RpcError as e:
@@ -44,17 +46,20 @@ def arrays(rows) -> dict:
     }
 
 
-def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, connection: Connection | None = None) -> dict:
+def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, connection: Connection | None = None) -> dict:
     """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
     brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
     returns arrays: seed, success, dig_time_s, dig_work, payload_weighed_kg,
     payload_true_kg, saturation_fraction (NaN where a dig did not get that far), and
     digging_s (time in the dig: entry to breakout or to the failure, 0 if never
-    entered). `score(r)` gives the evaluation protocol's score of such a result."""
+    entered). `score(r)` gives the evaluation protocol's score of such a result.
+    `free_air_steps=4` integrates four physics steps as one while nothing touches the
+    bucket (as the v4 env ids do): 1.3-1.9x faster, the mean metrics within 1 %; 0
+    (default) steps every physics step."""
     own = connection is None
     conn = connection or Connection()
     try:
-        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes)))
+        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, free_air_steps=free_air_steps)))
     finally:
         if own:
             conn.close()
