@@ -24,7 +24,7 @@ fn summary(machine: &str, k: usize, n: u64) -> Summary {
 
 #[test]
 fn with_free_air_steps_the_alc_digs_as_with_every_step() {
-    // Measured on seeds 1-64: within 0.9 % on every policy; 2 % leaves room for the
+    // Measured on seeds 1-64: within 1.2 % on every policy; 2 % leaves room for the
     // 48 seeds here, not for a change of the dig (halving dt moves the R520S's
     // Case 1 td by 2.3 %).
     for machine in ["st14", "r520s"] {

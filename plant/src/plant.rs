@@ -147,13 +147,10 @@ impl<P: Pile> Plant<P> {
         let wanted = duration_s + self.state.time_debt;
         let n = (wanted / self.params.dt_s).round().max(0.0) as u64;
         self.state.time_debt = wanted - n as f64 * self.params.dt_s;
-        let span = self.params.free_air_steps as u64;
         let mut done = 0;
         while done < n {
             // A free-air step only where it fits in whole: the time advanced is the same.
-            let free_air = span > 1 && self.state.free_air && n - done >= span;
-            self.substep(command, free_air);
-            done += if free_air { span } else { 1 };
+            done += self.substep(command, n - done);
             if self.state.ended.is_some() {
                 break;
             }

@@ -99,9 +99,6 @@ pub(crate) struct State {
     pub clock: SampleClock,
     pub readings: Readings,
     pub truth: Truth,
-    /// True when the last physics step's bucket met neither the pile nor the floor
-    /// (the next may be a free-air step).
-    pub free_air: bool,
     pub ended: Option<EndReason>,
 }
 
@@ -226,7 +223,6 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         clock: SampleClock::default(),
         readings: Readings::default(),
         truth: Truth::default(),
-        free_air: false,
         ended: None,
     };
     // Settle the hydraulics at rest so the first readings are the holding pressures.
@@ -260,8 +256,6 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         bucket_deadband,
         ..Truth::default()
     };
-    // An episode that starts clear of pile and floor may start with a free-air step.
-    s.free_air = loads.floor_force == 0.0 && !pile.engagement(lip, m.bucket.width_m).in_pile && !pile.has_bodies();
     s.sample_sensors(m, m.engine.idle_speed_rad_s, &Command::default());
     s
 }

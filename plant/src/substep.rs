@@ -1,5 +1,6 @@
-//! One physics step, as a table of contents of named stages: valves, pile engagement,
-//! loads on the cylinders, supply and cylinders, the pile's curl reaction, axle loads
+//! One physics step, as a table of contents of named stages: pile engagement, loads
+//! on the cylinders, the step's length (a free-air step where nothing touches the
+//! bucket), valves, supply and cylinders, the pile's curl reaction, axle loads
 //! and the drive, integration, the mobilised curl resistance, bucket contents, ground
 //! truth, sensors, the health check. Each stage is a function below, in that order.
 
@@ -32,19 +33,14 @@ struct Hydraulics {
 }
 
 impl<P: Pile> Plant<P> {
-    /// Advances the plant by one physics step under `cmd`; a free-air step spans
-    /// `PlantParams::free_air_steps` of them.
-    pub(crate) fn substep(&mut self, cmd: &Command, free_air: bool) {
+    /// Advances the plant under `cmd` by one physics step, or, when the bucket touches
+    /// neither pile nor floor and `steps_left` allow, by one free-air step spanning
+    /// `PlantParams::free_air_steps` of them; returns the physics steps it spanned.
+    pub(crate) fn substep(&mut self, cmd: &Command, steps_left: u64) -> u64 {
         let params = &*self.params;
         let (m, d) = (&params.machine, &self.derived);
-        let (dt, spool_fraction) = if free_air {
-            (params.dt_s * params.free_air_steps as f64, &d.free_air_spool_fraction)
-        } else {
-            (params.dt_s, &d.spool_fraction)
-        };
         let s = &mut self.state;
 
-        let openings = valves(spool_fraction, s, cmd);
         // Pile engagement at the lip (pile frame: from the toe along the ground, height
         // above the floor under it); the mobilised curl resistance cannot exceed what
         // the material can give here.
@@ -65,6 +61,12 @@ impl<P: Pile> Plant<P> {
         // Loads on the cylinders from weights, pile and floor (statics).
         let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass - self.pile.simulated_contents_kg() };
         let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, &contact, d.lip_radius);
+        // Nothing touches the bucket: the step may span several.
+        let k = params.free_air_steps as u64;
+        let span = if k > 1 && steps_left >= k && !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies() { k } else { 1 };
+        let (dt, spool_fraction) =
+            if span > 1 { (params.dt_s * span as f64, &d.free_air_spool_fraction) } else { (params.dt_s, &d.spool_fraction) };
+        let openings = valves(spool_fraction, s, cmd);
         let engine_speed = m.engine.speed(cmd.throttle);
         let hyd = hydraulics(m, s, engine_speed, openings, &loads);
         let curl_lip = curl_reaction(s, &eng, &coupling, &loads, &hyd.bucket);
@@ -80,9 +82,8 @@ impl<P: Pile> Plant<P> {
         s.bucket_sol = hyd.bucket;
         s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
         s.sample_sensors(m, engine_speed, cmd);
-        // Nothing touched the bucket: the next step may span several.
-        s.free_air = !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies();
         s.ended = check_state(s);
+        span
     }
 }
 

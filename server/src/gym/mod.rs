@@ -41,7 +41,7 @@
 //! v4 (the Python ids' settings): v3's, and free-air steps of 4 (`free_air_steps`):
 //! while nothing touches the bucket (the approach, the lift, the weighing) the plant
 //! integrates four physics steps as one, so the dig task steps 1.2-1.5x as fast;
-//! the ALC's mean td, Wd and Md over seeds 1-64 move by under 0.9 %, within the
+//! the ALC's mean td, Wd and Md over seeds 1-64 move by up to 1.2 %, within the
 //! plant's own step error; every step the agent digs in is a physics step as before.
 //! v3 (the Python ids' settings): v2's, and the ALC's pose timeout at the presets' 30
 //! s (`alc_pose_timeout_s`): v2's 15 s timed out a loaded ST14's approach to the

@@ -9,7 +9,7 @@ Version history of the ids:
 - v4: v3's settings, and free-air steps of 4 (`free_air_steps=4`): while nothing
   touches the bucket (the approach, the lift, the weighing) the plant integrates
   four physics steps as one, so the dig task steps 1.2-1.5x as fast; the ALC's
-  mean dig time, work and payload over seeds 1-64 move by under 0.9 %, within the
+  mean dig time, work and payload over seeds 1-64 move by up to 1.2 %, within the
   plant's own step error. Every step of the dig itself is a physics step as before;
   spaces and rewards as v3.
 - v3: v2's settings, and the env's ALC (which weighs the load after the agent's

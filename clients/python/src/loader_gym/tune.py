@@ -54,7 +54,7 @@ def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "
     digging_s (time in the dig: entry to breakout or to the failure, 0 if never
     entered). `score(r)` gives the evaluation protocol's score of such a result.
     `free_air_steps=4` integrates four physics steps as one while nothing touches the
-    bucket (as the v4 env ids do): 1.0-1.9x faster by policy, the mean metrics within 1 %; 0
+    bucket (as the v4 env ids do): 1.0-1.9x faster by policy, the mean metrics within 1.2 %; 0
     (default) steps every physics step."""
     own = connection is None
     conn = connection or Connection()
