@@ -129,9 +129,10 @@ impl PlantParams {
 
 /// Default physics step: a quarter of the fastest sensor's period, rounded down to
 /// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
-/// 5 ms). The quasi-static model is stable at any of these; the ST14's and R520S's
-/// dig metrics change by under 1 % (td, Md) between 1 ms and 5 ms
-/// (`episode/examples/dt_check.rs`).
+/// 5 ms). The quasi-static model is stable at any of these. Between 1 ms and 5 ms
+/// (`episode/examples/dt_check.rs`, 16 seeds) the ST14's td and Md change by under
+/// 1 %, the R520S's Md too; the R520S's mean td by 2.3 % (Case 2) and 8 % (Case 1,
+/// whose successful digs, over which td is averaged, differ from step to step).
 pub fn default_dt(machine: &MachineParams) -> f64 {
     let s = &machine.sensors;
     let fastest = s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
