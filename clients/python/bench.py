@@ -1,8 +1,8 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
 and 256 (ST14 dig task); the 256-env vector env following the ALC with the v3 ids'
-settings against the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per
-batch between steps) with synchronous steps against EnvPool-style asynchronous
-ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
+settings against the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped
+loop (a policy forward pass of about 1 ms per batch between steps) with synchronous
+steps against EnvPool-style asynchronous ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
 the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames;
 last, what a connection costs: to a running server, and with an embedded server
 started and stopped (alternating, median and range of 30 each).

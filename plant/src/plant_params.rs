@@ -44,10 +44,10 @@ pub struct PlantParams {
     /// (used when `pile_model` is multiscale; its rapier world is stepped by `rocks`).
     #[serde(default)]
     pub multiscale: MultiscaleParams,
-    /// Physics steps integrated as one while nothing touches the bucket [-]. After a
-    /// step in which the bucket met neither the pile nor the floor (nor spill on it),
-    /// the plant integrates the next `free_air_steps` steps as one step of
-    /// `free_air_steps * dt_s`: the approach, the lift and the weighing, where the
+    /// Physics steps integrated as one while nothing touches the bucket [-]. A step
+    /// that starts with the bucket touching neither the pile nor the floor (nor spill
+    /// on it) is integrated as one step of `free_air_steps * dt_s`, where it fits in
+    /// the call's steps: the approach, the lift and the weighing, where the
     /// machine's dynamics (spool lag, drive, quasi-static hydraulics) are slow next to
     /// the step. 1 (the default): every step at `dt_s`. Allowed 1 to 16, and at most
     /// the fastest sensor's period, so no sample is lost (R520S and ST14: 4). Piles
@@ -115,16 +115,18 @@ impl PlantParams {
         self.rocks.validate("rocks")?;
         self.multiscale.validate("multiscale")
     }
-}
 
-impl PlantParams {
     /// The most physics steps a free-air step may span: 16, and no longer than the
     /// fastest sensor's period (a longer step would lose samples).
     pub fn max_free_air_steps(&self) -> usize {
-        let s = &self.machine.sensors;
-        let period = 1.0 / s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
-        ((period / self.dt_s + 1e-9).floor() as usize).clamp(1, 16)
+        ((1.0 / fastest_sensor_hz(&self.machine) / self.dt_s + 1e-9).floor() as usize).clamp(1, 16)
     }
+}
+
+/// The sampling rate of the machine's fastest sensor group [Hz].
+fn fastest_sensor_hz(machine: &MachineParams) -> f64 {
+    let s = &machine.sensors;
+    s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz)
 }
 
 /// Default physics step: a quarter of the fastest sensor's period, rounded down to
@@ -134,7 +136,5 @@ impl PlantParams {
 /// 1 %, the R520S's Md too; the R520S's mean td by 2.3 % (Case 2) and 8 % (Case 1,
 /// whose successful digs, over which td is averaged, differ from step to step).
 pub fn default_dt(machine: &MachineParams) -> f64 {
-    let s = &machine.sensors;
-    let fastest = s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz);
-    ((250.0 / fastest).floor() / 1000.0).clamp(0.001, 0.005)
+    ((250.0 / fastest_sensor_hz(machine)).floor() / 1000.0).clamp(0.001, 0.005)
 }

@@ -52,11 +52,7 @@ pub fn plan(
     }
     let mut plant = plant;
     plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
-    let most = plant.max_free_air_steps();
-    if r.free_air_steps as usize > most {
-        return Err(GymError::InvalidArgument(format!("free_air_steps = {}: allowed [0, {most}] (0 for 1)", r.free_air_steps)));
-    }
-    plant.free_air_steps = r.free_air_steps.max(1) as usize;
+    crate::gym::set_free_air_steps(&mut plant, r.free_air_steps).map_err(GymError::InvalidArgument)?;
     let opts = EpisodeOptions {
         control_period_s: policy.control_period_s,
         time_limit_s: setup.episode_time_limit_s,

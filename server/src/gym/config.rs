@@ -135,6 +135,17 @@ pub const VARIABILITY_FIELDS: [&str; 6] = [
     "sensor_variability",
 ];
 
+/// Sets the plant's free-air steps from a request's field (0 for 1, every step at the
+/// physics step); the error names the field and the machine's allowed range.
+pub fn set_free_air_steps(plant: &mut PlantParams, requested: u32) -> Result<(), String> {
+    let most = plant.max_free_air_steps();
+    if requested as usize > most {
+        return Err(format!("free_air_steps = {requested}: allowed [0, {most}] (0 for 1)"));
+    }
+    plant.free_air_steps = requested.max(1) as usize;
+    Ok(())
+}
+
 fn invalid(msg: String) -> GymError {
     GymError::InvalidArgument(msg)
 }
@@ -166,11 +177,7 @@ impl GymConfig {
             PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
-        let most = plant.max_free_air_steps();
-        if i.free_air_steps as usize > most {
-            return Err(invalid(format!("config.free_air_steps = {}: allowed [0, {most}] (0 for 1)", i.free_air_steps)));
-        }
-        plant.free_air_steps = i.free_air_steps.max(1) as usize;
+        set_free_air_steps(&mut plant, i.free_air_steps).map_err(|e| invalid(format!("config.{e}")))?;
         let m = plant.machine.clone();
         let pose_timeout_s = if i.alc_pose_timeout_s == 0.0 { V2_POSE_TIMEOUT_S } else { i.alc_pose_timeout_s };
         in_range("alc_pose_timeout_s", pose_timeout_s, 1.0, 600.0)?;

@@ -69,7 +69,7 @@ mod task;
 pub use action::ActionLayout;
 pub use batch::{EnvBatch, select_envs};
 pub use batch_step::BatchStep;
-pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS};
+pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS, set_free_air_steps};
 pub use env::Env;
 pub use error::{ECHO_CHARS, GymError, cut, echo, field_of};
 pub use info::{EnvPhase, StepInfo};
