@@ -7,8 +7,15 @@
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
 //! (`loader-gym serve --io-threads`) side by side; the batches use the one with 2.
-//! Last, whether two halves of a batch's work really run on two cores: on a thread
+//! Then whether two halves of a batch's work really run on two cores: on a thread
 //! spawned for them, against the env step pool.
+//! Last, the latency rows again with the whole bench on one core (a child process of
+//! this bench, pinned to CPU 0 before it starts a thread): client, servers and echo
+//! share it, so each hand-off between them is a switch on that core. On this
+//! project's 2-core Firecracker VMs a hand-off to the other vCPU waits for it to
+//! wake, and the unpinned echo's p50 has measured 6-10 us on a quiet host and 87-101
+//! us on others, where the one-core echo measured 20-22 us: a floor that the other
+//! vCPU's wake-ups do not set, for the same paths.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
 use std::sync::Arc;
@@ -99,12 +106,41 @@ const IO_THREADS: [usize; 2] = [1, 2];
 /// 2-core host, the default.
 const BATCH_IO_THREADS: usize = 2;
 
+/// Set in the child process that measures the latency rows on one core.
+const ONE_CORE: &str = "LOADER_GYM_BENCH_ONE_CORE";
+
 fn main() {
+    let one_core = std::env::var_os(ONE_CORE).is_some();
+    if one_core {
+        // Before any runtime starts: every thread of this process inherits it.
+        pin_to_cpu0();
+    }
     let servers: Vec<_> = IO_THREADS.iter().map(|&n| server(n)).collect();
     let client = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-    client.block_on(measure(servers.iter().map(|(_, a, e)| (a.clone(), e.clone())).collect()));
+    client.block_on(measure(servers.iter().map(|(_, a, e)| (a.clone(), e.clone())).collect(), one_core));
     drop(servers);
+    if one_core {
+        return;
+    }
     parallel_work();
+    println!();
+    println!("the single-env rows again, the whole bench pinned to CPU 0 (a child process):");
+    let me = std::env::current_exe().expect("the bench's own path");
+    let status =
+        std::process::Command::new(me).args(std::env::args().skip(1)).env(ONE_CORE, "1").status().expect("the one-core run starts");
+    assert!(status.success(), "the one-core run failed: {status}");
+}
+
+/// Pins the calling thread, and so every thread it starts after, to CPU 0.
+fn pin_to_cpu0() {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes inside it, and
+    // sched_setaffinity reads `size_of::<cpu_set_t>()` bytes of it.
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(0, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    assert_eq!(rc, 0, "sched_setaffinity to CPU 0: {}", std::io::Error::last_os_error());
 }
 
 /// Whether two halves of a batch really run on two cores, the floor under a large
@@ -187,7 +223,7 @@ fn parallel_work() {
     }
 }
 
-async fn measure(servers: Vec<(String, String)>) {
+async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
     tokio::time::sleep(Duration::from_millis(100)).await;
     let n = 7000;
     let per_round = n / ROUNDS;
@@ -249,6 +285,9 @@ async fn measure(servers: Vec<(String, String)>) {
             let ratio: Vec<f64> = rounds[s].iter().map(|r| r[k] / r[0]).collect();
             println!("| {io} | {name} | {} | {} |", spread(&p50, 1), spread(&ratio, 2));
         }
+    }
+    if latency_only {
+        return;
     }
     println!();
     println!(
