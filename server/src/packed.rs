@@ -5,9 +5,14 @@
 use crate::gym::GymError;
 use crate::pb;
 
-/// Little-endian float32 bytes of `v`.
+/// Little-endian float32 bytes of `v`, four bytes at a time (a byte-wise iterator
+/// took about 5 % of the server's CPU on 256-env steps).
 fn f32_bytes(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+    let mut out = Vec::with_capacity(4 * v.len());
+    for x in v {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    out
 }
 
 /// One byte, 0 or 1, per flag.
@@ -30,7 +35,13 @@ fn info_f64(info: &mut Option<pb::BatchInfo>) -> Vec<u8> {
         &mut i.reward_failure,
         &mut i.time_s,
     ];
-    columns.into_iter().flat_map(|c| std::mem::take(c).into_iter().flat_map(f64::to_le_bytes)).collect()
+    let mut out = Vec::with_capacity(8 * columns.iter().map(|c| c.len()).sum::<usize>());
+    for c in columns {
+        for x in std::mem::take(c) {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    out
 }
 
 /// A step response with its arrays moved into `packed` (the repeated fields emptied).
