@@ -33,6 +33,22 @@ def rate(step, n_envs, seconds=3.0):
     return k * n_envs / (time.perf_counter() - t0)
 
 
+def spread(values, fmt="{:,.0f}"):
+    """Median (min-max) of a sample, each formatted with `fmt`."""
+    v = sorted(values)
+    return f"{fmt.format(v[len(v) // 2])} ({fmt.format(v[0])}-{fmt.format(v[-1])})"
+
+
+def rounds_table(heading, rows, ratio_name, ratios, fmt="{:,.0f}"):
+    """A table of (name, per-round values) rows under `heading` (its two column
+    titles, `|`-separated), and the median of the per-round ratios last."""
+    print(f"\n| {heading} |")
+    print("|---|---|")
+    for name, r in rows:
+        print(f"| {name} | {spread(r, fmt)} |")
+    print(f"| {ratio_name}, median of per-round ratios | {spread(ratios, '{:.2f}')} |")
+
+
 def connect_costs(address, rounds=30):
     """ms per Connection to the running server (connect, GetServerInfo, close) and per
     embedded server (start, connect, stop), alternating."""
@@ -67,13 +83,12 @@ def by_version(address, n=256, rounds=7, seconds=2.0):
             rates[name].append(rate(lambda: follow(name), n, seconds))
     for v in envs.values():
         v.close()
-    ratio = sorted(b / a for a, b in zip(rates["v3"], rates["v4"]))
-    print(f"\n| {n}-env vector env following the ALC, {rounds} alternating rounds | env-steps/s, median (min-max) |")
-    print("|---|---|")
-    for name, r in rates.items():
-        r = sorted(r)
-        print(f"| {name} settings | {r[len(r) // 2]:,.0f} ({r[0]:,.0f}-{r[-1]:,.0f}) |")
-    print(f"| v4 / v3, median of per-round ratios | {ratio[len(ratio) // 2]:.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+    rounds_table(
+        f"{n}-env vector env following the ALC, {rounds} alternating rounds | env-steps/s, median (min-max)",
+        [(f"{name} settings", r) for name, r in rates.items()],
+        "v4 / v3",
+        [b / a for a, b in zip(rates["v3"], rates["v4"])],
+    )
 
 
 def latency_child(pin: bool, steps: int = 1500):
@@ -132,13 +147,13 @@ def one_core(rounds=7):
             k.stdin.close()
             k.wait(timeout=30)
     free, pinned = p50.values()
-    ratio = sorted(f / p for f, p in zip(free, pinned))
-    print(f"\n| one env's step, embedded server, {rounds} alternating rounds | p50 us, median (min-max) |")
-    print("|---|---|")
-    for name, r in p50.items():
-        r = sorted(r)
-        print(f"| {name} | {r[len(r) // 2]:.0f} ({r[0]:.0f}-{r[-1]:.0f}) |")
-    print(f"| where the kernel puts them / one core, median of per-round ratios | {ratio[len(ratio) // 2]:.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+    rounds_table(
+        f"one env's step, embedded server, {rounds} alternating rounds | p50 us, median (min-max)",
+        list(p50.items()),
+        "where the kernel puts them / one core",
+        [f / p for f, p in zip(free, pinned)],
+        "{:.0f}",
+    )
 
 
 def main():

@@ -141,6 +141,39 @@ fn sensors_sample_at_their_rates() {
 }
 
 #[test]
+fn readings_do_not_depend_on_how_often_they_are_read() {
+    // The sensors sample on their own clocks and the noise stream advances per sample,
+    // not per read: one 50 ms step and ten 5 ms steps end on the same readings, so a
+    // policy's control period does not change what the sensors saw.
+    for (machine, pile) in [("st14", "drift165_granite"), ("r520s", "queens_limestone")] {
+        let cmd = Command { bucket: 0.6, boom: 0.3, throttle: 1.0, gear: Gear::Forward(1), ..Default::default() };
+        let mut coarse = Plant::new(params(machine, pile), 9).unwrap();
+        let mut fine = Plant::new(params(machine, pile), 9).unwrap();
+        for k in 0..100 {
+            let a = *coarse.step(&cmd, 0.05).unwrap();
+            let mut b = *fine.readings();
+            for _ in 0..10 {
+                b = *fine.step(&cmd, 0.005).unwrap();
+            }
+            let bits = |r: &loader_gym_plant::Readings| {
+                [
+                    r.boom_extension_m,
+                    r.bucket_extension_m,
+                    r.boom_angle_rad,
+                    r.boom_cap_pa,
+                    r.bucket_rod_pa,
+                    r.boom_force,
+                    r.wheel_speed_mps,
+                ]
+                .map(f64::to_bits)
+            };
+            assert_eq!(bits(&a), bits(&b), "{machine}, step {k}");
+            assert_eq!(a.pressure_time_s, b.pressure_time_s);
+        }
+    }
+}
+
+#[test]
 fn st14_reports_boom_force_on_its_vehicle_scale() {
     let mut plant = Plant::new(params("st14", "drift165_granite"), 1).unwrap();
     plant.step(&Command::default(), 0.5).unwrap();
