@@ -15,6 +15,9 @@ use std::time::Instant;
 use loader_gym_server::gym::{Env, GymConfig};
 use loader_gym_server::pb::EnvConfig;
 
+mod common;
+use common::{median, spread};
+
 /// Alternating rounds, and episodes per round of each setting.
 const ROUNDS: usize = 7;
 const EPISODES: u32 = 16;
@@ -53,18 +56,6 @@ fn episodes(env: &mut Env, first_seed: u64, parts: &mut Parts) {
         }
         parts.episode.push(total);
     }
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-fn spread(v: &[f64], digits: usize) -> String {
-    let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    format!("{:.*} ({:.*}-{:.*})", digits, median(v), digits, lo, digits, hi)
 }
 
 fn main() {

@@ -30,6 +30,9 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 
 /// Rounds of the latency and the throughput measurements.
+mod common;
+use common::spread;
+
 const ROUNDS: usize = 7;
 const ROUNDS_BATCH: usize = 5;
 
@@ -392,11 +395,4 @@ async fn async_halves(c: &mut LoaderGymClient<tonic::transport::Channel>, handle
             other => panic!("a recv's answer: {other:?}"),
         }
     }
-}
-
-/// "median (min-max)" of `v`.
-fn spread(v: &[f64], digits: usize) -> String {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    format!("{:.digits$} ({:.digits$}-{:.digits$})", s[s.len() / 2], s[0], s[s.len() - 1])
 }

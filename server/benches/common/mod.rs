@@ -1,0 +1,17 @@
+//! What the server benches share: the median of a sample, and its median and range
+//! as a table cell. Each bench uses part of it.
+#![allow(dead_code)]
+
+/// Median of a sample (the upper of the two middle values for an even count).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[s.len() / 2]
+}
+
+/// "median (min-max)" of a sample, to `digits` decimals.
+pub fn spread(v: &[f64], digits: usize) -> String {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    format!("{:.digits$} ({:.digits$}-{:.digits$})", s[s.len() / 2], s[0], s[s.len() - 1])
+}
