@@ -1,374 +1,39 @@
-//! Speed probe for the rock pile's speed target (#19), not a pile model: how fast a
-//! purpose-built contact solver steps about 1,000 rigid spheres, side by side with
-//! rapier3d stepping the same spheres (balls) from the same pour, in alternating
-//! rounds on one core. The multiscale pile's 1,019 hulls on their feet run at
-//! 1.1-1.6x real time; this asks how much of that is rapier and how much the shapes.
-//!
-//! The solver: soft-step sequential impulses (Box2D v3's scheme). Per substep:
-//! gravity, warm start, a soft solve with bias (contact stiffness `CONTACT_HZ`,
-//! damping ratio `CONTACT_ZETA`), position integration, a relax pass without bias.
-//! Coulomb friction in a cone, rolling resistance (the moment at most `MU_ROLL` x
-//! radius x normal force; env `MU_ROLL`, default 0.3), impulses carried over between
-//! steps by pair. Contacts are found once a step in a uniform grid, within `MARGIN`.
-//! rapier has no rolling resistance: its balls get angular damping in its place.
+//! Speed probe for the rock pile's speed target (#19): how fast the plant's sphere
+//! contact solver (`pile::spheres::SphereWorld`) steps about 1,000 rigid spheres,
+//! side by side with rapier3d stepping the same spheres (balls) from the same pour,
+//! in alternating rounds on one core. The multiscale pile's 1,019 hulls on their feet
+//! run at 1.1-1.9x real time; this asks what a coarse layer of spheres on a solver
+//! of the project's own would run at. Not a pile model.
 //!
 //! Both pour the same spheres into a heap against a back wall between side walls,
-//! settle 6 s, rest 5 s, then a kinematic plate pair (a bucket's floor and back) is
-//! driven into the face for 4 s. Prints the real-time factor of each phase, the
+//! settle 6 s, rest 5 s, then a kinematic pair of plates (a bucket's floor and back)
+//! is driven into the face for 4 s. Prints the real-time factor of each phase, the
 //! ratio of the walls (median of per-round ratios), and what each heap did: its toe,
-//! top and face angle, its creep at rest, and the bucket's reaction.
+//! top and face angle, its creep at rest, and the bucket's reaction. rapier has no
+//! rolling resistance: its balls get angular damping in its place. The solver's
+//! rolling resistance is `SolverParams::rolling_resistance` (env `MU_ROLL` to try
+//! another).
 //! Run: `cargo run --release -p loader-gym-plant --example sphere_probe [n] [dt_ms]
 //! [substeps] [rounds]` (defaults 1019, 10, 2, 3), pinned with `taskset -c 1`.
 
-use std::collections::HashMap;
 use std::time::Instant;
+
+use loader_gym_plant::pile::spheres::{Shape, SolverParams, SphereWorld};
+use nalgebra::{Matrix3, Vector3};
 
 type V = [f32; 3];
 
-fn add(a: V, b: V) -> V {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
 fn sub(a: V, b: V) -> V {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
-fn mul(a: V, s: f32) -> V {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn dot(a: V, b: V) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V, b: V) -> V {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 fn len(a: V) -> f32 {
-    dot(a, a).sqrt()
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
-/// Gravity [m/s^2].
-const G: V = [0.0, 0.0, -9.81];
 /// Rock density [kg/m^3].
 const DENSITY: f32 = 2700.0;
 /// Rock-on-rock and rock-on-steel friction [-].
 const MU: f32 = 0.7;
-/// Rolling resistance `MU_ROLL`: the moment is at most this x radius x normal force [-].
-fn mu_roll() -> f32 {
-    std::env::var("MU_ROLL").ok().and_then(|s| s.parse().ok()).unwrap_or(0.3)
-}
-/// Contacts kept this far apart [m] (speculative).
-const MARGIN: f32 = 0.02;
-/// Soft contact: stiffness [Hz] and damping ratio [-].
-const CONTACT_HZ: f32 = 30.0;
-const CONTACT_ZETA: f32 = 10.0;
-/// The most a contact pushes apart in one substep [m/s].
-const MAX_PUSH: f32 = 3.0;
-
-/// Index of the static world (planes), never a sphere.
-const WORLD: u32 = u32::MAX;
-
-struct Contact {
-    i: u32,
-    j: u32,
-    /// Normal from i to j.
-    n: V,
-    /// Offsets from the centres to the contact point.
-    ri: V,
-    rj: V,
-    /// Separation at the step's start [m], and the plane's velocity for world contacts.
-    v_world: V,
-    mass_n: f32,
-    mass_t: f32,
-    inv_rot: f32,
-    roll_arm: f32,
-    lambda: [f32; 4], // normal, friction (2 tangents' vector stored as x, y, z in 1..4)
-    roll: V,
-}
-
-struct Plane {
-    p: V,
-    n: V,
-    /// Extent: (centre, u axis, half u, v axis, half v); None = infinite.
-    patch: Option<(V, f32, V, f32)>,
-    v: V,
-}
-
-/// One sphere: position [m], radius [m], velocity [m/s], 1 / mass [1/kg], angular
-/// velocity [rad/s], 1 / moment of inertia [1/(kg m^2)]; one cache line.
-#[derive(Clone, Copy)]
-#[repr(C, align(64))]
-struct Body {
-    x: V,
-    r: f32,
-    v: V,
-    inv_m: f32,
-    w: V,
-    inv_i: f32,
-}
-
-struct World {
-    b: Vec<Body>,
-    planes: Vec<Plane>,
-    contacts: Vec<Contact>,
-    warm: HashMap<u64, ([f32; 4], V)>,
-    cell: f32,
-    lo: V,
-    dims: [usize; 3],
-    ncell: usize,
-    mu_roll: f32,
-    /// Impulse the last step's contacts put on plane k [N s].
-    plane_impulse: Vec<V>,
-}
-
-impl World {
-    fn add_sphere(&mut self, x: V, r: f32) {
-        let m = DENSITY * 4.0 / 3.0 * std::f32::consts::PI * r * r * r;
-        self.b.push(Body { x, r, v: [0.0; 3], inv_m: 1.0 / m, w: [0.0; 3], inv_i: 1.0 / (0.4 * m * r * r) });
-    }
-
-    fn cell_of(&self, x: V) -> [usize; 3] {
-        let mut c = [0; 3];
-        for k in 0..3 {
-            c[k] = (((x[k] - self.lo[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1);
-        }
-        c
-    }
-
-    /// Finds every pair and plane within `MARGIN`, carrying over last step's impulses.
-    fn find_contacts(&mut self) {
-        let n = self.b.len();
-        // Bodies sorted by cell (counting sort): each cell's bodies are one run.
-        let cells: Vec<u32> = (0..n)
-            .map(|i| {
-                let c = self.cell_of(self.b[i].x);
-                ((c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]) as u32
-            })
-            .collect();
-        let ncell = self.ncell;
-        let mut start = vec![0u32; ncell + 1];
-        for &c in &cells {
-            start[c as usize + 1] += 1;
-        }
-        for k in 0..ncell {
-            start[k + 1] += start[k];
-        }
-        let mut fill = start.clone();
-        let mut order = vec![0u32; n];
-        for (i, &c) in cells.iter().enumerate() {
-            order[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-        }
-        let old = std::mem::take(&mut self.contacts);
-        let mut warm = std::mem::take(&mut self.warm);
-        for c in &old {
-            warm.insert(((c.i as u64) << 32) | c.j as u64, (c.lambda, c.roll));
-        }
-        let mut contacts = Vec::with_capacity(old.len() + 64);
-        let (dx_, dy_) = (1usize, self.dims[0]);
-        let dz_ = self.dims[0] * self.dims[1];
-        for i in 0..n {
-            let c = self.cell_of(self.b[i].x);
-            let (xi, ri) = (self.b[i].x, self.b[i].r);
-            for dz in -1i64..=1 {
-                let cz = c[2] as i64 + dz;
-                if cz < 0 || cz >= self.dims[2] as i64 {
-                    continue;
-                }
-                for dy in -1i64..=1 {
-                    let cy = c[1] as i64 + dy;
-                    if cy < 0 || cy >= self.dims[1] as i64 {
-                        continue;
-                    }
-                    // The three cells along x are one contiguous run of the sorted bodies.
-                    let row = cz as usize * dz_ + cy as usize * dy_;
-                    let x0 = (c[0] as i64 - 1).max(0) as usize;
-                    let x1 = (c[0] + 1).min(self.dims[0] - 1);
-                    let (lo, hi) = (start[row + x0 * dx_] as usize, start[row + x1 * dx_ + 1] as usize);
-                    for &j in &order[lo..hi] {
-                        let ju = j as usize;
-                        if ju <= i {
-                            continue;
-                        }
-                        let d = sub(self.b[ju].x, xi);
-                        let d2 = dot(d, d);
-                        let reach = ri + self.b[ju].r + MARGIN;
-                        if d2 < reach * reach && d2 > 1e-12 {
-                            let dist = d2.sqrt();
-                            contacts.push(self.contact(i as u32, j, mul(d, 1.0 / dist), [0.0; 3], &warm));
-                        }
-                    }
-                }
-            }
-            for (k, p) in self.planes.iter().enumerate() {
-                let sep = dot(sub(self.b[i].x, p.p), p.n) - self.b[i].r;
-                if sep >= MARGIN {
-                    continue;
-                }
-                if let Some((u, hu, v, hv)) = p.patch {
-                    let d = sub(self.b[i].x, p.p);
-                    if dot(d, u).abs() > hu || dot(d, v).abs() > hv || sep < -self.b[i].r {
-                        continue;
-                    }
-                }
-                let c = self.contact(WORLD - 1 - k as u32, i as u32, p.n, p.v, &warm);
-                contacts.push(c);
-            }
-        }
-        warm.clear();
-        self.warm = warm;
-        self.contacts = contacts;
-    }
-
-    fn contact(&self, i: u32, j: u32, n: V, v_world: V, warm: &HashMap<u64, ([f32; 4], V)>) -> Contact {
-        let ju = j as usize;
-        let (inv_mi, inv_ii, ri_len) =
-            if i >= WORLD - 64 { (0.0, 0.0, 0.0) } else { (self.b[i as usize].inv_m, self.b[i as usize].inv_i, self.b[i as usize].r) };
-        let rj_len = self.b[ju].r;
-        let k_n = inv_mi + self.b[ju].inv_m;
-        let k_t = k_n + ri_len * ri_len * inv_ii + rj_len * rj_len * self.b[ju].inv_i;
-        let (lambda, roll) = warm.get(&(((i as u64) << 32) | j as u64)).copied().unwrap_or(([0.0; 4], [0.0; 3]));
-        Contact {
-            i,
-            j,
-            n,
-            ri: mul(n, ri_len),
-            rj: mul(n, -rj_len),
-            v_world,
-            mass_n: 1.0 / k_n,
-            mass_t: 1.0 / k_t,
-            inv_rot: 1.0 / (inv_ii + self.b[ju].inv_i),
-            roll_arm: if i >= WORLD - 64 { rj_len } else { ri_len * rj_len / (ri_len + rj_len) },
-            lambda,
-            roll,
-        }
-    }
-
-    fn solve(&mut self, h: f32, use_bias: bool) {
-        let omega = 2.0 * std::f32::consts::PI * CONTACT_HZ;
-        let a = h * omega * (2.0 * CONTACT_ZETA + h * omega);
-        let (bias_rate, mass_scale, impulse_scale) = (omega / (2.0 * CONTACT_ZETA + h * omega), a / (1.0 + a), 1.0 / (1.0 + a));
-        let mut contacts = std::mem::take(&mut self.contacts);
-        let mu_roll = self.mu_roll;
-        for c in contacts.iter_mut() {
-            let j = c.j as usize;
-            let world = c.i >= WORLD - 64;
-            let i = if world { j } else { c.i as usize };
-            // Both sides' state in locals; written back once.
-            let (mut vi, mut wi, inv_mi, inv_ii) =
-                if world { (c.v_world, [0.0; 3], 0.0, 0.0) } else { (self.b[i].v, self.b[i].w, self.b[i].inv_m, self.b[i].inv_i) };
-            let (mut vj, mut wj, inv_mj, inv_ij) = (self.b[j].v, self.b[j].w, self.b[j].inv_m, self.b[j].inv_i);
-            let sep = if world { self.plane_sep(c) } else { len(sub(self.b[j].x, self.b[i].x)) - self.b[j].r - self.b[i].r };
-            let apply = |p: V, ang: V, vi: &mut V, wi: &mut V, vj: &mut V, wj: &mut V| {
-                *vj = add(*vj, mul(p, inv_mj));
-                *wj = add(*wj, mul(add(cross(c.rj, p), ang), inv_ij));
-                *vi = sub(*vi, mul(p, inv_mi));
-                *wi = sub(*wi, mul(add(cross(c.ri, p), ang), inv_ii));
-            };
-            let rel = |vi: V, wi: V, vj: V, wj: V| sub(add(vj, cross(wj, c.rj)), add(vi, cross(wi, c.ri)));
-            let vn = dot(rel(vi, wi, vj, wj), c.n);
-            let (bias, ms, is) = if sep > 0.0 {
-                (sep / h, 1.0, 0.0)
-            } else if use_bias {
-                ((bias_rate * sep).max(-MAX_PUSH), mass_scale, impulse_scale)
-            } else {
-                (0.0, 1.0, 0.0)
-            };
-            let d = -c.mass_n * ms * (vn + bias) - is * c.lambda[0];
-            let new = (c.lambda[0] + d).max(0.0);
-            let d = new - c.lambda[0];
-            c.lambda[0] = new;
-            apply(mul(c.n, d), [0.0; 3], &mut vi, &mut wi, &mut vj, &mut wj);
-            // Friction in the tangent plane, within the cone.
-            let vr = rel(vi, wi, vj, wj);
-            let vt = sub(vr, mul(c.n, dot(vr, c.n)));
-            let old = [c.lambda[1], c.lambda[2], c.lambda[3]];
-            let mut f = sub(old, mul(vt, c.mass_t));
-            let max_f = MU * c.lambda[0];
-            let fl = len(f);
-            if fl > max_f {
-                f = mul(f, max_f / fl);
-            }
-            c.lambda[1..4].copy_from_slice(&f);
-            apply(sub(f, old), [0.0; 3], &mut vi, &mut wi, &mut vj, &mut wj);
-            // Rolling resistance.
-            let wr = sub(wj, wi);
-            let old = c.roll;
-            let mut m = sub(old, mul(wr, c.inv_rot));
-            let max_m = mu_roll * c.roll_arm * c.lambda[0];
-            let ml = len(m);
-            if ml > max_m {
-                m = mul(m, max_m / ml);
-            }
-            c.roll = m;
-            apply([0.0; 3], sub(m, old), &mut vi, &mut wi, &mut vj, &mut wj);
-            self.b[j].v = vj;
-            self.b[j].w = wj;
-            if !world {
-                self.b[i].v = vi;
-                self.b[i].w = wi;
-            }
-        }
-        self.contacts = contacts;
-    }
-
-    /// A world contact's current separation from its plane.
-    fn plane_sep(&self, c: &Contact) -> f32 {
-        let k = (WORLD - 1 - c.i) as usize;
-        let p = &self.planes[k];
-        dot(sub(self.b[c.j as usize].x, p.p), p.n) - self.b[c.j as usize].r
-    }
-
-    /// Applies impulse `p` at the contact point and angular impulse `ang` (to j; the
-    /// opposite to i).
-    fn apply(&mut self, c: &Contact, p: V, ang: V) {
-        let j = c.j as usize;
-        self.b[j].v = add(self.b[j].v, mul(p, self.b[j].inv_m));
-        self.b[j].w = add(self.b[j].w, mul(add(cross(c.rj, p), ang), self.b[j].inv_i));
-        if c.i < WORLD - 64 {
-            let i = c.i as usize;
-            self.b[i].v = sub(self.b[i].v, mul(p, self.b[i].inv_m));
-            self.b[i].w = sub(self.b[i].w, mul(add(cross(c.ri, p), ang), self.b[i].inv_i));
-        }
-    }
-
-    fn warm_start(&mut self) {
-        let contacts = std::mem::take(&mut self.contacts);
-        for c in &contacts {
-            let p = add(mul(c.n, c.lambda[0]), [c.lambda[1], c.lambda[2], c.lambda[3]]);
-            self.apply(c, p, c.roll);
-        }
-        self.contacts = contacts;
-    }
-
-    fn step(&mut self, dt: f32, substeps: usize) {
-        self.find_contacts();
-        let h = dt / substeps as f32;
-        for _ in 0..substeps {
-            for b in self.b.iter_mut() {
-                b.v = add(b.v, mul(G, h));
-            }
-            self.warm_start();
-            self.solve(h, true);
-            for i in 0..self.b.len() {
-                self.b[i].x = add(self.b[i].x, mul(self.b[i].v, h));
-            }
-            for p in self.planes.iter_mut() {
-                p.p = add(p.p, mul(p.v, h));
-            }
-            self.solve(h, false);
-        }
-        self.plane_impulse = vec![[0.0; 3]; self.planes.len()];
-        for c in &self.contacts {
-            if c.i >= WORLD - 64 {
-                let k = (WORLD - 1 - c.i) as usize;
-                let p = add(mul(c.n, c.lambda[0]), [c.lambda[1], c.lambda[2], c.lambda[3]]);
-                self.plane_impulse[k] = sub(self.plane_impulse[k], mul(p, substeps as f32));
-            }
-        }
-    }
-
-    fn max_speed(&self) -> f32 {
-        self.b.iter().map(|b| len(b.v)).fold(0.0, f32::max)
-    }
-}
 
 /// A small xorshift generator (the probe's own; determinism within the run).
 struct Rng(u64);
@@ -446,66 +111,65 @@ struct Run {
 }
 
 fn custom_run(init: &[(V, f32)], dt: f32, substeps: usize) -> Run {
-    let d_max = init.iter().map(|(_, r)| 2.0 * r).fold(0.0, f32::max);
-    let mut world = World {
-        b: vec![],
-        planes: vec![
-            Plane { p: [0.0, 0.0, 0.0], n: [0.0, 0.0, 1.0], patch: None, v: [0.0; 3] },
-            Plane { p: [BACK, 0.0, 0.0], n: [-1.0, 0.0, 0.0], patch: None, v: [0.0; 3] },
-            Plane { p: [0.0, -0.5 * WIDTH, 0.0], n: [0.0, 1.0, 0.0], patch: None, v: [0.0; 3] },
-            Plane { p: [0.0, 0.5 * WIDTH, 0.0], n: [0.0, -1.0, 0.0], patch: None, v: [0.0; 3] },
-        ],
-        contacts: vec![],
-        warm: HashMap::new(),
-        cell: d_max + MARGIN,
-        lo: [-4.0, -0.5 * WIDTH - 0.5, -0.5],
-        dims: [0; 3],
-        ncell: 0,
-        mu_roll: mu_roll(),
-        plane_impulse: vec![],
-    };
-    let extent = [BACK + 4.5, WIDTH + 1.0, 8.0];
-    world.dims = [0, 1, 2].map(|k| (extent[k] / world.cell).ceil() as usize);
-    world.ncell = world.dims.iter().product();
-    for &(x, r) in init {
-        world.add_sphere(x, r);
+    let mut params = SolverParams { dt_s: dt as f64, substeps, ..Default::default() };
+    if let Some(m) = std::env::var("MU_ROLL").ok().and_then(|s| s.parse().ok()) {
+        params.rolling_resistance = m;
     }
-    let run = |world: &mut World, secs: f32| -> f64 {
+    params.validate("params").expect("valid solver settings");
+    let mut world = SphereWorld::new();
+    let mu = MU as f64;
+    for (point, normal) in [
+        ([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ([BACK, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ([0.0, -0.5 * WIDTH, 0.0], [0.0, 1.0, 0.0]),
+        ([0.0, 0.5 * WIDTH, 0.0], [0.0, -1.0, 0.0]),
+    ] {
+        let (point, normal) = (Vector3::from(point).cast::<f64>(), Vector3::from(normal).cast::<f64>());
+        world.add_shape(Shape::HalfSpace { point, normal, friction: mu }).expect("a wall");
+    }
+    for &(x, r) in init {
+        world.add_sphere(x.map(|c| c as f64), r as f64, DENSITY as f64, mu).expect("a sphere");
+    }
+    let spheres = |world: &SphereWorld| -> Vec<(V, f32)> {
+        (0..world.len()).map(|i| (world.position(i).cast::<f32>().into(), world.radius_and_mass(i).0 as f32)).collect()
+    };
+    let run = |world: &mut SphereWorld, secs: f32| -> f64 {
         let t0 = Instant::now();
         for _ in 0..(secs / dt).round() as usize {
-            world.step(dt, substeps);
+            world.step(&params);
         }
         t0.elapsed().as_secs_f64()
     };
     let settle = run(&mut world, 6.0);
-    let shape = heap_shape(&world.b.iter().map(|b| (b.x, b.r)).collect::<Vec<_>>());
+    let heap = spheres(&world);
+    let shape = heap_shape(&heap);
     let speed_settled = world.max_speed();
-    let before: Vec<V> = world.b.iter().map(|b| b.x).collect();
     let rest = run(&mut world, 5.0);
-    let creep = world.b.iter().zip(&before).map(|(a, b)| len(sub(a.x, *b))).fold(0.0, f32::max);
-    let lip_x = shape.0 - 0.3;
-    world.planes.push(Plane {
-        p: [lip_x - 0.6, 0.0, 0.05],
-        n: [0.0, 0.0, 1.0],
-        patch: Some(([1.0, 0.0, 0.0], 0.6, [0.0, 1.0, 0.0], 0.5 * WIDTH - 0.1)),
-        v: [PUSH_SPEED, 0.0, 0.0],
-    });
-    world.planes.push(Plane {
-        p: [lip_x - 1.2, 0.0, 0.55],
-        n: [1.0, 0.0, 0.0],
-        patch: Some(([0.0, 0.0, 1.0], 0.5, [0.0, 1.0, 0.0], 0.5 * WIDTH - 0.1)),
-        v: [PUSH_SPEED, 0.0, 0.0],
-    });
+    let creep = spheres(&world).iter().zip(&heap).map(|(a, b)| len(sub(a.0, b.0))).fold(0.0, f32::max);
+    // The bucket's floor (1.2 m deep, its top 5 cm over the ground) and back (1 m
+    // tall), 4 cm plates, driven at PUSH_SPEED.
+    let lip_x = (shape.0 - 0.3) as f64;
+    let half_w = 0.5 * WIDTH as f64 - 0.1;
+    let speed = Vector3::new(PUSH_SPEED as f64, 0.0, 0.0);
+    let plate = |centre: Vector3<f64>, half: Vector3<f64>| Shape::Box {
+        centre,
+        rotation: Matrix3::identity(),
+        half,
+        velocity: speed,
+        angular_velocity: Vector3::zeros(),
+        friction: mu,
+    };
+    let floor = world.add_shape(plate(Vector3::new(lip_x - 0.6, 0.0, 0.03), Vector3::new(0.6, half_w, 0.02))).expect("a plate");
+    let back = world.add_shape(plate(Vector3::new(lip_x - 1.22, 0.0, 0.55), Vector3::new(0.02, half_w, 0.5))).expect("a plate");
     let t0 = Instant::now();
     let mut fx = vec![];
     for _ in 0..(PUSH_S / dt).round() as usize {
-        world.step(dt, substeps);
-        let k = world.planes.len();
-        fx.push((world.plane_impulse[k - 1][0] + world.plane_impulse[k - 2][0]) / dt);
+        world.step(&params);
+        fx.push(world.reaction(floor).force.x + world.reaction(back).force.x);
     }
     let push = t0.elapsed().as_secs_f64();
-    let moving = world.b.iter().filter(|b| len(b.v) > 0.01).count();
-    let f_end = -fx[fx.len() - 50..].iter().sum::<f32>() / 50.0;
+    let moving = (0..world.len()).filter(|&i| world.velocity(i).norm() > 0.01).count();
+    let f_end = -fx[fx.len() - 50..].iter().sum::<f64>() / 50.0;
     Run {
         walls: [settle, rest, push],
         report: format!(
@@ -514,7 +178,7 @@ fn custom_run(init: &[(V, f32)], dt: f32, substeps: usize) -> Run {
             shape.1,
             shape.2,
             f_end / 1e3,
-            world.contacts.len()
+            world.contact_count()
         ),
     }
 }
@@ -655,7 +319,7 @@ fn main() {
     println!("| engine | pour and settle, 6 s: real-time factor | at rest, 5 s | bucket pushed in, 4 s |");
     println!("|---|---|---|---|");
     let sims = [6.0, 5.0, PUSH_S as f64];
-    for (name, runs) in [("this probe's solver", &custom), ("rapier3d 0.36.1 (balls)", &rapier)] {
+    for (name, runs) in [("the plant's sphere solver", &custom), ("rapier3d 0.36.1 (balls)", &rapier)] {
         let cells: Vec<String> = (0..3)
             .map(|k| {
                 let mut f: Vec<f64> = runs.iter().map(|r| sims[k] / r.walls[k]).collect();
@@ -670,8 +334,8 @@ fn main() {
         r.sort_by(f64::total_cmp);
         format!("{:.1}x ({:.1}-{:.1})", r[r.len() / 2], r[0], r[r.len() - 1])
     };
-    println!("| rapier's wall / this solver's, median of per-round ratios | {} | {} | {} |", ratio(0), ratio(1), ratio(2));
+    println!("| rapier's wall / the sphere solver's, median of per-round ratios | {} | {} | {} |", ratio(0), ratio(1), ratio(2));
     println!();
-    println!("this probe's solver: {}", custom[0].report);
+    println!("the plant's sphere solver: {}", custom[0].report);
     println!("rapier3d: {}", rapier[0].report);
 }

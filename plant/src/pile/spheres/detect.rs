@@ -1,0 +1,144 @@
+//! Finding contacts once a step: sphere pairs through a uniform grid, spheres against
+//! every shape, each within the solver's margin; the last step's impulses carried over
+//! to the same pairs (warm start) by a merge of the two sorted lists.
+
+use nalgebra::Vector3;
+
+use super::contact::{Contact, Other};
+use super::params::SolverParams;
+use super::world::SphereWorld;
+
+/// Finds this step's contacts and warms them with the last step's impulses.
+pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
+    let n = world.bodies.len();
+    let margin = params.margin_m;
+    let d_max = world.bodies.iter().map(|b| 2.0 * b.r).fold(0.0, f64::max);
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for b in &world.bodies {
+        lo = lo.inf(&b.x);
+        hi = hi.sup(&b.x);
+    }
+    // Cells one largest diameter (plus margin) across, coarser if the spheres are
+    // spread so far that the grid would hold more than 8 cells a sphere.
+    let mut cell = d_max + margin;
+    let dims = |cell: f64| (hi - lo).map(|e| (e / cell).floor() as usize + 1);
+    while n > 0 && dims(cell).iter().product::<usize>() > 8 * n + 64 {
+        cell *= 2.0;
+    }
+    let dims = if n > 0 { dims(cell) } else { Vector3::repeat(1) };
+    let cell_of = |x: &Vector3<f64>| ((x - lo) / cell).map(|c| c.floor() as usize).zip_map(&dims, |c, d| c.min(d - 1));
+    let index = |c: Vector3<usize>| (c.z * dims.y + c.y) * dims.x + c.x;
+
+    // Counting sort of the spheres by cell: a cell's spheres are one run of `order`,
+    // and the three cells along x of a row are one run too.
+    let grid = &mut world.grid;
+    let ncell = dims.iter().product::<usize>();
+    grid.start.clear();
+    grid.start.resize(ncell + 1, 0);
+    grid.cells.clear();
+    grid.cells.extend(world.bodies.iter().map(|b| index(cell_of(&b.x)) as u32));
+    for &c in &grid.cells {
+        grid.start[c as usize + 1] += 1;
+    }
+    for k in 0..ncell {
+        grid.start[k + 1] += grid.start[k];
+    }
+    grid.order.clear();
+    grid.order.resize(n, 0);
+    let mut fill = grid.start.clone();
+    for (i, &c) in grid.cells.iter().enumerate() {
+        grid.order[fill[c as usize] as usize] = i as u32;
+        fill[c as usize] += 1;
+    }
+
+    let old = std::mem::take(&mut world.contacts);
+    let mut contacts = Vec::with_capacity(old.len() + 16);
+    let mut segment = std::mem::take(&mut world.grid.partners);
+    for a in 0..n {
+        segment.clear();
+        let ba = &world.bodies[a];
+        let c = cell_of(&ba.x);
+        for z in c.z.saturating_sub(1)..=(c.z + 1).min(dims.z - 1) {
+            for y in c.y.saturating_sub(1)..=(c.y + 1).min(dims.y - 1) {
+                let row = index(Vector3::new(0, y, z));
+                let (x0, x1) = (c.x.saturating_sub(1), (c.x + 1).min(dims.x - 1));
+                let (from, to) = (world.grid.start[row + x0] as usize, world.grid.start[row + x1 + 1] as usize);
+                for &j in &world.grid.order[from..to] {
+                    let j = j as usize;
+                    if j <= a {
+                        continue;
+                    }
+                    let bj = &world.bodies[j];
+                    let d = ba.x - bj.x;
+                    let reach = ba.r + bj.r + margin;
+                    let d2 = d.norm_squared();
+                    if d2 < reach * reach && d2 > 1e-24 {
+                        let dist = d2.sqrt();
+                        let nrm = d / dist;
+                        let k_n = ba.inv_m + bj.inv_m;
+                        let k_t = k_n + ba.r * ba.r * ba.inv_i + bj.r * bj.r * bj.inv_i;
+                        segment.push(Contact {
+                            a: a as u32,
+                            b: Other::Sphere(j as u32),
+                            n: nrm,
+                            ra: -nrm * ba.r,
+                            rb: nrm * bj.r,
+                            sep0: dist - ba.r - bj.r,
+                            ub: Vector3::zeros(),
+                            mass_n: 1.0 / k_n,
+                            mass_t: 1.0 / k_t,
+                            mass_roll: 1.0 / (ba.inv_i + bj.inv_i),
+                            roll_arm: ba.r * bj.r / (ba.r + bj.r),
+                            friction: 0.5 * (ba.friction + bj.friction),
+                            lambda_n: 0.0,
+                            lambda_t: Vector3::zeros(),
+                            lambda_roll: Vector3::zeros(),
+                        });
+                    }
+                }
+            }
+        }
+        for (k, shape) in world.shapes.iter().enumerate() {
+            let Some((nrm, sep)) = shape.separation(&ba.x, ba.r, margin) else { continue };
+            let point = ba.x - nrm * ba.r;
+            let k_n = ba.inv_m;
+            let k_t = k_n + ba.r * ba.r * ba.inv_i;
+            segment.push(Contact {
+                a: a as u32,
+                b: Other::Shape(k as u32),
+                n: nrm,
+                ra: -nrm * ba.r,
+                rb: point,
+                sep0: sep,
+                ub: shape.velocity_at(&point),
+                mass_n: 1.0 / k_n,
+                mass_t: 1.0 / k_t,
+                mass_roll: 1.0 / ba.inv_i,
+                roll_arm: ba.r,
+                friction: shape.friction(),
+                lambda_n: 0.0,
+                lambda_t: Vector3::zeros(),
+                lambda_roll: Vector3::zeros(),
+            });
+        }
+        segment.sort_by_key(Contact::key);
+        contacts.append(&mut segment);
+    }
+    world.grid.partners = segment;
+
+    // Warm start: the same pair's impulses from the last step (both lists sorted).
+    let mut k = 0;
+    for c in contacts.iter_mut() {
+        while k < old.len() && old[k].key() < c.key() {
+            k += 1;
+        }
+        if k < old.len() && old[k].key() == c.key() {
+            c.lambda_n = old[k].lambda_n;
+            // Friction kept in the new tangent plane.
+            c.lambda_t = old[k].lambda_t - c.n * c.n.dot(&old[k].lambda_t);
+            c.lambda_roll = old[k].lambda_roll;
+        }
+    }
+    world.contacts = contacts;
+}

@@ -1,0 +1,201 @@
+//! A world of rigid spheres and the shapes they touch: the state `SolverParams`
+//! steps. Plain data, so a clone is a snapshot.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::contact::{Contact, Grid};
+use super::shapes::{Shape, ShapeId};
+use crate::check;
+use crate::error::ParamError;
+
+/// One sphere's state and what is fixed about it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Body {
+    /// Centre [m].
+    pub x: Vector3<f64>,
+    /// Velocity [m/s].
+    pub v: Vector3<f64>,
+    /// Angular velocity [rad/s].
+    pub w: Vector3<f64>,
+    /// Centre at the start of the step [m].
+    pub x0: Vector3<f64>,
+    /// Radius [m].
+    pub r: f64,
+    /// 1 / mass [1/kg].
+    pub inv_m: f64,
+    /// 1 / moment of inertia about the centre [1/(kg m^2)].
+    pub inv_i: f64,
+    /// Friction with other spheres (a pair takes the mean of its two) [-].
+    pub friction: f64,
+}
+
+/// What a shape felt from the spheres over the last step: force [N] and moment
+/// about its reference point (a box's centre, else the origin) [N m], friction
+/// included.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Reaction {
+    /// Force on the shape [N].
+    pub force: Vector3<f64>,
+    /// Moment on the shape about its reference point [N m].
+    pub moment: Vector3<f64>,
+}
+
+/// Spheres, shapes and the contacts between them.
+#[derive(Debug, Clone, Default)]
+pub struct SphereWorld {
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) shapes: Vec<Shape>,
+    /// Impulse on each shape over the current step: linear [N s], angular [N m s].
+    pub(crate) shape_impulse: Vec<(Vector3<f64>, Vector3<f64>)>,
+    pub(crate) reactions: Vec<Reaction>,
+    /// This step's contacts, sorted by (sphere, other); their impulses warm the next.
+    pub(crate) contacts: Vec<Contact>,
+    pub(crate) grid: Grid,
+}
+
+impl SphereWorld {
+    /// An empty world.
+    pub fn new() -> Self {
+        SphereWorld::default()
+    }
+
+    /// Adds a sphere at rest at `centre` of `radius_m`, `density_kg_m3` and
+    /// `friction`; returns its index.
+    pub fn add_sphere(&mut self, centre: [f64; 3], radius_m: f64, density_kg_m3: f64, friction: f64) -> Result<usize, ParamError> {
+        let i = self.bodies.len();
+        let field = |f: &str| format!("spheres[{i}].{f}");
+        for (k, c) in centre.iter().enumerate() {
+            check::range(&field(&format!("centre[{k}]")), *c, -1e4, 1e4)?;
+        }
+        check::positive(&field("radius_m"), radius_m, 10.0)?;
+        check::positive(&field("density_kg_m3"), density_kg_m3, 1e5)?;
+        check::range(&field("friction"), friction, 0.0, 2.0)?;
+        let m = density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * radius_m.powi(3);
+        let x = Vector3::from(centre);
+        self.bodies.push(Body {
+            x,
+            v: Vector3::zeros(),
+            w: Vector3::zeros(),
+            x0: x,
+            r: radius_m,
+            inv_m: 1.0 / m,
+            inv_i: 1.0 / (0.4 * m * radius_m * radius_m),
+            friction,
+        });
+        Ok(i)
+    }
+
+    /// Adds a shape; returns its id.
+    pub fn add_shape(&mut self, shape: Shape) -> Result<ShapeId, ParamError> {
+        let k = self.shapes.len();
+        let field = |f: &str| format!("shapes[{k}].{f}");
+        check::range(&field("friction"), shape.friction(), 0.0, 2.0)?;
+        match &shape {
+            Shape::HalfSpace { normal, .. } => check::range(&field("normal (its length)"), normal.norm(), 1.0 - 1e-9, 1.0 + 1e-9)?,
+            Shape::Box { half, rotation, .. } => {
+                for a in 0..3 {
+                    check::positive(&field(&format!("half[{a}]")), half[a], 100.0)?;
+                }
+                let orthonormal = (rotation.transpose() * rotation - Matrix3::identity()).abs().max();
+                check::range(&field("rotation (its deviation from orthonormal)"), orthonormal, 0.0, 1e-9)?;
+            }
+            Shape::HeightField(h) => {
+                check::range(&field("nodes[0]"), h.nodes[0] as f64, 2.0, 1e6)?;
+                check::range(&field("nodes[1]"), h.nodes[1] as f64, 2.0, 1e6)?;
+                check::positive(&field("spacing_m"), h.spacing_m, 100.0)?;
+                let want = (h.nodes[0] * h.nodes[1]) as f64;
+                check::range(&field("heights (their count)"), h.heights.len() as f64, want, want)?;
+            }
+        }
+        self.shapes.push(shape);
+        self.shape_impulse.push((Vector3::zeros(), Vector3::zeros()));
+        self.reactions.push(Reaction::default());
+        Ok(ShapeId(k))
+    }
+
+    /// Places box `id` at `centre` and `rotation`, moving at `velocity` and
+    /// `angular_velocity` through the next step (a kinematic body: spheres push on it
+    /// and it does not give). Errors for a shape that is not a box.
+    pub fn move_box(
+        &mut self,
+        id: ShapeId,
+        centre: Vector3<f64>,
+        rotation: Matrix3<f64>,
+        velocity: Vector3<f64>,
+        angular_velocity: Vector3<f64>,
+    ) -> Result<(), ParamError> {
+        match self.shapes.get_mut(id.0) {
+            Some(Shape::Box { centre: c, rotation: r, velocity: v, angular_velocity: w, .. }) => {
+                (*c, *r, *v, *w) = (centre, rotation, velocity, angular_velocity);
+                Ok(())
+            }
+            _ => Err(ParamError { field: format!("shapes[{}]", id.0), value: "not a box".into(), allowed: "the id of a box".into() }),
+        }
+    }
+
+    /// Replaces the heights of height field `id` (same grid). Errors for a shape that is
+    /// not a height field, or heights of another count.
+    pub fn set_heights(&mut self, id: ShapeId, heights: &[f64]) -> Result<(), ParamError> {
+        match self.shapes.get_mut(id.0) {
+            Some(Shape::HeightField(h)) if h.heights.len() == heights.len() => {
+                h.heights.copy_from_slice(heights);
+                Ok(())
+            }
+            _ => Err(ParamError {
+                field: format!("shapes[{}]", id.0),
+                value: format!("{} heights", heights.len()),
+                allowed: "a height field's id and one height per node".into(),
+            }),
+        }
+    }
+
+    /// Number of spheres.
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// True when there are no spheres.
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    /// Sphere `i`'s centre [m].
+    pub fn position(&self, i: usize) -> Vector3<f64> {
+        self.bodies[i].x
+    }
+
+    /// Sphere `i`'s velocity [m/s].
+    pub fn velocity(&self, i: usize) -> Vector3<f64> {
+        self.bodies[i].v
+    }
+
+    /// Sphere `i`'s angular velocity [rad/s].
+    pub fn angular_velocity(&self, i: usize) -> Vector3<f64> {
+        self.bodies[i].w
+    }
+
+    /// Sphere `i`'s radius [m] and mass [kg].
+    pub fn radius_and_mass(&self, i: usize) -> (f64, f64) {
+        (self.bodies[i].r, 1.0 / self.bodies[i].inv_m)
+    }
+
+    /// Largest sphere speed [m/s].
+    pub fn max_speed(&self) -> f64 {
+        self.bodies.iter().map(|b| b.v.norm()).fold(0.0, f64::max)
+    }
+
+    /// What shape `id` felt over the last step.
+    pub fn reaction(&self, id: ShapeId) -> Reaction {
+        self.reactions[id.0]
+    }
+
+    /// Contacts found at the start of the last step.
+    pub fn contact_count(&self) -> usize {
+        self.contacts.len()
+    }
+
+    /// The shapes.
+    pub fn shapes(&self) -> &[Shape] {
+        &self.shapes
+    }
+}

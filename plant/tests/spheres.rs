@@ -1,0 +1,178 @@
+//! Behaviour tests of the sphere contact solver (`pile::spheres`): statics, rest,
+//! rolling resistance, friction measured on a box, the height field, determinism.
+
+use loader_gym_plant::pile::spheres::{HeightField, Shape, SolverParams, SphereWorld};
+use nalgebra::{Matrix3, Vector3};
+
+const ROCK: f64 = 2700.0;
+
+fn floor(world: &mut SphereWorld, friction: f64) -> loader_gym_plant::pile::spheres::ShapeId {
+    world.add_shape(Shape::HalfSpace { point: Vector3::zeros(), normal: Vector3::z(), friction }).unwrap()
+}
+
+fn run(world: &mut SphereWorld, params: &SolverParams, seconds: f64) {
+    for _ in 0..(seconds / params.dt_s).round() as usize {
+        world.step(params);
+    }
+}
+
+/// `n` spheres of 0.2-0.3 m on a lattice over a 2 m x 1.6 m box with walls, let fall.
+fn heap(n: usize) -> SphereWorld {
+    let mut w = SphereWorld::new();
+    floor(&mut w, 0.7);
+    for (point, normal) in [
+        (Vector3::new(2.0, 0.0, 0.0), -Vector3::x()),
+        (Vector3::new(0.0, -0.8, 0.0), Vector3::y()),
+        (Vector3::new(0.0, 0.8, 0.0), -Vector3::y()),
+    ] {
+        w.add_shape(Shape::HalfSpace { point, normal, friction: 0.7 }).unwrap();
+    }
+    for k in 0..n {
+        let (a, b, c) = (k % 5, (k / 5) % 6, k / 30);
+        let r = 0.1 + 0.05 * ((k * 7919) % 11) as f64 / 10.0;
+        let jitter = 0.03 * ((k * 104_729) % 13) as f64 / 13.0 + 0.1 * (c % 2) as f64;
+        w.add_sphere([1.85 - 0.31 * b as f64 - jitter, -0.62 + 0.31 * a as f64 + jitter, 0.16 + 0.31 * c as f64], r, ROCK, 0.7).unwrap();
+    }
+    w
+}
+
+#[test]
+fn a_sphere_on_the_floor_rests_there_and_the_floor_carries_its_weight() {
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    let f = floor(&mut w, 0.7);
+    w.add_sphere([0.0, 0.0, 0.3], 0.25, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 2.0);
+    let (r, m) = w.radius_and_mass(0);
+    let z = w.position(0).z;
+    assert!((z - r).abs() < 2e-3, "centre {z} m, radius {r} m");
+    assert!(w.max_speed() < 1e-6, "still moving at {} m/s", w.max_speed());
+    let weight = m * 9.81;
+    let fz = w.reaction(f).force.z;
+    assert!((fz + weight).abs() < 1e-3 * weight, "floor felt {fz} N against a weight of {weight} N");
+}
+
+#[test]
+fn a_settled_heap_stays_at_rest() {
+    let params = SolverParams::default();
+    let mut w = heap(240);
+    run(&mut w, &params, 5.0);
+    let before: Vec<Vector3<f64>> = (0..w.len()).map(|i| w.position(i)).collect();
+    run(&mut w, &params, 3.0);
+    let moved = (0..w.len()).map(|i| (w.position(i) - before[i]).norm()).fold(0.0, f64::max);
+    assert!(moved < 1e-3, "a sphere of the settled heap moved {moved} m in 3 s");
+    assert!(w.max_speed() < 1e-3, "{} m/s", w.max_speed());
+    // And it is a heap: it stands against the back wall, above one sphere's height.
+    let top = (0..w.len()).map(|i| w.position(i).z + w.radius_and_mass(i).0).fold(0.0, f64::max);
+    assert!(top > 0.8, "heap top {top} m");
+}
+
+#[test]
+fn rolling_resistance_holds_a_sphere_on_a_gentle_slope_but_not_on_a_steep_one() {
+    // Rolling starts where tan(slope) exceeds the rolling resistance (0.3: 16.7 deg),
+    // below the friction's sliding limit (0.7: 35 deg).
+    let params = SolverParams::default();
+    for (deg, rolls) in [(10.0f64, false), (25.0, true)] {
+        let a = deg.to_radians();
+        let normal = Vector3::new(-a.sin(), 0.0, a.cos());
+        let mut w = SphereWorld::new();
+        w.add_shape(Shape::HalfSpace { point: Vector3::zeros(), normal, friction: 0.7 }).unwrap();
+        w.add_sphere((normal * 0.2).into(), 0.2, ROCK, 0.7).unwrap();
+        run(&mut w, &params, 2.0);
+        let travelled = (w.position(0) - normal * 0.2).norm();
+        if rolls {
+            assert!(travelled > 1.0, "{deg} deg: rolled only {travelled} m");
+            assert!(w.angular_velocity(0).norm() > 1.0, "{deg} deg: it slid instead of rolling");
+        } else {
+            assert!(travelled < 0.01, "{deg} deg: moved {travelled} m");
+        }
+    }
+}
+
+#[test]
+fn a_box_dragged_under_a_sphere_feels_its_sliding_friction() {
+    // A sphere held by frictionless walls ahead and behind rests on a plate sliding
+    // under it; rolling resistance high enough that it cannot roll, so it slides: the
+    // plate feels the weight and friction x weight against its motion.
+    let params = SolverParams { rolling_resistance: 10.0, ..Default::default() };
+    let mut w = SphereWorld::new();
+    for (x, nx) in [(-0.2, 1.0), (0.2, -1.0)] {
+        w.add_shape(Shape::HalfSpace { point: Vector3::new(x, 0.0, 0.0), normal: Vector3::new(nx, 0.0, 0.0), friction: 0.0 }).unwrap();
+    }
+    let plate = Shape::Box {
+        centre: Vector3::new(0.0, 0.0, -0.05),
+        rotation: Matrix3::identity(),
+        half: Vector3::new(5.0, 1.0, 0.05),
+        velocity: Vector3::new(0.3, 0.0, 0.0),
+        angular_velocity: Vector3::zeros(),
+        friction: 0.5,
+    };
+    let id = w.add_shape(plate).unwrap();
+    w.add_sphere([0.0, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 1.0);
+    let weight = w.radius_and_mass(0).1 * 9.81;
+    let f = w.reaction(id).force;
+    assert!((f.z + weight).abs() < 0.01 * weight, "normal {} N against {weight} N", f.z);
+    assert!((f.x + 0.5 * weight).abs() < 0.02 * weight, "friction {} N against {} N", f.x, 0.5 * weight);
+    // The plate moved with its velocity.
+    let Shape::Box { centre, .. } = &w.shapes()[id.0] else { panic!("a box") };
+    assert!((centre.x - 0.3).abs() < 1e-9, "plate at {}", centre.x);
+}
+
+#[test]
+fn a_sphere_comes_to_rest_on_a_height_field_at_its_surface() {
+    // A field rising 0.2 m per metre along x, with friction enough to hold a sphere.
+    let params = SolverParams::default();
+    let nodes = [11, 11];
+    let heights = (0..nodes[0] * nodes[1]).map(|k| 0.5 + 0.2 * (k % nodes[0]) as f64 * 0.2).collect();
+    let mut w = SphereWorld::new();
+    let field = HeightField { origin: [-1.0, -1.0], spacing_m: 0.2, nodes, heights, friction: 0.7 };
+    let id = w.add_shape(Shape::HeightField(field)).unwrap();
+    w.add_sphere([0.0, 0.0, 1.0], 0.1, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 2.0);
+    let c = w.position(0);
+    // The surface under the centre, and the centre one radius off it along the normal.
+    let surface = 0.5 + 0.2 * (c.x + 1.0);
+    let expected = surface + 0.1 * (1.0f64 + 0.04).sqrt();
+    assert!((c.z - expected).abs() < 2e-3, "centre at {} m, expected {expected} m", c.z);
+    assert!(w.max_speed() < 1e-4, "{} m/s", w.max_speed());
+    let weight = w.radius_and_mass(0).1 * 9.81;
+    assert!((w.reaction(id).force.z + weight).abs() < 1e-2 * weight);
+}
+
+#[test]
+fn the_same_world_and_steps_give_the_same_state_bit_for_bit() {
+    let params = SolverParams::default();
+    let mut a = heap(120);
+    run(&mut a, &params, 1.0);
+    // A clone is a snapshot: stepping it and the original gives the same states.
+    let mut b = a.clone();
+    let mut c = heap(120);
+    run(&mut c, &params, 1.0);
+    run(&mut a, &params, 1.0);
+    run(&mut b, &params, 1.0);
+    run(&mut c, &params, 1.0);
+    for i in 0..a.len() {
+        for other in [&b, &c] {
+            assert_eq!(a.position(i), other.position(i), "sphere {i}");
+            assert_eq!(a.velocity(i), other.velocity(i), "sphere {i}");
+            assert_eq!(a.angular_velocity(i), other.angular_velocity(i), "sphere {i}");
+        }
+    }
+}
+
+#[test]
+fn bad_spheres_shapes_and_settings_are_refused_naming_the_field() {
+    let mut w = SphereWorld::new();
+    let e = w.add_sphere([0.0, 0.0, 0.0], -0.1, ROCK, 0.7).unwrap_err();
+    assert!(e.to_string().contains("spheres[0].radius_m"), "{e}");
+    let e = w.add_shape(Shape::HalfSpace { point: Vector3::zeros(), normal: Vector3::new(0.0, 0.0, 2.0), friction: 0.5 }).unwrap_err();
+    assert!(e.to_string().contains("shapes[0].normal"), "{e}");
+    let field = HeightField { origin: [0.0, 0.0], spacing_m: 0.1, nodes: [3, 3], heights: vec![0.0; 8], friction: 0.5 };
+    let e = w.add_shape(Shape::HeightField(field)).unwrap_err();
+    assert!(e.to_string().contains("heights"), "{e}");
+    // At the defaults' 200 substeps a second, contacts may be up to 100 Hz stiff.
+    let e = SolverParams { contact_hz: 150.0, ..Default::default() }.validate("spheres").unwrap_err();
+    assert!(e.to_string().contains("spheres.contact_hz") && e.to_string().contains("100"), "{e}");
+    assert!(SolverParams::default().validate("spheres").is_ok());
+}
