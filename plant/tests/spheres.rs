@@ -171,8 +171,36 @@ fn bad_spheres_shapes_and_settings_are_refused_naming_the_field() {
     let field = HeightField { origin: [0.0, 0.0], spacing_m: 0.1, nodes: [3, 3], heights: vec![0.0; 8], friction: 0.5 };
     let e = w.add_shape(Shape::HeightField(field)).unwrap_err();
     assert!(e.to_string().contains("heights"), "{e}");
+    let plate = Shape::Box {
+        centre: Vector3::zeros(),
+        rotation: Matrix3::identity(),
+        half: Vector3::repeat(0.1),
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+        friction: 0.5,
+    };
+    let id = w.add_shape(plate).unwrap();
+    let e = w.move_box(id, Vector3::zeros(), Matrix3::identity(), Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros()).unwrap_err();
+    assert!(e.to_string().contains("shapes[0].velocity[0]"), "{e}");
+    let e = w.move_box(id, Vector3::zeros(), Matrix3::identity() * 2.0, Vector3::zeros(), Vector3::zeros()).unwrap_err();
+    assert!(e.to_string().contains("shapes[0].rotation"), "{e}");
     // At the defaults' 200 substeps a second, contacts may be up to 100 Hz stiff.
     let e = SolverParams { contact_hz: 150.0, ..Default::default() }.validate("spheres").unwrap_err();
     assert!(e.to_string().contains("spheres.contact_hz") && e.to_string().contains("100"), "{e}");
     assert!(SolverParams::default().validate("spheres").is_ok());
+}
+
+#[test]
+fn spheres_ten_kilometres_apart_still_find_their_neighbours() {
+    // The grid coarsens rather than spanning 20 km in half-metre cells, and a stack of
+    // two spheres at one end still stands on its contact.
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    floor(&mut w, 0.7);
+    w.add_sphere([-1e4, 0.0, 0.25], 0.25, ROCK, 0.7).unwrap();
+    w.add_sphere([1e4, 0.0, 0.25], 0.25, ROCK, 0.7).unwrap();
+    w.add_sphere([1e4, 0.0, 0.76], 0.25, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 1.0);
+    let top = w.position(2);
+    assert!((top.z - 0.75).abs() < 3e-3 && (top.x - 1e4).abs() < 1e-3, "the upper sphere is at {top:?}");
 }

@@ -13,20 +13,26 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
     let n = world.bodies.len();
     let margin = params.margin_m;
     let d_max = world.bodies.iter().map(|b| 2.0 * b.r).fold(0.0, f64::max);
+    // The grid spans the spheres with finite centres (a diverged one sits in cell 0
+    // and touches nothing, as its distances are not finite).
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for b in &world.bodies {
+    for b in world.bodies.iter().filter(|b| b.x.iter().all(|c| c.is_finite())) {
         lo = lo.inf(&b.x);
         hi = hi.sup(&b.x);
+    }
+    if lo.x > hi.x {
+        (lo, hi) = (Vector3::zeros(), Vector3::zeros());
     }
     // Cells one largest diameter (plus margin) across, coarser if the spheres are
     // spread so far that the grid would hold more than 8 cells a sphere.
     let mut cell = d_max + margin;
-    let dims = |cell: f64| (hi - lo).map(|e| (e / cell).floor() as usize + 1);
-    while n > 0 && dims(cell).iter().product::<usize>() > 8 * n + 64 {
+    let dims = |cell: f64| (hi - lo).map(|e| (e / cell).floor().clamp(0.0, 1e6) as usize + 1);
+    let count = |d: Vector3<usize>| d.x.saturating_mul(d.y).saturating_mul(d.z);
+    while count(dims(cell)) > 8 * n + 64 {
         cell *= 2.0;
     }
-    let dims = if n > 0 { dims(cell) } else { Vector3::repeat(1) };
+    let dims = dims(cell);
     let cell_of = |x: &Vector3<f64>| ((x - lo) / cell).map(|c| c.floor() as usize).zip_map(&dims, |c, d| c.min(d - 1));
     let index = |c: Vector3<usize>| (c.z * dims.y + c.y) * dims.x + c.x;
 

@@ -91,8 +91,14 @@ impl SphereWorld {
         let field = |f: &str| format!("shapes[{k}].{f}");
         check::range(&field("friction"), shape.friction(), 0.0, 2.0)?;
         match &shape {
-            Shape::HalfSpace { normal, .. } => check::range(&field("normal (its length)"), normal.norm(), 1.0 - 1e-9, 1.0 + 1e-9)?,
-            Shape::Box { half, rotation, .. } => {
+            Shape::HalfSpace { point, normal, .. } => {
+                check_vector(&field("point"), point)?;
+                check::range(&field("normal (its length)"), normal.norm(), 1.0 - 1e-9, 1.0 + 1e-9)?;
+            }
+            Shape::Box { centre, half, rotation, velocity, angular_velocity, .. } => {
+                check_vector(&field("centre"), centre)?;
+                check_vector(&field("velocity"), velocity)?;
+                check_vector(&field("angular_velocity"), angular_velocity)?;
                 for a in 0..3 {
                     check::positive(&field(&format!("half[{a}]")), half[a], 100.0)?;
                 }
@@ -100,6 +106,10 @@ impl SphereWorld {
                 check::range(&field("rotation (its deviation from orthonormal)"), orthonormal, 0.0, 1e-9)?;
             }
             Shape::HeightField(h) => {
+                check_vector(&field("origin"), &Vector3::new(h.origin[0], h.origin[1], 0.0))?;
+                for (k, z) in h.heights.iter().enumerate() {
+                    check::range(&field(&format!("heights[{k}]")), *z, -1e4, 1e4)?;
+                }
                 check::range(&field("nodes[0]"), h.nodes[0] as f64, 2.0, 1e6)?;
                 check::range(&field("nodes[1]"), h.nodes[1] as f64, 2.0, 1e6)?;
                 check::positive(&field("spacing_m"), h.spacing_m, 100.0)?;
@@ -115,7 +125,8 @@ impl SphereWorld {
 
     /// Places box `id` at `centre` and `rotation`, moving at `velocity` and
     /// `angular_velocity` through the next step (a kinematic body: spheres push on it
-    /// and it does not give). Errors for a shape that is not a box.
+    /// and it does not give). Errors for a shape that is not a box, a value that is
+    /// not finite or beyond 1e4 (m, m/s, rad/s), or a rotation that is not one.
     pub fn move_box(
         &mut self,
         id: ShapeId,
@@ -124,6 +135,12 @@ impl SphereWorld {
         velocity: Vector3<f64>,
         angular_velocity: Vector3<f64>,
     ) -> Result<(), ParamError> {
+        let field = |f: &str| format!("shapes[{}].{f}", id.0);
+        check_vector(&field("centre"), &centre)?;
+        check_vector(&field("velocity"), &velocity)?;
+        check_vector(&field("angular_velocity"), &angular_velocity)?;
+        let orthonormal = (rotation.transpose() * rotation - Matrix3::identity()).abs().max();
+        check::range(&field("rotation (its deviation from orthonormal)"), orthonormal, 0.0, 1e-9)?;
         match self.shapes.get_mut(id.0) {
             Some(Shape::Box { centre: c, rotation: r, velocity: v, angular_velocity: w, .. }) => {
                 (*c, *r, *v, *w) = (centre, rotation, velocity, angular_velocity);
@@ -138,6 +155,9 @@ impl SphereWorld {
     pub fn set_heights(&mut self, id: ShapeId, heights: &[f64]) -> Result<(), ParamError> {
         match self.shapes.get_mut(id.0) {
             Some(Shape::HeightField(h)) if h.heights.len() == heights.len() => {
+                for (k, z) in heights.iter().enumerate() {
+                    check::range(&format!("shapes[{}].heights[{k}]", id.0), *z, -1e4, 1e4)?;
+                }
                 h.heights.copy_from_slice(heights);
                 Ok(())
             }
@@ -198,4 +218,12 @@ impl SphereWorld {
     pub fn shapes(&self) -> &[Shape] {
         &self.shapes
     }
+}
+
+/// Checks each component of `v` is finite and within 1e4 (m, m/s or rad/s).
+fn check_vector(field: &str, v: &Vector3<f64>) -> Result<(), ParamError> {
+    for k in 0..3 {
+        check::range(&format!("{field}[{k}]"), v[k], -1e4, 1e4)?;
+    }
+    Ok(())
 }
