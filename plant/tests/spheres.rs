@@ -204,3 +204,44 @@ fn spheres_ten_kilometres_apart_still_find_their_neighbours() {
     let top = w.position(2);
     assert!((top.z - 0.75).abs() < 3e-3 && (top.x - 1e4).abs() < 1e-3, "the upper sphere is at {top:?}");
 }
+
+/// One sheet of 0.16-0.24 m spheres placed on a height field face of `face_deg` (a
+/// continuum's, toe at 0.5 m, 2 m high, 2.8 m wide, surface friction 1.2 as the
+/// multiscale pile's), stepped 6 s; returns how many of those on the face moved more
+/// than 0.1 m, and of how many.
+fn face_layer(face_deg: f64, rolling_resistance: f64) -> (usize, usize) {
+    let params = SolverParams { rolling_resistance, ..Default::default() };
+    let (toe, height, width, s) = (0.5, 2.0, 2.8, 0.1);
+    let slope = face_deg.to_radians().tan();
+    let nodes = [61, 29];
+    let heights = (0..nodes[0] * nodes[1]).map(|k| (((k % nodes[0]) as f64 * s - toe) * slope).clamp(0.0, height)).collect();
+    let mut w = SphereWorld::new();
+    w.add_shape(Shape::HeightField(HeightField { origin: [0.0, -0.5 * width], spacing_m: s, nodes, heights, friction: 1.2 })).unwrap();
+    for (point, normal) in [(Vector3::new(0.0, -0.5 * width, 0.0), Vector3::y()), (Vector3::new(0.0, 0.5 * width, 0.0), -Vector3::y())] {
+        w.add_shape(Shape::HalfSpace { point, normal, friction: 0.7 }).unwrap();
+    }
+    let mut placed = vec![];
+    for ix in 0..23 {
+        for iy in 0..11 {
+            let (x, y) = (0.125 + 0.25 * ix as f64, -1.25 + 0.25 * iy as f64);
+            let r = 0.08 + 0.04 * ((ix * 7 + iy * 3) % 5) as f64 / 4.0;
+            let z = ((x - toe) * slope).clamp(0.0, height) + r / face_deg.to_radians().cos() + 0.01;
+            placed.push(w.add_sphere([x, y, z], r, ROCK, 0.7).unwrap());
+        }
+    }
+    let start: Vec<Vector3<f64>> = placed.iter().map(|&i| w.position(i)).collect();
+    run(&mut w, &params, 6.0);
+    let on_face: Vec<usize> = (0..placed.len()).filter(|&k| start[k].x > toe + 0.3 && start[k].x < toe + height / slope - 0.3).collect();
+    (on_face.iter().filter(|&&k| (w.position(placed[k]) - start[k]).norm() > 0.1).count(), on_face.len())
+}
+
+#[test]
+fn a_layer_of_spheres_holds_on_a_40_degree_face_only_with_rolling_resistance_above_its_tangent() {
+    // A sphere rolls down a slope once tan(slope) exceeds the rolling resistance
+    // (tan 40 deg = 0.84); the surface's friction (1.2) keeps it from sliding. So a
+    // coarse layer of spheres on the presets' 37-40 degree faces needs about 0.9.
+    let (rolled, of) = face_layer(40.0, 0.6);
+    assert!(rolled * 10 >= of * 9, "at 0.6 only {rolled} of {of} rolled down");
+    let (moved, of) = face_layer(40.0, 0.9);
+    assert_eq!(moved, 0, "at 0.9, {moved} of {of} moved");
+}
