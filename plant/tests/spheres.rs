@@ -245,3 +245,55 @@ fn a_layer_of_spheres_holds_on_a_40_degree_face_only_with_rolling_resistance_abo
     let (moved, of) = face_layer(40.0, 0.9);
     assert_eq!(moved, 0, "at 0.9, {moved} of {of} moved");
 }
+
+#[test]
+fn a_frozen_sphere_stays_put_and_carries_one_resting_on_it() {
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    w.add_sphere([0.0, 0.0, 1.0], 0.2, ROCK, 0.7).unwrap();
+    w.add_sphere([0.0, 0.0, 1.41], 0.2, ROCK, 0.7).unwrap();
+    // A second frozen one overlapping the first: nothing to solve between them.
+    w.add_sphere([0.1, 0.0, 1.0], 0.2, ROCK, 0.7).unwrap();
+    w.freeze(0).unwrap();
+    w.freeze(2).unwrap();
+    run(&mut w, &params, 2.0);
+    assert_eq!(w.position(0), Vector3::new(0.0, 0.0, 1.0));
+    assert_eq!(w.position(2), Vector3::new(0.1, 0.0, 1.0));
+    assert!(w.is_frozen(0) && !w.is_frozen(1) && w.moving_count() == 1);
+    let top = w.position(1);
+    assert!(top.iter().all(|c| c.is_finite()) && top.z > 1.3, "the upper sphere fell to {top:?}");
+}
+
+#[test]
+fn a_sphere_ignoring_the_floor_falls_through_it_and_one_touching_it_is_listed() {
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    let f = floor(&mut w, 0.7);
+    w.add_sphere([0.0, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
+    w.add_sphere([2.0, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
+    w.add_sphere([4.0, 0.0, 3.0], 0.2, ROCK, 0.7).unwrap();
+    w.set_ignores(1, f, true).unwrap();
+    run(&mut w, &params, 0.5);
+    assert!(w.position(1).z < -0.5, "sphere 1 is at {:?}", w.position(1));
+    assert!((w.position(0).z - 0.2).abs() < 2e-3);
+    // Sphere 0 rests on the floor; 1 passed through it; 2 is still falling.
+    assert_eq!(w.touching(f), vec![0]);
+    let e = w.set_ignores(0, loader_gym_plant::pile::spheres::ShapeId(5), true).unwrap_err();
+    assert!(e.to_string().contains("spheres[0].ignores"), "{e}");
+}
+
+#[test]
+fn a_denser_sphere_weighs_more_on_the_floor() {
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    let f = floor(&mut w, 0.7);
+    w.add_sphere([0.0, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 1.0);
+    let light = -w.reaction(f).force.z;
+    w.set_density(0, 2.0 * ROCK).unwrap();
+    w.set_friction(0, 0.3).unwrap();
+    run(&mut w, &params, 1.0);
+    let heavy = -w.reaction(f).force.z;
+    assert!((heavy / light - 2.0).abs() < 1e-3, "{heavy} N against {light} N");
+    assert!(w.set_density(7, ROCK).is_err() && w.set_friction(0, -1.0).is_err());
+}

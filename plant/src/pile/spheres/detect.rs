@@ -76,6 +76,10 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
                         continue;
                     }
                     let bj = &world.bodies[j];
+                    // Two frozen spheres have nothing to solve.
+                    if ba.frozen && bj.frozen {
+                        continue;
+                    }
                     let d = ba.x - bj.x;
                     let reach = ba.r + bj.r + margin;
                     let d2 = d.norm_squared();
@@ -106,6 +110,9 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
             }
         }
         for (k, shape) in world.shapes.iter().enumerate() {
+            if ba.frozen || (k < 64 && ba.ignores & (1 << k) != 0) {
+                continue;
+            }
             let Some((nrm, sep)) = shape.separation(&ba.x, ba.r, margin) else { continue };
             let point = ba.x - nrm * ba.r;
             let k_n = ba.inv_m;

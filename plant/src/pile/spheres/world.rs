@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::contact::{Contact, Grid};
+use super::contact::{Contact, Grid, Other};
 use super::shapes::{Shape, ShapeId};
 use crate::check;
 use crate::error::ParamError;
@@ -27,6 +27,12 @@ pub(crate) struct Body {
     pub inv_i: f64,
     /// Friction with other spheres (a pair takes the mean of its two) [-].
     pub friction: f64,
+    /// Density [kg/m^3] (kept for `freeze` and `set_density`).
+    pub density: f64,
+    /// Frozen: fixed in place, touched but never moved.
+    pub frozen: bool,
+    /// Shapes (by index, below 64) this sphere passes through.
+    pub ignores: u64,
 }
 
 /// What a shape felt from the spheres over the last step: force [N] and moment
@@ -81,8 +87,78 @@ impl SphereWorld {
             inv_m: 1.0 / m,
             inv_i: 1.0 / (0.4 * m * radius_m * radius_m),
             friction,
+            density: density_kg_m3,
+            frozen: false,
+            ignores: 0,
         });
         Ok(i)
+    }
+
+    /// Sets sphere `i`'s density [kg/m^3] (its mass and inertia follow; a frozen
+    /// sphere stays frozen).
+    pub fn set_density(&mut self, i: usize, density_kg_m3: f64) -> Result<(), ParamError> {
+        check::positive(&format!("spheres[{i}].density_kg_m3"), density_kg_m3, 1e5)?;
+        let b = self.body_mut(i)?;
+        b.density = density_kg_m3;
+        if !b.frozen {
+            let m = density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * b.r.powi(3);
+            (b.inv_m, b.inv_i) = (1.0 / m, 1.0 / (0.4 * m * b.r * b.r));
+        }
+        Ok(())
+    }
+
+    /// Sets sphere `i`'s friction with other spheres [-].
+    pub fn set_friction(&mut self, i: usize, friction: f64) -> Result<(), ParamError> {
+        check::range(&format!("spheres[{i}].friction"), friction, 0.0, 2.0)?;
+        self.body_mut(i)?.friction = friction;
+        Ok(())
+    }
+
+    /// Fixes sphere `i` where it is: it stops, and spheres touch it as they would a
+    /// shape. (A pile's far part, where no bucket digs.)
+    pub fn freeze(&mut self, i: usize) -> Result<(), ParamError> {
+        let b = self.body_mut(i)?;
+        (b.frozen, b.inv_m, b.inv_i, b.v, b.w) = (true, 0.0, 0.0, Vector3::zeros(), Vector3::zeros());
+        Ok(())
+    }
+
+    /// Whether sphere `i` is frozen.
+    pub fn is_frozen(&self, i: usize) -> bool {
+        self.bodies[i].frozen
+    }
+
+    /// Lets sphere `i` pass through shape `id` (`ignore`), or touch it again. Shapes
+    /// from index 64 on are always touched.
+    pub fn set_ignores(&mut self, i: usize, id: ShapeId, ignore: bool) -> Result<(), ParamError> {
+        if id.0 >= 64 || id.0 >= self.shapes.len() {
+            return Err(ParamError {
+                field: format!("spheres[{i}].ignores"),
+                value: format!("shapes[{}]", id.0),
+                allowed: format!("a shape of index 0 to {}", self.shapes.len().min(64).saturating_sub(1)),
+            });
+        }
+        let b = self.body_mut(i)?;
+        let bit = 1u64 << id.0;
+        b.ignores = if ignore { b.ignores | bit } else { b.ignores & !bit };
+        Ok(())
+    }
+
+    /// The spheres that pressed on shape `id` in the last step (a normal impulse in
+    /// its last substep), each once, in index order.
+    pub fn touching(&self, id: ShapeId) -> Vec<usize> {
+        let other = Other::Shape(id.0 as u32);
+        let mut out: Vec<usize> = self.contacts.iter().filter(|c| c.b == other && c.lambda_n > 0.0).map(|c| c.a as usize).collect();
+        out.dedup();
+        out
+    }
+
+    fn body_mut(&mut self, i: usize) -> Result<&mut Body, ParamError> {
+        let n = self.bodies.len();
+        self.bodies.get_mut(i).ok_or_else(|| ParamError {
+            field: "sphere".into(),
+            value: i.to_string(),
+            allowed: format!("an index of 0 to {}", n.saturating_sub(1)),
+        })
     }
 
     /// Adds a shape; returns its id.
@@ -197,6 +273,11 @@ impl SphereWorld {
     /// Sphere `i`'s radius [m] and mass [kg].
     pub fn radius_and_mass(&self, i: usize) -> (f64, f64) {
         (self.bodies[i].r, 1.0 / self.bodies[i].inv_m)
+    }
+
+    /// Spheres that are not frozen.
+    pub fn moving_count(&self) -> usize {
+        self.bodies.iter().filter(|b| !b.frozen).count()
     }
 
     /// Largest sphere speed [m/s].
