@@ -7,6 +7,9 @@
 //! - Dynamic bodies are spheres (`SphereWorld::add_sphere`), with Coulomb friction in
 //!   a cone and rolling resistance (the moment at most `rolling_resistance` x radius x
 //!   normal force), which stands in for the angularity of real fragments.
+//! - A sphere can be frozen (touched, never moved: a pile's far part) and can pass
+//!   through chosen shapes (a fragment the bucket holds leaving the continuum's
+//!   surface).
 //! - They touch each other and static or kinematic shapes (`Shape`): half-spaces
 //!   (floor, walls), boxes moved by the caller (a bucket's plates) and a height field
 //!   (a continuum's surface). Each shape's reaction, friction included, is measured
