@@ -77,7 +77,7 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
                     }
                     let bj = &world.bodies[j];
                     // Two frozen spheres have nothing to solve.
-                    if ba.frozen && bj.frozen {
+                    if ba.frozen() && bj.frozen() {
                         continue;
                     }
                     let d = ba.x - bj.x;
@@ -100,7 +100,7 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
                             mass_t: 1.0 / k_t,
                             mass_roll: 1.0 / (ba.inv_i + bj.inv_i),
                             roll_arm: ba.r * bj.r / (ba.r + bj.r),
-                            friction: 0.5 * (ba.friction + bj.friction),
+                            friction: 0.5 * (world.traits[a].friction + world.traits[j].friction),
                             lambda_n: 0.0,
                             lambda_t: Vector3::zeros(),
                             lambda_roll: Vector3::zeros(),
@@ -110,7 +110,7 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
             }
         }
         for (k, shape) in world.shapes.iter().enumerate() {
-            if ba.frozen || (k < 64 && ba.ignores & (1 << k) != 0) {
+            if ba.frozen() || (k < 64 && world.traits[a].ignores & (1 << k) != 0) {
                 continue;
             }
             let Some((nrm, sep)) = shape.separation(&ba.x, ba.r, margin) else { continue };

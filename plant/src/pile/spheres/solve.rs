@@ -47,7 +47,7 @@ fn step(world: &mut SphereWorld, params: &SolverParams) {
     let gravity = Vector3::new(0.0, 0.0, params.gravity_mps2 * h);
     let mut contacts = std::mem::take(&mut world.contacts);
     for s in 0..params.substeps {
-        for b in world.bodies.iter_mut().filter(|b| !b.frozen) {
+        for b in world.bodies.iter_mut().filter(|b| !b.frozen()) {
             b.v += gravity;
         }
         for c in &contacts {

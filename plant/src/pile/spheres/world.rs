@@ -8,7 +8,7 @@ use super::shapes::{Shape, ShapeId};
 use crate::check;
 use crate::error::ParamError;
 
-/// One sphere's state and what is fixed about it.
+/// One sphere's state and the inverses the solver needs (a frozen sphere's are 0).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Body {
     /// Centre [m].
@@ -25,12 +25,22 @@ pub(crate) struct Body {
     pub inv_m: f64,
     /// 1 / moment of inertia about the centre [1/(kg m^2)].
     pub inv_i: f64,
+}
+
+impl Body {
+    /// Frozen: fixed in place, touched but never moved.
+    pub fn frozen(&self) -> bool {
+        self.inv_m == 0.0
+    }
+}
+
+/// What the solver reads of a sphere only when it finds contacts.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Traits {
     /// Friction with other spheres (a pair takes the mean of its two) [-].
     pub friction: f64,
-    /// Density [kg/m^3] (kept for `freeze` and `set_density`).
+    /// Density [kg/m^3].
     pub density: f64,
-    /// Frozen: fixed in place, touched but never moved.
-    pub frozen: bool,
     /// Shapes (by index, below 64) this sphere passes through.
     pub ignores: u64,
 }
@@ -50,6 +60,7 @@ pub struct Reaction {
 #[derive(Debug, Clone, Default)]
 pub struct SphereWorld {
     pub(crate) bodies: Vec<Body>,
+    pub(crate) traits: Vec<Traits>,
     pub(crate) shapes: Vec<Shape>,
     /// Impulse on each shape over the current step: linear [N s], angular [N m s].
     pub(crate) shape_impulse: Vec<(Vector3<f64>, Vector3<f64>)>,
@@ -86,11 +97,8 @@ impl SphereWorld {
             r: radius_m,
             inv_m: 1.0 / m,
             inv_i: 1.0 / (0.4 * m * radius_m * radius_m),
-            friction,
-            density: density_kg_m3,
-            frozen: false,
-            ignores: 0,
         });
+        self.traits.push(Traits { friction, density: density_kg_m3, ignores: 0 });
         Ok(i)
     }
 
@@ -99,18 +107,19 @@ impl SphereWorld {
     pub fn set_density(&mut self, i: usize, density_kg_m3: f64) -> Result<(), ParamError> {
         check::positive(&format!("spheres[{i}].density_kg_m3"), density_kg_m3, 1e5)?;
         let b = self.body_mut(i)?;
-        b.density = density_kg_m3;
-        if !b.frozen {
+        if !b.frozen() {
             let m = density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * b.r.powi(3);
             (b.inv_m, b.inv_i) = (1.0 / m, 1.0 / (0.4 * m * b.r * b.r));
         }
+        self.traits[i].density = density_kg_m3;
         Ok(())
     }
 
     /// Sets sphere `i`'s friction with other spheres [-].
     pub fn set_friction(&mut self, i: usize, friction: f64) -> Result<(), ParamError> {
         check::range(&format!("spheres[{i}].friction"), friction, 0.0, 2.0)?;
-        self.body_mut(i)?.friction = friction;
+        self.body_mut(i)?;
+        self.traits[i].friction = friction;
         Ok(())
     }
 
@@ -118,13 +127,13 @@ impl SphereWorld {
     /// shape. (A pile's far part, where no bucket digs.)
     pub fn freeze(&mut self, i: usize) -> Result<(), ParamError> {
         let b = self.body_mut(i)?;
-        (b.frozen, b.inv_m, b.inv_i, b.v, b.w) = (true, 0.0, 0.0, Vector3::zeros(), Vector3::zeros());
+        (b.inv_m, b.inv_i, b.v, b.w) = (0.0, 0.0, Vector3::zeros(), Vector3::zeros());
         Ok(())
     }
 
     /// Whether sphere `i` is frozen.
     pub fn is_frozen(&self, i: usize) -> bool {
-        self.bodies[i].frozen
+        self.bodies[i].frozen()
     }
 
     /// Lets sphere `i` pass through shape `id` (`ignore`), or touch it again. Shapes
@@ -137,9 +146,10 @@ impl SphereWorld {
                 allowed: format!("a shape of index 0 to {}", self.shapes.len().min(64).saturating_sub(1)),
             });
         }
-        let b = self.body_mut(i)?;
+        self.body_mut(i)?;
+        let t = &mut self.traits[i];
         let bit = 1u64 << id.0;
-        b.ignores = if ignore { b.ignores | bit } else { b.ignores & !bit };
+        t.ignores = if ignore { t.ignores | bit } else { t.ignores & !bit };
         Ok(())
     }
 
@@ -277,7 +287,7 @@ impl SphereWorld {
 
     /// Spheres that are not frozen.
     pub fn moving_count(&self) -> usize {
-        self.bodies.iter().filter(|b| !b.frozen).count()
+        self.bodies.iter().filter(|b| !b.frozen()).count()
     }
 
     /// Largest sphere speed [m/s].
