@@ -297,3 +297,49 @@ fn a_denser_sphere_weighs_more_on_the_floor() {
     assert!((heavy / light - 2.0).abs() < 1e-3, "{heavy} N against {light} N");
     assert!(w.set_density(7, ROCK).is_err() && w.set_friction(0, -1.0).is_err());
 }
+
+#[test]
+fn a_box_feels_the_moment_of_a_sphere_resting_off_its_centre() {
+    // A 0.2 m sphere on a 2 m x 1 m plate, 0.5 m along x from its centre: the plate
+    // feels the weight at that point, a moment of 0.5 m x weight about y.
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    let plate = Shape::Box {
+        centre: Vector3::new(0.0, 0.0, -0.05),
+        rotation: Matrix3::identity(),
+        half: Vector3::new(1.0, 0.5, 0.05),
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+        friction: 0.7,
+    };
+    let id = w.add_shape(plate).unwrap();
+    w.add_sphere([0.5, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
+    run(&mut w, &params, 1.0);
+    let weight = w.radius_and_mass(0).1 * 9.81;
+    let r = w.reaction(id);
+    assert!((r.force.z + weight).abs() < 1e-3 * weight, "{:?}", r.force);
+    assert!((r.moment.y - 0.5 * weight).abs() < 1e-2 * weight, "moment {:?} against {}", r.moment, 0.5 * weight);
+    assert!(r.moment.x.abs() < 1e-3 * weight && r.moment.z.abs() < 1e-3 * weight, "{:?}", r.moment);
+}
+
+#[test]
+fn a_spinning_box_turns_by_its_angular_velocity_and_stays_a_rotation() {
+    let params = SolverParams::default();
+    let mut w = SphereWorld::new();
+    let spinner = Shape::Box {
+        centre: Vector3::zeros(),
+        rotation: Matrix3::identity(),
+        half: Vector3::new(0.5, 0.2, 0.1),
+        velocity: Vector3::new(0.1, 0.0, 0.0),
+        angular_velocity: Vector3::new(0.0, 0.0, 0.5),
+        friction: 0.5,
+    };
+    let id = w.add_shape(spinner).unwrap();
+    run(&mut w, &params, 2.0);
+    let Shape::Box { centre, rotation, .. } = &w.shapes()[id.0] else { panic!("a box") };
+    assert!((centre.x - 0.2).abs() < 1e-9, "centre {centre:?}");
+    let angle = rotation[(1, 0)].atan2(rotation[(0, 0)]);
+    assert!((angle - 1.0).abs() < 1e-3, "turned {angle} rad, expected 1.0");
+    let off = (rotation.transpose() * rotation - Matrix3::identity()).abs().max();
+    assert!(off < 1e-12, "no longer a rotation: {off}");
+}
