@@ -10,6 +10,12 @@ fn floor(world: &mut SphereWorld, friction: f64) -> loader_gym_plant::pile::sphe
     world.add_shape(Shape::HalfSpace { point: Vector3::zeros(), normal: Vector3::z(), friction }).unwrap()
 }
 
+/// An axis-aligned box at `centre` of half extents `half`, moving at `velocity` and
+/// turning at `spin`, of friction `friction`.
+fn cuboid(centre: Vector3<f64>, half: Vector3<f64>, velocity: Vector3<f64>, spin: Vector3<f64>, friction: f64) -> Shape {
+    Shape::Box { centre, rotation: Matrix3::identity(), half, velocity, angular_velocity: spin, friction }
+}
+
 fn run(world: &mut SphereWorld, params: &SolverParams, seconds: f64) {
     for _ in 0..(seconds / params.dt_s).round() as usize {
         world.step(params);
@@ -99,14 +105,7 @@ fn a_box_dragged_under_a_sphere_feels_its_sliding_friction() {
     for (x, nx) in [(-0.2, 1.0), (0.2, -1.0)] {
         w.add_shape(Shape::HalfSpace { point: Vector3::new(x, 0.0, 0.0), normal: Vector3::new(nx, 0.0, 0.0), friction: 0.0 }).unwrap();
     }
-    let plate = Shape::Box {
-        centre: Vector3::new(0.0, 0.0, -0.05),
-        rotation: Matrix3::identity(),
-        half: Vector3::new(5.0, 1.0, 0.05),
-        velocity: Vector3::new(0.3, 0.0, 0.0),
-        angular_velocity: Vector3::zeros(),
-        friction: 0.5,
-    };
+    let plate = cuboid(Vector3::new(0.0, 0.0, -0.05), Vector3::new(5.0, 1.0, 0.05), Vector3::new(0.3, 0.0, 0.0), Vector3::zeros(), 0.5);
     let id = w.add_shape(plate).unwrap();
     w.add_sphere([0.0, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
     run(&mut w, &params, 1.0);
@@ -171,14 +170,7 @@ fn bad_spheres_shapes_and_settings_are_refused_naming_the_field() {
     let field = HeightField { origin: [0.0, 0.0], spacing_m: 0.1, nodes: [3, 3], heights: vec![0.0; 8], friction: 0.5 };
     let e = w.add_shape(Shape::HeightField(field)).unwrap_err();
     assert!(e.to_string().contains("heights"), "{e}");
-    let plate = Shape::Box {
-        centre: Vector3::zeros(),
-        rotation: Matrix3::identity(),
-        half: Vector3::repeat(0.1),
-        velocity: Vector3::zeros(),
-        angular_velocity: Vector3::zeros(),
-        friction: 0.5,
-    };
+    let plate = cuboid(Vector3::zeros(), Vector3::repeat(0.1), Vector3::zeros(), Vector3::zeros(), 0.5);
     let id = w.add_shape(plate).unwrap();
     let e = w.move_box(id, Vector3::zeros(), Matrix3::identity(), Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros()).unwrap_err();
     assert!(e.to_string().contains("shapes[0].velocity[0]"), "{e}");
@@ -304,14 +296,7 @@ fn a_box_feels_the_moment_of_a_sphere_resting_off_its_centre() {
     // feels the weight at that point, a moment of 0.5 m x weight about y.
     let params = SolverParams::default();
     let mut w = SphereWorld::new();
-    let plate = Shape::Box {
-        centre: Vector3::new(0.0, 0.0, -0.05),
-        rotation: Matrix3::identity(),
-        half: Vector3::new(1.0, 0.5, 0.05),
-        velocity: Vector3::zeros(),
-        angular_velocity: Vector3::zeros(),
-        friction: 0.7,
-    };
+    let plate = cuboid(Vector3::new(0.0, 0.0, -0.05), Vector3::new(1.0, 0.5, 0.05), Vector3::zeros(), Vector3::zeros(), 0.7);
     let id = w.add_shape(plate).unwrap();
     w.add_sphere([0.5, 0.0, 0.2], 0.2, ROCK, 0.7).unwrap();
     run(&mut w, &params, 1.0);
@@ -326,14 +311,7 @@ fn a_box_feels_the_moment_of_a_sphere_resting_off_its_centre() {
 fn a_spinning_box_turns_by_its_angular_velocity_and_stays_a_rotation() {
     let params = SolverParams::default();
     let mut w = SphereWorld::new();
-    let spinner = Shape::Box {
-        centre: Vector3::zeros(),
-        rotation: Matrix3::identity(),
-        half: Vector3::new(0.5, 0.2, 0.1),
-        velocity: Vector3::new(0.1, 0.0, 0.0),
-        angular_velocity: Vector3::new(0.0, 0.0, 0.5),
-        friction: 0.5,
-    };
+    let spinner = cuboid(Vector3::zeros(), Vector3::new(0.5, 0.2, 0.1), Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.0, 0.0, 0.5), 0.5);
     let id = w.add_shape(spinner).unwrap();
     run(&mut w, &params, 2.0);
     let Shape::Box { centre, rotation, .. } = &w.shapes()[id.0] else { panic!("a box") };
