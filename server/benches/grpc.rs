@@ -2,7 +2,8 @@
 //! alternating rounds: single-env step latency (unary and bidi streaming) against a
 //! plain TCP echo of the same number of bytes (the floor), and env-steps per second
 //! for batches of 1 to 1024 over gRPC (unary, and in two halves sent asynchronously
-//! on a Session) against the same batch stepped in-process.
+//! on a Session) against the same batch stepped in-process; for 256 envs also over
+//! whole episodes (1,000 steps, resets included), the work a learner's steps carry.
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
@@ -306,13 +307,14 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
         (16, Mode::Unary),
         (64, Mode::Unary),
         (256, Mode::Unary),
+        (256, Mode::Episodes),
         (256, Mode::Packed),
         (256, Mode::AsyncHalves),
         (1024, Mode::Unary),
         (1024, Mode::Packed),
         (1024, Mode::AsyncHalves),
     ] {
-        let steps = (30_000 / batch).clamp(30, 1000);
+        let steps = if mode == Mode::Episodes { EPISODE_STEPS } else { (30_000 / batch).clamp(30, 1000) };
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
         for _ in 0..ROUNDS_BATCH {
@@ -322,7 +324,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             let t0 = Instant::now();
             match mode {
                 Mode::AsyncHalves => async_halves(&mut c, &h, batch, steps).await,
-                Mode::Unary | Mode::Packed => {
+                Mode::Unary | Mode::Episodes | Mode::Packed => {
                     for _ in 0..steps {
                         let request = if mode == Mode::Packed {
                             pb::StepRequest {
@@ -352,6 +354,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
         let ratio: Vec<f64> = grpc.iter().zip(&local).map(|(g, l)| g / l).collect();
         let name = match mode {
             Mode::Unary => batch.to_string(),
+            Mode::Episodes => format!("{batch}, {EPISODE_STEPS} steps: whole episodes with their resets"),
             Mode::Packed => format!("{batch}, packed arrays"),
             Mode::AsyncHalves => format!("{batch}, two halves sent asynchronously on a Session"),
         };
@@ -359,11 +362,21 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
     }
 }
 
+/// Steps of the whole-episodes row: 50 s of the ST14's 50 ms control period, several
+/// dig-task episodes per env.
+const EPISODE_STEPS: usize = 1000;
+
 /// How the batched rows step over gRPC.
 #[derive(Clone, Copy, PartialEq)]
 enum Mode {
     /// Unary Step of every env, arrays as repeated fields.
     Unary,
+    /// As `Unary`, for `EPISODE_STEPS` steps: whole episodes, their final steps and
+    /// automatic resets included, as a learner steps. (The other rows' 117 steps from
+    /// a reset are a dig's cheap drive-in: measured in-process, 255-358k env-steps/s
+    /// against 111-151k over whole episodes, so they weigh the call's cost about 2.5x
+    /// more than training does.)
+    Episodes,
     /// Unary Step of every env, arrays as packed bytes.
     Packed,
     /// On a Session stream, in EnvPool's manner: both halves sent, then each recv of
