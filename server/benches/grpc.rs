@@ -374,7 +374,7 @@ enum Mode {
     /// As `Unary`, for `EPISODE_STEPS` steps: whole episodes, their final steps and
     /// automatic resets included, as a learner steps. (The other rows' 117 steps from
     /// a reset are a dig's cheap drive-in: measured in-process, 255-358k env-steps/s
-    /// against 111-151k over whole episodes, so they weigh the call's cost about 2.5x
+    /// against 111-151k over whole episodes, so they weigh the call's cost about 2.3x
     /// more than training does.)
     Episodes,
     /// Unary Step of every env, arrays as packed bytes.
