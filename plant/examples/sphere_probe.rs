@@ -9,7 +9,9 @@
 //! settle 6 s, rest 5 s, then a kinematic pair of plates (a bucket's floor and back)
 //! is driven into the face for 4 s. Prints the real-time factor of each phase, the
 //! ratio of the walls (median of per-round ratios), and what each heap did: its toe,
-//! top and face angle, its creep at rest, and the bucket's reaction. rapier has no
+//! top and face angle, its creep at rest, and the bucket's reaction. Last, the coarse
+//! layer as the multiscale pile would hold it: 1,019 smaller spheres at rest on a
+//! continuum's 40 degree face (a height field), the sphere solver alone. rapier has no
 //! rolling resistance: its balls get angular damping in its place. The solver's
 //! rolling resistance is `SolverParams::rolling_resistance` (env `MU_ROLL` to try
 //! another).
@@ -18,7 +20,7 @@
 
 use std::time::Instant;
 
-use loader_gym_plant::pile::spheres::{Shape, SolverParams, SphereWorld};
+use loader_gym_plant::pile::spheres::{HeightField, Shape, SolverParams, SphereWorld};
 use nalgebra::{Matrix3, Vector3};
 
 type V = [f32; 3];
@@ -338,4 +340,81 @@ fn main() {
     println!();
     println!("the plant's sphere solver: {}", custom[0].report);
     println!("rapier3d: {}", rapier[0].report);
+    layer_on_a_face(n, dt, substeps, rounds);
+}
+
+/// The coarse layer as the multiscale pile would hold it, at rest: `n` spheres of
+/// mean diameter 0.16 m (the ST14 pile's 0.48 m fragments at the bench's x0.34)
+/// rained in sheets onto a continuum's face (a height field: toe 0.5 m, 40 degrees,
+/// 2.5 m high, 2.8 m wide, friction 1.2) at rolling resistance 0.9, which holds such
+/// a face; settled 6 s, then at rest 3 s. The sphere solver only: rapier's balls do
+/// not hold a face. No bucket: without the continuum dug as it moves (the multiscale
+/// pile's scoop), a bucket driven through the fixed height field measures nothing.
+fn layer_on_a_face(n: usize, dt: f32, substeps: usize, rounds: usize) {
+    let params = SolverParams { dt_s: dt as f64, substeps, rolling_resistance: 0.9, ..Default::default() };
+    let (toe, height, width, cell, back) = (0.5, 2.5, WIDTH as f64, 0.1, 6.0);
+    let slope = 40f64.to_radians().tan();
+    let surface = |x: f64| ((x - toe) * slope).clamp(0.0, height);
+    let nodes = [(back / cell) as usize + 1, (width / cell) as usize + 1];
+    let heights: Vec<f64> = (0..nodes[0] * nodes[1]).map(|k| surface((k % nodes[0]) as f64 * cell)).collect();
+    let mut walls = vec![];
+    let mut report = String::new();
+    for _ in 0..rounds {
+        let mut world = SphereWorld::new();
+        let field = HeightField { origin: [0.0, -0.5 * width], spacing_m: cell, nodes, heights: heights.clone(), friction: 1.2 };
+        world.add_shape(Shape::HeightField(field)).expect("the continuum");
+        for (point, normal) in [
+            (Vector3::new(0.0, -0.5 * width, 0.0), Vector3::y()),
+            (Vector3::new(0.0, 0.5 * width, 0.0), -Vector3::y()),
+            (Vector3::new(back, 0.0, 0.0), -Vector3::x()),
+        ] {
+            world.add_shape(Shape::HalfSpace { point, normal, friction: MU as f64 }).expect("a wall");
+        }
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let spacing = 0.16 * 1.2;
+        let (nx, ny) = ((back / spacing) as usize, (width / spacing) as usize);
+        let mut lift = 0.0;
+        while world.len() < n {
+            for k in 0..nx * ny {
+                if world.len() >= n {
+                    break;
+                }
+                let (x, y) = ((k % nx) as f64 * spacing + 0.5 * spacing, ((k / nx) as f64 + 0.5) * spacing - 0.5 * width);
+                let r = 0.08 * (0.7 + 0.6 * rng.f() as f64);
+                world.add_sphere([x, y, surface(x) + lift + 0.6 * spacing], r, DENSITY as f64, MU as f64).expect("a sphere");
+            }
+            lift += spacing;
+        }
+        let timed = |world: &mut SphereWorld, secs: f64| {
+            let t0 = Instant::now();
+            for _ in 0..(secs / dt as f64).round() as usize {
+                world.step(&params);
+            }
+            t0.elapsed().as_secs_f64()
+        };
+        let settle = timed(&mut world, 6.0);
+        let before: Vec<Vector3<f64>> = (0..world.len()).map(|i| world.position(i)).collect();
+        let rest = timed(&mut world, 3.0);
+        let creep = (0..world.len()).map(|i| (world.position(i) - before[i]).norm()).fold(0.0, f64::max);
+        walls.push([settle, rest]);
+        report = format!(
+            "{} spheres, {} contacts, largest move at rest {creep:.4} m, largest speed at the end {:.4} m/s",
+            world.len(),
+            world.contact_count(),
+            world.max_speed()
+        );
+    }
+    println!();
+    println!("a coarse layer at rest on a continuum's 40 degree face (sphere solver, rolling resistance 0.9), {rounds} rounds: {report}");
+    println!("| settle, 6 s | at rest, 3 s |");
+    println!("|---|---|");
+    let sims = [6.0, 3.0];
+    let cells: Vec<String> = (0..2)
+        .map(|k| {
+            let mut f: Vec<f64> = walls.iter().map(|w| sims[k] / w[k]).collect();
+            f.sort_by(f64::total_cmp);
+            format!("{:.1}x ({:.1}-{:.1})", f[f.len() / 2], f[0], f[f.len() - 1])
+        })
+        .collect();
+    println!("| {} |", cells.join(" | "));
 }
