@@ -43,6 +43,40 @@ pub(crate) struct Contact {
 }
 
 impl Contact {
+    /// A contact of sphere `a` with `b` along `n` (from `b` to `a`), at offsets `ra`
+    /// and `rb`, separated by `sep0`, the other side's material moving at `ub`; `k_n`
+    /// and `k_t` are the inverse effective masses along the normal and in the tangent
+    /// plane, `inv_i` the two sides' summed inverse inertias. No impulse yet.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        (a, b): (u32, Other),
+        n: Vector3<f64>,
+        (ra, rb): (Vector3<f64>, Vector3<f64>),
+        sep0: f64,
+        ub: Vector3<f64>,
+        (k_n, k_t, inv_i): (f64, f64, f64),
+        roll_arm: f64,
+        friction: f64,
+    ) -> Self {
+        Contact {
+            a,
+            b,
+            n,
+            ra,
+            rb,
+            sep0,
+            ub,
+            mass_n: 1.0 / k_n,
+            mass_t: 1.0 / k_t,
+            mass_roll: 1.0 / inv_i,
+            roll_arm,
+            friction,
+            lambda_n: 0.0,
+            lambda_t: Vector3::zeros(),
+            lambda_roll: Vector3::zeros(),
+        }
+    }
+
     /// The pair's key: contacts are kept sorted by it.
     pub fn key(&self) -> (u32, Other) {
         (self.a, self.b)
@@ -58,6 +92,8 @@ pub(crate) struct Grid {
     pub order: Vec<u32>,
     /// Each sphere's cell.
     pub cells: Vec<u32>,
+    /// Where the counting sort puts each cell's next sphere.
+    pub fill: Vec<u32>,
     /// One sphere's contacts while they are found.
     pub partners: Vec<Contact>,
 }

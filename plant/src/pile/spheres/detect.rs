@@ -52,10 +52,10 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
     }
     grid.order.clear();
     grid.order.resize(n, 0);
-    let mut fill = grid.start.clone();
+    grid.fill.clone_from(&grid.start);
     for (i, &c) in grid.cells.iter().enumerate() {
-        grid.order[fill[c as usize] as usize] = i as u32;
-        fill[c as usize] += 1;
+        grid.order[grid.fill[c as usize] as usize] = i as u32;
+        grid.fill[c as usize] += 1;
     }
 
     let old = std::mem::take(&mut world.contacts);
@@ -88,52 +88,36 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
                         let nrm = d / dist;
                         let k_n = ba.inv_m + bj.inv_m;
                         let k_t = k_n + ba.r * ba.r * ba.inv_i + bj.r * bj.r * bj.inv_i;
-                        segment.push(Contact {
-                            a: a as u32,
-                            b: Other::Sphere(j as u32),
-                            n: nrm,
-                            ra: -nrm * ba.r,
-                            rb: nrm * bj.r,
-                            sep0: dist - ba.r - bj.r,
-                            ub: Vector3::zeros(),
-                            mass_n: 1.0 / k_n,
-                            mass_t: 1.0 / k_t,
-                            mass_roll: 1.0 / (ba.inv_i + bj.inv_i),
-                            roll_arm: ba.r * bj.r / (ba.r + bj.r),
-                            friction: 0.5 * (world.traits[a].friction + world.traits[j].friction),
-                            lambda_n: 0.0,
-                            lambda_t: Vector3::zeros(),
-                            lambda_roll: Vector3::zeros(),
-                        });
+                        segment.push(Contact::new(
+                            (a as u32, Other::Sphere(j as u32)),
+                            nrm,
+                            (-nrm * ba.r, nrm * bj.r),
+                            dist - ba.r - bj.r,
+                            Vector3::zeros(),
+                            (k_n, k_t, ba.inv_i + bj.inv_i),
+                            ba.r * bj.r / (ba.r + bj.r),
+                            0.5 * (world.traits[a].friction + world.traits[j].friction),
+                        ));
                     }
                 }
             }
         }
-        for (k, shape) in world.shapes.iter().enumerate() {
-            if ba.frozen() || (k < 64 && world.traits[a].ignores & (1 << k) != 0) {
-                continue;
-            }
+        // A frozen sphere touches no shape; the others each shape they do not pass through.
+        let shapes = world.shapes.iter().enumerate().filter(|&(k, _)| !ba.frozen() && (k >= 64 || world.traits[a].ignores & (1 << k) == 0));
+        for (k, shape) in shapes {
             let Some((nrm, sep)) = shape.separation(&ba.x, ba.r, margin) else { continue };
             let point = ba.x - nrm * ba.r;
             let k_n = ba.inv_m;
-            let k_t = k_n + ba.r * ba.r * ba.inv_i;
-            segment.push(Contact {
-                a: a as u32,
-                b: Other::Shape(k as u32),
-                n: nrm,
-                ra: -nrm * ba.r,
-                rb: point,
-                sep0: sep,
-                ub: shape.velocity_at(&point),
-                mass_n: 1.0 / k_n,
-                mass_t: 1.0 / k_t,
-                mass_roll: 1.0 / ba.inv_i,
-                roll_arm: ba.r,
-                friction: shape.friction(),
-                lambda_n: 0.0,
-                lambda_t: Vector3::zeros(),
-                lambda_roll: Vector3::zeros(),
-            });
+            segment.push(Contact::new(
+                (a as u32, Other::Shape(k as u32)),
+                nrm,
+                (-nrm * ba.r, point),
+                sep,
+                shape.velocity_at(&point),
+                (k_n, k_n + ba.r * ba.r * ba.inv_i, ba.inv_i),
+                ba.r,
+                shape.friction(),
+            ));
         }
         segment.sort_by_key(Contact::key);
         contacts.append(&mut segment);

@@ -51,8 +51,9 @@ fn step(world: &mut SphereWorld, params: &SolverParams) {
             b.v += gravity;
         }
         for c in &contacts {
-            let p = c.n * c.lambda_n + c.lambda_t;
-            apply(world, &references, c, p, c.lambda_roll);
+            let mut s = Sides::load(world, c);
+            s.push(c, c.n * c.lambda_n + c.lambda_t, c.lambda_roll);
+            s.store(world, c, &references);
         }
         // Time into the step at the end of this substep's position update [s].
         let t = (s + 1) as f64 * h;
@@ -84,30 +85,70 @@ fn advance(shape: &mut Shape, h: f64) {
     }
 }
 
-/// Applies impulse `p` at the contact point and angular impulse `l` to `a`, and their
-/// opposites to the other side (a shape's go to its reaction).
-fn apply(world: &mut SphereWorld, references: &[Vector3<f64>], c: &Contact, p: Vector3<f64>, l: Vector3<f64>) {
-    let a = &mut world.bodies[c.a as usize];
-    a.v += p * a.inv_m;
-    a.w += (c.ra.cross(&p) + l) * a.inv_i;
-    match c.b {
-        Other::Sphere(j) => {
-            let b = &mut world.bodies[j as usize];
-            b.v -= p * b.inv_m;
-            b.w -= (c.rb.cross(&p) + l) * b.inv_i;
-        }
-        Other::Shape(k) => {
-            let (lin, ang) = &mut world.shape_impulse[k as usize];
-            *lin -= p;
-            *ang -= (c.rb - references[k as usize]).cross(&p) + l;
+/// Both sides of a contact while it is worked on: copies of their velocities (a
+/// shape's material velocity and no spin), their inverse masses and inertias (a
+/// shape's 0), and what was pushed on them, written back once by `store`.
+struct Sides {
+    va: Vector3<f64>,
+    wa: Vector3<f64>,
+    vb: Vector3<f64>,
+    wb: Vector3<f64>,
+    inv: [f64; 4],
+    pushed: (Vector3<f64>, Vector3<f64>),
+}
+
+impl Sides {
+    fn load(world: &SphereWorld, c: &Contact) -> Self {
+        let a = &world.bodies[c.a as usize];
+        let (vb, wb, inv_mb, inv_ib) = match c.b {
+            Other::Sphere(j) => {
+                let b = &world.bodies[j as usize];
+                (b.v, b.w, b.inv_m, b.inv_i)
+            }
+            Other::Shape(_) => (c.ub, Vector3::zeros(), 0.0, 0.0),
+        };
+        Sides { va: a.v, wa: a.w, vb, wb, inv: [a.inv_m, a.inv_i, inv_mb, inv_ib], pushed: (Vector3::zeros(), Vector3::zeros()) }
+    }
+
+    /// Velocity of `a`'s contact point relative to the other side's [m/s].
+    fn relative(&self, c: &Contact) -> Vector3<f64> {
+        self.va + self.wa.cross(&c.ra) - (self.vb + self.wb.cross(&c.rb))
+    }
+
+    /// Impulse `p` at the contact point and angular impulse `l` on `a`, their
+    /// opposites on the other side.
+    fn push(&mut self, c: &Contact, p: Vector3<f64>, l: Vector3<f64>) {
+        let [inv_ma, inv_ia, inv_mb, inv_ib] = self.inv;
+        self.va += p * inv_ma;
+        self.wa += (c.ra.cross(&p) + l) * inv_ia;
+        self.vb -= p * inv_mb;
+        self.wb -= (c.rb.cross(&p) + l) * inv_ib;
+        self.pushed.0 += p;
+        self.pushed.1 += l;
+    }
+
+    /// Writes the velocities back; a shape's share goes to its reaction.
+    fn store(self, world: &mut SphereWorld, c: &Contact, references: &[Vector3<f64>]) {
+        let a = &mut world.bodies[c.a as usize];
+        (a.v, a.w) = (self.va, self.wa);
+        match c.b {
+            Other::Sphere(j) => {
+                let b = &mut world.bodies[j as usize];
+                (b.v, b.w) = (self.vb, self.wb);
+            }
+            Other::Shape(k) => {
+                let (p, l) = self.pushed;
+                let (lin, ang) = &mut world.shape_impulse[k as usize];
+                *lin -= p;
+                *ang -= (c.rb - references[k as usize]).cross(&p) + l;
+            }
         }
     }
 }
 
 /// One pass over the contacts; with `soft`, the biased solve, else the relax pass.
 /// `t` is the time into the step [s] (a shape's contact tracks its separation by
-/// the motion since the step's start). Each contact works on copies of both sides'
-/// velocities and writes them back once.
+/// the motion since the step's start).
 fn solve(
     world: &mut SphereWorld,
     references: &[Vector3<f64>],
@@ -119,14 +160,12 @@ fn solve(
 ) {
     for c in contacts.iter_mut() {
         let a = &world.bodies[c.a as usize];
-        let (mut va, mut wa, inv_ma, inv_ia) = (a.v, a.w, a.inv_m, a.inv_i);
-        // The other side: a sphere's velocities, or a shape's (fixed) material velocity.
-        let (mut vb, mut wb, inv_mb, inv_ib, sep) = match c.b {
+        let sep = match c.b {
             Other::Sphere(j) => {
                 let b = &world.bodies[j as usize];
-                (b.v, b.w, b.inv_m, b.inv_i, (a.x - b.x).norm() - a.r - b.r)
+                (a.x - b.x).norm() - a.r - b.r
             }
-            Other::Shape(_) => (c.ub, Vector3::zeros(), 0.0, 0.0, c.sep0 + c.n.dot(&((a.x - a.x0) - c.ub * t))),
+            Other::Shape(_) => c.sep0 + c.n.dot(&((a.x - a.x0) - c.ub * t)),
         };
         let (bias, mass_scale, impulse_scale) = match soft {
             // Apart: close the gap in this substep and no faster (speculative).
@@ -134,32 +173,15 @@ fn solve(
             Some((rate, ms, is)) => ((rate * sep).max(-params.max_push_mps), ms, is),
             None => (0.0, 1.0, 0.0),
         };
-        let (mut p_total, mut l_total) = (Vector3::zeros(), Vector3::zeros());
-        let mut push = |p: Vector3<f64>,
-                        l: Vector3<f64>,
-                        va: &mut Vector3<f64>,
-                        wa: &mut Vector3<f64>,
-                        vb: &mut Vector3<f64>,
-                        wb: &mut Vector3<f64>| {
-            *va += p * inv_ma;
-            *wa += (c.ra.cross(&p) + l) * inv_ia;
-            *vb -= p * inv_mb;
-            *wb -= (c.rb.cross(&p) + l) * inv_ib;
-            p_total += p;
-            l_total += l;
-        };
-        let rel = |va: &Vector3<f64>, wa: &Vector3<f64>, vb: &Vector3<f64>, wb: &Vector3<f64>| {
-            let vb_point = if inv_mb > 0.0 { vb + wb.cross(&c.rb) } else { *vb };
-            va + wa.cross(&c.ra) - vb_point
-        };
+        let mut s = Sides::load(world, c);
         // Normal: never pulling.
-        let v = rel(&va, &wa, &vb, &wb);
+        let v = s.relative(c);
         let dn = -c.mass_n * mass_scale * (c.n.dot(&v) + bias) - impulse_scale * c.lambda_n;
         let new_n = (c.lambda_n + dn).max(0.0);
-        push(c.n * (new_n - c.lambda_n), Vector3::zeros(), &mut va, &mut wa, &mut vb, &mut wb);
+        s.push(c, c.n * (new_n - c.lambda_n), Vector3::zeros());
         c.lambda_n = new_n;
         // Friction: in the tangent plane, within the cone.
-        let v = rel(&va, &wa, &vb, &wb);
+        let v = s.relative(c);
         let vt = v - c.n * c.n.dot(&v);
         let mut ft = c.lambda_t - vt * c.mass_t;
         let limit = c.friction * c.lambda_n;
@@ -167,29 +189,17 @@ fn solve(
         if norm > limit {
             ft *= limit / norm;
         }
-        push(ft - c.lambda_t, Vector3::zeros(), &mut va, &mut wa, &mut vb, &mut wb);
+        s.push(c, ft - c.lambda_t, Vector3::zeros());
         c.lambda_t = ft;
         // Rolling resistance.
-        let mut roll = c.lambda_roll - (wa - wb) * c.mass_roll;
+        let mut roll = c.lambda_roll - (s.wa - s.wb) * c.mass_roll;
         let limit = params.rolling_resistance * c.roll_arm * c.lambda_n;
         let norm = roll.norm();
         if norm > limit {
             roll *= limit / norm;
         }
-        push(Vector3::zeros(), roll - c.lambda_roll, &mut va, &mut wa, &mut vb, &mut wb);
+        s.push(c, Vector3::zeros(), roll - c.lambda_roll);
         c.lambda_roll = roll;
-        let a = &mut world.bodies[c.a as usize];
-        (a.v, a.w) = (va, wa);
-        match c.b {
-            Other::Sphere(j) => {
-                let b = &mut world.bodies[j as usize];
-                (b.v, b.w) = (vb, wb);
-            }
-            Other::Shape(k) => {
-                let (lin, ang) = &mut world.shape_impulse[k as usize];
-                *lin -= p_total;
-                *ang -= (c.rb - references[k as usize]).cross(&p_total) + l_total;
-            }
-        }
+        s.store(world, c, references);
     }
 }

@@ -143,7 +143,10 @@ impl SphereWorld {
             return Err(ParamError {
                 field: format!("spheres[{i}].ignores"),
                 value: format!("shapes[{}]", id.0),
-                allowed: format!("a shape of index 0 to {}", self.shapes.len().min(64).saturating_sub(1)),
+                allowed: match self.shapes.len().min(64) {
+                    0 => "a shape's id (the world has none yet)".into(),
+                    n => format!("a shape of index 0 to {}", n - 1),
+                },
             });
         }
         self.body_mut(i)?;
@@ -165,7 +168,7 @@ impl SphereWorld {
     fn body_mut(&mut self, i: usize) -> Result<&mut Body, ParamError> {
         let n = self.bodies.len();
         self.bodies.get_mut(i).ok_or_else(|| ParamError {
-            field: "sphere".into(),
+            field: "spheres".into(),
             value: i.to_string(),
             allowed: format!("an index of 0 to {}", n.saturating_sub(1)),
         })
