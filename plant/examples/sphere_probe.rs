@@ -20,6 +20,7 @@
 
 use std::time::Instant;
 
+use loader_gym_plant::Rng;
 use loader_gym_plant::pile::spheres::{HeightField, Shape, SolverParams, SphereWorld};
 use nalgebra::{Matrix3, Vector3};
 
@@ -37,27 +38,11 @@ const DENSITY: f32 = 2700.0;
 /// Rock-on-rock and rock-on-steel friction [-].
 const MU: f32 = 0.7;
 
-/// A small xorshift generator (the probe's own; determinism within the run).
-struct Rng(u64);
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
-
 /// The pour: sphere centres and radii on a lattice over the heap's region, sizes
 /// normal around `mean_d` (sd 0.2 of it, within 0.6-1.5 of it).
 fn pour(n: usize, mean_d: f32, back: f32, width: f32) -> Vec<(V, f32)> {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    let sizes: Vec<f32> = (0..n)
-        .map(|_| {
-            let g = (0..6).map(|_| rng.f()).sum::<f32>() - 3.0; // about normal, sd 0.71
-            (mean_d * (1.0 + 0.28 * g)).clamp(0.6 * mean_d, 1.5 * mean_d)
-        })
-        .collect();
+    let mut rng = Rng::stream(1, 1);
+    let sizes: Vec<f32> = (0..n).map(|_| (mean_d * (1.0 + 0.2 * rng.normal() as f32)).clamp(0.6 * mean_d, 1.5 * mean_d)).collect();
     let d_max = sizes.iter().cloned().fold(0.0, f32::max);
     let per_row = ((width - 0.1) / (d_max * 1.05)) as usize;
     let per_col = ((back - 0.3) / (d_max * 1.05)) as usize;
@@ -66,8 +51,8 @@ fn pour(n: usize, mean_d: f32, back: f32, width: f32) -> Vec<(V, f32)> {
         .enumerate()
         .map(|(k, &s)| {
             let (a, b, c) = (k % per_row, (k / per_row) % per_col, k / (per_row * per_col));
-            let x = back - 0.5 * d_max - b as f32 * d_max * 1.05 - 0.02 * rng.f();
-            let y = -0.5 * width + 0.55 * d_max + a as f32 * d_max * 1.05 + 0.02 * rng.f();
+            let x = back - 0.5 * d_max - b as f32 * d_max * 1.05 - 0.02 * rng.uniform() as f32;
+            let y = -0.5 * width + 0.55 * d_max + a as f32 * d_max * 1.05 + 0.02 * rng.uniform() as f32;
             let z = 0.5 * d_max + c as f32 * d_max * 1.05;
             ([x, y, z], 0.5 * s)
         })
@@ -370,7 +355,7 @@ fn layer_on_a_face(n: usize, dt: f32, substeps: usize, rounds: usize) {
         ] {
             world.add_shape(Shape::HalfSpace { point, normal, friction: MU as f64 }).expect("a wall");
         }
-        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut rng = Rng::stream(1, 2);
         let spacing = 0.16 * 1.2;
         let (nx, ny) = ((back / spacing) as usize, (width / spacing) as usize);
         let mut lift = 0.0;
@@ -380,7 +365,7 @@ fn layer_on_a_face(n: usize, dt: f32, substeps: usize, rounds: usize) {
                     break;
                 }
                 let (x, y) = ((k % nx) as f64 * spacing + 0.5 * spacing, ((k / nx) as f64 + 0.5) * spacing - 0.5 * width);
-                let r = 0.08 * (0.7 + 0.6 * rng.f() as f64);
+                let r = 0.08 * (0.7 + 0.6 * rng.uniform());
                 world.add_sphere([x, y, surface(x) + lift + 0.6 * spacing], r, DENSITY as f64, MU as f64).expect("a sphere");
             }
             lift += spacing;
