@@ -2,7 +2,9 @@
 //! granite, R520S Case 2 on the Queen's pile), seeds 1..=N, against the field's
 //! payloads. `cargo run --release -p loader-gym-episode --example multiscale_alc -- 10`
 //! (then optionally pile models, `reduced,multiscale`, and one machine, `st14`);
-//! `TARGET_N=11e6` sets Case 3's target force [N] (the study's 11 MN for the ST14).
+//! `TARGET_N=11e6` sets Case 3's target force [N] (the study's 11 MN for the ST14);
+//! `COARSE=spheres` puts the coarse layer on the plant's sphere solver, and
+//! `BODY_SCALE=0.34` resolves it in fragments of that factor on the field's sizes.
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
@@ -22,7 +24,13 @@ fn main() {
         }
         for &model in &models {
             let st = StudySetup::named(machine).unwrap();
-            let pp = st.plant_params(model);
+            let mut pp = st.plant_params(model);
+            if std::env::var("COARSE").is_ok_and(|c| c == "spheres") {
+                pp.multiscale.coarse_solver = loader_gym_plant::pile::CoarseSolver::Spheres;
+            }
+            if let Ok(s) = std::env::var("BODY_SCALE") {
+                pp.multiscale.body_size_scale = s.parse().unwrap_or_else(|_| panic!("BODY_SCALE = {s}: allowed a factor, e.g. 0.34"));
+            }
             let mut p = alc_preset(&pp.machine, policy).unwrap();
             if let Ok(s) = std::env::var("TARGET_N") {
                 let f = s.parse::<f64>().unwrap_or_else(|_| panic!("TARGET_N = {s}: allowed a force in N, e.g. 11e6"));

@@ -1,27 +1,33 @@
 //! The multiscale pile: built at the preset's height, face and bulk density; at rest
 //! it stays at rest; a dig conserves the continuum's material (what leaves the pile is
 //! in the bucket); an oversize boulder concentrates the reaction on the bucket; the
-//! same seed gives the same trajectory bit for bit. One seed family keeps the builds
+//! same seed gives the same trajectory bit for bit. Each for both coarse-layer
+//! solvers (rapier's hulls and the plant's spheres). One seed family keeps the builds
 //! (once per test process) short.
 
 use std::sync::Arc;
 
 mod common;
 use common::{body_params, displacements};
-use loader_gym_plant::pile::{Coupling, Pile, Sweep};
+use loader_gym_plant::pile::{CoarseSolver, Coupling, Pile, Sweep};
 use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams};
 use nalgebra::Vector2;
 
 const PILES: [(&str, &str); 2] = [("st14", "drift165_granite"), ("r520s", "queens_limestone")];
 
-fn params(machine: &str, pile: &str) -> PlantParams {
-    body_params(machine, pile, PileModel::Multiscale)
+const SOLVERS: [CoarseSolver; 2] = [CoarseSolver::Rapier, CoarseSolver::Spheres];
+
+fn params(machine: &str, pile: &str, solver: CoarseSolver) -> PlantParams {
+    let mut p = body_params(machine, pile, PileModel::Multiscale);
+    p.multiscale.coarse_solver = solver;
+    p
 }
 
 #[test]
 fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
-    for (machine, pile) in PILES {
-        let p = params(machine, pile);
+    for (solver, (machine, pile)) in SOLVERS.into_iter().flat_map(|s| PILES.map(|m| (s, m))) {
+        let p = params(machine, pile, solver);
+        let machine = format!("{machine} ({solver:?})");
         let plant = Plant::new(p.clone(), 1).unwrap();
         let b = plant.pile().multiscale().unwrap().built();
         let preset_density = p.pile.rock_density_kg_m3 * (1.0 - p.pile.porosity);
@@ -40,11 +46,11 @@ fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
 
 #[test]
 fn a_settled_pile_left_alone_stays_at_rest() {
-    for (machine, pile) in PILES {
+    for (solver, (machine, pile)) in SOLVERS.into_iter().flat_map(|s| PILES.map(|m| (s, m))) {
         // The machine parked 3 m from the toe (clear of the strays in front of it),
         // nothing commanded, for 3 s; each episode's fragments with their own
         // densities and friction (the layer resettles under them at reset).
-        let mut p = params(machine, pile);
+        let mut p = params(machine, pile, solver);
         p.initial.lip_to_toe_m = 3.0;
         let mut plant = Plant::new(p, 1).unwrap();
         for seed in 1..=4 {
@@ -65,7 +71,7 @@ fn a_settled_pile_left_alone_stays_at_rest() {
             // Nothing creeps or flies: over the 3 s, and over the last second, when
             // nothing may still be travelling. (Travel, not the speed at the end: a
             // small fragment wedged on the face can wobble in place at a few cm/s.)
-            let at = format!("{machine}, seed {seed} (resettled {:.1} s)", ms.resettled_s());
+            let at = format!("{machine} ({solver:?}), seed {seed} (resettled {:.1} s)", ms.resettled_s());
             assert!(median < 2e-4 && p99 < 5e-3 && max < 0.1, "{at}: displacement median {median} p99 {p99} max {max} m");
             let last = displacements(&at_2s, &after);
             assert!(last[last.len() - 1] < 0.03, "{at}: a fragment travelled {} m in the last second", last[last.len() - 1]);
@@ -76,7 +82,13 @@ fn a_settled_pile_left_alone_stays_at_rest() {
 
 #[test]
 fn a_dig_conserves_the_continuum_and_fills_the_bucket() {
-    let mut plant = Plant::new(params("st14", "drift165_granite"), 5).unwrap();
+    for solver in SOLVERS {
+        dig_conserves(solver);
+    }
+}
+
+fn dig_conserves(solver: CoarseSolver) {
+    let mut plant = Plant::new(params("st14", "drift165_granite", solver), 5).unwrap();
     let volume = plant.pile().multiscale().unwrap().continuum().volume_m3();
     let stroke = plant.params().machine.bucket_cylinder.stroke_m;
     for i in 0..200 {
@@ -86,15 +98,21 @@ fn a_dig_conserves_the_continuum_and_fills_the_bucket() {
     }
     let ms = plant.pile().multiscale().unwrap();
     let (_, fragments_kg, continuum_in) = ms.contents();
-    assert!(continuum_in > 1.0, "only {continuum_in:.2} m^3 of the continuum entered the bucket");
-    assert!((ms.continuum().volume_m3() + continuum_in - volume).abs() < 1e-6 * volume, "material appeared or vanished");
+    assert!(continuum_in > 1.0, "{solver:?}: only {continuum_in:.2} m^3 of the continuum entered the bucket");
+    assert!((ms.continuum().volume_m3() + continuum_in - volume).abs() < 1e-6 * volume, "{solver:?}: material appeared or vanished");
     let truth = plant.truth();
-    assert!(truth.payload_kg >= fragments_kg, "payload {} kg below the fragments' {fragments_kg} kg", truth.payload_kg);
+    assert!(truth.payload_kg >= fragments_kg, "{solver:?}: payload {} kg below the fragments' {fragments_kg} kg", truth.payload_kg);
 }
 
 #[test]
 fn an_oversize_boulder_concentrates_the_reaction_on_the_bucket() {
-    let mut p = params("st14", "drift165_granite");
+    for solver in SOLVERS {
+        boulder_concentrates(solver);
+    }
+}
+
+fn boulder_concentrates(solver: CoarseSolver) {
+    let mut p = params("st14", "drift165_granite", solver);
     p.pile.oversize_mean_count = 4.0;
     let shape = p.rock_bucket();
     let dt = p.rocks.physics_dt_s;
@@ -138,18 +156,24 @@ fn an_oversize_boulder_concentrates_the_reaction_on_the_bucket() {
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
         trace.push((x(i + 1), eng.oversize, w.force.norm()));
     }
-    let first = trace.iter().position(|t| t.1).expect("the bucket ploughed to the boulder without touching it");
+    let first = trace.iter().position(|t| t.1).unwrap_or_else(|| panic!("{solver:?}: the bucket ploughed to the boulder without touching it"));
     assert!(trace[..first].iter().all(|t| !t.1));
     let mut before: Vec<f64> = trace[..first].iter().filter(|t| t.0 > 0.0).map(|t| t.2).collect();
     before.sort_by(f64::total_cmp);
     let typical = before.get(before.len() * 9 / 10).copied().unwrap_or(0.0);
     let peak = trace[first..].iter().filter(|t| t.1).map(|t| t.2).fold(0.0, f64::max);
-    assert!(peak > 2.0 * typical.max(1e3), "boulder at {target:?}: peak {peak:.0} N against the ordinary 90th percentile {typical:.0} N");
+    assert!(peak > 2.0 * typical.max(1e3), "{solver:?}: boulder at {target:?}: peak {peak:.0} N against the ordinary 90th percentile {typical:.0} N");
 }
 
 #[test]
 fn the_same_seed_and_commands_give_the_same_trajectory_bit_for_bit() {
-    let params = params("st14", "drift165_granite");
+    for solver in SOLVERS {
+        same_trajectory(solver);
+    }
+}
+
+fn same_trajectory(solver: CoarseSolver) {
+    let params = params("st14", "drift165_granite", solver);
     let run = |seed: u64| {
         let mut plant = Plant::new(params.clone(), seed).unwrap();
         let mut bits = Vec::new();
@@ -163,6 +187,6 @@ fn the_same_seed_and_commands_give_the_same_trajectory_bit_for_bit() {
         bits
     };
     let a = run(11);
-    assert_eq!(a, run(11));
-    assert_ne!(a, run(12), "another seed gives another pile");
+    assert_eq!(a, run(11), "{solver:?}");
+    assert_ne!(a, run(12), "{solver:?}: another seed gives another pile");
 }

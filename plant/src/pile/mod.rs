@@ -17,7 +17,7 @@ pub mod spheres;
 pub use engagement::{Coupling, Engagement, ResistanceLaws, Wrench};
 pub use interface::{Capture, Disc, Pile, Sweep};
 pub use model::{AnyPile, PileModel};
-pub use multiscale::{MultiscaleParams, MultiscalePile};
+pub use multiscale::{CoarseSolver, MultiscaleParams, MultiscalePile};
 pub use params::{FloorParams, PileParams};
 pub use presets::{PILE_PRESETS, pile_preset};
 pub use reduced::ReducedPile;

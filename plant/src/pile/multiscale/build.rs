@@ -5,20 +5,21 @@
 //! a snapshot. Snapshots are built once per process for each (pile, parameters,
 //! bucket width, family) and shared; every episode clones one.
 
-use std::collections::HashMap;
 use std::sync::Arc;
 
 use rapier3d::prelude::*;
 
 use super::continuum::{Continuum, Wedge};
-use super::params::MultiscaleParams;
-use super::surface::Surface;
+use super::layer::Layer;
+use super::params::{CoarseSolver, MultiscaleParams};
+use super::rapier_layer::RapierLayer;
+use super::sphere_layer::SphereLayer;
 use crate::pile::PileParams;
 use crate::pile::rocks::RockParams;
+use crate::pile::rocks::bucket::BucketShape;
 use crate::pile::rocks::fragments::{Fragment, fragment, mean_volume, ordinary_size};
-use crate::pile::rocks::pour::POUR_DAMPING;
 use crate::pile::rocks::shared::shared;
-use crate::pile::rocks::world::{FEET, FragmentRecord, RockWorld, SURFACE};
+use crate::pile::rocks::world::{FEET, SURFACE};
 use crate::rng::Rng;
 use crate::streams;
 
@@ -34,8 +35,8 @@ pub struct BuildSpec {
     pub rocks: RockParams,
     /// The split between continuum and bodies.
     pub multiscale: MultiscaleParams,
-    /// Bucket width, which sets the pile's width and the continuum's cells [m].
-    pub bucket_width_m: f64,
+    /// The bucket, whose width sets the pile's width and the continuum's cells.
+    pub bucket: BucketShape,
     /// Seed family [-].
     pub family: u32,
 }
@@ -43,12 +44,8 @@ pub struct BuildSpec {
 /// A built pile, ready to be cloned into an episode.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
-    /// The rapier world: floor, walls, the continuum's surface, the fragments.
-    pub world: RockWorld,
-    /// The continuum's surface as the fragments' feet meet it.
-    pub surface: Surface,
-    /// Index in `world.fragments` of each fragment's (hull) collider.
-    pub fragment_of: HashMap<ColliderHandle, usize>,
+    /// The coarse layer: its fragments, the surface they rest on, and the bucket.
+    pub(crate) layer: Layer,
     /// The continuum.
     pub continuum: Continuum,
     /// Where the continuum's face meets the floor [m].
@@ -71,6 +68,19 @@ pub struct Snapshot {
     pub body_mass_share: f64,
 }
 
+/// A fragment placed to be poured: its centre [m], equivalent diameter [m], whether
+/// it is oversize, and its shape.
+pub struct Placed<F> {
+    /// Centre [m].
+    pub centre: Vector,
+    /// Equivalent diameter [m].
+    pub size_m: f64,
+    /// True for the preset's oversize fragments.
+    pub oversize: bool,
+    /// Its shape.
+    pub fragment: F,
+}
+
 /// The shared snapshot for `spec`, built on first use.
 pub fn snapshot(spec: &BuildSpec) -> Arc<Snapshot> {
     shared(format!("{spec:?}"), || build(spec))
@@ -79,9 +89,9 @@ pub fn snapshot(spec: &BuildSpec) -> Arc<Snapshot> {
 fn build(spec: &BuildSpec) -> Snapshot {
     let (p, r, m) = (&spec.pile, &spec.rocks, &spec.multiscale);
     let mut rng = Rng::stream(spec.family as u64, streams::MULTISCALE_BUILD);
-    let width = spec.bucket_width_m * (1.0 + 2.0 * r.side_clearance_widths);
+    let width = spec.bucket.width_m * (1.0 + 2.0 * r.side_clearance_widths);
     let (h, slope) = (p.height_m, p.face_angle_rad.tan());
-    let back_x = h / slope + r.top_length_widths * spec.bucket_width_m;
+    let back_x = h / slope + r.top_length_widths * spec.bucket.width_m;
 
     // The coarse layer's fragments: the preset's sizes (scaled), coarse-grained if
     // the layer would need more than `max_fragments`.
@@ -90,7 +100,7 @@ fn build(spec: &BuildSpec) -> Snapshot {
     // The continuum: the preset's wedge set back by the layer's thickness, normal to
     // the face.
     let setback = thickness / p.face_angle_rad.sin();
-    let cell = spec.bucket_width_m / m.cells_across_bucket;
+    let cell = spec.bucket.width_m / m.cells_across_bucket;
     let repose = (p.face_angle_rad + m.repose_margin_rad).tan();
     let continuum = Continuum::wedge(&Wedge {
         front_m: -FRONT_M,
@@ -111,14 +121,9 @@ fn build(spec: &BuildSpec) -> Snapshot {
     sd *= coarse_grain;
     let count = (solid / mean_volume(mean, sd, r.max_size_sd)).round() as usize;
 
-    let mut world = RockWorld::new(r.physics_dt_s, r.substeps);
-    world.add_enclosure(width, back_x, h, r.rock_friction);
-    let surface_stride = ((m.surface_spacing_sizes * mean / cell).floor() as usize).max(1);
-    let surface = Surface::build(&mut world, &continuum, surface_stride, m.surface_tile_m, m.surface_friction);
-
     // Oversize boulders first, on the continuum's face where a bucket digs, then the
     // layer rained over the footprint in sheets following the surface, largest first.
-    let mut placed: Vec<(Vector, Fragment, bool)> = Vec::new();
+    let mut placed: Vec<Placed<Fragment>> = Vec::new();
     let toe_to_top = (h - thickness) / slope;
     for _ in 0..(rng.poisson(p.oversize_mean_count) as usize).min(8) {
         let size = p.fragment_size_m + rng.range(2.5, 4.0) * p.fragment_size_sd_m;
@@ -127,8 +132,8 @@ fn build(spec: &BuildSpec) -> Snapshot {
         let x = setback + rng.range(0.15, 0.8) * toe_to_top;
         let y = (rng.uniform() - 0.5) * (width - 2.0 * rad).max(0.0);
         let centre = Vector::new(x as f32, y as f32, (continuum.height_at(x, y) + rad) as f32);
-        if placed.iter().all(|(c, f, _)| (c.distance(centre) as f64) > f.bounding_radius_m + rad) {
-            placed.push((centre, frag, true));
+        if placed.iter().all(|f| (f.centre.distance(centre) as f64) > f.fragment.bounding_radius_m + rad) {
+            placed.push(Placed { centre, size_m: frag.size_m, oversize: true, fragment: frag });
         }
     }
     let mut sizes: Vec<f64> = (0..count).map(|_| ordinary_size(&mut rng, mean, sd, r.max_size_sd)).collect();
@@ -146,64 +151,30 @@ fn build(spec: &BuildSpec) -> Snapshot {
             let (x, y) = ((i % nx) as f64 * spacing + 0.5 * spacing, ((i / nx) as f64 + 0.5) * spacing - 0.5 * ny as f64 * spacing);
             let z = continuum.height_at(x, y) + lift + 0.6 * spacing;
             let centre = Vector::new(x as f32, y as f32, z as f32);
-            let clear =
-                placed.iter().filter(|(_, _, big)| *big).all(|(c, f, _)| (c.distance(centre) as f64) > f.bounding_radius_m + 0.5 * spacing);
+            let clear = placed
+                .iter()
+                .filter(|f| f.oversize)
+                .all(|f| (f.centre.distance(centre) as f64) > f.fragment.bounding_radius_m + 0.5 * spacing);
             if clear {
-                placed.push((centre, fragment(&mut rng, sizes[next]), false));
+                let frag = fragment(&mut rng, sizes[next]);
+                placed.push(Placed { centre, size_m: frag.size_m, oversize: false, fragment: frag });
                 next += 1;
             }
         }
         lift += spacing;
     }
-    for (centre, frag, big) in placed {
-        let axis = Vector::new(rng.normal() as f32, rng.normal() as f32, rng.normal() as f32).normalize_or_zero();
-        let rotation = Rotation::from_scaled_axis(axis * (rng.uniform() * std::f64::consts::PI) as f32);
-        let feet = feet(&frag);
-        let pose = Pose::from_parts(centre, rotation);
-        let (body, handle) = world.add_fragment(pose, frag.shape, p.rock_density_kg_m3, r.rock_friction, POUR_DAMPING, false);
-        let feet =
-            ColliderBuilder::new(feet).density(0.0).friction(m.surface_friction as f32).restitution(0.0).collision_groups(FEET_ON_SURFACE);
-        let feet = world.colliders.insert_with_parent(feet, body, &mut world.bodies);
-        world.fragments.push(FragmentRecord {
-            body,
-            collider: handle,
-            size_m: frag.size_m,
-            oversize: big,
-            frozen: false,
-            feet: Some(feet),
-        });
-    }
-    for _ in 0..(r.settle_s / r.physics_dt_s).ceil() as usize {
-        world.step();
-    }
-    // Undamped and settled again, none asleep: the pour's damping would let fragments
-    // rest on slopes they slide down without it. Then they may sleep.
-    for f in &world.fragments {
-        let b = &mut world.bodies[f.body];
-        b.set_linear_damping(0.0);
-        b.set_angular_damping(r.rolling_damping_per_s as f32);
-    }
-    for _ in 0..(r.settle_s / r.physics_dt_s).ceil() as usize {
-        world.step();
-    }
-    for f in &mut world.fragments {
-        let b = &mut world.bodies[f.body];
-        *b.activation_mut() = if r.sleep { RigidBodyActivation::active() } else { RigidBodyActivation::cannot_sleep() };
-        if b.translation().x as f64 > r.freeze_beyond_m {
-            b.set_body_type(RigidBodyType::Fixed, false);
-            f.frozen = true;
-        }
-    }
+    let layer = match m.coarse_solver {
+        CoarseSolver::Rapier => Layer::Rapier(RapierLayer::build((p, r, m), &continuum, (width, back_x, mean), placed, &mut rng)),
+        CoarseSolver::Spheres => Layer::Spheres(SphereLayer::build((p, r, m), &continuum, (width, back_x), &spec.bucket, placed)),
+    };
 
-    let body_mass = world.fragments.iter().map(|f| world.colliders[f.collider].mass() as f64).sum::<f64>();
+    let fragments = layer.fragments();
+    let body_mass = fragments.iter().map(|f| f.2).sum::<f64>();
     let continuum_mass = continuum.volume_m3() * p.rock_density_kg_m3 * (1.0 - p.porosity);
-    let built = measure(&world, &continuum, back_x, width, mean);
+    let built = measure(&fragments, &continuum, back_x, width, mean);
     let bulk_density_kg_m3 = (body_mass + continuum_mass) / (built.section_m2 * width).max(1e-9);
-    let fragment_of = world.fragments.iter().enumerate().map(|(i, f)| (f.collider, i)).collect();
     Snapshot {
-        world,
-        surface,
-        fragment_of,
+        layer,
         continuum,
         continuum_toe_m: setback,
         continuum_slope: slope,
@@ -219,31 +190,6 @@ fn build(spec: &BuildSpec) -> Snapshot {
 /// The collision groups of feet that rest on the continuum.
 pub const FEET_ON_SURFACE: InteractionGroups = InteractionGroups::new(FEET, SURFACE, InteractionTestMode::And);
 
-/// Radius of a fragment's feet, in its sizes [-].
-const FOOT_SIZES: f64 = 0.08;
-
-/// The balls a fragment rests on the continuum with: one at every vertex of its hull,
-/// inside it and reaching it. The continuum's surface touches only these (a ball on a
-/// triangle is a cheap contact; a hull on a triangle costs a polyhedral clipping per
-/// triangle under it: 2.4x the whole step's time on the coarse layer, measured),
-/// while rock, bucket, floor and walls touch the hull. Massless: the hull carries the
-/// fragment's mass.
-fn feet(frag: &Fragment) -> SharedShape {
-    let r = (FOOT_SIZES * frag.size_m) as f32;
-    let balls = frag
-        .shape
-        .as_convex_polyhedron()
-        .expect("fragments are convex hulls")
-        .points()
-        .iter()
-        .map(|v| {
-            let inward = if v.length() > r { *v * (1.0 - r / v.length()) } else { Vector::ZERO };
-            (Pose::from_translation(inward), SharedShape::ball(r))
-        })
-        .collect();
-    SharedShape::compound(balls)
-}
-
 /// The built pile's surface as measured.
 struct Built {
     height_m: f64,
@@ -258,7 +204,7 @@ struct Built {
 /// percentile; face: the rise from 20 % to 80 % of that height over the run between
 /// where the profile first reaches each; section: the area under the profile from
 /// the toe (x = 0) back.
-fn measure(world: &RockWorld, continuum: &Continuum, back_x: f64, width: f64, bin: f64) -> Built {
+fn measure(fragments: &[([f64; 3], f64, f64)], continuum: &Continuum, back_x: f64, width: f64, bin: f64) -> Built {
     let (nx, ny) = (((back_x / bin).ceil() as usize).max(1), ((width / bin).floor() as usize).max(1));
     let dy = width / ny as f64;
     let mut grid = vec![0.0f64; nx * ny];
@@ -267,16 +213,15 @@ fn measure(world: &RockWorld, continuum: &Continuum, back_x: f64, width: f64, bi
             grid[iy * nx + ix] = continuum.height_at((ix as f64 + 0.5) * bin, (iy as f64 + 0.5) * dy - 0.5 * width);
         }
     }
-    for f in &world.fragments {
-        let t = world.bodies[f.body].translation();
-        let (x, y) = (t.x as f64, t.y as f64 + 0.5 * width);
+    for &(t, size_m, _) in fragments {
+        let (x, y) = (t[0], t[1] + 0.5 * width);
         if x < 0.0 || y < 0.0 {
             continue;
         }
         let (ix, iy) = ((x / bin) as usize, (y / dy) as usize);
         if ix < nx && iy < ny {
             let g = &mut grid[iy * nx + ix];
-            *g = g.max(t.z as f64 + 0.5 * f.size_m);
+            *g = g.max(t[2] + 0.5 * size_m);
         }
     }
     let profile: Vec<f64> = (0..nx).map(|ix| (0..ny).map(|iy| grid[iy * nx + ix]).sum::<f64>() / ny as f64).collect();

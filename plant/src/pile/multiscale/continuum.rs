@@ -172,6 +172,12 @@ impl Continuum {
         true
     }
 
+    /// The surface as a grid: the first cell centre (x, y) [m], the cell side [m], the
+    /// cells along x and y, and the heights, x fastest [m].
+    pub fn grid(&self) -> ([f64; 2], f64, [usize; 2], &[f64]) {
+        ([self.x0, self.y0], self.cell, [self.nx, self.ny], &self.h)
+    }
+
     /// The first and last cell centres: (x first, y first, x last, y last) [m].
     pub fn extent(&self) -> (f64, f64, f64, f64) {
         let (nx, ny) = ((self.nx - 1) as f64, (self.ny - 1) as f64);

@@ -11,10 +11,12 @@
 //!   FEE-shaped law of the reduced pile (with the same heterogeneity: cohesion,
 //!   settled state, fluctuation along the path) evaluated on the dug surface: the
 //!   depth of material standing ahead of the lip, not a fixed wedge.
-//! - The rigid fragments (rapier3d, the rock pile's hulls and load cell) are the coarse
-//!   layer on the surface and the oversize boulders under it, resting on the
-//!   continuum through a height field rebuilt as it changes. Their reaction on the
-//!   bucket, friction and the weight of those it holds included, is measured.
+//! - The rigid fragments are the coarse layer on the surface and the oversize boulders
+//!   under it, resting on the continuum through a height field brought up to it as it
+//!   changes (`layer.rs`): either the rock pile's hulls and load cell in rapier3d
+//!   (`rapier_layer.rs`) or spheres in the plant's own solver (`sphere_layer.rs`).
+//!   Their reaction on the bucket, friction and the weight of those it holds
+//!   included, is measured.
 //!
 //! The plant gets both (`Coupling::Combined`) and adds the weight of the continuum the
 //! bucket holds; the payload is that continuum at its bulk density plus the fragments
@@ -22,29 +24,31 @@
 
 mod build;
 mod continuum;
+mod layer;
 mod params;
+mod rapier_layer;
+mod sphere_layer;
 mod surface;
 
 use std::sync::Arc;
 
 use nalgebra::Vector2;
-use rapier3d::prelude::*;
 
 pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
 pub use continuum::{Continuum, Wedge};
-pub use params::MultiscaleParams;
-use surface::Surface;
+use layer::{Episode, Layer};
+pub use params::{CoarseSolver, MultiscaleParams};
 
-use super::rocks::bucket::{BucketShape, LoadCell, bucket_pose, settle as settle_world};
-use super::rocks::world::RockWorld;
+use super::rocks::bucket::BucketShape;
 use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};
 use crate::pile::rocks::RockParams;
 use crate::rng::Rng;
 use crate::streams;
 use crate::variation::Variation;
 
-/// Where the bucket waits before the machine first places it [m].
-const PARK: Vector = Vector::new(-50.0, 0.0, 20.0);
+/// Where the bucket waits before the machine first places it, in the pile's x-z
+/// plane [m].
+const PARK: Vector2<f64> = Vector2::new(-50.0, 20.0);
 
 /// Length of continuum behind the heel and ahead of the lip that relaxes each step [m].
 const RELAX_REACH_M: f64 = 3.0;
@@ -67,14 +71,12 @@ pub struct MultiscalePile {
     /// The continuum's laws and heterogeneity (its own wedge is not used).
     laws: ReducedPile,
     continuum: Continuum,
-    /// The fragments' feet rest on this surface of the continuum.
-    surface: Surface,
+    /// The coarse layer and the bucket in it.
+    layer: Layer,
     /// True when the continuum changed since the surface was rebuilt.
     surface_stale: bool,
     /// Time since the surface was last updated [s].
     since_surface_s: f64,
-    world: RockWorld,
-    cell: Option<LoadCell>,
     placed: bool,
     reaction: Wrench,
     oversize_contact: bool,
@@ -100,14 +102,13 @@ impl MultiscalePile {
     ) -> Self {
         let stride = ((rocks.physics_dt_s / plant_dt_s).round() as u32).max(1);
         let dt = stride as f64 * plant_dt_s;
-        let snapshot = pick(&pile, &rocks, &multiscale, shape.width_m, dt, seed).1;
+        let snapshot = pick(&pile, &rocks, &multiscale, &shape, dt, seed).1;
         // The laws' pile: the bodies carry the oversize boulders.
         let law_params = Arc::new(PileParams { oversize_mean_count: 0.0, ..(*pile).clone() });
         let mut p = MultiscalePile {
             laws: ReducedPile::new(law_params, seed, sample_volume_m3),
             continuum: snapshot.continuum.clone(),
-            surface: snapshot.surface.clone(),
-            world: snapshot.world.clone(),
+            layer: snapshot.layer.clone(),
             snapshot,
             pile,
             rocks,
@@ -119,7 +120,6 @@ impl MultiscalePile {
             counter: 0,
             surface_stale: false,
             since_surface_s: 0.0,
-            cell: None,
             placed: false,
             reaction: Wrench::default(),
             oversize_contact: false,
@@ -143,46 +143,33 @@ impl MultiscalePile {
 
     /// Number of rigid fragments.
     pub fn fragment_count(&self) -> usize {
-        self.world.fragments.len()
+        self.layer.fragment_count()
     }
 
-    /// Number of fragments that are dynamic and awake now.
+    /// Number of fragments that move now (awake, not frozen).
     pub fn awake_fragments(&self) -> usize {
-        self.world.awake_fragments()
+        self.layer.awake_fragments()
     }
 
     /// Largest fragment speed [m/s] (a pile at rest is near zero).
     pub fn max_fragment_speed(&self) -> f64 {
-        self.world.max_fragment_speed()
+        self.layer.max_fragment_speed()
     }
 
     /// Position of the fastest fragment, world frame [m] (for diagnosing a pile that
     /// does not come to rest).
     pub fn fastest_fragment(&self) -> [f64; 3] {
-        let b = &self.world.bodies;
-        let f = self.world.fragments.iter().max_by(|a, c| b[a.body].linvel().length().total_cmp(&b[c.body].linvel().length()));
-        f.map(|f| b[f.body].translation()).map(|t| [t.x as f64, t.y as f64, t.z as f64]).unwrap_or_default()
+        self.layer.fastest_fragment()
     }
 
     /// Centre positions of every fragment, world frame [m] (for tests and plots).
     pub fn fragment_positions(&self) -> Vec<[f64; 3]> {
-        self.positions(false)
+        self.layer.positions(false)
     }
 
     /// Centre positions of the oversize fragments, world frame [m].
     pub fn oversize_positions(&self) -> Vec<[f64; 3]> {
-        self.positions(true)
-    }
-
-    fn positions(&self, oversize_only: bool) -> Vec<[f64; 3]> {
-        let b = &self.world.bodies;
-        self.world
-            .fragments
-            .iter()
-            .filter(|f| f.oversize || !oversize_only)
-            .map(|f| b[f.body].translation())
-            .map(|t| [t.x as f64, t.y as f64, t.z as f64])
-            .collect()
+        self.layer.positions(true)
     }
 
     /// What the bucket holds now: fragments (count, true mass [kg]) and continuum
@@ -193,7 +180,7 @@ impl MultiscalePile {
 
     /// Advances the rock world by `seconds` with the bucket where it is.
     pub fn settle(&mut self, seconds: f64) {
-        settle_world(&mut self.world, self.cell.as_mut(), self.dt, seconds);
+        self.layer.settle(self.dt, seconds);
     }
 
     /// Lets the coarse layer come to rest under this episode's densities and friction:
@@ -254,67 +241,18 @@ impl MultiscalePile {
         taken
     }
 
-    fn physics_step(&mut self, target: Pose) {
-        let dt = self.dt as f32;
+    fn physics_step(&mut self, sweep: &Sweep) {
         self.since_surface_s += self.dt;
         if self.surface_stale && self.since_surface_s + 1e-9 >= self.multiscale.surface_update_s {
             self.since_surface_s = 0.0;
-            self.surface.update(&mut self.world, &self.continuum);
+            self.layer.update_surface(&self.continuum);
             self.surface_stale = false;
         }
-        let Some(cell) = &mut self.cell else { return };
-        cell.drive(&mut self.world, target, dt);
-        self.world.step();
-        cell.read(&self.world, dt);
-        self.reaction = cell.wrench(&self.world, &target);
-        let bucket = cell.body;
-        let touching = self.touching(bucket);
-        self.oversize_contact = self.world.fragments.iter().zip(&touching).any(|(f, &t)| f.oversize && t);
-        self.yield_to_bucket(&touching);
-        let to_bucket = self.world.bodies[bucket].position().inverse();
-        let mut held = (0, 0.0, 0.0);
-        for f in &self.world.fragments {
-            let b = &self.world.bodies[f.body];
-            if self.shape.holds(&to_bucket, b.mass_properties().world_com) {
-                held.0 += 1;
-                held.1 += b.mass() as f64;
-                held.2 += std::f64::consts::PI / 6.0 * f.size_m.powi(3);
-            }
+        if let Some(step) = self.layer.step(sweep.lip_to, sweep.floor_dir, &self.shape, self.dt) {
+            self.reaction = step.reaction;
+            self.oversize_contact = step.oversize_contact;
+            self.held = step.held;
         }
-        self.held = held;
-    }
-
-    /// Fragments the bucket touches are in the material it moves: the continuum
-    /// yields to them (their feet leave its surface) until the bucket lets go, so a
-    /// fragment the bucket pushes is carried through the fines, not jammed between the
-    /// bucket and a rigid surface (which measured 150-200 kN of rearward reaction and
-    /// stalled most ST14 digs).
-    fn yield_to_bucket(&mut self, touching: &[bool]) {
-        for (f, &touch) in self.world.fragments.iter().zip(touching) {
-            let Some(feet) = f.feet else { continue };
-            let groups = if touch { InteractionGroups::none() } else { FEET_ON_SURFACE };
-            let c = &mut self.world.colliders[feet];
-            if c.collision_groups() != groups {
-                c.set_collision_groups(groups);
-            }
-        }
-    }
-
-    /// Whether each fragment is in contact with the bucket now: the fragments among
-    /// the plates' contact pairs with active contacts.
-    fn touching(&self, bucket: RigidBodyHandle) -> Vec<bool> {
-        let mut touching = vec![false; self.world.fragments.len()];
-        for &plate in self.world.bodies[bucket].colliders() {
-            for pair in self.world.narrow_phase.contact_pairs_with(plate) {
-                let other = if pair.collider1 == plate { pair.collider2 } else { pair.collider1 };
-                if let Some(&i) = self.snapshot.fragment_of.get(&other)
-                    && pair.has_any_active_contact()
-                {
-                    touching[i] = true;
-                }
-            }
-        }
-        touching
     }
 }
 
@@ -323,25 +261,24 @@ fn pick(
     pile: &PileParams,
     rocks: &RockParams,
     multiscale: &MultiscaleParams,
-    bucket_width_m: f64,
+    bucket: &BucketShape,
     dt: f64,
     seed: u64,
 ) -> (Rng, Arc<Snapshot>) {
     let mut rng = Rng::stream(seed, streams::MULTISCALE_PILE);
     let family = (rng.next_u64() % rocks.families as u64) as u32;
     let rocks = RockParams { physics_dt_s: dt, ..rocks.clone() };
-    let spec = BuildSpec { pile: pile.clone(), rocks, multiscale: multiscale.clone(), bucket_width_m, family };
+    let spec = BuildSpec { pile: pile.clone(), rocks, multiscale: multiscale.clone(), bucket: *bucket, family };
     (rng, snapshot(&spec))
 }
 
 impl Pile for MultiscalePile {
     fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation) {
         let p = self.pile.clone();
-        let (mut rng, snap) = pick(&p, &self.rocks, &self.multiscale, self.shape.width_m, self.dt, seed);
+        let (rng, snap) = pick(&p, &self.rocks, &self.multiscale, &self.shape, self.dt, seed);
         self.laws.reset(seed, sample_volume_m3, variation);
         self.continuum = snap.continuum.clone();
-        self.surface = snap.surface.clone();
-        self.world = snap.world.clone();
+        self.layer = snap.layer.clone();
         self.snapshot = snap;
         self.surface_stale = false;
         self.since_surface_s = 0.0;
@@ -350,18 +287,16 @@ impl Pile for MultiscalePile {
         // pile's): a coarse layer on a face at its angle of repose is marginal, and a
         // 2 mm jitter set off slides of up to 2.9 m down it (measured); the episodes
         // differ by the continuum's heterogeneity, the densities and the family.
-        let rho = p.rock_density_kg_m3;
-        let friction = (self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32;
-        for f in &self.world.fragments {
-            let d = variation.density_scale
-                * (rho + variation.heterogeneity * p.rock_density_sd_kg_m3 * rng.normal()).clamp(0.4 * rho, 1.6 * rho);
-            let c = &mut self.world.colliders[f.collider];
-            c.set_density(d as f32);
-            c.set_friction(friction);
-        }
+        let mut episode = Episode {
+            rng,
+            density_kg_m3: p.rock_density_kg_m3,
+            density_sd_kg_m3: variation.heterogeneity * p.rock_density_sd_kg_m3,
+            density_scale: variation.density_scale,
+            rock_friction: ((self.rocks.rock_friction * variation.resistance_scale).min(1.5) as f32) as f64,
+        };
         let mut shape = self.shape;
         shape.friction = (p.tool_friction * variation.resistance_scale).min(1.5);
-        self.cell = Some(shape.insert(&mut self.world, Pose::from_translation(PARK)));
+        self.layer.prepare(&mut episode, &shape, PARK);
         self.placed = false;
         self.counter = 0;
         self.reaction = Wrench::default();
@@ -384,11 +319,8 @@ impl Pile for MultiscalePile {
     }
 
     fn capture(&mut self, sweep: &Sweep) -> Capture {
-        let target = bucket_pose(sweep.lip_to, sweep.floor_dir);
         if !self.placed {
-            if let Some(cell) = &self.cell {
-                self.world.bodies[cell.body].set_position(target, true);
-            }
+            self.layer.place(sweep.lip_to, sweep.floor_dir);
             self.placed = true;
         }
         let (depth, penetration) = self.cut(sweep.lip_to, sweep.width_m);
@@ -400,7 +332,7 @@ impl Pile for MultiscalePile {
         let before = self.held;
         self.counter += 1;
         if self.counter.is_multiple_of(self.stride) {
-            self.physics_step(target);
+            self.physics_step(sweep);
         }
         // Fragments count at the bulk volume they take up in the bucket.
         let bulk = |solid: f64| solid / (1.0 - self.multiscale.layer_porosity);
@@ -435,10 +367,6 @@ impl Pile for MultiscalePile {
     }
 
     fn fragment_discs(&self, out: &mut Vec<Disc>) {
-        let b = &self.world.bodies;
-        out.extend(self.world.fragments.iter().map(|f| {
-            let t = b[f.body].translation();
-            Disc { x_m: t.x as f64, z_m: t.z as f64, radius_m: 0.5 * f.size_m, oversize: f.oversize }
-        }));
+        self.layer.discs(out);
     }
 }

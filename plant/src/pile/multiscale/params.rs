@@ -1,6 +1,6 @@
 //! Parameters of the multiscale pile: how its material splits between the continuum
 //! (the fines and small fragments, a height field) and the rigid fragments (the
-//! coarse surface layer and the oversize boulders, rapier3d bodies), and how the
+//! coarse surface layer and the oversize boulders, rapier3d bodies or spheres), and how the
 //! continuum flows. The rapier world itself is stepped with the plant's `RockParams`
 //! (physics step, substeps, rock friction, sleeping, freezing). Every field in SI
 //! units or dimensionless, with its default and why.
@@ -9,6 +9,21 @@ use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+
+/// What simulates a multiscale pile's coarse layer (`coarse_solver = "rapier"` or
+/// `"spheres"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CoarseSolver {
+    /// rapier3d: the rock pile's convex hulls, resting on the continuum's tiled
+    /// surface on balls at their vertices.
+    #[default]
+    Rapier,
+    /// The plant's sphere solver (`pile::spheres`): each fragment a sphere of its
+    /// equivalent diameter, rolling resistance standing in for its angularity,
+    /// resting on the continuum's own grid as a one-sided height field.
+    Spheres,
+}
 
 /// How a multiscale pile is built and how its continuum behaves.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,6 +94,13 @@ pub struct MultiscaleParams {
     /// per sweep. (Measured: 20 and 5 left the ST14 Case 3 digs as slow, 40 and 20 %
     /// successful against 40 % at 80: the flow is not what limits them.)
     pub flow_rate_per_s: f64,
+    /// What simulates the coarse layer. Default `rapier` (the calibrated layer).
+    pub coarse_solver: CoarseSolver,
+    /// Rolling resistance of the coarse layer's spheres (`coarse_solver = "spheres"`)
+    /// [-]: the resisting moment is at most this times the rolling radius times the
+    /// normal force. 0.9: a layer of spheres on a 37-40 degree face (the presets')
+    /// rolls down at 0.3 and 0.6 and holds at 0.9 (`plant/tests/spheres.rs`).
+    pub sphere_rolling_resistance: f64,
 }
 
 impl Default for MultiscaleParams {
@@ -97,6 +119,8 @@ impl Default for MultiscaleParams {
             resettle_speed_mps: 0.003,
             relax_sweeps: 1,
             flow_rate_per_s: 80.0,
+            coarse_solver: CoarseSolver::Rapier,
+            sphere_rolling_resistance: 0.9,
         }
     }
 }
@@ -117,7 +141,8 @@ impl MultiscaleParams {
         check::range(&p("resettle_max_s"), self.resettle_max_s, 0.0, 20.0)?;
         check::range(&p("resettle_speed_mps"), self.resettle_speed_mps, 0.0, 1.0)?;
         check::range(&p("relax_sweeps"), self.relax_sweeps as f64, 0.0, 16.0)?;
-        check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)
+        check::range(&p("flow_rate_per_s"), self.flow_rate_per_s, 0.0, 1000.0)?;
+        check::range(&p("sphere_rolling_resistance"), self.sphere_rolling_resistance, 0.0, 10.0)
     }
 }
 

@@ -35,7 +35,7 @@ pub fn touches(world: &RockWorld, collider: ColliderHandle, bucket: RigidBodyHan
 }
 
 /// Shape of the bucket in the rock world.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BucketShape {
     /// Lip to heel along the floor [m].
     pub floor_length_m: f64,

@@ -34,6 +34,10 @@ pub struct SolverParams {
     /// spheres standing in for blocky fragments that slide rather than roll.
     /// Estimate, to be calibrated against a pile's face angle and flow.
     pub rolling_resistance: f64,
+    /// Linear and angular damping of every sphere [1/s]. Default 0; a pour may damp
+    /// its spheres (as the rock piles' pours do, 2 /s) so they come to rest where
+    /// they land rather than roll down the face.
+    pub damping_per_s: f64,
 }
 
 impl Default for SolverParams {
@@ -47,6 +51,7 @@ impl Default for SolverParams {
             max_push_mps: 3.0,
             margin_m: 0.02,
             rolling_resistance: 0.3,
+            damping_per_s: 0.0,
         }
     }
 }
@@ -64,6 +69,7 @@ impl SolverParams {
         check::positive(&p("contact_damping_ratio"), self.contact_damping_ratio, 100.0)?;
         check::positive(&p("max_push_mps"), self.max_push_mps, 100.0)?;
         check::range(&p("margin_m"), self.margin_m, 0.0, 1.0)?;
-        check::range(&p("rolling_resistance"), self.rolling_resistance, 0.0, 10.0)
+        check::range(&p("rolling_resistance"), self.rolling_resistance, 0.0, 10.0)?;
+        check::range(&p("damping_per_s"), self.damping_per_s, 0.0, 100.0)
     }
 }

@@ -35,7 +35,8 @@ pub enum Shape {
         /// Friction with spheres [-].
         friction: f64,
     },
-    /// A height field over the x-y plane.
+    /// A height field over the x-y plane, solid below its surface and one-sided: it
+    /// touches only spheres whose centres are above it.
     HeightField(HeightField),
 }
 
@@ -95,6 +96,12 @@ impl Shape {
             }
             Shape::HeightField(h) => {
                 let (z, gx, gy) = h.height_and_slope(c.x, c.y);
+                // One-sided: a sphere whose centre is under the surface is inside the
+                // material, which flows around it; the field holds spheres up, never
+                // pushes them down or out from within.
+                if c.z < z {
+                    return None;
+                }
                 let n = Vector3::new(-gx, -gy, 1.0);
                 let norm = n.norm();
                 // Distance to the tangent plane under the centre.

@@ -46,9 +46,15 @@ fn step(world: &mut SphereWorld, params: &SolverParams) {
     let soft = softness(params, h);
     let gravity = Vector3::new(0.0, 0.0, params.gravity_mps2 * h);
     let mut contacts = std::mem::take(&mut world.contacts);
+    // Damping as rapier's, implicit: v <- v / (1 + h c) per substep.
+    let damp = 1.0 / (1.0 + h * params.damping_per_s);
     for s in 0..params.substeps {
         for b in world.bodies.iter_mut().filter(|b| !b.frozen()) {
             b.v += gravity;
+            if params.damping_per_s > 0.0 {
+                b.v *= damp;
+                b.w *= damp;
+            }
         }
         for c in &contacts {
             let mut s = Sides::load(world, c);

@@ -212,6 +212,23 @@ impl SphereWorld {
         Ok(ShapeId(k))
     }
 
+    /// Sets shape `id`'s friction with spheres [-].
+    pub fn set_shape_friction(&mut self, id: ShapeId, friction: f64) -> Result<(), ParamError> {
+        check::range(&format!("shapes[{}].friction", id.0), friction, 0.0, 2.0)?;
+        match self.shapes.get_mut(id.0) {
+            Some(Shape::HalfSpace { friction: f, .. } | Shape::Box { friction: f, .. }) => *f = friction,
+            Some(Shape::HeightField(h)) => h.friction = friction,
+            None => {
+                return Err(ParamError {
+                    field: "shapes".into(),
+                    value: id.0.to_string(),
+                    allowed: format!("an index of 0 to {}", self.shapes.len().saturating_sub(1)),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Places box `id` at `centre` and `rotation`, moving at `velocity` and
     /// `angular_velocity` through the next step (a kinematic body: spheres push on it
     /// and it does not give). Errors for a shape that is not a box, a value that is
