@@ -5,12 +5,18 @@
 //! awake and unfrozen, and that with one solver substep; the multiscale pile with its
 //! defaults, all awake, and all awake with the coarse layer resolved in fragments a
 //! third of the field's size (over 1,000 bodies), and that at a physics step of the
-//! ST14's sensor period (20 ms, 50 Hz); the reduced pile on the same dig
-//! for comparison. Also memory per env, from the resident set of the process.
+//! ST14's sensor period (20 ms, 50 Hz); the multiscale pile with its coarse layer as
+//! spheres on the plant's own solver (`coarse_solver = "spheres"`), at the field's
+//! sizes and at x0.34, all awake; the reduced pile on the same dig
+//! for comparison. Also memory per env: the heap a plant holds beyond the shared
+//! snapshots, counted by the bench's allocator.
 //! Run: `cargo bench -p loader-gym-plant --bench rocks`.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+use loader_gym_plant::pile::CoarseSolver;
 use loader_gym_plant::{PileModel, Plant, PlantParams, machine_preset, pile_preset};
 
 const SIM_S: f64 = 12.0;
@@ -40,14 +46,52 @@ fn bodies(p: &Plant) -> Option<usize> {
     p.pile().rocks().map(|r| r.fragment_count()).or_else(|| p.pile().multiscale().map(|m| m.fragment_count()))
 }
 
-fn resident_bytes() -> f64 {
-    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    statm.split_whitespace().nth(1).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0) * 4096.0
+/// The system allocator, counting the bytes live on the heap.
+struct Counting;
+
+/// Bytes allocated and not yet freed.
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract for `alloc`, passed on.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            LIVE.fetch_add(layout.size(), Ordering::Relaxed);
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
+        // SAFETY: `p` came from `alloc` or `realloc` with this layout.
+        unsafe { System.dealloc(p, layout) };
+        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+
+    unsafe fn realloc(&self, p: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract for `realloc`, passed on.
+        let q = unsafe { System.realloc(p, layout, new_size) };
+        if !q.is_null() {
+            LIVE.fetch_add(new_size, Ordering::Relaxed);
+            LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+        }
+        q
+    }
 }
 
-fn params(model: PileModel, all_awake: bool, physics_dt_s: f64, substeps: usize, body_size_scale: f64) -> PlantParams {
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn live_bytes() -> f64 {
+    LIVE.load(Ordering::Relaxed) as f64
+}
+
+fn params(model: PileModel, all_awake: bool, physics_dt_s: f64, substeps: usize, body_size_scale: f64, spheres: bool) -> PlantParams {
     let mut p = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
     p.pile_model = model;
+    if spheres {
+        p.multiscale.coarse_solver = CoarseSolver::Spheres;
+    }
     p.rocks.physics_dt_s = physics_dt_s;
     p.rocks.substeps = substeps;
     p.multiscale.body_size_scale = body_size_scale;
@@ -67,18 +111,20 @@ fn main() {
         "| pile | fragments | awake (median over the dig) | plant dt ms | physics dt ms x substeps | wall ms (median) | real-time factor (median) | payload kg (last run) |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    for (name, model, all_awake, dt, substeps, scale) in [
-        ("reduced", PileModel::Reduced, false, 0.01, 2, 1.0),
-        ("rocks (defaults)", PileModel::Rocks, false, 0.01, 2, 1.0),
-        ("rocks, all awake", PileModel::Rocks, true, 0.01, 2, 1.0),
-        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 0.01, 1, 1.0),
-        ("multiscale (defaults)", PileModel::Multiscale, false, 0.01, 2, 1.0),
-        ("multiscale, all awake", PileModel::Multiscale, true, 0.01, 2, 1.0),
-        ("multiscale, all awake, fragments x0.34", PileModel::Multiscale, true, 0.01, 2, 0.34),
+    for (name, model, all_awake, dt, substeps, scale, spheres) in [
+        ("reduced", PileModel::Reduced, false, 0.01, 2, 1.0, false),
+        ("rocks (defaults)", PileModel::Rocks, false, 0.01, 2, 1.0, false),
+        ("rocks, all awake", PileModel::Rocks, true, 0.01, 2, 1.0, false),
+        ("rocks, all awake, 1 substep", PileModel::Rocks, true, 0.01, 1, 1.0, false),
+        ("multiscale (defaults)", PileModel::Multiscale, false, 0.01, 2, 1.0, false),
+        ("multiscale, all awake", PileModel::Multiscale, true, 0.01, 2, 1.0, false),
+        ("multiscale, all awake, fragments x0.34", PileModel::Multiscale, true, 0.01, 2, 0.34, false),
         // The ST14's sensors sample at 50 Hz: one physics step per sample.
-        ("multiscale, all awake, fragments x0.34, physics at the sensors' 50 Hz", PileModel::Multiscale, true, 0.02, 2, 0.34),
+        ("multiscale, all awake, fragments x0.34, physics at the sensors' 50 Hz", PileModel::Multiscale, true, 0.02, 2, 0.34, false),
+        ("multiscale, spheres", PileModel::Multiscale, false, 0.01, 2, 1.0, true),
+        ("multiscale, spheres, all awake, fragments x0.34", PileModel::Multiscale, true, 0.01, 2, 0.34, true),
     ] {
-        let p = params(model, all_awake, dt, substeps, scale);
+        let p = params(model, all_awake, dt, substeps, scale, spheres);
         let mut plant = Plant::new(p.clone(), 0).unwrap();
         let mut walls = Vec::new();
         let (mut payload, mut awake) = (0.0, 0);
@@ -101,17 +147,24 @@ fn main() {
             SIM_S / med
         );
     }
-    // Memory per env: resident growth per additional plant (snapshots already built).
+    // Memory per env: the heap each further plant takes, once a plant of each seed
+    // has built every snapshot the seeds pick (they are shared).
     println!();
-    // Enough plants that their growth outruns the heap the timed runs freed.
-    for (name, model, n) in [("multiscale", PileModel::Multiscale, 64), ("rock-pile", PileModel::Rocks, 8)] {
-        let p = params(model, false, 0.01, 2, 1.0);
-        let first = Plant::new(p.clone(), 0).unwrap();
-        let before = resident_bytes();
+    for (name, model, spheres, scale) in [
+        ("multiscale", PileModel::Multiscale, false, 1.0),
+        ("multiscale, fragments x0.34", PileModel::Multiscale, false, 0.34),
+        ("multiscale (spheres)", PileModel::Multiscale, true, 1.0),
+        ("multiscale (spheres), fragments x0.34", PileModel::Multiscale, true, 0.34),
+        ("rock-pile", PileModel::Rocks, false, 1.0),
+    ] {
+        let n = 8;
+        let p = params(model, false, 0.01, 2, scale, spheres);
+        let first: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();
+        let before = live_bytes();
         let plants: Vec<Plant> = (0..n).map(|i| Plant::new(p.clone(), i).unwrap()).collect();
-        let after = resident_bytes();
+        let after = live_bytes();
         println!(
-            "memory per {name} env: {:.1} MB (resident growth over {n} plants; the shared snapshots are built once per process)",
+            "memory per {name} env: {:.2} MB (heap held by each of {n} more plants; the snapshots are shared)",
             (after - before) / n as f64 / 1e6
         );
         drop((first, plants));

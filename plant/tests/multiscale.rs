@@ -17,6 +17,15 @@ const PILES: [(&str, &str); 2] = [("st14", "drift165_granite"), ("r520s", "queen
 
 const SOLVERS: [CoarseSolver; 2] = [CoarseSolver::Rapier, CoarseSolver::Spheres];
 
+/// Each solver on both piles at the field's fragment sizes, and the spheres on the
+/// ST14's pile at the speed bench's x0.34 (1,019 bodies): (solver, size scale,
+/// machine, pile).
+fn piles() -> Vec<(CoarseSolver, f64, &'static str, &'static str)> {
+    let mut v: Vec<_> = SOLVERS.into_iter().flat_map(|s| PILES.map(|(m, p)| (s, 1.0, m, p))).collect();
+    v.push((CoarseSolver::Spheres, 0.34, "st14", "drift165_granite"));
+    v
+}
+
 fn params(machine: &str, pile: &str, solver: CoarseSolver) -> PlantParams {
     let mut p = body_params(machine, pile, PileModel::Multiscale);
     p.multiscale.coarse_solver = solver;
@@ -25,9 +34,10 @@ fn params(machine: &str, pile: &str, solver: CoarseSolver) -> PlantParams {
 
 #[test]
 fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
-    for (solver, (machine, pile)) in SOLVERS.into_iter().flat_map(|s| PILES.map(|m| (s, m))) {
-        let p = params(machine, pile, solver);
-        let machine = format!("{machine} ({solver:?})");
+    for (solver, scale, machine, pile) in piles() {
+        let mut p = params(machine, pile, solver);
+        p.multiscale.body_size_scale = scale;
+        let machine = format!("{machine} ({solver:?}, sizes x{scale})");
         let plant = Plant::new(p.clone(), 1).unwrap();
         let b = plant.pile().multiscale().unwrap().built();
         let preset_density = p.pile.rock_density_kg_m3 * (1.0 - p.pile.porosity);
@@ -46,11 +56,12 @@ fn the_pile_is_built_at_the_presets_height_face_and_bulk_density() {
 
 #[test]
 fn a_settled_pile_left_alone_stays_at_rest() {
-    for (solver, (machine, pile)) in SOLVERS.into_iter().flat_map(|s| PILES.map(|m| (s, m))) {
+    for (solver, scale, machine, pile) in piles() {
         // The machine parked 3 m from the toe (clear of the strays in front of it),
         // nothing commanded, for 3 s; each episode's fragments with their own
         // densities and friction (the layer resettles under them at reset).
         let mut p = params(machine, pile, solver);
+        p.multiscale.body_size_scale = scale;
         p.initial.lip_to_toe_m = 3.0;
         let mut plant = Plant::new(p, 1).unwrap();
         for seed in 1..=4 {
@@ -71,7 +82,7 @@ fn a_settled_pile_left_alone_stays_at_rest() {
             // Nothing creeps or flies: over the 3 s, and over the last second, when
             // nothing may still be travelling. (Travel, not the speed at the end: a
             // small fragment wedged on the face can wobble in place at a few cm/s.)
-            let at = format!("{machine} ({solver:?}), seed {seed} (resettled {:.1} s)", ms.resettled_s());
+            let at = format!("{machine} ({solver:?}, sizes x{scale}), seed {seed} (resettled {:.1} s)", ms.resettled_s());
             assert!(median < 2e-4 && p99 < 5e-3 && max < 0.1, "{at}: displacement median {median} p99 {p99} max {max} m");
             let last = displacements(&at_2s, &after);
             assert!(last[last.len() - 1] < 0.03, "{at}: a fragment travelled {} m in the last second", last[last.len() - 1]);
@@ -106,13 +117,14 @@ fn dig_conserves(solver: CoarseSolver) {
 
 #[test]
 fn an_oversize_boulder_concentrates_the_reaction_on_the_bucket() {
-    for solver in SOLVERS {
-        boulder_concentrates(solver);
+    for (solver, scale, _, _) in piles().into_iter().filter(|c| c.2 == "st14") {
+        boulder_concentrates(solver, scale);
     }
 }
 
-fn boulder_concentrates(solver: CoarseSolver) {
+fn boulder_concentrates(solver: CoarseSolver, scale: f64) {
     let mut p = params("st14", "drift165_granite", solver);
+    p.multiscale.body_size_scale = scale;
     p.pile.oversize_mean_count = 4.0;
     let shape = p.rock_bucket();
     let dt = p.rocks.physics_dt_s;
@@ -156,13 +168,19 @@ fn boulder_concentrates(solver: CoarseSolver) {
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
         trace.push((x(i + 1), eng.oversize, w.force.norm()));
     }
-    let first = trace.iter().position(|t| t.1).unwrap_or_else(|| panic!("{solver:?}: the bucket ploughed to the boulder without touching it"));
+    let first = trace
+        .iter()
+        .position(|t| t.1)
+        .unwrap_or_else(|| panic!("{solver:?} x{scale}: the bucket ploughed to the boulder without touching it"));
     assert!(trace[..first].iter().all(|t| !t.1));
     let mut before: Vec<f64> = trace[..first].iter().filter(|t| t.0 > 0.0).map(|t| t.2).collect();
     before.sort_by(f64::total_cmp);
     let typical = before.get(before.len() * 9 / 10).copied().unwrap_or(0.0);
     let peak = trace[first..].iter().filter(|t| t.1).map(|t| t.2).fold(0.0, f64::max);
-    assert!(peak > 2.0 * typical.max(1e3), "{solver:?}: boulder at {target:?}: peak {peak:.0} N against the ordinary 90th percentile {typical:.0} N");
+    assert!(
+        peak > 2.0 * typical.max(1e3),
+        "{solver:?} x{scale}: boulder at {target:?}: peak {peak:.0} N against the ordinary 90th percentile {typical:.0} N"
+    );
 }
 
 #[test]

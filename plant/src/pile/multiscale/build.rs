@@ -164,8 +164,8 @@ fn build(spec: &BuildSpec) -> Snapshot {
         lift += spacing;
     }
     let layer = match m.coarse_solver {
-        CoarseSolver::Rapier => Layer::Rapier(RapierLayer::build((p, r, m), &continuum, (width, back_x, mean), placed, &mut rng)),
-        CoarseSolver::Spheres => Layer::Spheres(SphereLayer::build((p, r, m), &continuum, (width, back_x), &spec.bucket, placed)),
+        CoarseSolver::Rapier => Layer::Rapier(Box::new(RapierLayer::build((p, r, m), &continuum, (width, back_x, mean), placed, &mut rng))),
+        CoarseSolver::Spheres => Layer::Spheres(Box::new(SphereLayer::build((p, r, m), &continuum, (width, back_x), &spec.bucket, placed))),
     };
 
     let fragments = layer.fragments();

@@ -16,9 +16,9 @@ use crate::rng::Rng;
 #[derive(Debug, Clone)]
 pub enum Layer {
     /// Convex hulls in rapier3d.
-    Rapier(RapierLayer),
+    Rapier(Box<RapierLayer>),
     /// Spheres in the plant's own solver.
-    Spheres(SphereLayer),
+    Spheres(Box<SphereLayer>),
 }
 
 /// What one physics step of the layer measured.

@@ -57,8 +57,11 @@ impl RapierLayer {
             let feet = feet(&frag);
             let pose = Pose::from_parts(centre, rotation);
             let (body, handle) = world.add_fragment(pose, frag.shape, p.rock_density_kg_m3, r.rock_friction, POUR_DAMPING, false);
-            let feet =
-                ColliderBuilder::new(feet).density(0.0).friction(m.surface_friction as f32).restitution(0.0).collision_groups(FEET_ON_SURFACE);
+            let feet = ColliderBuilder::new(feet)
+                .density(0.0)
+                .friction(m.surface_friction as f32)
+                .restitution(0.0)
+                .collision_groups(FEET_ON_SURFACE);
             let feet = world.colliders.insert_with_parent(feet, body, &mut world.bodies);
             world.fragments.push(FragmentRecord { body, collider: handle, size_m: frag.size_m, oversize, frozen: false, feet: Some(feet) });
         }

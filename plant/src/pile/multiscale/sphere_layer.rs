@@ -64,7 +64,7 @@ impl Frame {
         Frame { origin: Vector3::new(lip.x, 0.0, lip.y), angle, rotation: *Rotation3::from_axis_angle(&Vector3::y_axis(), angle).matrix() }
     }
 
-    fn to_world(&self, local: &Vector3<f64>) -> Vector3<f64> {
+    fn point(&self, local: &Vector3<f64>) -> Vector3<f64> {
         self.origin + self.rotation * local
     }
 }
@@ -161,7 +161,7 @@ impl SphereLayer {
         }
         for (local, half) in boxes {
             let plate = Shape::Box {
-                centre: self.frame.to_world(&local),
+                centre: self.frame.point(&local),
                 rotation: self.frame.rotation,
                 half,
                 velocity: Vector3::zeros(),
@@ -255,7 +255,7 @@ impl SphereLayer {
         let (from, dt) = (self.frame, self.solver.dt_s);
         let omega = Vector3::new(0.0, wrap(to.angle - from.angle) / dt, 0.0);
         for &(id, local) in &self.plates {
-            let (c0, c1) = (from.to_world(&local), to.to_world(&local));
+            let (c0, c1) = (from.point(&local), to.point(&local));
             self.world.move_box(id, c0, from.rotation, (c1 - c0) / dt, omega).expect("the bucket's pose is finite and bounded");
         }
     }
@@ -274,7 +274,7 @@ impl SphereLayer {
         let mut touching = vec![false; self.world.len()];
         for &(id, local) in &self.plates {
             let r = self.world.reaction(id);
-            let arm = start.to_world(&local) - target.origin;
+            let arm = start.point(&local) - target.origin;
             force += r.force;
             moment_y += r.moment.y + arm.z * r.force.x - arm.x * r.force.z;
             for i in self.world.touching(id) {
