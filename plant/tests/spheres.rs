@@ -321,3 +321,27 @@ fn a_spinning_box_turns_by_its_angular_velocity_and_stays_a_rotation() {
     let off = (rotation.transpose() * rotation - Matrix3::identity()).abs().max();
     assert!(off < 1e-12, "no longer a rotation: {off}");
 }
+
+#[test]
+fn a_boulder_rests_on_a_bed_of_small_spheres_and_carries_one() {
+    // A sphere of 0.1 m on top (index 0, before the boulder), the boulder of 0.5 m
+    // (index 1), and a frozen bed of 0.1 m spheres on 0.2 m centres under it: the
+    // boulder (over twice the mean radius) finds its contacts outside the grid.
+    let mut w = SphereWorld::new();
+    floor(&mut w, 0.7);
+    let top = w.add_sphere([0.0, 0.0, 1.4], 0.1, ROCK, 0.7).unwrap();
+    let boulder = w.add_sphere([0.0, 0.0, 0.75], 0.5, ROCK, 0.7).unwrap();
+    for i in 0..6 {
+        for j in 0..6 {
+            let s = w.add_sphere([-0.5 + 0.2 * i as f64, -0.5 + 0.2 * j as f64, 0.1], 0.1, ROCK, 0.7).unwrap();
+            w.freeze(s).unwrap();
+        }
+    }
+    run(&mut w, &SolverParams::default(), 3.0);
+    // On four bed spheres 0.2 m apart: centre at 0.1 + sqrt(0.6^2 - 0.1414^2) m.
+    let expect = 0.1 + (0.36f64 - 0.02).sqrt();
+    let (zb, zt) = (w.position(boulder).z, w.position(top).z);
+    assert!((zb - expect).abs() < 0.01, "the boulder's centre at {zb:.3} m, expected {expect:.3} (on the floor: 0.5)");
+    assert!((zt - zb - 0.6).abs() < 0.01, "the top sphere {:.3} m above the boulder's centre, expected 0.6", zt - zb);
+    assert!(w.max_speed() < 1e-3, "still moving at {} m/s", w.max_speed());
+}

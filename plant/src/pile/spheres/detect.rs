@@ -12,7 +12,12 @@ use super::world::SphereWorld;
 pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
     let n = world.bodies.len();
     let margin = params.margin_m;
-    let d_max = world.bodies.iter().map(|b| 2.0 * b.r).fold(0.0, f64::max);
+    // Spheres over twice the mean radius (a pile's oversize boulders) are checked
+    // against every sphere, so that the grid's cells fit the rest: one boulder would
+    // otherwise make every cell hold dozens of small spheres.
+    let big_r = 2.0 * world.bodies.iter().map(|b| b.r).sum::<f64>() / n.max(1) as f64;
+    let bigs: Vec<usize> = (0..n).filter(|&i| world.bodies[i].r > big_r).collect();
+    let d_max = world.bodies.iter().filter(|b| b.r <= big_r).map(|b| 2.0 * b.r).fold(0.0, f64::max);
     // The grid spans the spheres with finite centres (a diverged one sits in cell 0
     // and touches nothing, as its distances are not finite).
     let mut lo = Vector3::repeat(f64::INFINITY);
@@ -64,43 +69,22 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
     for a in 0..n {
         segment.clear();
         let ba = &world.bodies[a];
-        let c = cell_of(&ba.x);
-        for z in c.z.saturating_sub(1)..=(c.z + 1).min(dims.z - 1) {
-            for y in c.y.saturating_sub(1)..=(c.y + 1).min(dims.y - 1) {
-                let row = index(Vector3::new(0, y, z));
-                let (x0, x1) = (c.x.saturating_sub(1), (c.x + 1).min(dims.x - 1));
-                let (from, to) = (world.grid.start[row + x0] as usize, world.grid.start[row + x1 + 1] as usize);
-                for &j in &world.grid.order[from..to] {
-                    let j = j as usize;
-                    if j <= a {
-                        continue;
-                    }
-                    let bj = &world.bodies[j];
-                    // Two frozen spheres have nothing to solve.
-                    if ba.frozen() && bj.frozen() {
-                        continue;
-                    }
-                    let d = ba.x - bj.x;
-                    let reach = ba.r + bj.r + margin;
-                    let d2 = d.norm_squared();
-                    if d2 < reach * reach && d2 > 1e-24 {
-                        let dist = d2.sqrt();
-                        let nrm = d / dist;
-                        let k_n = ba.inv_m + bj.inv_m;
-                        let k_t = k_n + ba.r * ba.r * ba.inv_i + bj.r * bj.r * bj.inv_i;
-                        segment.push(Contact::new(
-                            (a as u32, Other::Sphere(j as u32)),
-                            nrm,
-                            (-nrm * ba.r, nrm * bj.r),
-                            dist - ba.r - bj.r,
-                            Vector3::zeros(),
-                            (k_n, k_t, ba.inv_i + bj.inv_i),
-                            ba.r * bj.r / (ba.r + bj.r),
-                            0.5 * (world.traits[a].friction + world.traits[j].friction),
-                        ));
-                    }
+        if ba.r > big_r {
+            // A big sphere against every later sphere.
+            segment.extend((a + 1..n).filter_map(|j| pair(world, a, j, margin)));
+        } else {
+            let c = cell_of(&ba.x);
+            for z in c.z.saturating_sub(1)..=(c.z + 1).min(dims.z - 1) {
+                for y in c.y.saturating_sub(1)..=(c.y + 1).min(dims.y - 1) {
+                    let row = index(Vector3::new(0, y, z));
+                    let (x0, x1) = (c.x.saturating_sub(1), (c.x + 1).min(dims.x - 1));
+                    let (from, to) = (world.grid.start[row + x0] as usize, world.grid.start[row + x1 + 1] as usize);
+                    let small = world.grid.order[from..to].iter().map(|&j| j as usize).filter(|&j| j > a && world.bodies[j].r <= big_r);
+                    segment.extend(small.filter_map(|j| pair(world, a, j, margin)));
                 }
             }
+            // A small sphere against every later big one.
+            segment.extend(bigs.iter().copied().filter(|&j| j > a).filter_map(|j| pair(world, a, j, margin)));
         }
         // A frozen sphere touches no shape; the others each shape they do not pass through.
         let shapes = world.shapes.iter().enumerate().filter(|&(k, _)| !ba.frozen() && (k >= 64 || world.traits[a].ignores & (1 << k) == 0));
@@ -138,4 +122,33 @@ pub(crate) fn find(world: &mut SphereWorld, params: &SolverParams) {
         }
     }
     world.contacts = contacts;
+}
+
+/// The contact of spheres `a` and `j` when they are within `margin` of each other
+/// and not both frozen (two frozen spheres have nothing to solve).
+fn pair(world: &SphereWorld, a: usize, j: usize, margin: f64) -> Option<Contact> {
+    let (ba, bj) = (&world.bodies[a], &world.bodies[j]);
+    if ba.frozen() && bj.frozen() {
+        return None;
+    }
+    let d = ba.x - bj.x;
+    let reach = ba.r + bj.r + margin;
+    let d2 = d.norm_squared();
+    if d2 >= reach * reach || d2 <= 1e-24 {
+        return None;
+    }
+    let dist = d2.sqrt();
+    let nrm = d / dist;
+    let k_n = ba.inv_m + bj.inv_m;
+    let k_t = k_n + ba.r * ba.r * ba.inv_i + bj.r * bj.r * bj.inv_i;
+    Some(Contact::new(
+        (a as u32, Other::Sphere(j as u32)),
+        nrm,
+        (-nrm * ba.r, nrm * bj.r),
+        dist - ba.r - bj.r,
+        Vector3::zeros(),
+        (k_n, k_t, ba.inv_i + bj.inv_i),
+        ba.r * bj.r / (ba.r + bj.r),
+        0.5 * (world.traits[a].friction + world.traits[j].friction),
+    ))
 }
