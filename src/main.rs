@@ -89,6 +89,12 @@ enum Cmd {
         /// The pile model to calibrate against: rocks, or multiscale (experimental).
         #[arg(long, default_value = "rocks")]
         against: String,
+        /// The multiscale pile's coarse layer: rapier (the default) or spheres.
+        #[arg(long)]
+        coarse_solver: Option<String>,
+        /// The multiscale pile's fragments as a factor on the field's sizes (default 1).
+        #[arg(long)]
+        body_size_scale: Option<f64>,
         /// Digs per policy (seeds 1..=N).
         #[arg(long, default_value_t = 6)]
         episodes: u64,
@@ -114,8 +120,9 @@ fn main() -> Result<()> {
         Cmd::Preset { name } => presets::preset(&name),
         Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),
         Cmd::CheckConfig { file } => presets::check_config(&file),
-        Cmd::Calibrate { machine, pile, against, episodes, out, threads } => {
-            calibrate::calibrate(&machine, pile, &against, episodes, out, threads)
+        Cmd::Calibrate { machine, pile, against, coarse_solver, body_size_scale, episodes, out, threads } => {
+            let layer = calibrate::Layer { coarse_solver, body_size_scale };
+            calibrate::calibrate(&machine, pile, &against, layer, episodes, out, threads)
         }
     }
 }

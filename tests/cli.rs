@@ -201,3 +201,24 @@ fn calibrate_against_the_multiscale_pile_reports_the_gap_and_the_field() {
     assert!(dir.join("st14_multiscale_force.png").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn calibrate_against_the_sphere_layer_names_it_and_refuses_bad_layers() {
+    let dir = std::env::temp_dir().join(format!("loader-gym-calib-spheres-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    let (ok, _, err) = loader_gym(&["calibrate", "--against", "multiscale", "--coarse-solver", "balls", "--out", out]);
+    assert!(!ok && err.contains("--coarse-solver balls: allowed rapier, spheres"), "{err}");
+    let (ok, _, err) = loader_gym(&["calibrate", "--against", "rocks", "--coarse-solver", "spheres", "--out", out]);
+    assert!(!ok && err.contains("allowed only with --against multiscale"), "{err}");
+    let (ok, _, err) = loader_gym(&["calibrate", "--against", "multiscale", "--body-size-scale", "5", "--out", out]);
+    assert!(!ok && err.contains("multiscale.body_size_scale") && err.contains('2'), "{err}");
+    let args = ["calibrate", "--machine", "st14", "--against", "multiscale", "--coarse-solver", "spheres", "--body-size-scale", "0.34"];
+    let (ok, out_md, err) = loader_gym(&[&args[..], &["--episodes", "1", "--out", out]].concat());
+    assert!(ok, "{err}");
+    let md = std::fs::read_to_string(dir.join("st14_multiscale_spheres_x0.34.md")).unwrap();
+    assert_eq!(md, out_md);
+    assert!(md.contains("`coarse_solver = \"spheres\"`, `body_size_scale = 0.34`") && md.contains("rigid spheres"), "{md}");
+    assert!(md.contains("Multiscale pile as built (seed 1): 1019 rigid fragments"), "{md}");
+    assert!(dir.join("st14_multiscale_spheres_x0.34_force.png").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

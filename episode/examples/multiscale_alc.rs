@@ -4,7 +4,8 @@
 //! (then optionally pile models, `reduced,multiscale`, and one machine, `st14`);
 //! `TARGET_N=11e6` sets Case 3's target force [N] (the study's 11 MN for the ST14);
 //! `COARSE=spheres` puts the coarse layer on the plant's sphere solver, and
-//! `BODY_SCALE=0.34` resolves it in fragments of that factor on the field's sizes.
+//! `BODY_SCALE=0.34` resolves it in fragments of that factor on the field's sizes,
+//! `ROLLING=0.9` sets the spheres' rolling resistance.
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
@@ -27,6 +28,9 @@ fn main() {
             let mut pp = st.plant_params(model);
             if std::env::var("COARSE").is_ok_and(|c| c == "spheres") {
                 pp.multiscale.coarse_solver = loader_gym_plant::pile::CoarseSolver::Spheres;
+            }
+            if let Ok(s) = std::env::var("ROLLING") {
+                pp.multiscale.sphere_rolling_resistance = s.parse().unwrap_or_else(|_| panic!("ROLLING = {s}: allowed a factor, e.g. 0.9"));
             }
             if let Ok(s) = std::env::var("BODY_SCALE") {
                 pp.multiscale.body_size_scale = s.parse().unwrap_or_else(|_| panic!("BODY_SCALE = {s}: allowed a factor, e.g. 0.34"));

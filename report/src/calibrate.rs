@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, DigMetrics, Phase, Summary, alc_preset, work_unit};
 use loader_gym_episode::{Episode, EpisodeOptions, run_batch};
+use loader_gym_plant::pile::CoarseSolver;
 use loader_gym_plant::{PileModel, Plant, PlantParams};
 use plotters::prelude::*;
 
@@ -59,6 +60,34 @@ fn target_facts(base: &PlantParams, model: PileModel) -> String {
     match model {
         PileModel::Multiscale => multiscale_facts(base),
         _ => rock_pile_facts(base),
+    }
+}
+
+/// What the multiscale pile of `base` is, in a sentence.
+fn multiscale_what(base: &PlantParams) -> String {
+    let m = &base.multiscale;
+    let layer = match m.coarse_solver {
+        CoarseSolver::Rapier => "rigid fragments (convex hulls) in rapier3d".to_string(),
+        CoarseSolver::Spheres => format!("rigid spheres in the plant's sphere solver (rolling resistance {})", m.sphere_rolling_resistance),
+    };
+    let sizes = if m.body_size_scale == 1.0 {
+        "the field's fragment sizes".to_string()
+    } else {
+        format!("fragments x{} the field's sizes", m.body_size_scale)
+    };
+    format!(
+        "Multiscale pile (experimental): the fines as a height-field continuum, the coarse layer and the oversize as {layer}, {sizes} \
+         (`pile_model = \"multiscale\"`, `coarse_solver = \"{}\"`, `body_size_scale = {}`, the other `MultiscaleParams` their defaults).",
+        serde_name(m.coarse_solver),
+        m.body_size_scale
+    )
+}
+
+/// The config name of a coarse-layer solver.
+fn serde_name(s: CoarseSolver) -> &'static str {
+    match s {
+        CoarseSolver::Rapier => "rapier",
+        CoarseSolver::Spheres => "spheres",
     }
 }
 
@@ -213,10 +242,20 @@ pub fn calibrate(base: &PlantParams, target_model: PileModel, policies: &[&str],
 }
 
 /// The report's file stem: `<machine>` against the rock pile, `<machine>_multiscale`
-/// against the multiscale pile.
-pub fn calibration_stem(c: &Calibration) -> String {
+/// against the multiscale pile with its default coarse layer, `_spheres` after that
+/// for the sphere layer and `_x<scale>` for fragments scaled from the field's sizes.
+pub fn calibration_stem(c: &Calibration, base: &PlantParams) -> String {
     match c.target_model {
-        PileModel::Multiscale => format!("{}_multiscale", c.machine),
+        PileModel::Multiscale => {
+            let mut stem = format!("{}_multiscale", c.machine);
+            if base.multiscale.coarse_solver == CoarseSolver::Spheres {
+                stem.push_str("_spheres");
+            }
+            if base.multiscale.body_size_scale != 1.0 {
+                stem.push_str(&format!("_x{}", base.multiscale.body_size_scale));
+            }
+            stem
+        }
         _ => c.machine.clone(),
     }
 }
@@ -227,16 +266,12 @@ pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Res
     std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
     let (wu, wname) = work_unit(base.machine.sensors.force_scale);
     let (name, label, what) = match c.target_model {
-        PileModel::Multiscale => (
-            "multiscale pile",
-            "multiscale",
-            "Multiscale pile (experimental): the fines as a height-field continuum, the coarse layer and the oversize as rigid fragments in rapier3d \
-             (`pile_model = \"multiscale\"`, the default `MultiscaleParams`).",
-        ),
+        PileModel::Multiscale => ("multiscale pile", "multiscale", multiscale_what(base)),
         _ => (
             "rock pile",
             "rocks",
-            "Rock pile: rigid convex-hull fragments in rapier3d (`pile_model = \"rocks\"`, the machine's default `RockParams`).",
+            "Rock pile: rigid convex-hull fragments in rapier3d (`pile_model = \"rocks\"`, the machine's default `RockParams`)."
+                .to_string(),
         ),
     };
     let mut md = String::new();
@@ -321,7 +356,7 @@ pub fn write_calibration(c: &Calibration, base: &PlantParams, dir: &Path) -> Res
             }
         }
     }
-    let stem = calibration_stem(c);
+    let stem = calibration_stem(c, base);
     let png = dir.join(format!("{stem}_force.png"));
     force_figure(c, label, &png)?;
     let _ = writeln!(
