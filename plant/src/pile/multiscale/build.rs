@@ -11,6 +11,7 @@ use rapier3d::prelude::*;
 
 use super::continuum::{Continuum, Wedge};
 use super::layer::Layer;
+use super::layer_io::Placed;
 use super::params::{CoarseSolver, MultiscaleParams};
 use super::rapier_layer::RapierLayer;
 use super::sphere_layer::SphereLayer;
@@ -19,7 +20,6 @@ use crate::pile::rocks::RockParams;
 use crate::pile::rocks::bucket::BucketShape;
 use crate::pile::rocks::fragments::{Fragment, fragment, mean_volume, ordinary_size};
 use crate::pile::rocks::shared::shared;
-use crate::pile::rocks::world::{FEET, SURFACE};
 use crate::rng::Rng;
 use crate::streams;
 
@@ -66,19 +66,6 @@ pub struct Snapshot {
     pub bulk_density_kg_m3: f64,
     /// Share of the pile's mass in rigid fragments [-].
     pub body_mass_share: f64,
-}
-
-/// A fragment placed to be poured: its centre [m], equivalent diameter [m], whether
-/// it is oversize, and its shape.
-pub struct Placed<F> {
-    /// Centre [m].
-    pub centre: Vector,
-    /// Equivalent diameter [m].
-    pub size_m: f64,
-    /// True for the preset's oversize fragments.
-    pub oversize: bool,
-    /// Its shape.
-    pub fragment: F,
 }
 
 /// The shared snapshot for `spec`, built on first use.
@@ -186,9 +173,6 @@ fn build(spec: &BuildSpec) -> Snapshot {
         body_mass_share: body_mass / (body_mass + continuum_mass),
     }
 }
-
-/// The collision groups of feet that rest on the continuum.
-pub const FEET_ON_SURFACE: InteractionGroups = InteractionGroups::new(FEET, SURFACE, InteractionTestMode::And);
 
 /// The built pile's surface as measured.
 struct Built {

@@ -6,11 +6,11 @@
 use nalgebra::Vector2;
 
 use super::continuum::Continuum;
+use super::layer_io::{Episode, LayerStep};
 use super::rapier_layer::RapierLayer;
 use super::sphere_layer::SphereLayer;
+use crate::pile::Disc;
 use crate::pile::rocks::bucket::BucketShape;
-use crate::pile::{Disc, Wrench};
-use crate::rng::Rng;
 
 /// The coarse layer and its bucket.
 #[derive(Debug, Clone)]
@@ -19,39 +19,6 @@ pub enum Layer {
     Rapier(Box<RapierLayer>),
     /// Spheres in the plant's own solver.
     Spheres(Box<SphereLayer>),
-}
-
-/// What one physics step of the layer measured.
-#[derive(Debug, Clone, Copy)]
-pub struct LayerStep {
-    /// The fragments' reaction on the bucket, about the lip.
-    pub reaction: Wrench,
-    /// True when an oversize fragment touches the bucket.
-    pub oversize_contact: bool,
-    /// Fragments in the bucket: count, true mass [kg] and solid volume [m^3].
-    pub held: (usize, f64, f64),
-}
-
-/// An episode's draw of the fragments' properties.
-pub struct Episode {
-    /// The episode's random stream (one normal per fragment, in order).
-    pub rng: Rng,
-    /// Mean rock density [kg/m^3].
-    pub density_kg_m3: f64,
-    /// Spread of a fragment's density about the mean [kg/m^3].
-    pub density_sd_kg_m3: f64,
-    /// Factor on every density [-].
-    pub density_scale: f64,
-    /// Rock-on-rock friction [-].
-    pub rock_friction: f64,
-}
-
-impl Episode {
-    /// The next fragment's density, bounded to 0.4-1.6 of the mean [kg/m^3].
-    pub fn density(&mut self) -> f64 {
-        let rho = self.density_kg_m3;
-        self.density_scale * (rho + self.density_sd_kg_m3 * self.rng.normal()).clamp(0.4 * rho, 1.6 * rho)
-    }
 }
 
 macro_rules! each {

@@ -25,6 +25,7 @@
 mod build;
 mod continuum;
 mod layer;
+mod layer_io;
 mod params;
 mod rapier_layer;
 mod sphere_layer;
@@ -34,10 +35,12 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-pub use build::{BuildSpec, FEET_ON_SURFACE, Snapshot, snapshot};
+pub use build::{BuildSpec, Snapshot, snapshot};
 pub use continuum::{Continuum, Wedge};
-use layer::{Episode, Layer};
+use layer::Layer;
+use layer_io::Episode;
 pub use params::{CoarseSolver, MultiscaleParams};
+pub use rapier_layer::FEET_ON_SURFACE;
 
 use super::rocks::bucket::BucketShape;
 use super::{Capture, Coupling, Disc, Engagement, FloorParams, Pile, PileParams, ReducedPile, Sweep, Wrench};

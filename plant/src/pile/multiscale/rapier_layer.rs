@@ -8,18 +8,20 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 use rapier3d::prelude::*;
 
-use super::build::{FEET_ON_SURFACE, Placed};
 use super::continuum::Continuum;
-use super::layer::{Episode, LayerStep};
+use super::layer_io::{Episode, LayerStep, Placed};
 use super::params::MultiscaleParams;
 use super::surface::Surface;
 use crate::pile::rocks::RockParams;
 use crate::pile::rocks::bucket::{BucketShape, LoadCell, bucket_pose, settle as settle_world};
 use crate::pile::rocks::fragments::Fragment;
 use crate::pile::rocks::pour::POUR_DAMPING;
-use crate::pile::rocks::world::{FragmentRecord, RockWorld};
+use crate::pile::rocks::world::{FEET, FragmentRecord, RockWorld, SURFACE};
 use crate::pile::{Disc, PileParams};
 use crate::rng::Rng;
+
+/// The collision groups of feet that rest on the continuum.
+pub const FEET_ON_SURFACE: InteractionGroups = InteractionGroups::new(FEET, SURFACE, InteractionTestMode::And);
 
 /// Radius of a fragment's feet, in its sizes [-].
 const FOOT_SIZES: f64 = 0.08;

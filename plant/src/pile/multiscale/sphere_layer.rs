@@ -13,9 +13,8 @@ use std::sync::Arc;
 
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 
-use super::build::Placed;
 use super::continuum::Continuum;
-use super::layer::{Episode, LayerStep};
+use super::layer_io::{Episode, LayerStep, Placed};
 use super::params::MultiscaleParams;
 use crate::pile::rocks::RockParams;
 use crate::pile::rocks::bucket::BucketShape;
