@@ -120,7 +120,9 @@ impl PlantConfig {
 /// `base` with the fields of `fields` replaced; an unknown field or a value of the
 /// wrong type is an error naming `<table>.<field>`.
 fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fields: toml::Table) -> Result<T, ConfigError> {
-    let mut table = toml::Table::try_from(base).expect("parameters serialise to a table");
+    let base_table = toml::Table::try_from(base).expect("parameters serialise to a table");
+    let mut table = base_table.clone();
+    let keys: Vec<String> = fields.keys().cloned().collect();
     for (key, value) in fields {
         let Some(slot) = table.get_mut(&key) else {
             let allowed: Vec<&str> = table.keys().map(String::as_str).collect();
@@ -135,7 +137,18 @@ fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fie
             v => v,
         };
     }
-    Ok(table.try_into().expect("a table of the right keys and types deserialises"))
+    table.clone().try_into().map_err(|e: toml::de::Error| {
+        // A value of the right type the field still refuses (an unknown variant):
+        // name the first field that alone fails.
+        let key = keys.iter().find(|k| {
+            let mut one = base_table.clone();
+            one.insert((*k).clone(), table[k.as_str()].clone());
+            one.try_into::<T>().is_err()
+        });
+        let key = key.cloned().unwrap_or_default();
+        let value = table.get(&key).map(ToString::to_string).unwrap_or_default();
+        ParamError { field: format!("{name}.{key}"), value, allowed: e.message().trim().to_string() }.into()
+    })
 }
 
 /// Reads, resolves and validates a plant TOML file.
@@ -197,6 +210,19 @@ mod tests {
         assert!(err.contains("rocks.substep") && err.contains("substeps"), "{err}");
         let err = PlantConfig::from_toml_str(&format!("{base}[rocks]\nsleep = 1\n")).unwrap().into_params().unwrap_err().to_string();
         assert!(err.contains("rocks.sleep") && err.contains("boolean"), "{err}");
+    }
+
+    #[test]
+    fn the_coarse_layer_is_chosen_by_name_and_an_unknown_one_names_its_field() {
+        let base = "machine = \"st14\"\npile = \"drift165_granite\"\npile_model = \"multiscale\"\n[multiscale]\n";
+        let p = PlantConfig::from_toml_str(&format!("{base}coarse_solver = \"spheres\"\n")).unwrap().into_params().unwrap();
+        assert_eq!(p.multiscale.coarse_solver, crate::pile::CoarseSolver::Spheres);
+        let err = PlantConfig::from_toml_str(&format!("{base}body_size_scale = 0.5\ncoarse_solver = \"balls\"\n"))
+            .unwrap()
+            .into_params()
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("multiscale.coarse_solver") && err.contains("balls") && err.contains("`rapier` or `spheres`"), "{err}");
     }
 
     #[test]
