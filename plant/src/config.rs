@@ -147,7 +147,10 @@ fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fie
         });
         let key = key.cloned().unwrap_or_default();
         let value = table.get(&key).map(ToString::to_string).unwrap_or_default();
-        ParamError { field: format!("{name}.{key}"), value, allowed: e.message().trim().to_string() }.into()
+        // serde says "unknown variant `x`, expected `a` or `b`": keep what it expected.
+        let message = e.message().trim();
+        let allowed = message.split_once(", expected ").map_or(message, |(_, expected)| expected).to_string();
+        ParamError { field: format!("{name}.{key}"), value, allowed }.into()
     })
 }
 
