@@ -113,7 +113,11 @@ impl PlantParams {
         check::range("dt_s", self.dt_s, 1e-4, 0.01)?;
         check::range("free_air_steps", self.free_air_steps as f64, 1.0, self.max_free_air_steps() as f64)?;
         self.rocks.validate("rocks")?;
-        self.multiscale.validate("multiscale")
+        self.multiscale.validate("multiscale")?;
+        if self.pile_model == PileModel::Multiscale {
+            self.multiscale.validate_with(&self.rocks)?;
+        }
+        Ok(())
     }
 
     /// The most physics steps a free-air step may span: 16, and no longer than the

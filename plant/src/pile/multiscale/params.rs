@@ -9,6 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+use crate::pile::rocks::RockParams;
+use crate::pile::spheres::SolverParams;
 
 /// What simulates a multiscale pile's coarse layer (`coarse_solver = "rapier"` or
 /// `"spheres"`).
@@ -126,6 +128,38 @@ impl Default for MultiscaleParams {
 }
 
 impl MultiscaleParams {
+    /// The sphere solver's settings for a layer stepped at `rocks`' physics step and
+    /// substeps (`coarse_solver = "spheres"`).
+    pub fn sphere_solver(&self, rocks: &RockParams) -> SolverParams {
+        SolverParams {
+            dt_s: rocks.physics_dt_s,
+            substeps: rocks.substeps,
+            rolling_resistance: self.sphere_rolling_resistance,
+            ..SolverParams::default()
+        }
+    }
+
+    /// Checks that the sphere solver can step at `rocks`' physics step and substeps:
+    /// its soft contacts need two substeps a period (`SolverParams::contact_hz`).
+    pub fn validate_with(&self, rocks: &RockParams) -> Result<(), ParamError> {
+        if self.coarse_solver != CoarseSolver::Spheres {
+            return Ok(());
+        }
+        let solver = self.sphere_solver(rocks);
+        let most = rocks.substeps as f64 / (2.0 * solver.contact_hz);
+        if rocks.physics_dt_s > most {
+            return Err(ParamError {
+                field: "rocks.physics_dt_s".into(),
+                value: rocks.physics_dt_s.to_string(),
+                allowed: format!(
+                    "at most {most} s at {} substeps with multiscale.coarse_solver = \"spheres\" (its {} Hz contacts need two substeps a period)",
+                    rocks.substeps, solver.contact_hz
+                ),
+            });
+        }
+        solver.validate("multiscale (the sphere solver)")
+    }
+
     /// Checks every field; `prefix` is the dotted path (e.g. `multiscale`).
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let p = |f: &str| check::path(prefix, f);

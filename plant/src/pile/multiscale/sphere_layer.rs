@@ -80,12 +80,7 @@ impl SphereLayer {
         shape: &BucketShape,
         placed: Vec<Placed<F>>,
     ) -> Self {
-        let solver = SolverParams {
-            dt_s: r.physics_dt_s,
-            substeps: r.substeps,
-            rolling_resistance: m.sphere_rolling_resistance,
-            ..SolverParams::default()
-        };
+        let solver = m.sphere_solver(r);
         let mut world = SphereWorld::new();
         let (origin, cell, nodes, heights) = continuum.grid();
         let field = HeightField { origin, spacing_m: cell, nodes, heights: heights.to_vec(), friction: m.surface_friction };
