@@ -208,3 +208,34 @@ fn same_trajectory(solver: CoarseSolver) {
     assert_eq!(a, run(11), "{solver:?}");
     assert_ne!(a, run(12), "{solver:?}: another seed gives another pile");
 }
+
+#[test]
+fn a_sphere_layer_bucket_driven_far_from_the_pile_touches_nothing() {
+    let p = params("st14", "drift165_granite", CoarseSolver::Spheres);
+    let shape = p.rock_bucket();
+    let mut pile = MultiscalePile::new(
+        Arc::new(p.pile.clone()),
+        Arc::new(p.rocks.clone()),
+        Arc::new(p.multiscale.clone()),
+        shape,
+        p.rocks.physics_dt_s,
+        1,
+        p.machine.bucket.heaped_volume_m3,
+    );
+    // A machine reversed 20 km away (and a lip the hydraulics could never give):
+    // the plates wait parked, nothing is touched, nothing fails.
+    for lip in [Vector2::new(-20_000.0, 1.0), Vector2::new(f64::NAN, 1.0), Vector2::new(-1.0, 0.5)] {
+        pile.capture(&Sweep {
+            lip_from: lip,
+            lip_to: lip,
+            floor_dir: Vector2::new(1.0, 0.0),
+            curl_arc_m: 0.0,
+            width_m: shape.width_m,
+            opening_height_m: shape.height_m,
+            room_m3: 0.0,
+        });
+        let eng = pile.engagement(Vector2::new(-1.0, 0.5), shape.width_m);
+        let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
+        assert_eq!(w.force.norm(), 0.0, "lip at {lip:?}: {w:?}");
+    }
+}

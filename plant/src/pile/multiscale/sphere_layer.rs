@@ -117,7 +117,7 @@ impl SphereLayer {
             }
         }
         let masses = (0..world.len()).map(|i| mass(p.rock_density_kg_m3, fragments[i].size_m)).collect();
-        let frame = Frame::new(Vector2::new(-50.0, 20.0), Vector2::new(1.0, 0.0));
+        let frame = parked();
         let mut layer = SphereLayer { world, solver, surface, fragments: Arc::new(fragments), masses, plates: Vec::new(), frame };
         layer.add_bucket(shape);
         layer
@@ -244,13 +244,19 @@ impl SphereLayer {
         self.drive(self.frame);
     }
 
-    /// Sets the plates at `self.frame` moving so as to reach `to` in one step.
+    /// Sets the plates at `self.frame` moving so as to reach `to` in one step. A
+    /// bucket more than `FAR_M` from the pile touches nothing: its plates wait at
+    /// rest where the bucket is parked.
     fn drive(&mut self, to: Frame) {
-        let (from, dt) = (self.frame, self.solver.dt_s);
+        let (mut from, mut to, dt) = (self.frame, to, self.solver.dt_s);
+        let near = |f: &Frame| f.origin.norm() <= FAR_M && f.angle.is_finite();
+        if !(near(&from) && near(&to)) {
+            (from, to) = (parked(), parked());
+        }
         let omega = Vector3::new(0.0, wrap(to.angle - from.angle) / dt, 0.0);
         for &(id, local) in &self.plates {
             let (c0, c1) = (from.point(&local), to.point(&local));
-            self.world.move_box(id, c0, from.rotation, (c1 - c0) / dt, omega).expect("the bucket's pose is finite and bounded");
+            self.world.move_box(id, c0, from.rotation, (c1 - c0) / dt, omega).expect("the bucket's pose is within FAR_M and finite");
         }
     }
 
@@ -295,6 +301,16 @@ impl SphereLayer {
         }
         Some(LayerStep { reaction, oversize_contact, held })
     }
+}
+
+/// Farthest a bucket's lip is driven from the pile's origin [m]; a lip beyond (a
+/// machine that reversed away for minutes) leaves the plates parked.
+const FAR_M: f64 = 1000.0;
+
+/// The bucket's frame before the machine places it: 50 m in front of the toe, 20 m
+/// up.
+fn parked() -> Frame {
+    Frame::new(Vector2::new(-50.0, 20.0), Vector2::new(1.0, 0.0))
 }
 
 /// Mass of a sphere of diameter `size_m` at `density_kg_m3` [kg].
