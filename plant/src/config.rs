@@ -220,21 +220,14 @@ mod tests {
         let base = "machine = \"st14\"\npile = \"drift165_granite\"\npile_model = \"multiscale\"\n[multiscale]\n";
         let p = PlantConfig::from_toml_str(&format!("{base}coarse_solver = \"spheres\"\n")).unwrap().into_params().unwrap();
         assert_eq!(p.multiscale.coarse_solver, crate::pile::CoarseSolver::Spheres);
-        let err = PlantConfig::from_toml_str(&format!("{base}body_size_scale = 0.5\ncoarse_solver = \"balls\"\n"))
-            .unwrap()
-            .into_params()
-            .unwrap_err()
-            .to_string();
+        let refused = |text: &str| PlantConfig::from_toml_str(text).unwrap().into_params().unwrap_err().to_string();
+        let err = refused(&format!("{base}body_size_scale = 0.5\ncoarse_solver = \"balls\"\n"));
         assert!(err.contains("multiscale.coarse_solver") && err.contains("balls") && err.contains("`rapier` or `spheres`"), "{err}");
         // The sphere solver's contacts need two substeps a period: at 20 ms, two.
         let slow = "[rocks]\nphysics_dt_s = 0.02\nsubsteps = 1\n";
         let rapier = format!("machine = \"st14\"\npile = \"drift165_granite\"\npile_model = \"multiscale\"\n{slow}");
         assert!(PlantConfig::from_toml_str(&rapier).unwrap().into_params().is_ok());
-        let err = PlantConfig::from_toml_str(&format!("{rapier}[multiscale]\ncoarse_solver = \"spheres\"\n"))
-            .unwrap()
-            .into_params()
-            .unwrap_err()
-            .to_string();
+        let err = refused(&format!("{rapier}[multiscale]\ncoarse_solver = \"spheres\"\n"));
         assert!(err.contains("rocks.physics_dt_s") && err.contains("at most 0.016") && err.contains("1 substeps"), "{err}");
     }
 
