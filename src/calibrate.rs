@@ -42,11 +42,8 @@ pub fn calibrate(
     let pp = pile_preset(&pile).with_context(|| format!("unknown pile `{pile}`: allowed {}", PILE_PRESETS.join(", ")))?;
     let mut base = PlantParams::new(m, pp);
     if let Some(name) = &layer.coarse_solver {
-        base.multiscale.coarse_solver = match name.as_str() {
-            "rapier" => CoarseSolver::Rapier,
-            "spheres" => CoarseSolver::Spheres,
-            _ => anyhow::bail!("--coarse-solver {name}: allowed rapier, spheres"),
-        };
+        base.multiscale.coarse_solver =
+            CoarseSolver::from_name(name).with_context(|| format!("--coarse-solver {name}: allowed {}", CoarseSolver::NAMES.join(", ")))?;
     }
     if let Some(scale) = layer.body_size_scale {
         base.multiscale.body_size_scale = scale;

@@ -270,6 +270,7 @@ fn a_sphere_ignoring_the_floor_falls_through_it_and_one_touching_it_is_listed() 
     assert!((w.position(0).z - 0.2).abs() < 2e-3);
     // Sphere 0 rests on the floor; 1 passed through it; 2 is still falling.
     assert_eq!(w.touching(f), vec![0]);
+    assert_eq!(w.pressed_by(&[f]), vec![true, false, false]);
     let e = w.set_ignores(0, loader_gym_plant::pile::spheres::ShapeId(5), true).unwrap_err();
     assert!(e.to_string().contains("spheres[0].ignores"), "{e}");
 }

@@ -78,17 +78,9 @@ fn multiscale_what(base: &PlantParams) -> String {
     format!(
         "Multiscale pile (experimental): the fines as a height-field continuum, the coarse layer and the oversize as {layer}, {sizes} \
          (`pile_model = \"multiscale\"`, `coarse_solver = \"{}\"`, `body_size_scale = {}`, the other `MultiscaleParams` their defaults).",
-        serde_name(m.coarse_solver),
+        m.coarse_solver.name(),
         m.body_size_scale
     )
-}
-
-/// The config name of a coarse-layer solver.
-fn serde_name(s: CoarseSolver) -> &'static str {
-    match s {
-        CoarseSolver::Rapier => "rapier",
-        CoarseSolver::Spheres => "spheres",
-    }
 }
 
 fn multiscale_facts(base: &PlantParams) -> String {

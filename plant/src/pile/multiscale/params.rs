@@ -27,6 +27,24 @@ pub enum CoarseSolver {
     Spheres,
 }
 
+impl CoarseSolver {
+    /// Every solver's config name.
+    pub const NAMES: [&'static str; 2] = ["rapier", "spheres"];
+
+    /// The config name.
+    pub fn name(self) -> &'static str {
+        match self {
+            CoarseSolver::Rapier => "rapier",
+            CoarseSolver::Spheres => "spheres",
+        }
+    }
+
+    /// The solver of a config name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [CoarseSolver::Rapier, CoarseSolver::Spheres].into_iter().find(|s| s.name() == name)
+    }
+}
+
 /// How a multiscale pile is built and how its continuum behaves.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

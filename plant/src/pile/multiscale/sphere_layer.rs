@@ -31,8 +31,6 @@ pub struct SphereLayer {
     surface: ShapeId,
     /// What is fixed about each fragment.
     fragments: Arc<Vec<Record>>,
-    /// Each fragment's mass this episode [kg].
-    masses: Vec<f64>,
     /// The bucket's plates: each box and its centre in the bucket frame [m].
     plates: Vec<(ShapeId, Vector3<f64>)>,
     /// The bucket's frame at the end of the last step.
@@ -116,9 +114,8 @@ impl SphereLayer {
                 world.freeze(i).expect("a sphere of the world");
             }
         }
-        let masses = (0..world.len()).map(|i| mass(p.rock_density_kg_m3, fragments[i].size_m)).collect();
         let frame = parked();
-        let mut layer = SphereLayer { world, solver, surface, fragments: Arc::new(fragments), masses, plates: Vec::new(), frame };
+        let mut layer = SphereLayer { world, solver, surface, fragments: Arc::new(fragments), plates: Vec::new(), frame };
         layer.add_bucket(shape);
         layer
     }
@@ -169,7 +166,7 @@ impl SphereLayer {
 
     /// Each fragment's centre [m], size [m] and mass [kg].
     pub fn fragments(&self) -> Vec<([f64; 3], f64, f64)> {
-        (0..self.world.len()).map(|i| (self.world.position(i).into(), self.fragments[i].size_m, self.masses[i])).collect()
+        (0..self.world.len()).map(|i| (self.world.position(i).into(), self.fragments[i].size_m, self.world.radius_and_mass(i).1)).collect()
     }
 
     /// Number of fragments.
@@ -228,7 +225,6 @@ impl SphereLayer {
             let d = episode.density();
             self.world.set_density(i, d).expect("a drawn density is within range");
             self.world.set_friction(i, episode.rock_friction).expect("the episode's friction is within range");
-            self.masses[i] = mass(d, self.fragments[i].size_m);
         }
         let friction = 0.5 * (shape.friction + episode.rock_friction);
         for &(id, _) in &self.plates {
@@ -271,16 +267,14 @@ impl SphereLayer {
         // The reaction about the lip of the pose driven to: each plate's force, and its
         // moment about its centre at the start of the step carried to that lip.
         let (mut force, mut moment_y) = (Vector3::zeros(), 0.0);
-        let mut touching = vec![false; self.world.len()];
         for &(id, local) in &self.plates {
             let r = self.world.reaction(id);
             let arm = start.point(&local) - target.origin;
             force += r.force;
             moment_y += r.moment.y + arm.z * r.force.x - arm.x * r.force.z;
-            for i in self.world.touching(id) {
-                touching[i] = true;
-            }
         }
+        let plates: Vec<ShapeId> = self.plates.iter().map(|p| p.0).collect();
+        let touching = self.world.pressed_by(&plates);
         // In-plane moment: rotation from x towards z is about -y.
         let reaction = Wrench { force: Vector2::new(force.x, force.z), moment_at_lip: -moment_y };
         let oversize_contact = self.fragments.iter().zip(&touching).any(|(f, &t)| f.oversize && t);
@@ -292,10 +286,9 @@ impl SphereLayer {
         let mut held = (0, 0.0, 0.0);
         for (i, f) in self.fragments.iter().enumerate() {
             let p = target.rotation.transpose() * (self.world.position(i) - target.origin);
-            let (l, w, h) = (shape.floor_length_m, shape.width_m, shape.height_m);
-            if p.x <= 0.0 && p.x >= -l && p.y.abs() <= 0.5 * w && p.z >= 0.0 && p.z <= 1.5 * h {
+            if shape.holds_local(p.x, p.y, p.z) {
                 held.0 += 1;
-                held.1 += self.masses[i];
+                held.1 += self.world.radius_and_mass(i).1;
                 held.2 += std::f64::consts::PI / 6.0 * f.size_m.powi(3);
             }
         }
@@ -311,11 +304,6 @@ const FAR_M: f64 = 1000.0;
 /// up.
 fn parked() -> Frame {
     Frame::new(Vector2::new(-50.0, 20.0), Vector2::new(1.0, 0.0))
-}
-
-/// Mass of a sphere of diameter `size_m` at `density_kg_m3` [kg].
-fn mass(density_kg_m3: f64, size_m: f64) -> f64 {
-    density_kg_m3 * std::f64::consts::PI / 6.0 * size_m.powi(3)
 }
 
 /// An angle difference brought into [-pi, pi] [rad].

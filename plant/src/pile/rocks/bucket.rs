@@ -111,8 +111,14 @@ impl BucketShape {
     /// a heaped load). `world_to_bucket` is the inverse of the bucket's pose.
     pub fn holds(&self, world_to_bucket: &Pose, point: Vector) -> bool {
         let p = *world_to_bucket * point;
-        let (l, w, h) = (self.floor_length_m as f32, self.width_m as f32, self.height_m as f32);
-        p.x <= 0.0 && p.x >= -l && p.y.abs() <= 0.5 * w && p.z >= 0.0 && p.z <= 1.5 * h
+        self.holds_local(p.x as f64, p.y as f64, p.z as f64)
+    }
+
+    /// True when a point in the bucket frame (x, y, z) [m] lies in the space the
+    /// bucket holds (as `holds`).
+    pub fn holds_local(&self, x: f64, y: f64, z: f64) -> bool {
+        let (l, w, h) = (self.floor_length_m, self.width_m, self.height_m);
+        x <= 0.0 && x >= -l && y.abs() <= 0.5 * w && z >= 0.0 && z <= 1.5 * h
     }
 }
 

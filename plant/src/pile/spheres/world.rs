@@ -165,6 +165,20 @@ impl SphereWorld {
         out
     }
 
+    /// For each sphere, whether it pressed on any of the shapes `ids` in the last step
+    /// (as `touching`, in one pass over the contacts).
+    pub fn pressed_by(&self, ids: &[ShapeId]) -> Vec<bool> {
+        let mut pressed = vec![false; self.bodies.len()];
+        for c in self.contacts.iter().filter(|c| c.lambda_n > 0.0) {
+            if let Other::Shape(k) = c.b
+                && ids.contains(&ShapeId(k as usize))
+            {
+                pressed[c.a as usize] = true;
+            }
+        }
+        pressed
+    }
+
     fn body_mut(&mut self, i: usize) -> Result<&mut Body, ParamError> {
         let n = self.bodies.len();
         self.bodies.get_mut(i).ok_or_else(|| ParamError {
@@ -300,9 +314,10 @@ impl SphereWorld {
         self.bodies[i].w
     }
 
-    /// Sphere `i`'s radius [m] and mass [kg].
+    /// Sphere `i`'s radius [m] and mass [kg] (from its density: a frozen sphere's too).
     pub fn radius_and_mass(&self, i: usize) -> (f64, f64) {
-        (self.bodies[i].r, 1.0 / self.bodies[i].inv_m)
+        let r = self.bodies[i].r;
+        (r, self.traits[i].density * std::f64::consts::PI / 6.0 * (2.0 * r).powi(3))
     }
 
     /// Spheres that are not frozen.
