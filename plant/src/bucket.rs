@@ -29,6 +29,7 @@ pub struct BucketParams {
 
 impl BucketParams {
     /// Volume the bucket holds at a pitch before material spills over the lip [m^3].
+    #[inline]
     pub fn capacity(&self, pitch: f64) -> f64 {
         let full = self.fill_factor_max;
         let frac = self.level_fraction + (full - self.level_fraction) * (pitch / self.full_pitch_rad);

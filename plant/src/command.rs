@@ -41,6 +41,7 @@ fn in_range(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), Command
 
 impl Command {
     /// Checks every field; `forward_gears` is the machine's number of forward gears.
+    #[inline]
     pub fn validate(&self, forward_gears: usize) -> Result<(), CommandError> {
         in_range("boom", self.boom, -1.0, 1.0)?;
         in_range("bucket", self.bucket, -1.0, 1.0)?;

@@ -37,6 +37,7 @@ impl PileCoupling {
     }
 
     /// What `eng` contributes.
+    #[inline]
     pub fn of(eng: &Engagement) -> Self {
         match eng.coupling {
             Coupling::Laws(l) => Self::laws(eng, &l),

@@ -5,6 +5,7 @@ use crate::error::EndReason;
 use crate::state::State;
 
 /// Why the state cannot go on, if it cannot.
+#[inline]
 pub(crate) fn check_state(s: &State) -> Option<EndReason> {
     let values = [
         s.x,

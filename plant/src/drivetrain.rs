@@ -36,6 +36,7 @@ pub struct EngineParams {
 
 impl EngineParams {
     /// Engine speed for a throttle in [0, 1] [rad/s].
+    #[inline]
     pub fn speed(&self, throttle: f64) -> f64 {
         self.idle_speed_rad_s + throttle * (self.max_speed_rad_s - self.idle_speed_rad_s)
     }
@@ -107,6 +108,7 @@ impl DrivetrainParams {
     }
 
     /// Signed tractive force the engine delivers at the wheels [N] (before brake and traction).
+    #[inline]
     pub fn engine_force(&self, gear: Gear, engine_speed_ratio: f64, wheel_speed: f64) -> f64 {
         let (g, sign) = match gear {
             Gear::Neutral => return 0.0,
@@ -120,6 +122,7 @@ impl DrivetrainParams {
     }
 
     /// Wheel speed at which the converter delivers `force` [m/s]: how fast slipping wheels spin.
+    #[inline]
     pub fn converter_speed(&self, gear: Gear, engine_speed_ratio: f64, force: f64) -> f64 {
         let (g, sign) = match gear {
             Gear::Neutral => return 0.0,
@@ -183,6 +186,7 @@ pub struct DriveStep {
 
 /// Advances the ground speed by `dt`: against the pile's elastic-plastic contact when
 /// it has a stiffness (`compression_m` its state), else against Coulomb resistances.
+#[inline]
 pub fn advance(f: &GroundForces, speed: f64, compression_m: f64, dt: f64) -> DriveStep {
     if f.pile_stiffness > 0.0 { advance_elastic(f, speed, compression_m, dt) } else { advance_rigid(f, speed, dt) }
 }
@@ -257,6 +261,7 @@ fn advance_rigid(f: &GroundForces, speed: f64, dt: f64) -> DriveStep {
 }
 
 /// Engine force at the wheels after the inching brake [N].
+#[inline]
 pub fn wheel_force(engine_force: f64, brake_capacity: f64) -> f64 {
     if engine_force.abs() <= brake_capacity { 0.0 } else { engine_force - engine_force.signum() * brake_capacity }
 }

@@ -108,6 +108,7 @@ impl Ground {
     }
 
     /// Thickness of the spill lying on the floor at ground x [m].
+    #[inline]
     pub fn spill_at(&self, x: f64) -> f64 {
         let before_toe = self.toe_x - x;
         if self.spill_m <= 0.0 || !(0.0..self.spill_length_m).contains(&before_toe) {
@@ -118,6 +119,7 @@ impl Ground {
     }
 
     /// The wheels' line for a machine whose front axle is at ground x `front_x`.
+    #[inline]
     pub fn frame(&self, front_x: f64, wheelbase_m: f64) -> Frame {
         let front_z = self.floor_at(front_x);
         let rear_z = self.floor_at(front_x - wheelbase_m);
@@ -126,6 +128,7 @@ impl Ground {
 
     /// The floor's height under the machine-frame point `local_x` ahead of the front
     /// axle, measured from the wheels' line [m].
+    #[inline]
     pub fn relative(&self, frame: &Frame, local_x: f64) -> f64 {
         self.floor_at(frame.front_x + local_x) - (frame.front_z + frame.slope * local_x)
     }

@@ -34,11 +34,13 @@ pub struct CylinderParams {
 
 impl CylinderParams {
     /// Cap-side area, all cylinders [m^2].
+    #[inline]
     pub fn cap_area(&self) -> f64 {
         self.count as f64 * std::f64::consts::PI * 0.25 * self.bore_m * self.bore_m
     }
 
     /// Rod-side (annulus) area, all cylinders [m^2].
+    #[inline]
     pub fn rod_area(&self) -> f64 {
         self.count as f64 * std::f64::consts::PI * 0.25 * (self.bore_m * self.bore_m - self.rod_m * self.rod_m)
     }
@@ -102,6 +104,7 @@ pub struct Solution {
 impl Solution {
     /// Trapped oil holding a load; beyond the port relief the rest is carried by an
     /// end stop (the relief keeps the chamber from going higher).
+    #[inline]
     fn held(cyl: &CylinderParams, force: f64, tank: f64) -> Self {
         let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
         let (cap_pa, rod_pa) = if force >= 0.0 {
@@ -114,6 +117,7 @@ impl Solution {
 }
 
 /// Solves velocity, force and pressures for a load, a drive, and the current extension.
+#[inline]
 pub fn solve(cyl: &CylinderParams, drive: &Drive, load: &Load, extension: f64) -> Solution {
     let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
     let tank = drive.tank_pa;

@@ -52,6 +52,7 @@ impl ValveParams {
 
 /// The servo's output through its backlash: it follows the command once the command
 /// has moved half the backlash past it, and stays put otherwise.
+#[inline]
 pub fn servo_output(backlash: f64, output: f64, command: f64) -> f64 {
     let half = 0.5 * backlash;
     if command > output + half {
@@ -64,11 +65,13 @@ pub fn servo_output(backlash: f64, output: f64, command: f64) -> f64 {
 }
 
 /// Moves the spool one step towards the command; `fraction` from `spool_step_fraction`.
+#[inline]
 pub fn advance_spool(fraction: f64, spool: f64, command: f64) -> f64 {
     spool + fraction * (command - spool)
 }
 
 /// Effective metering opening in [-1, 1] for a spool position and this episode's deadband.
+#[inline]
 pub fn opening(spool: f64, deadband: f64) -> f64 {
     let m = spool.abs().min(1.0);
     if m <= deadband { 0.0 } else { spool.signum() * (m - deadband) / (1.0 - deadband) }

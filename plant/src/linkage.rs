@@ -58,6 +58,7 @@ impl TriangleParams {
     /// inverse cosine and one square root: the included angle's sine follows from the
     /// law of cosines, and the joint angle's direction from rotating it back by the
     /// offset (`offset_dir` = (cos, sin) of the offset).
+    #[inline]
     fn solve_length(&self, length: f64, offset_dir: Vector2<f64>) -> (f64, Vector2<f64>, f64) {
         let c = ((self.a_m * self.a_m + self.b_m * self.b_m - length * length) / (2.0 * self.a_m * self.b_m)).clamp(-1.0, 1.0);
         let s = (1.0 - c * c).sqrt();
@@ -158,21 +159,25 @@ pub struct LinkageCache {
 }
 
 /// Product of two unit vectors read as complex numbers: adds their angles.
+#[inline]
 fn complex_mul(a: Vector2<f64>, b: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
 }
 
+#[inline]
 fn rotate(v: [f64; 2], dir: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(v[0] * dir.x - v[1] * dir.y, v[0] * dir.y + v[1] * dir.x)
 }
 
 /// z-component of the planar cross product: the torque of `force` applied at `r`.
+#[inline]
 pub fn torque(r: Vector2<f64>, force: Vector2<f64>) -> f64 {
     r.x * force.y - r.y * force.x
 }
 
 impl LinkageParams {
     /// Boom pivot as a vector [m].
+    #[inline]
     pub fn boom_pivot(&self) -> Vector2<f64> {
         Vector2::new(self.boom_pivot_m[0], self.boom_pivot_m[1])
     }
@@ -195,6 +200,7 @@ impl LinkageParams {
 
     /// `pose` with constants from `cache` (the stepping hot path: two inverse cosines,
     /// no other trigonometry).
+    #[inline]
     pub fn pose_with(&self, cache: &LinkageCache, boom_extension: f64, bucket_extension: f64) -> Pose {
         let (boom_angle, boom_dir, boom_arm) = self.boom_triangle.solve_length(cache.retracted[0] + boom_extension, cache.boom_offset);
         let (curl_angle, curl_dir, bucket_arm) =
@@ -213,6 +219,7 @@ impl LinkageParams {
 
     /// The pose from the joint angles [rad], the boom's and the bucket floor's
     /// directions (cos, sin), and the cylinders' moment arms [m/rad].
+    #[inline]
     fn pose_from_dirs(&self, [boom_angle, curl_angle]: [f64; 2], dir: Vector2<f64>, floor_dir: Vector2<f64>, arms: [f64; 2]) -> Pose {
         let pivot = self.boom_pivot();
         let bucket_pivot = pivot + dir * self.boom_length_m;

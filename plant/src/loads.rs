@@ -71,6 +71,7 @@ pub(crate) struct Loads {
 /// `carried_kg` is the payload whose weight the plant adds (zero when the pile
 /// simulates the bucket's contents: their weight is in the measured reaction).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub(crate) fn cylinder_loads(
     m: &MachineParams,
     pose: &Pose,

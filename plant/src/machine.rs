@@ -66,6 +66,7 @@ pub struct MachineParams {
 
 impl MachineParams {
     /// Total operating mass [kg].
+    #[inline]
     pub fn total_mass(&self) -> f64 {
         self.body.mass_kg + self.body.boom_mass_kg + self.body.bucket_mass_kg
     }

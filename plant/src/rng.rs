@@ -34,6 +34,7 @@ impl Rng {
     }
 
     /// Next 64 random bits.
+    #[inline]
     pub fn next_u64(&mut self) -> u64 {
         let result = (self.s[0].wrapping_add(self.s[3])).rotate_left(23).wrapping_add(self.s[0]);
         let t = self.s[1] << 17;
@@ -47,6 +48,7 @@ impl Rng {
     }
 
     /// Uniform in [0, 1).
+    #[inline]
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
@@ -58,6 +60,7 @@ impl Rng {
 
     /// Standard normal by the Box-Muller transform; the second of each pair is kept
     /// (as bits, so the generator stays `Eq`) for the next call.
+    #[inline]
     pub fn normal(&mut self) -> f64 {
         if let Some(bits) = self.spare.take() {
             return f64::from_bits(bits);

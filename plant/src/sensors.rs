@@ -158,6 +158,7 @@ pub(crate) struct Instruments<'a> {
 
 /// Samples every sensor group whose next sample time has come, adding noise, and
 /// computes the sensed forces and the payload estimate from the sampled pressures.
+#[inline]
 pub(crate) fn sample(m: &Instruments<'_>, x: &Physical<'_>, noise: &mut Rng, clock: &mut SampleClock, r: &mut Readings) {
     let sp = m.sensors;
     let k = m.noise_scale;

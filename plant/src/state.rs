@@ -104,6 +104,7 @@ pub(crate) struct State {
 
 impl State {
     /// What the statics need of this state.
+    #[inline]
     pub fn load_state(&self) -> LoadState {
         LoadState {
             pile_force: self.pile_force,
@@ -115,6 +116,7 @@ impl State {
     }
 
     /// Samples every sensor group that is due at this state's time.
+    #[inline]
     pub fn sample_sensors(&mut self, m: &MachineParams, engine_speed: f64, cmd: &Command) {
         let physical = sensors::Physical {
             time_s: self.time,
@@ -140,12 +142,14 @@ impl State {
     }
 
     /// The line the machine's wheels stand on now.
+    #[inline]
     pub fn frame(&self, m: &MachineParams) -> Frame {
         self.ground.frame(self.x, m.body.wheelbase_m)
     }
 
     /// Where the floor is under the lip and the heel (from the wheels' line `frame`),
     /// the spill on it, and what it carries.
+    #[inline]
     pub fn floor_contact(&self, m: &MachineParams, d: &Derived, pose: &Pose, frame: &Frame) -> FloorContact {
         let g = &self.ground;
         FloorContact {
@@ -160,11 +164,13 @@ impl State {
 
     /// A machine-frame point in the pile frame: along the ground from the toe, and
     /// height above the floor under it, whose height from the wheels' line is `floor`.
+    #[inline]
     pub fn to_pile(&self, p: Vector2<f64>, floor: f64) -> Vector2<f64> {
         Vector2::new(self.x + p.x - self.ground.toe_x, p.y - floor)
     }
 
     /// `to_pile` with the floor under the point looked up on the wheels' line `frame`.
+    #[inline]
     pub fn point_to_pile(&self, p: Vector2<f64>, frame: &Frame) -> Vector2<f64> {
         self.to_pile(p, self.ground.relative(frame, p.x))
     }

@@ -89,6 +89,7 @@ impl<P: Pile> Plant<P> {
 
 /// Valves: the servos follow their commands through their backlash, the spools lag
 /// the servos; the deadband gives the metering openings.
+#[inline]
 fn valves(spool_fraction: &[f64; 2], s: &mut State, cmd: &Command) -> [f64; 2] {
     s.servo = [servo_output(s.backlash[0], s.servo[0], cmd.boom), servo_output(s.backlash[1], s.servo[1], cmd.bucket)];
     s.boom_spool = advance_spool(spool_fraction[0], s.boom_spool, s.servo[0]);
@@ -97,6 +98,7 @@ fn valves(spool_fraction: &[f64; 2], s: &mut State, cmd: &Command) -> [f64; 2] {
 }
 
 /// Supply and cylinders, solved together.
+#[inline]
 fn hydraulics(m: &MachineParams, s: &State, engine_speed: f64, openings: [f64; 2], loads: &Loads) -> Hydraulics {
     let acts = [
         Actuator {
@@ -121,6 +123,7 @@ fn hydraulics(m: &MachineParams, s: &State, engine_speed: f64, openings: [f64; 2
 /// The pile's share of the bucket cylinder's force is its resistance to curl; by the
 /// laws it also pushes on the lip (and through it on the boom) next step. Returns the
 /// curl resistance at the lip [N].
+#[inline]
 fn curl_reaction(s: &mut State, eng: &Engagement, coupling: &PileCoupling, loads: &Loads, bucket: &Solution) -> f64 {
     let curl_cyl = if eng.in_pile { bucket.force - loads.bucket_without_pile } else { 0.0 };
     let curl_lip = curl_cyl / loads.lip_lever;
@@ -132,6 +135,7 @@ fn curl_reaction(s: &mut State, eng: &Engagement, coupling: &PileCoupling, loads
 /// muck in front of the bucket (modulus times the engaged face, over the bucket's
 /// floor length) in series with the tyres. Zero (a rigid contact) out of the pile
 /// and for a measured reaction.
+#[inline]
 fn contact_stiffness(p: &crate::plant_params::PlantParams, eng: &Engagement, coupling: &PileCoupling, d: &Derived) -> f64 {
     if !(coupling.laws && eng.in_pile) {
         return 0.0;
@@ -146,6 +150,7 @@ fn contact_stiffness(p: &crate::plant_params::PlantParams, eng: &Engagement, cou
 /// Axle loads and the drive along the ground: tractive force after the brake, up to
 /// what the tyres transmit, against rolling, floor friction and the pile.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn drive(
     m: &MachineParams,
     s: &mut State,
@@ -182,6 +187,7 @@ fn drive(
 }
 
 /// Integrate (semi-implicit: positions move with the new velocities); returns the new pose.
+#[inline]
 fn integrate(m: &MachineParams, d: &Derived, s: &mut State, drive: &DriveStep, hyd: &Hydraulics, dt: f64) -> Pose {
     s.speed = drive.speed;
     s.x += s.speed * dt;
@@ -193,6 +199,7 @@ fn integrate(m: &MachineParams, d: &Derived, s: &mut State, drive: &DriveStep, h
 /// Dahl model: the resistance follows the lip's travel along its curl arc,
 /// approaching the limit over `curl_mobilisation_m` of travel, so a reversal
 /// unloads the material gradually instead of flipping the force at once.
+#[inline]
 fn mobilise_curl(d: &Derived, s: &mut State, pose: &Pose, next: &Pose, limit: f64) {
     let arc = (next.curl_angle - pose.curl_angle) * d.lip_radius;
     if arc != 0.0 && limit > 0.0 {
@@ -238,6 +245,7 @@ fn fill<P: Pile>(
 
 /// Ground truth after the step.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn truth(
     s: &State,
     lip: Vector2<f64>,

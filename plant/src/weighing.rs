@@ -22,6 +22,7 @@ pub struct WeighingParams {
 
 impl WeighingParams {
     /// Payload estimate from a sensed boom force [kg].
+    #[inline]
     pub fn payload(&self, sensed_boom_force: f64) -> f64 {
         (sensed_boom_force - self.offset) / self.slope_per_kg
     }

@@ -102,27 +102,34 @@ impl Pile for AnyPile {
     fn reset(&mut self, seed: u64, sample_volume_m3: f64, variation: &Variation) {
         each!(self, p => p.reset(seed, sample_volume_m3, variation))
     }
+    #[inline]
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
         each!(self, p => p.engagement(lip, width_m))
     }
+    #[inline]
     fn capture(&mut self, sweep: &Sweep) -> Capture {
         each!(self, p => p.capture(sweep))
     }
     fn bulk_density(&self) -> f64 {
         each!(self, p => p.bulk_density())
     }
+    #[inline]
     fn floor(&self) -> &FloorParams {
         each!(self, p => p.floor())
     }
+    #[inline]
     fn settled(&self) -> bool {
         each!(self, p => p.settled())
     }
+    #[inline]
     fn simulates_contents(&self) -> bool {
         each!(self, p => p.simulates_contents())
     }
+    #[inline]
     fn simulated_contents_kg(&self) -> f64 {
         each!(self, p => p.simulated_contents_kg())
     }
+    #[inline]
     fn has_bodies(&self) -> bool {
         each!(self, p => p.has_bodies())
     }

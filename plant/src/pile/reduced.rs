@@ -80,10 +80,12 @@ impl ReducedPile {
         self.oversize_count
     }
 
+    #[inline]
     fn surface(&self, x: f64) -> f64 {
         (x * self.face_slope).clamp(0.0, self.params.height_m)
     }
 
+    #[inline]
     fn fluctuation(&self) -> f64 {
         let s = self.path_m / self.fragment_size;
         let i = s.floor();
@@ -94,6 +96,7 @@ impl ReducedPile {
         (sd * n - 0.5 * sd * sd).exp()
     }
 
+    #[inline]
     fn oversize_factor(&self, lip: Vector2<f64>) -> (f64, bool) {
         let mut f = 1.0;
         let mut touching = false;
@@ -115,6 +118,7 @@ impl ReducedPile {
     /// `penetration_m` past the face (the geometry is the caller's: this pile's wedge,
     /// or a multiscale pile's dug continuum); out of the material when either is
     /// not positive.
+    #[inline]
     pub(crate) fn laws(&self, lip: Vector2<f64>, width_m: f64, depth: f64, penetration: f64) -> Engagement {
         let p = &*self.params;
         if depth <= 0.0 || penetration <= 0.0 {
@@ -190,11 +194,13 @@ impl Pile for ReducedPile {
         self.path_m = 0.0;
     }
 
+    #[inline]
     fn engagement(&self, lip: Vector2<f64>, width_m: f64) -> Engagement {
         let depth = self.surface(lip.x) - lip.y;
         let face_x = lip.y.max(0.0) / self.face_slope;
         self.laws(lip, width_m, depth, lip.x - face_x)
     }
+    #[inline]
     fn capture(&mut self, sweep: &Sweep) -> Capture {
         let lip = sweep.lip_to;
         let depth = self.surface(lip.x) - lip.y;
@@ -234,6 +240,7 @@ impl Pile for ReducedPile {
         self.bulk_density
     }
 
+    #[inline]
     fn floor(&self) -> &FloorParams {
         &self.params.floor
     }
