@@ -1,5 +1,5 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task); the 256-env vector env following the ALC with the v3 ids'
+and 256 (ST14 dig task), in alternating rounds; the 256-env vector env following the ALC with the v3 ids'
 settings against the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped
 loop (a policy forward pass of about 1 ms per batch between steps) with synchronous
 steps against EnvPool-style asynchronous ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
@@ -170,18 +170,26 @@ def main():
         if term or trunc:
             env.reset()
 
-    rows = [("single env (gymnasium.Env)", 1, rate(single, 1))]
-    env.close()
-    for n in (16, 64, 256):
-        v = LoaderGymVectorEnv(n, "st14", address=conn.address)
+    # Every env alive at once, each stepped for 2 s in turn, in alternating rounds:
+    # one host moment does not make one row.
+    vecs = {n: LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
+    steppers = [("single env (gymnasium.Env)", 1, single)]
+    for n, v in vecs.items():
         v.reset(seed=1)
         acts = np.full((n, 1), 0.3, dtype=np.float32)
-        rows.append((f"vector env, {n} envs", n, rate(lambda: v.step(acts), n)))
+        steppers.append((f"vector env, {n} envs", n, lambda v=v, acts=acts: v.step(acts)))
+    rates = {name: [] for name, _, _ in steppers}
+    for _ in range(5):
+        for name, n, step in steppers:
+            rates[name].append(rate(step, n, 2.0))
+    env.close()
+    for v in vecs.values():
         v.close()
-    print("| env | envs | env-steps/s |")
+    print(f"host load {os.getloadavg()[0]:.2f}")
+    print("| env | envs | env-steps/s, median of 5 alternating rounds of 2 s (min-max) |")
     print("|---|---|---|")
-    for name, n, r in rows:
-        print(f"| {name} | {n} | {r:,.0f} |")
+    for name, n, _ in steppers:
+        print(f"| {name} | {n} | {spread(rates[name])} |")
     by_version(conn.address)
     ppo_shaped(conn.address, conn.process.pid if conn.process is not None else None)
     print("\n| frame | size | ms per frame, median (min-max) over rounds |")

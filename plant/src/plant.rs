@@ -155,6 +155,7 @@ impl<P: Pile> Plant<P> {
                 break;
             }
         }
+        self.state.read_sensors(&self.params.machine);
         Ok(&self.state.readings)
     }
 }

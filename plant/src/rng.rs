@@ -8,7 +8,48 @@
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rng {
     s: [u64; 4],
-    spare: Option<u64>,
+    spare: Spare,
+}
+
+/// The second normal of the last Box-Muller pair, kept for the next draw (as bits,
+/// so the generator stays `Eq`): its value, or the pair's uniforms when it was drawn
+/// by `normal_deferred` and not computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Spare {
+    Empty,
+    Value(u64),
+    Pair(u64, u64),
+}
+
+/// A standard normal drawn from the stream, its value computed only when asked for
+/// (`value`): the same bits as `Rng::normal` would have returned in its place.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Normal {
+    /// Computed already.
+    Value(f64),
+    /// The first (cosine) or the second (sine) normal of the Box-Muller pair of
+    /// these uniforms.
+    Pair { u1: f64, u2: f64, second: bool },
+}
+
+impl Normal {
+    /// The normal's value.
+    #[inline]
+    pub fn value(self) -> f64 {
+        match self {
+            Normal::Value(v) => v,
+            Normal::Pair { u1, u2, second } => {
+                let (r, (s, c)) = box_muller(u1, u2);
+                if second { r * s } else { r * c }
+            }
+        }
+    }
+}
+
+/// The radius and the angle's (sine, cosine) of the Box-Muller transform.
+#[inline]
+fn box_muller(u1: f64, u2: f64) -> (f64, (f64, f64)) {
+    ((-2.0 * u1.ln()).sqrt(), (std::f64::consts::TAU * u2).sin_cos())
 }
 
 fn splitmix64(x: &mut u64) -> u64 {
@@ -24,7 +65,7 @@ impl Rng {
     pub fn new(seed: u64) -> Self {
         let mut x = seed;
         let s = [splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x)];
-        Rng { s, spare: None }
+        Rng { s, spare: Spare::Empty }
     }
 
     /// An independent stream derived from this seed and a stream label, so that
@@ -59,18 +100,36 @@ impl Rng {
     }
 
     /// Standard normal by the Box-Muller transform; the second of each pair is kept
-    /// (as bits, so the generator stays `Eq`) for the next call.
+    /// for the next call.
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        if let Some(bits) = self.spare.take() {
-            return f64::from_bits(bits);
+        match std::mem::replace(&mut self.spare, Spare::Empty) {
+            Spare::Value(bits) => return f64::from_bits(bits),
+            Spare::Pair(u1, u2) => return Normal::Pair { u1: f64::from_bits(u1), u2: f64::from_bits(u2), second: true }.value(),
+            Spare::Empty => {}
         }
         let u1 = 1.0 - self.uniform(); // (0, 1]
         let u2 = self.uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some((r * s).to_bits());
+        let (r, (s, c)) = box_muller(u1, u2);
+        self.spare = Spare::Value((r * s).to_bits());
         r * c
+    }
+
+    /// The next standard normal, as `normal` would draw it, with its logarithm and
+    /// trigonometry left until its value is asked for: the stream advances exactly as
+    /// by `normal`, so draws whose values are never read cost only their uniforms.
+    #[inline]
+    pub fn normal_deferred(&mut self) -> Normal {
+        match std::mem::replace(&mut self.spare, Spare::Empty) {
+            Spare::Value(bits) => Normal::Value(f64::from_bits(bits)),
+            Spare::Pair(u1, u2) => Normal::Pair { u1: f64::from_bits(u1), u2: f64::from_bits(u2), second: true },
+            Spare::Empty => {
+                let u1 = 1.0 - self.uniform(); // (0, 1]
+                let u2 = self.uniform();
+                self.spare = Spare::Pair(u1.to_bits(), u2.to_bits());
+                Normal::Pair { u1, u2, second: false }
+            }
+        }
     }
 
     /// Poisson-distributed count with mean `lambda` (Knuth's method; `lambda` is small here).
@@ -97,6 +156,29 @@ mod tests {
         let c: Vec<u64> = (0..8).scan(Rng::new(8), |r, _| Some(r.next_u64())).collect();
         assert_eq!(a, b);
         assert_ne!(a, c);
+    }
+
+    #[test]
+    fn deferred_normals_are_the_eager_ones_bit_for_bit() {
+        // Deferred and eager draws interleaved as the sensors and a reset mix them:
+        // the same values, bit for bit, and the stream in step afterwards.
+        let (mut eager, mut lazy) = (Rng::new(7), Rng::new(7));
+        let mut deferred = Vec::new();
+        for k in 0..1001 {
+            let e = eager.normal();
+            if k % 7 == 3 {
+                assert_eq!(lazy.normal().to_bits(), e.to_bits(), "draw {k}");
+            } else {
+                deferred.push((k, e, lazy.normal_deferred()));
+            }
+        }
+        // Values asked for late, and some never: the stream does not depend on it.
+        for (k, e, d) in deferred.iter().rev().step_by(2) {
+            assert_eq!(d.value().to_bits(), e.to_bits(), "draw {k}");
+        }
+        // The pair's second normal, kept as uniforms, then the stream itself.
+        assert_eq!(eager.normal().to_bits(), lazy.normal().to_bits());
+        assert_eq!(eager.next_u64(), lazy.next_u64());
     }
 
     #[test]

@@ -6,6 +6,13 @@
 //! The ST14 reports boom force as a vehicle signal on a scale several times the
 //! physical cylinder force (see the domain brief's force-unit caution); the plant keeps
 //! physical forces inside and multiplies only the sensed force by `force_scale`.
+//!
+//! A sample draws its noise when it is taken (`sample`), so the stream advances as it
+//! always has, but the noise's value (a logarithm and a sine and cosine per pair) is
+//! computed only when the readings are brought up to date (`read`, once at the end of
+//! each `Plant::step`): a 50 ms control period takes five 100 Hz extension samples and
+//! shows only the last. The readings are the same, bit for bit, as reading after
+//! every sample (tested).
 
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +20,7 @@ use crate::check;
 use crate::command::Gear;
 use crate::error::ParamError;
 use crate::hydraulic_cylinder::{CylinderParams, Solution};
-use crate::rng::Rng;
+use crate::rng::{Normal, Rng};
 use crate::weighing::WeighingParams;
 
 /// Sensor rates, noise and scale.
@@ -156,36 +163,168 @@ pub(crate) struct Instruments<'a> {
     pub pressure_rate_hz: f64,
 }
 
-/// Samples every sensor group whose next sample time has come, adding noise, and
-/// computes the sensed forces and the payload estimate from the sampled pressures.
+/// A reading sampled and not yet read: its noiseless value (offset included), the
+/// noise's standard deviation, and the noise drawn for it, whose value is computed
+/// only when the reading is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Noisy {
+    base: f64,
+    sd: f64,
+    noise: Normal,
+}
+
+impl Noisy {
+    #[inline]
+    fn new(base: f64, sd: f64, noise: &mut Rng) -> Self {
+        Noisy { base, sd, noise: noise.normal_deferred() }
+    }
+
+    #[inline]
+    fn value(self) -> f64 {
+        self.base + self.sd * self.noise.value()
+    }
+}
+
+/// Each group's last sample since the readings were last brought up to date
+/// (`read`): a control period holds several samples of a fast group (a 50 ms period
+/// five of a 100 Hz one), and only the last of them is ever seen.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pending {
+    /// Sample time, boom and bucket extensions, boom angle.
+    extension: Option<(f64, [Noisy; 3])>,
+    /// Sample time; boom cap and rod, bucket cap and rod pressures.
+    pressure: Option<(f64, [Noisy; 4])>,
+    /// Wheel speed, and the engine's speed (noiseless).
+    speed: Option<(Noisy, f64)>,
+}
+
+/// Samples every sensor group whose next sample time has come, drawing its noise;
+/// `read` computes the readings from the last samples.
 #[inline]
-pub(crate) fn sample(m: &Instruments<'_>, x: &Physical<'_>, noise: &mut Rng, clock: &mut SampleClock, r: &mut Readings) {
+pub(crate) fn sample(
+    m: &Instruments<'_>,
+    x: &Physical<'_>,
+    noise: &mut Rng,
+    clock: &mut SampleClock,
+    r: &mut Readings,
+    pending: &mut Pending,
+) {
     let sp = m.sensors;
     let k = m.noise_scale;
     let t = x.time_s;
     r.time_s = t;
     r.gear = x.gear;
     if t + 1e-9 >= clock.extension {
-        r.boom_extension_m = x.boom_extension_m + m.extension_bias[0] + k * sp.extension_noise_m * noise.normal();
-        r.bucket_extension_m = x.bucket_extension_m + m.extension_bias[1] + k * sp.extension_noise_m * noise.normal();
-        r.boom_angle_rad = x.boom_angle_rad + k * sp.angle_noise_rad * noise.normal();
-        r.extension_time_s = t;
+        let boom = Noisy::new(x.boom_extension_m + m.extension_bias[0], k * sp.extension_noise_m, noise);
+        let bucket = Noisy::new(x.bucket_extension_m + m.extension_bias[1], k * sp.extension_noise_m, noise);
+        let angle = Noisy::new(x.boom_angle_rad, k * sp.angle_noise_rad, noise);
+        pending.extension = Some((t, [boom, bucket, angle]));
         clock.extension += 1.0 / sp.extension_rate_hz;
     }
     if t + 1e-9 >= clock.pressure {
-        r.boom_cap_pa = x.boom.cap_pa + k * sp.pressure_noise_pa * noise.normal();
-        r.boom_rod_pa = x.boom.rod_pa + k * sp.pressure_noise_pa * noise.normal();
-        r.bucket_cap_pa = x.bucket.cap_pa + k * sp.pressure_noise_pa * noise.normal();
-        r.bucket_rod_pa = x.bucket.rod_pa + k * sp.pressure_noise_pa * noise.normal();
+        let sd = k * sp.pressure_noise_pa;
+        let boom_cap = Noisy::new(x.boom.cap_pa, sd, noise);
+        let boom_rod = Noisy::new(x.boom.rod_pa, sd, noise);
+        let bucket_cap = Noisy::new(x.bucket.cap_pa, sd, noise);
+        let bucket_rod = Noisy::new(x.bucket.rod_pa, sd, noise);
+        pending.pressure = Some((t, [boom_cap, boom_rod, bucket_cap, bucket_rod]));
+        clock.pressure += 1.0 / m.pressure_rate_hz;
+    }
+    if t + 1e-9 >= clock.speed {
+        pending.speed = Some((Noisy::new(x.wheel_speed_mps, k * sp.speed_noise_mps, noise), x.engine_speed_rad_s));
+        clock.speed += 1.0 / sp.speed_rate_hz;
+    }
+}
+
+/// Brings the readings up to date with the samples taken since they last were: the
+/// noisy values, the sensed forces and the payload estimate from the sampled
+/// pressures.
+#[inline]
+pub(crate) fn read(m: &Instruments<'_>, pending: &mut Pending, r: &mut Readings) {
+    let sp = m.sensors;
+    if let Some((t, [boom, bucket, angle])) = pending.extension.take() {
+        r.boom_extension_m = boom.value();
+        r.bucket_extension_m = bucket.value();
+        r.boom_angle_rad = angle.value();
+        r.extension_time_s = t;
+    }
+    if let Some((t, [boom_cap, boom_rod, bucket_cap, bucket_rod])) = pending.pressure.take() {
+        r.boom_cap_pa = boom_cap.value();
+        r.boom_rod_pa = boom_rod.value();
+        r.bucket_cap_pa = bucket_cap.value();
+        r.bucket_rod_pa = bucket_rod.value();
         r.boom_force = sp.force_scale * (r.boom_cap_pa * m.boom_cylinder.cap_area() - r.boom_rod_pa * m.boom_cylinder.rod_area());
         r.bucket_force = sp.force_scale * (r.bucket_cap_pa * m.bucket_cylinder.cap_area() - r.bucket_rod_pa * m.bucket_cylinder.rod_area());
         r.payload_estimate_kg = m.weighing.payload(r.boom_force);
         r.pressure_time_s = t;
-        clock.pressure += 1.0 / m.pressure_rate_hz;
     }
-    if t + 1e-9 >= clock.speed {
-        r.wheel_speed_mps = x.wheel_speed_mps + k * sp.speed_noise_mps * noise.normal();
-        r.engine_speed_rad_s = x.engine_speed_rad_s;
-        clock.speed += 1.0 / sp.speed_rate_hz;
+    if let Some((wheel, engine)) = pending.speed.take() {
+        r.wheel_speed_mps = wheel.value();
+        r.engine_speed_rad_s = engine;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::machine_preset;
+
+    #[test]
+    fn readings_read_once_a_call_are_those_read_after_every_sample() {
+        // Samples of every group at 2 ms for 0.3 s, with changing physical values:
+        // read after each sample (as the plant read before it deferred the noise) and
+        // read only at the end give the same readings, bit for bit, and the noise
+        // stream stays in step.
+        let m = machine_preset("r520s").unwrap();
+        let instruments = Instruments {
+            sensors: &m.sensors,
+            boom_cylinder: &m.boom_cylinder,
+            bucket_cylinder: &m.bucket_cylinder,
+            weighing: &m.weighing,
+            noise_scale: 1.3,
+            extension_bias: [0.004, -0.002],
+            pressure_rate_hz: m.sensors.pressure_rate_hz,
+        };
+        let (mut every, mut once) =
+            ((Rng::new(3), SampleClock::default(), Readings::default()), (Rng::new(3), SampleClock::default(), Readings::default()));
+        let (mut p_every, mut p_once) = (Pending::default(), Pending::default());
+        for step in 0..150 {
+            let t = step as f64 * 0.002;
+            let sol = Solution { cap_pa: 5e6 + 1e5 * t.sin(), rod_pa: 1e6 - 2e4 * t, ..Default::default() };
+            let x = Physical {
+                time_s: t,
+                boom_extension_m: 0.1 + 0.05 * t,
+                bucket_extension_m: 0.2 - 0.03 * t,
+                boom_angle_rad: -0.3 + 0.1 * t,
+                boom: &sol,
+                bucket: &sol,
+                wheel_speed_mps: 0.5 * t,
+                engine_speed_rad_s: 200.0,
+                gear: Gear::Forward(1),
+            };
+            sample(&instruments, &x, &mut every.0, &mut every.1, &mut every.2, &mut p_every);
+            read(&instruments, &mut p_every, &mut every.2);
+            sample(&instruments, &x, &mut once.0, &mut once.1, &mut once.2, &mut p_once);
+        }
+        assert_ne!(p_once, Pending::default(), "samples waiting to be read");
+        read(&instruments, &mut p_once, &mut once.2);
+        let bits = |r: &Readings| {
+            [r.boom_extension_m, r.bucket_extension_m, r.boom_angle_rad, r.extension_time_s, r.boom_cap_pa, r.boom_rod_pa]
+                .into_iter()
+                .chain([r.bucket_cap_pa, r.bucket_rod_pa, r.pressure_time_s, r.boom_force, r.bucket_force, r.payload_estimate_kg])
+                .chain([r.wheel_speed_mps, r.engine_speed_rad_s, r.time_s])
+                .map(f64::to_bits)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&every.2), bits(&once.2));
+        assert_ne!(every.2.boom_cap_pa, sol_free_cap(), "the pressures carry noise");
+        assert_eq!(every.0.normal().to_bits(), once.0.normal().to_bits());
+        assert_eq!(every.0.next_u64(), once.0.next_u64());
+    }
+
+    /// The last sample's noiseless boom cap pressure.
+    fn sol_free_cap() -> f64 {
+        let t = 149.0 * 0.002_f64;
+        5e6 + 1e5 * t.sin()
     }
 }

@@ -97,7 +97,10 @@ pub(crate) struct State {
     /// The ground this episode.
     pub ground: Ground,
     pub clock: SampleClock,
+    /// The readings as last brought up to date (`read_sensors`).
     pub readings: Readings,
+    /// The samples taken since.
+    pub pending: sensors::Pending,
     pub truth: Truth,
     pub ended: Option<EndReason>,
 }
@@ -129,7 +132,21 @@ impl State {
             engine_speed_rad_s: engine_speed,
             gear: cmd.gear,
         };
-        let instruments = sensors::Instruments {
+        let instruments = self.instruments(m);
+        sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings, &mut self.pending);
+    }
+
+    /// Brings the readings up to date with the samples taken since they last were
+    /// (after the physics steps of a call, before anyone reads them).
+    #[inline]
+    pub fn read_sensors(&mut self, m: &MachineParams) {
+        let instruments = self.instruments(m);
+        sensors::read(&instruments, &mut self.pending, &mut self.readings);
+    }
+
+    #[inline]
+    fn instruments<'a>(&self, m: &'a MachineParams) -> sensors::Instruments<'a> {
+        sensors::Instruments {
             sensors: &m.sensors,
             boom_cylinder: &m.boom_cylinder,
             bucket_cylinder: &m.bucket_cylinder,
@@ -137,8 +154,7 @@ impl State {
             noise_scale: self.noise_scale,
             extension_bias: self.extension_bias,
             pressure_rate_hz: self.pressure_rate_hz,
-        };
-        sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings);
+        }
     }
 
     /// The line the machine's wheels stand on now.
@@ -228,6 +244,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         ground,
         clock: SampleClock::default(),
         readings: Readings::default(),
+        pending: sensors::Pending::default(),
         truth: Truth::default(),
         ended: None,
     };
@@ -263,6 +280,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         ..Truth::default()
     };
     s.sample_sensors(m, m.engine.idle_speed_rad_s, &Command::default());
+    s.read_sensors(m);
     s
 }
 
