@@ -28,6 +28,7 @@ mod machine_presets;
 pub mod pile;
 mod plant;
 mod plant_params;
+mod rest;
 mod rng;
 mod sensors;
 mod state;

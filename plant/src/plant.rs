@@ -24,6 +24,8 @@ pub struct Plant<P: Pile = AnyPile> {
     pub(crate) derived: Derived,
     pub(crate) pile: P,
     pub(crate) state: State,
+    /// Whether steps at rest skip what cannot change (`rest`; on unless turned off).
+    pub(crate) rest: bool,
 }
 
 impl Plant<AnyPile> {
@@ -66,7 +68,7 @@ impl<P: Pile> Plant<P> {
     pub fn with_pile(params: Arc<PlantParams>, mut pile: P, seed: u64) -> Self {
         pile.reset(seed, params.machine.bucket.heaped_volume_m3, &Variation::default());
         let state = initial_state(&params, &params.initial, &pile, seed, &Variation::default());
-        Plant { derived: Derived::new(&params), params, pile, state }
+        Plant { derived: Derived::new(&params), params, pile, state, rest: true }
     }
 
     /// Starts a new episode from `seed`: new pile, new noise, machine at the start.
@@ -114,7 +116,23 @@ impl<P: Pile> Plant<P> {
 
     /// The pile, mutably (to advance or inspect a simulated pile between steps).
     pub fn pile_mut(&mut self) -> &mut P {
+        // Whatever is done to the pile, the state no longer rests on it.
+        self.state.resting = crate::rest::Resting::No;
         &mut self.pile
+    }
+
+    /// Turns steps at rest on (the default) or off, for comparing against every step
+    /// taken whole: the trajectory is the same either way, bit for bit.
+    pub fn set_rest(&mut self, on: bool) {
+        self.rest = on;
+        self.state.resting = crate::rest::Resting::No;
+    }
+
+    /// Physics steps taken at rest since the reset (`rest`: the steps that found
+    /// everything as the step before left it, and only advanced time, valves and
+    /// sensors).
+    pub fn rest_steps(&self) -> u64 {
+        self.state.rest_steps
     }
 
     /// Why the episode ended, if it has.

@@ -15,6 +15,7 @@ use crate::loads::{FloorContact, LoadState, cylinder_loads};
 use crate::machine::MachineParams;
 use crate::pile::{Engagement, Pile};
 use crate::plant_params::{InitialParams, PlantParams};
+use crate::rest::{Inputs, Resting};
 use crate::rng::Rng;
 use crate::sensors::{self, Readings, SampleClock};
 use crate::streams;
@@ -101,6 +102,10 @@ pub(crate) struct State {
     pub readings: Readings,
     /// The samples taken since.
     pub pending: sensors::Pending,
+    /// Whether the last steps left the state as they found it (`rest`).
+    pub resting: Resting,
+    /// Physics steps taken at rest since the reset.
+    pub rest_steps: u64,
     pub truth: Truth,
     pub ended: Option<EndReason>,
 }
@@ -134,6 +139,47 @@ impl State {
         };
         let instruments = self.instruments(m);
         sensors::sample(&instruments, &physical, &mut self.noise, &mut self.clock, &mut self.readings, &mut self.pending);
+    }
+
+    /// The bits of everything a physics step reads of the state but the valves
+    /// (what `rest` compares).
+    #[inline]
+    pub fn rest_inputs(&self) -> Inputs {
+        let p = &self.pose;
+        Inputs::new([
+            self.x,
+            self.speed,
+            self.wheel_speed,
+            self.boom_ext,
+            self.bucket_ext,
+            self.volume,
+            self.mass,
+            self.pile_force,
+            self.compression,
+            self.curl_force.x,
+            self.curl_force.y,
+            self.curl_mobilised,
+            self.floor_limit,
+            p.boom_angle,
+            p.curl_angle,
+            p.bucket_pitch,
+            p.floor_dir.x,
+            p.floor_dir.y,
+            p.bucket_pivot.x,
+            p.bucket_pivot.y,
+            p.lip.x,
+            p.lip.y,
+            p.heel.x,
+            p.heel.y,
+            p.bucket_cg.x,
+            p.bucket_cg.y,
+            p.load_cg.x,
+            p.load_cg.y,
+            p.boom_cg.x,
+            p.boom_cg.y,
+            p.boom_arm,
+            p.bucket_arm,
+        ])
     }
 
     /// Brings the readings up to date with the samples taken since they last were
@@ -245,6 +291,8 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         clock: SampleClock::default(),
         readings: Readings::default(),
         pending: sensors::Pending::default(),
+        resting: Resting::No,
+        rest_steps: 0,
         truth: Truth::default(),
         ended: None,
     };

@@ -17,6 +17,8 @@ use crate::loads::{Loads, cylinder_loads};
 use crate::machine::MachineParams;
 use crate::pile::{Engagement, FloorParams, Pile, Sweep};
 use crate::plant::Plant;
+use crate::plant_params::PlantParams;
+use crate::rest::Taken;
 use crate::state::{Derived, State};
 use crate::supply::{self, Actuator};
 use crate::truth::Truth;
@@ -37,6 +39,9 @@ impl<P: Pile> Plant<P> {
     /// neither pile nor floor and `steps_left` allow, by one free-air step spanning
     /// `PlantParams::free_air_steps` of them; returns the physics steps it spanned.
     pub(crate) fn substep(&mut self, cmd: &Command, steps_left: u64) -> u64 {
+        if let Some(span) = self.rest_step(cmd, steps_left) {
+            return span;
+        }
         let params = &*self.params;
         let (m, d) = (&params.machine, &self.derived);
         let s = &mut self.state;
@@ -64,8 +69,7 @@ impl<P: Pile> Plant<P> {
         // Nothing touches the bucket: the step may span several.
         let k = params.free_air_steps as u64;
         let span = if k > 1 && steps_left >= k && !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies() { k } else { 1 };
-        let (dt, spool_fraction) =
-            if span > 1 { (params.dt_s * span as f64, &d.free_air_spool_fraction) } else { (params.dt_s, &d.spool_fraction) };
+        let (dt, spool_fraction) = step_length(params, d, span);
         let openings = valves(spool_fraction, s, cmd);
         let engine_speed = m.engine.speed(cmd.throttle);
         let hyd = hydraulics(m, s, engine_speed, openings, &loads);
@@ -83,18 +87,84 @@ impl<P: Pile> Plant<P> {
         s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
         s.sample_sensors(m, engine_speed, cmd);
         s.ended = check_state(s);
+        let moving = eng.in_pile
+            || self.pile.has_bodies()
+            || hyd.boom.velocity != 0.0
+            || hyd.bucket.velocity != 0.0
+            || s.speed != 0.0
+            || s.ended.is_some();
+        let free_air = loads.floor_force == 0.0;
+        s.resting = s.resting.after(Taken { cmd, span, openings, free_air, moving }, || s.rest_inputs());
         span
+    }
+
+    /// One physics step at rest (`rest`), if the state rests under `cmd` and the
+    /// valves' openings stay as they were; returns the steps it spanned. Otherwise
+    /// `None`, the state untouched, for a step taken whole.
+    #[inline]
+    fn rest_step(&mut self, cmd: &Command, steps_left: u64) -> Option<u64> {
+        if !self.rest {
+            return None;
+        }
+        let (params, d) = (&*self.params, &self.derived);
+        let k = params.free_air_steps as u64;
+        let (rest, span) = self.state.resting.for_step(|free_air| if k > 1 && steps_left >= k && free_air { k } else { 1 })?;
+        if !rest.under(cmd) {
+            return None;
+        }
+        let s = &mut self.state;
+        let (dt, fraction) = step_length(params, d, span);
+        // The valves as a step taken whole advances them, kept only if the openings hold.
+        let valves = ValveStep::of(fraction, s, cmd);
+        if !rest.holds(valves.openings) {
+            return None;
+        }
+        valves.apply(s);
+        s.time += dt;
+        s.sample_sensors(&params.machine, params.machine.engine.speed(cmd.throttle), cmd);
+        s.rest_steps += span;
+        Some(span)
     }
 }
 
-/// Valves: the servos follow their commands through their backlash, the spools lag
-/// the servos; the deadband gives the metering openings.
+/// The length of a step spanning `span` physics steps [s], and the spools' lag over it.
+#[inline]
+fn step_length<'a>(params: &PlantParams, d: &'a Derived, span: u64) -> (f64, &'a [f64; 2]) {
+    if span > 1 { (params.dt_s * span as f64, &d.free_air_spool_fraction) } else { (params.dt_s, &d.spool_fraction) }
+}
+
+/// One step of the valves: the servos follow their commands through their backlash,
+/// the spools lag the servos; the deadband gives the metering openings.
+pub(crate) struct ValveStep {
+    servo: [f64; 2],
+    spools: [f64; 2],
+    pub openings: [f64; 2],
+}
+
+impl ValveStep {
+    /// The valves one step on from `s` under `cmd`.
+    #[inline]
+    pub fn of(spool_fraction: &[f64; 2], s: &State, cmd: &Command) -> Self {
+        let servo = [servo_output(s.backlash[0], s.servo[0], cmd.boom), servo_output(s.backlash[1], s.servo[1], cmd.bucket)];
+        let spools = [advance_spool(spool_fraction[0], s.boom_spool, servo[0]), advance_spool(spool_fraction[1], s.bucket_spool, servo[1])];
+        let openings = [opening(spools[0], s.boom_deadband), opening(spools[1], s.bucket_deadband)];
+        ValveStep { servo, spools, openings }
+    }
+
+    /// Moves the state's servos and spools there.
+    #[inline]
+    pub fn apply(&self, s: &mut State) {
+        s.servo = self.servo;
+        [s.boom_spool, s.bucket_spool] = self.spools;
+    }
+}
+
+/// Valves: one step of them, applied; the metering openings.
 #[inline]
 fn valves(spool_fraction: &[f64; 2], s: &mut State, cmd: &Command) -> [f64; 2] {
-    s.servo = [servo_output(s.backlash[0], s.servo[0], cmd.boom), servo_output(s.backlash[1], s.servo[1], cmd.bucket)];
-    s.boom_spool = advance_spool(spool_fraction[0], s.boom_spool, s.servo[0]);
-    s.bucket_spool = advance_spool(spool_fraction[1], s.bucket_spool, s.servo[1]);
-    [opening(s.boom_spool, s.boom_deadband), opening(s.bucket_spool, s.bucket_deadband)]
+    let v = ValveStep::of(spool_fraction, s, cmd);
+    v.apply(s);
+    v.openings
 }
 
 /// Supply and cylinders, solved together.
@@ -136,7 +206,7 @@ fn curl_reaction(s: &mut State, eng: &Engagement, coupling: &PileCoupling, loads
 /// floor length) in series with the tyres. Zero (a rigid contact) out of the pile
 /// and for a measured reaction.
 #[inline]
-fn contact_stiffness(p: &crate::plant_params::PlantParams, eng: &Engagement, coupling: &PileCoupling, d: &Derived) -> f64 {
+fn contact_stiffness(p: &PlantParams, eng: &Engagement, coupling: &PileCoupling, d: &Derived) -> f64 {
     if !(coupling.laws && eng.in_pile) {
         return 0.0;
     }
