@@ -1,7 +1,11 @@
 //! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
 //! dig on one core (drive in, curl at full valve once the boom force rises, lift),
-//! for both presets, with the median over repeated runs. Also the memory one plant
-//! instance takes. Run: `cargo bench -p loader-gym-plant --bench realtime`; the rock
+//! for both presets, with the median over repeated runs. Each run is taken twice in
+//! alternation, with steps at rest (`plant/src/rest.rs`, the default) and with every
+//! step taken whole, so what resting adds shows beside the share of the dig it
+//! rests: the ST14 holds its boom against the stop for the dig's last seconds, the
+//! R520S's boom sinks over its relief in the pile and never rests. Also the memory
+//! one plant instance takes. Run: `cargo bench -p loader-gym-plant --bench realtime`; the rock
 //! pile has its own bench, `rocks`.
 
 use std::time::Instant;
@@ -17,8 +21,10 @@ use common::{median, scripted_dig};
 
 fn main() {
     println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
-    println!("| machine | pile | dt ms | physics steps | wall ms (median) | wall ms (min) | real-time factor (median) | payload kg |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!(
+        "| machine | pile | dt ms | physics steps | steps at rest | wall ms (median) | wall ms (min) | real-time factor (median) | every step whole: real-time factor (median) | payload kg |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     // Each machine at its default step; the ST14 also at 2 ms, like the R520S.
     for (machine, pile, dt) in
         [("st14", "drift165_granite", None), ("st14", "drift165_granite", Some(0.002)), ("r520s", "queens_limestone", None)]
@@ -29,22 +35,32 @@ fn main() {
         }
         let steps = (SIM_S / params.dt_s).round() as u64;
         let mut plant = Plant::new(params, 1).unwrap();
-        let mut walls = Vec::new();
-        let mut payload = 0.0;
+        let (mut walls, mut whole) = (Vec::new(), Vec::new());
+        let (mut payload, mut rested) = (0.0, 0);
         for run in 0..RUNS {
-            plant.reset(run as u64);
-            let t0 = Instant::now();
-            payload = std::hint::black_box(scripted_dig(&mut plant, SIM_S, CONTROL_DT, |_| {}));
-            walls.push(t0.elapsed().as_secs_f64());
+            for rest in [true, false] {
+                plant.set_rest(rest);
+                plant.reset(run as u64);
+                let t0 = Instant::now();
+                payload = std::hint::black_box(scripted_dig(&mut plant, SIM_S, CONTROL_DT, |_| {}));
+                let wall = t0.elapsed().as_secs_f64();
+                if rest {
+                    walls.push(wall);
+                    rested = plant.rest_steps();
+                } else {
+                    whole.push(wall);
+                }
+            }
         }
         let med = median(walls.clone());
         let min = walls.iter().cloned().fold(f64::INFINITY, f64::min);
         println!(
-            "| {machine} | {pile} | {} | {steps} | {:.2} | {:.2} | {:.0}x | {payload:.0} |",
+            "| {machine} | {pile} | {} | {steps} | {rested} | {:.2} | {:.2} | {:.0}x | {:.0}x | {payload:.0} |",
             plant.params().dt_s * 1e3,
             med * 1e3,
             min * 1e3,
-            SIM_S / med
+            SIM_S / med,
+            SIM_S / median(whole)
         );
     }
     let params = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
