@@ -3,6 +3,8 @@
 //! bucket), valves, supply and cylinders, the pile's curl reaction, axle loads
 //! and the drive, integration, the mobilised curl resistance, bucket contents, ground
 //! truth, sensors, the health check. Each stage is a function below, in that order.
+//! A step at rest (`rest`: the state as the step before left it, the command and the
+//! valves' openings unchanged) advances only time, the valves and the sensors.
 
 use nalgebra::Vector2;
 
