@@ -3,7 +3,8 @@
 //! bodies simulated, the next step under the same command computes the same again.
 //! So until the command changes, such steps only advance what still moves: time,
 //! the valves' servos and spools (which creep towards their commands, inside the
-//! deadband or against a cylinder at its end stop), and the sensors' samples; they
+//! deadband or against a cylinder at its end stop), and the sensors' samples, and
+//! check the state's health as every step does; they
 //! are taken whole again as soon as a valve's metering opening differs from the one
 //! the resting step had. A machine holding its pose to weigh, or holding its boom
 //! up against the stop, rests this way for seconds.

@@ -4,7 +4,8 @@
 //! and the drive, integration, the mobilised curl resistance, bucket contents, ground
 //! truth, sensors, the health check. Each stage is a function below, in that order.
 //! A step at rest (`rest`: the state as the step before left it, the command and the
-//! valves' openings unchanged) advances only time, the valves and the sensors.
+//! valves' openings unchanged) advances only time, the valves and the sensors, and
+//! checks the state's health.
 
 use nalgebra::Vector2;
 
@@ -124,6 +125,8 @@ impl<P: Pile> Plant<P> {
         valves.apply(s);
         s.time += dt;
         s.sample_sensors(&params.machine, params.machine.engine.speed(cmd.throttle), cmd);
+        // The health check after every physics step, this one too.
+        s.ended = check_state(s);
         s.rest_steps += span;
         Some(span)
     }
