@@ -19,11 +19,11 @@ use crate::command::{Command, Gear};
 /// The bits of everything a physics step reads of the state, the valves apart
 /// (`State::rest_inputs` lists them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Inputs([u64; 32]);
+pub(crate) struct Inputs([u64; 13]);
 
 impl Inputs {
     #[inline]
-    pub fn new(values: [f64; 32]) -> Self {
+    pub fn new(values: [f64; 13]) -> Self {
         Inputs(values.map(f64::to_bits))
     }
 }
@@ -90,12 +90,11 @@ impl Resting {
         let now = now();
         let rest = Rest { command: command_bits(t.cmd), free_air: t.free_air, openings: t.openings.map(f64::to_bits) };
         let slot = usize::from(t.span > 1);
-        let rests = match self {
+        let mut rests = match self {
             Resting::Candidate(before) if before == now => [None, None],
             Resting::Yes { inputs, rests } if inputs == now && rests.iter().flatten().all(|r| r.command == rest.command) => rests,
             _ => return Resting::Candidate(now),
         };
-        let mut rests = rests;
         rests[slot] = Some(rest);
         Resting::Yes { inputs: now, rests }
     }
@@ -126,7 +125,7 @@ mod tests {
     use super::*;
 
     fn inputs(x: f64) -> Inputs {
-        let mut v = [0.0; 32];
+        let mut v = [0.0; 13];
         v[0] = x;
         Inputs::new(v)
     }

@@ -142,10 +142,11 @@ impl State {
     }
 
     /// The bits of everything a physics step reads of the state but the valves
-    /// (what `rest` compares).
+    /// (what `rest` compares). The pose is not among them: it is always the
+    /// linkage's pose of the two extensions (`LinkageParams::pose_with`, at the start
+    /// and after every step), so equal extensions give the same pose, bit for bit.
     #[inline]
     pub fn rest_inputs(&self) -> Inputs {
-        let p = &self.pose;
         Inputs::new([
             self.x,
             self.speed,
@@ -160,25 +161,6 @@ impl State {
             self.curl_force.y,
             self.curl_mobilised,
             self.floor_limit,
-            p.boom_angle,
-            p.curl_angle,
-            p.bucket_pitch,
-            p.floor_dir.x,
-            p.floor_dir.y,
-            p.bucket_pivot.x,
-            p.bucket_pivot.y,
-            p.lip.x,
-            p.lip.y,
-            p.heel.x,
-            p.heel.y,
-            p.bucket_cg.x,
-            p.bucket_cg.y,
-            p.load_cg.x,
-            p.load_cg.y,
-            p.boom_cg.x,
-            p.boom_cg.y,
-            p.boom_arm,
-            p.bucket_arm,
         ])
     }
 

@@ -70,8 +70,7 @@ impl<P: Pile> Plant<P> {
         let carried = if self.pile.simulates_contents() { 0.0 } else { s.mass - self.pile.simulated_contents_kg() };
         let loads = cylinder_loads(m, &pose, &s.load_state(), carried, &eng, &coupling, &floor, &contact, d.lip_radius);
         // Nothing touches the bucket: the step may span several.
-        let k = params.free_air_steps as u64;
-        let span = if k > 1 && steps_left >= k && !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies() { k } else { 1 };
+        let span = free_air_span(params, steps_left, !eng.in_pile && loads.floor_force == 0.0 && !self.pile.has_bodies());
         let (dt, spool_fraction) = step_length(params, d, span);
         let openings = valves(spool_fraction, s, cmd);
         let engine_speed = m.engine.speed(cmd.throttle);
@@ -110,8 +109,7 @@ impl<P: Pile> Plant<P> {
             return None;
         }
         let (params, d) = (&*self.params, &self.derived);
-        let k = params.free_air_steps as u64;
-        let (rest, span) = self.state.resting.for_step(|free_air| if k > 1 && steps_left >= k && free_air { k } else { 1 })?;
+        let (rest, span) = self.state.resting.for_step(|free_air| free_air_span(params, steps_left, free_air))?;
         if !rest.under(cmd) {
             return None;
         }
@@ -130,6 +128,14 @@ impl<P: Pile> Plant<P> {
         s.rest_steps += span;
         Some(span)
     }
+}
+
+/// Physics steps the next step spans: `free_air_steps` when nothing touches the
+/// bucket (`free_air`) and they fit in the call's `steps_left`, else one.
+#[inline]
+fn free_air_span(params: &PlantParams, steps_left: u64, free_air: bool) -> u64 {
+    let k = params.free_air_steps as u64;
+    if k > 1 && steps_left >= k && free_air { k } else { 1 }
 }
 
 /// The length of a step spanning `span` physics steps [s], and the spools' lag over it.
