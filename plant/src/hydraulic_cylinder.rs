@@ -119,64 +119,142 @@ impl Solution {
 /// Solves velocity, force and pressures for a load, a drive, and the current extension.
 #[inline]
 pub fn solve(cyl: &CylinderParams, drive: &Drive, load: &Load, extension: f64) -> Solution {
-    let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
-    let tank = drive.tank_pa;
-    let push_hold = ac * cyl.port_relief_pa - ar * tank;
-    let pull_hold = ar * cyl.port_relief_pa - ac * tank;
+    Metering::new(cyl, drive.opening, drive.flow_coefficient, drive.tank_pa, load, extension).solve(drive.supply_pa)
+}
 
-    let mut sol = if drive.opening == 0.0 {
-        Solution::held(cyl, load.force, tank)
-    } else {
-        let d = drive.opening.signum();
-        let k = drive.flow_coefficient * drive.opening.abs();
+/// A cylinder under one opening, load and extension, before the supply pressure is
+/// known: what `solve` computes from those alone, kept so that a supply searching
+/// for its pressure asks for the flow drawn at each trial pressure at the cost of a
+/// square root (`supply_flow`), and solves the cylinder whole once, at the pressure
+/// found (`solve`). Both give the bits `solve` gives for the same drive.
+#[derive(Debug, Clone, Copy)]
+pub struct Metering<'a> {
+    cyl: &'a CylinderParams,
+    load: Load,
+    extension: f64,
+    /// Tank pressure [Pa].
+    tank: f64,
+    /// Direction of the opening: 1 extends, -1 retracts, 0 closed [-].
+    d: f64,
+    /// Orifice coefficient at this opening [m^3 s^-1 Pa^-0.5].
+    k: f64,
+    /// Areas of the driven and the draining chamber [m^2].
+    a_in: f64,
+    a_out: f64,
+    /// The draining chamber's force at tank pressure [N].
+    back: f64,
+    /// The load against the motion, with its static resistance [N].
+    opposing: f64,
+    /// The rod is at the end stop it is driven towards.
+    at_stop: bool,
+    /// The orifices' drop per squared rod speed, `(a_in^3 + a_out^3) / k^2` [N s^2 m^-2].
+    k2: f64,
+}
+
+impl<'a> Metering<'a> {
+    /// The cylinder under a metering `opening` in [-1, 1] of a valve with coefficient
+    /// `flow_coefficient` [m^3 s^-1 Pa^-0.5], draining to `tank_pa` [Pa].
+    #[inline]
+    pub fn new(cyl: &'a CylinderParams, opening: f64, flow_coefficient: f64, tank_pa: f64, load: &Load, extension: f64) -> Self {
+        let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
+        let d = if opening == 0.0 { 0.0 } else { opening.signum() };
+        let k = flow_coefficient * opening.abs();
         let (a_in, a_out) = if d > 0.0 { (ac, ar) } else { (ar, ac) };
-        let available = a_in * drive.supply_pa - a_out * tank;
-        let opposing = d * load.force + load.resistance;
-        let at_stop = (d > 0.0 && extension >= cyl.stroke_m) || (d < 0.0 && extension <= 0.0);
-        if opposing < available && !at_stop {
-            // Moving: the orifice drops and the resistance absorb the available force.
-            let k2 = (a_in.powi(3) + a_out.powi(3)) / (k * k);
-            let c = load.damping;
-            let u = (-c + (c * c + 4.0 * k2 * (available - opposing)).sqrt()) / (2.0 * k2);
-            let p_in = drive.supply_pa - (a_in * u / k).powi(2);
+        Metering {
+            cyl,
+            load: *load,
+            extension,
+            tank: tank_pa,
+            d,
+            k,
+            a_in,
+            a_out,
+            back: a_out * tank_pa,
+            opposing: d * load.force + load.resistance,
+            at_stop: (d > 0.0 && extension >= cyl.stroke_m) || (d < 0.0 && extension <= 0.0),
+            // Cubes as two products: `powi(3)` folded at compile time rounds once, at run
+            // time twice, so a constant cylinder would give other bits than one read in.
+            k2: (a_in * a_in * a_in + a_out * a_out * a_out) / (k * k),
+        }
+    }
+
+    /// The force the supply pressure `supply_pa` [Pa] drives the rod with [N].
+    #[inline]
+    fn available(&self, supply_pa: f64) -> f64 {
+        self.a_in * supply_pa - self.back
+    }
+
+    /// Rod speed [m/s] when the cylinder moves at `supply_pa` [Pa]: the orifice drops
+    /// and the resistance absorb the available force. `None` when closed, stalled or
+    /// at its stop.
+    #[inline]
+    fn speed(&self, supply_pa: f64) -> Option<f64> {
+        let available = self.available(supply_pa);
+        let moves = self.d != 0.0 && self.opposing < available && !self.at_stop;
+        if !moves {
+            return None;
+        }
+        let c = self.load.damping;
+        Some((-c + (c * c + 4.0 * self.k2 * (available - self.opposing)).sqrt()) / (2.0 * self.k2))
+    }
+
+    /// Flow drawn from the supply at `supply_pa` [m^3/s]: `solve(supply_pa).supply_flow`.
+    #[inline]
+    pub fn supply_flow(&self, supply_pa: f64) -> f64 {
+        self.speed(supply_pa).map_or(0.0, |u| self.a_in * u)
+    }
+
+    /// Velocity, force and pressures at the supply pressure `supply_pa` [Pa].
+    #[inline]
+    pub fn solve(&self, supply_pa: f64) -> Solution {
+        let (cyl, load, extension, tank, d, k) = (self.cyl, &self.load, self.extension, self.tank, self.d, self.k);
+        let (ac, ar) = (cyl.cap_area(), cyl.rod_area());
+        let push_hold = ac * cyl.port_relief_pa - ar * tank;
+        let pull_hold = ar * cyl.port_relief_pa - ac * tank;
+
+        let mut sol = if d == 0.0 {
+            Solution::held(cyl, load.force, tank)
+        } else if let Some(u) = self.speed(supply_pa) {
+            let (a_in, a_out) = (self.a_in, self.a_out);
+            let p_in = supply_pa - (a_in * u / k).powi(2);
             let p_out = tank + (a_out * u / k).powi(2);
             let (cap_pa, rod_pa) = if d > 0.0 { (p_in, p_out) } else { (p_out, p_in) };
             Solution {
                 velocity: d * u,
-                force: load.force + d * (load.resistance + c * u),
+                force: load.force + d * (load.resistance + load.damping * u),
                 cap_pa,
                 rod_pa,
                 supply_flow: a_in * u,
                 relieving: false,
                 stalled: false,
             }
-        } else if d * load.force <= available + load.resistance {
+        } else if d * load.force <= self.available(supply_pa) + load.resistance {
             // Stalled against resistance or an end stop: the driven chamber sits at supply.
-            let (cap_pa, rod_pa) = if d > 0.0 { (drive.supply_pa, tank) } else { (tank, drive.supply_pa) };
-            Solution { force: d * available, cap_pa, rod_pa, stalled: true, ..Default::default() }
+            let (cap_pa, rod_pa) = if d > 0.0 { (supply_pa, tank) } else { (tank, supply_pa) };
+            Solution { force: d * self.available(supply_pa), cap_pa, rod_pa, stalled: true, ..Default::default() }
         } else {
             // The load overpowers the drive; the load-holding check valve holds it.
             Solution { stalled: true, ..Solution::held(cyl, load.force, tank) }
-        }
-    };
+        };
 
-    // Port reliefs: a load beyond what the trapped oil can hold drives the rod back.
-    let excess_push = load.force - load.resistance - push_hold;
-    let excess_pull = -load.force - load.resistance - pull_hold;
-    if excess_push > 0.0 && sol.velocity <= 0.0 && extension > 0.0 {
-        let flow = cyl.relief_flow_gain * excess_push / ac;
-        sol.velocity = sol.velocity.min(-flow / ac);
-        sol.force = push_hold;
-        sol.cap_pa = cyl.port_relief_pa;
-        sol.relieving = true;
-    } else if excess_pull > 0.0 && sol.velocity >= 0.0 && extension < cyl.stroke_m {
-        let flow = cyl.relief_flow_gain * excess_pull / ar;
-        sol.velocity = sol.velocity.max(flow / ar);
-        sol.force = -pull_hold;
-        sol.rod_pa = cyl.port_relief_pa;
-        sol.relieving = true;
+        // Port reliefs: a load beyond what the trapped oil can hold drives the rod back.
+        let excess_push = load.force - load.resistance - push_hold;
+        let excess_pull = -load.force - load.resistance - pull_hold;
+        if excess_push > 0.0 && sol.velocity <= 0.0 && extension > 0.0 {
+            let flow = cyl.relief_flow_gain * excess_push / ac;
+            sol.velocity = sol.velocity.min(-flow / ac);
+            sol.force = push_hold;
+            sol.cap_pa = cyl.port_relief_pa;
+            sol.relieving = true;
+        } else if excess_pull > 0.0 && sol.velocity >= 0.0 && extension < cyl.stroke_m {
+            let flow = cyl.relief_flow_gain * excess_pull / ar;
+            sol.velocity = sol.velocity.max(flow / ar);
+            sol.force = -pull_hold;
+            sol.rod_pa = cyl.port_relief_pa;
+            sol.relieving = true;
+        }
+        sol
     }
-    sol
 }
 
 #[cfg(test)]
@@ -213,5 +291,36 @@ mod tests {
         assert_eq!(s.velocity, 0.0);
         assert!(s.stalled);
         assert_eq!(s.cap_pa, 20e6);
+    }
+
+    #[test]
+    fn metered_flow_is_the_whole_solutions_flow_bit_for_bit() {
+        // Openings either way and closed (-0.0 too), loads pushing and pulling, with and
+        // without resistance and damping, at both stops and between, pressures from
+        // below tank to above the relief: the supply's pressure search reads the flow
+        // from `supply_flow` and solves whole only at the pressure it finds.
+        let c = cyl();
+        let mut moving = 0;
+        for opening in [-1.0, -0.3, -0.0, 0.0, 1e-9, 0.4, 1.0] {
+            for force in [-200e3, -5e3, 0.0, 30e3, 150e3, 400e3] {
+                for (resistance, damping) in [(0.0, 0.0), (8e3, 0.0), (2e3, 5e4)] {
+                    for extension in [0.0, 0.2, 0.5] {
+                        let load = Load { force, resistance, damping };
+                        let m = Metering::new(&c, opening, 5e-7, 0.3e6, &load, extension);
+                        for supply_pa in [0.1e6, 0.3e6, 2e6, 11.7e6, 20e6, 26e6] {
+                            let whole = solve(&c, &Drive { supply_pa, ..drive(opening) }, &load, extension);
+                            assert_eq!(m.solve(supply_pa), whole);
+                            assert_eq!(
+                                m.supply_flow(supply_pa).to_bits(),
+                                whole.supply_flow.to_bits(),
+                                "{opening} {force} {extension} {supply_pa}"
+                            );
+                            moving += usize::from(whole.supply_flow > 0.0);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(moving > 100, "the grid moves the rod ({moving} cases)");
     }
 }

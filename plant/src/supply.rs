@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
-use crate::hydraulic_cylinder::{self, CylinderParams, Drive, Load, Solution};
+use crate::hydraulic_cylinder::{CylinderParams, Load, Metering, Solution};
 
 /// Which supply the machine has.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,20 +83,33 @@ pub struct Actuator<'a> {
     pub extension: f64,
 }
 
-fn solve_all<const N: usize>(acts: &[Actuator; N], supply_pa: f64, tank_pa: f64) -> ([Solution; N], f64) {
-    let mut flow = 0.0;
-    let sols = std::array::from_fn(|i| {
+/// The actuators' cylinders under their openings and loads, before the pressure is known.
+#[inline]
+fn meterings<'a, const N: usize>(acts: &[Actuator<'a>; N], tank_pa: f64) -> [Metering<'a>; N] {
+    std::array::from_fn(|i| {
         let a = &acts[i];
-        let drive = Drive { opening: a.opening, flow_coefficient: a.flow_coefficient, supply_pa, tank_pa };
-        let s = hydraulic_cylinder::solve(a.cylinder, &drive, &a.load, a.extension);
-        flow += s.supply_flow;
-        s
-    });
-    (sols, flow)
+        Metering::new(a.cylinder, a.opening, a.flow_coefficient, tank_pa, &a.load, a.extension)
+    })
+}
+
+/// Every actuator solved whole at `supply_pa` [Pa].
+#[inline]
+fn solve_all<const N: usize>(m: &[Metering; N], supply_pa: f64) -> [Solution; N] {
+    std::array::from_fn(|i| m[i].solve(supply_pa))
+}
+
+/// Flow the actuators draw at `supply_pa` [m^3/s], summed in their order, as the sum
+/// of their whole solutions' `supply_flow` would be.
+#[inline]
+fn flow_at<const N: usize>(m: &[Metering; N], supply_pa: f64) -> f64 {
+    m.iter().fold(0.0, |flow, m| flow + m.supply_flow(supply_pa))
 }
 
 /// Supply pressure and the actuators' solutions at the given engine speed [rad/s].
+/// A pressure search asks each trial pressure only for the flow drawn
+/// (`Metering::supply_flow`); the actuators are solved whole at the pressure found.
 pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: f64, acts: &[Actuator; N]) -> (f64, [Solution; N]) {
+    let m = meterings(acts, tank_pa);
     match params {
         SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, bypass_closed_at, relief_pa } => {
             let q_pump = displacement_m3_per_rad * engine_speed;
@@ -107,27 +120,23 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
             let k_bypass = bypass_coefficient * (1.0 - max_open / bypass_closed_at).max(0.0).powi(2);
             let excess_of = |q: f64, p: f64| q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump;
             // Flow delivered rises with pressure; find where it equals pump flow. At
-            // the relief the solution is the step's own (every actuator stalled or
-            // slowed, the excess dumped), so it is kept rather than solved again.
-            let (at_relief, q_relief) = solve_all(acts, *relief_pa, tank_pa);
-            let excess_at_relief = excess_of(q_relief, *relief_pa);
+            // the relief every actuator is stalled or slowed and the excess dumps.
+            let excess_at_relief = excess_of(flow_at(&m, *relief_pa), *relief_pa);
             if excess_at_relief <= 0.0 {
-                return (*relief_pa, at_relief);
+                return (*relief_pa, solve_all(&m, *relief_pa));
             }
-            let p = find_root(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(solve_all(acts, p, tank_pa).1, p));
-            let (sols, _) = solve_all(acts, p, tank_pa);
-            (p, sols)
+            let p = find_root(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(flow_at(&m, p), p));
+            (p, solve_all(&m, p))
         }
         SupplyParams::ClosedCentre { pressure_pa, max_displacement_m3_per_rad } => {
             let q_max = max_displacement_m3_per_rad * engine_speed;
-            let (sols, q) = solve_all(acts, *pressure_pa, tank_pa);
+            let q = flow_at(&m, *pressure_pa);
             if q <= q_max {
-                return (*pressure_pa, sols);
+                return (*pressure_pa, solve_all(&m, *pressure_pa));
             }
             // Demand beyond the pump's maximum flow: pressure sags until flow matches.
-            let p = find_root(tank_pa, (*pressure_pa, q - q_max), |p| solve_all(acts, p, tank_pa).1 - q_max);
-            let (sols, _) = solve_all(acts, p, tank_pa);
-            (p, sols)
+            let p = find_root(tank_pa, (*pressure_pa, q - q_max), |p| flow_at(&m, p) - q_max);
+            (p, solve_all(&m, p))
         }
     }
 }
