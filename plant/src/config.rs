@@ -6,6 +6,7 @@
 //! pile = "drift165_granite"        # or a full [pile_params] table
 //! dt_s = 0.002                     # optional (default: see `default_dt`)
 //! free_air_steps = 4               # optional (default 1: see `PlantParams::free_air_steps`)
+//! pressure_solve = "newton"        # optional: "bracketed" (default) or "newton" (`PressureSolve`)
 //! pile_model = "rocks"             # optional: "reduced" (default), "rocks" or "multiscale"
 //! [rocks]                          # optional: how the rock pile is built (`RockParams`)
 //! families = 1
@@ -25,6 +26,7 @@ use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
 use crate::pile::{PILE_PRESETS, PileModel, PileParams, pile_preset};
 use crate::plant_params::{InitialParams, PlantParams};
+use crate::supply::PressureSolve;
 
 /// The TOML form of a plant.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -44,6 +46,8 @@ pub struct PlantConfig {
     pub dt_s: Option<f64>,
     /// Physics steps integrated as one while nothing touches the bucket [-]; default 1.
     pub free_air_steps: Option<usize>,
+    /// How the supply finds its pressure: "bracketed" (default) or "newton".
+    pub pressure_solve: Option<String>,
     /// Pile model: "reduced" (default), "rocks" (rigid fragments in rapier3d) or
     /// "multiscale" (a continuum with rigid fragments).
     pub pile_model: Option<String>,
@@ -98,6 +102,13 @@ impl PlantConfig {
         }
         if let Some(k) = self.free_air_steps {
             params.free_air_steps = k;
+        }
+        if let Some(name) = self.pressure_solve.as_deref() {
+            params.pressure_solve = PressureSolve::from_name(name).ok_or_else(|| ParamError {
+                field: "pressure_solve".into(),
+                value: format!("{name:?}"),
+                allowed: PressureSolve::NAMES.join(", "),
+            })?;
         }
         if let Some(name) = self.pile_model.as_deref() {
             params.pile_model = PileModel::from_name(name).ok_or_else(|| ParamError {
@@ -213,6 +224,17 @@ mod tests {
         assert!(err.contains("rocks.substep") && err.contains("substeps"), "{err}");
         let err = PlantConfig::from_toml_str(&format!("{base}[rocks]\nsleep = 1\n")).unwrap().into_params().unwrap_err().to_string();
         assert!(err.contains("rocks.sleep") && err.contains("boolean"), "{err}");
+    }
+
+    #[test]
+    fn the_pressure_solve_is_chosen_by_name_and_defaults_to_bracketed() {
+        let base = "machine = \"r520s\"\npile = \"queens_limestone\"\n";
+        assert_eq!(PlantConfig::from_toml_str(base).unwrap().into_params().unwrap().pressure_solve, PressureSolve::Bracketed);
+        let p = PlantConfig::from_toml_str(&format!("{base}pressure_solve = \"newton\"\n")).unwrap().into_params().unwrap();
+        assert_eq!(p.pressure_solve, PressureSolve::Newton);
+        let err =
+            PlantConfig::from_toml_str(&format!("{base}pressure_solve = \"secant\"\n")).unwrap().into_params().unwrap_err().to_string();
+        assert!(err.contains("pressure_solve") && err.contains("\"secant\"") && err.contains("bracketed, newton"), "{err}");
     }
 
     #[test]

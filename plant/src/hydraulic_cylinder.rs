@@ -204,6 +204,21 @@ impl<'a> Metering<'a> {
         self.speed(supply_pa).map_or(0.0, |u| self.a_in * u)
     }
 
+    /// `supply_flow` at `supply_pa` [m^3/s] and its slope with the supply pressure
+    /// [m^3 s^-1 Pa^-1]: `a_in^2 / sqrt(c^2 + 4 k2 (available - opposing))` while the
+    /// rod moves (infinite where it starts to, without damping), else zero.
+    #[inline]
+    pub fn supply_flow_slope(&self, supply_pa: f64) -> (f64, f64) {
+        let available = self.available(supply_pa);
+        let moves = self.d != 0.0 && self.opposing < available && !self.at_stop;
+        if !moves {
+            return (0.0, 0.0);
+        }
+        let c = self.load.damping;
+        let root = (c * c + 4.0 * self.k2 * (available - self.opposing)).sqrt();
+        (self.a_in * ((-c + root) / (2.0 * self.k2)), self.a_in * self.a_in / root)
+    }
+
     /// Velocity, force and pressures at the supply pressure `supply_pa` [Pa].
     #[inline]
     pub fn solve(&self, supply_pa: f64) -> Solution {
@@ -322,5 +337,22 @@ mod tests {
             }
         }
         assert!(moving > 100, "the grid moves the rod ({moving} cases)");
+    }
+
+    #[test]
+    fn the_flows_slope_is_its_derivative() {
+        let c = cyl();
+        for (opening, force, damping) in [(1.0, 30e3, 0.0), (-0.4, -5e3, 5e4), (0.3, 100e3, 2e4)] {
+            let load = Load { force, resistance: 2e3, damping };
+            let m = Metering::new(&c, opening, 5e-7, 0.3e6, &load, 0.2);
+            for p in [18e6, 20e6, 24e6] {
+                let (q, slope) = m.supply_flow_slope(p);
+                assert_eq!(q.to_bits(), m.supply_flow(p).to_bits());
+                let numeric = (m.supply_flow(p + 10.0) - m.supply_flow(p - 10.0)) / 20.0;
+                assert!(q > 0.0 && (slope - numeric).abs() < 1e-6 * numeric, "{opening} {force} {p}: {slope} against {numeric}");
+            }
+        }
+        let held = Metering::new(&c, 0.0, 5e-7, 0.3e6, &Load::default(), 0.2);
+        assert_eq!(held.supply_flow_slope(20e6), (0.0, 0.0));
     }
 }

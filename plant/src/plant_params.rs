@@ -8,6 +8,7 @@ use crate::error::ParamError;
 use crate::machine::MachineParams;
 use crate::pile::rocks::BucketShape;
 use crate::pile::{MultiscaleParams, PileModel, PileParams, RockParams};
+use crate::supply::PressureSolve;
 
 /// Where an episode starts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +60,10 @@ pub struct PlantParams {
     /// of 64 on the R520S but for Case 1 (47 against 50; at half `dt_s` 50).
     #[serde(default = "one_step")]
     pub free_air_steps: usize,
+    /// How the supply finds its pressure (`PressureSolve`): bracketed (the default) or
+    /// Newton's method from the last step's pressure. Both to under 1 Pa.
+    #[serde(default)]
+    pub pressure_solve: PressureSolve,
 }
 
 fn one_step() -> usize {
@@ -85,6 +90,7 @@ impl PlantParams {
             rocks,
             multiscale: MultiscaleParams::default(),
             free_air_steps: 1,
+            pressure_solve: PressureSolve::Bracketed,
         }
     }
 

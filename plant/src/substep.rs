@@ -23,7 +23,7 @@ use crate::plant::Plant;
 use crate::plant_params::PlantParams;
 use crate::rest::Taken;
 use crate::state::{Derived, State};
-use crate::supply::{self, Actuator};
+use crate::supply::{self, Actuator, Search};
 use crate::truth::Truth;
 
 /// Time constant of material spilling over the lip once the bucket holds more than
@@ -74,7 +74,8 @@ impl<P: Pile> Plant<P> {
         let (dt, spool_fraction) = step_length(params, d, span);
         let openings = valves(spool_fraction, s, cmd);
         let engine_speed = m.engine.speed(cmd.throttle);
-        let hyd = hydraulics(m, s, engine_speed, openings, &loads);
+        let search = Search { method: params.pressure_solve, guess_pa: s.truth.supply_pa };
+        let hyd = hydraulics(m, s, search, engine_speed, openings, &loads);
         let curl_lip = curl_reaction(s, &eng, &coupling, &loads, &hyd.bucket);
         let stiffness = contact_stiffness(params, &eng, &coupling, d);
         let drive = drive(m, s, cmd, engine_speed, &eng, &coupling, &floor, &loads, stiffness, dt);
@@ -180,7 +181,7 @@ fn valves(spool_fraction: &[f64; 2], s: &mut State, cmd: &Command) -> [f64; 2] {
 
 /// Supply and cylinders, solved together.
 #[inline]
-fn hydraulics(m: &MachineParams, s: &State, engine_speed: f64, openings: [f64; 2], loads: &Loads) -> Hydraulics {
+fn hydraulics(m: &MachineParams, s: &State, search: Search, engine_speed: f64, openings: [f64; 2], loads: &Loads) -> Hydraulics {
     let acts = [
         Actuator {
             cylinder: &m.boom_cylinder,
@@ -197,7 +198,7 @@ fn hydraulics(m: &MachineParams, s: &State, engine_speed: f64, openings: [f64; 2
             extension: s.bucket_ext,
         },
     ];
-    let (supply_pa, [boom, bucket]) = supply::solve(&m.supply, engine_speed, m.tank_pressure_pa, &acts);
+    let (supply_pa, [boom, bucket]) = supply::solve(&m.supply, search, engine_speed, m.tank_pressure_pa, &acts);
     Hydraulics { supply_pa, boom, bucket }
 }
 

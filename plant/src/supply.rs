@@ -15,6 +15,48 @@ use serde::{Deserialize, Serialize};
 use crate::check;
 use crate::error::ParamError;
 use crate::hydraulic_cylinder::{CylinderParams, Load, Metering, Solution};
+use crate::root;
+
+/// How the supply finds the pressure at which its flows balance (open centre: pump
+/// flow against bypass and actuators; closed centre: a saturated pump against the
+/// actuators). Both find the pressure to under 1 Pa; they give the same
+/// trajectories to that tolerance, not the same bits, so the choice is part of what
+/// an env id does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureSolve {
+    /// Regula falsi (Illinois) on [tank, relief] from scratch at each step: about
+    /// ten evaluations of the actuators' flows (`root::bracketed`). The default, and
+    /// the env ids up to v4.
+    #[default]
+    Bracketed,
+    /// Newton's method from the last step's pressure with the flows' slopes, kept
+    /// inside the same bracket: about two evaluations (`root::newton`).
+    Newton,
+}
+
+impl PressureSolve {
+    /// The names a config gives.
+    pub const NAMES: [&'static str; 2] = ["bracketed", "newton"];
+
+    /// The solve of a config name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "bracketed" => Some(PressureSolve::Bracketed),
+            "newton" => Some(PressureSolve::Newton),
+            _ => None,
+        }
+    }
+}
+
+/// How one step searches for its pressure: the method, and where Newton starts [Pa].
+#[derive(Debug, Clone, Copy)]
+pub struct Search {
+    /// The method.
+    pub method: PressureSolve,
+    /// The pressure the last step found [Pa].
+    pub guess_pa: f64,
+}
 
 /// Which supply the machine has.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,10 +147,26 @@ fn flow_at<const N: usize>(m: &[Metering; N], supply_pa: f64) -> f64 {
     m.iter().fold(0.0, |flow, m| flow + m.supply_flow(supply_pa))
 }
 
+/// `flow_at` and its slope with the pressure [m^3 s^-1 Pa^-1].
+#[inline]
+fn flow_slope_at<const N: usize>(m: &[Metering; N], supply_pa: f64) -> (f64, f64) {
+    m.iter().fold((0.0, 0.0), |(flow, slope), m| {
+        let (q, dq) = m.supply_flow_slope(supply_pa);
+        (flow + q, slope + dq)
+    })
+}
+
 /// Supply pressure and the actuators' solutions at the given engine speed [rad/s].
 /// A pressure search asks each trial pressure only for the flow drawn
-/// (`Metering::supply_flow`); the actuators are solved whole at the pressure found.
-pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: f64, acts: &[Actuator; N]) -> (f64, [Solution; N]) {
+/// (`Metering::supply_flow`), and its slope for Newton's; the actuators are solved
+/// whole at the pressure found.
+pub fn solve<const N: usize>(
+    params: &SupplyParams,
+    search: Search,
+    engine_speed: f64,
+    tank_pa: f64,
+    acts: &[Actuator; N],
+) -> (f64, [Solution; N]) {
     let m = meterings(acts, tank_pa);
     match params {
         SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, bypass_closed_at, relief_pa } => {
@@ -125,7 +183,14 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
             if excess_at_relief <= 0.0 {
                 return (*relief_pa, solve_all(&m, *relief_pa));
             }
-            let p = find_root(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(flow_at(&m, p), p));
+            let p = match search.method {
+                PressureSolve::Bracketed => root::bracketed(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(flow_at(&m, p), p)),
+                PressureSolve::Newton => root::newton(tank_pa, *relief_pa, search.guess_pa, |p| {
+                    let (q, slope) = flow_slope_at(&m, p);
+                    let head = (p - tank_pa).max(0.0).sqrt();
+                    (q + k_bypass * head - q_pump, slope + 0.5 * k_bypass / head)
+                }),
+            };
             (p, solve_all(&m, p))
         }
         SupplyParams::ClosedCentre { pressure_pa, max_displacement_m3_per_rad } => {
@@ -135,53 +200,23 @@ pub fn solve<const N: usize>(params: &SupplyParams, engine_speed: f64, tank_pa: 
                 return (*pressure_pa, solve_all(&m, *pressure_pa));
             }
             // Demand beyond the pump's maximum flow: pressure sags until flow matches.
-            let p = find_root(tank_pa, (*pressure_pa, q - q_max), |p| flow_at(&m, p) - q_max);
+            let p = match search.method {
+                PressureSolve::Bracketed => root::bracketed(tank_pa, (*pressure_pa, q - q_max), |p| flow_at(&m, p) - q_max),
+                PressureSolve::Newton => root::newton(tank_pa, *pressure_pa, search.guess_pa, |p| {
+                    let (q, slope) = flow_slope_at(&m, p);
+                    (q - q_max, slope)
+                }),
+            };
             (p, solve_all(&m, p))
         }
     }
 }
 
-/// Root of an increasing function on [lo, hi] by the Illinois variant of regula
-/// falsi: superlinear, bracketed, so it cannot leave the interval. Stops when the
-/// bracket is narrower than 1 Pa (pressures here are 1e5-1e7 Pa). `hi` comes with
-/// its value, which the caller has already evaluated.
-fn find_root(mut lo: f64, (mut hi, mut f_hi): (f64, f64), f: impl Fn(f64) -> f64) -> f64 {
-    let mut f_lo = f(lo);
-    if f_lo >= 0.0 {
-        return lo;
-    }
-    if f_hi <= 0.0 {
-        return hi;
-    }
-    let mut side = 0;
-    for _ in 0..40 {
-        let x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-        let fx = f(x);
-        if fx > 0.0 {
-            hi = x;
-            f_hi = fx;
-            if side == 1 {
-                f_lo *= 0.5;
-            }
-            side = 1;
-        } else {
-            lo = x;
-            f_lo = fx;
-            if side == -1 {
-                f_hi *= 0.5;
-            }
-            side = -1;
-        }
-        if hi - lo < 1.0 || fx == 0.0 {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const BRACKETED: Search = Search { method: PressureSolve::Bracketed, guess_pa: 0.0 };
 
     fn cyl() -> CylinderParams {
         CylinderParams { count: 1, bore_m: 0.08, rod_m: 0.045, stroke_m: 0.5, port_relief_pa: 24e6, relief_flow_gain: 1e-11 }
@@ -198,8 +233,8 @@ mod tests {
     #[test]
     fn open_centre_shares_flow_between_actuators() {
         let c = cyl();
-        let (_, alone) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 0.0, 20e3)]);
-        let (_, both) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 1.0, 20e3)]);
+        let (_, alone) = solve(&open_centre(), BRACKETED, 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 0.0, 20e3)]);
+        let (_, both) = solve(&open_centre(), BRACKETED, 280.0, 0.3e6, &[act(&c, 1.0, 20e3), act(&c, 1.0, 20e3)]);
         assert!(both[0].velocity < 0.7 * alone[0].velocity, "{} vs {}", both[0].velocity, alone[0].velocity);
         // All pump flow goes to the one open actuator when the bypass is closed.
         let q_pump = 2.4e-6 * 280.0;
@@ -210,7 +245,7 @@ mod tests {
     fn open_centre_stalls_at_relief() {
         let c = cyl();
         // 110 kN: above what 21 MPa lifts (105 kN), below what the 24 MPa port relief holds.
-        let (p, s) = solve(&open_centre(), 280.0, 0.3e6, &[act(&c, 1.0, 110e3)]);
+        let (p, s) = solve(&open_centre(), BRACKETED, 280.0, 0.3e6, &[act(&c, 1.0, 110e3)]);
         assert_eq!(p, 21e6);
         assert_eq!(s[0].velocity, 0.0);
         assert!(s[0].stalled);
@@ -220,10 +255,10 @@ mod tests {
     fn closed_centre_holds_pressure_until_flow_limit() {
         let c = cyl();
         let cc = SupplyParams::ClosedCentre { pressure_pa: 25e6, max_displacement_m3_per_rad: 1e-5 };
-        let (p, _) = solve(&cc, 200.0, 0.3e6, &[act(&c, 0.2, 10e3)]);
+        let (p, _) = solve(&cc, BRACKETED, 200.0, 0.3e6, &[act(&c, 0.2, 10e3)]);
         assert_eq!(p, 25e6);
         let tiny = SupplyParams::ClosedCentre { pressure_pa: 25e6, max_displacement_m3_per_rad: 1e-7 };
-        let (p, s) = solve(&tiny, 200.0, 0.3e6, &[act(&c, 1.0, 10e3)]);
+        let (p, s) = solve(&tiny, BRACKETED, 200.0, 0.3e6, &[act(&c, 1.0, 10e3)]);
         assert!(p < 25e6);
         assert!((s[0].supply_flow - 1e-7 * 200.0).abs() < 1e-3 * 2e-5);
     }
