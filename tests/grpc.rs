@@ -193,6 +193,7 @@ async fn evaluate_streams_what_the_harness_computes() {
         episodes: 6,
         include_traces: false,
         free_air_steps: 0,
+        pressure_solve: String::new(),
     };
     let mut stream = c.evaluate(req).await.unwrap().into_inner();
     let mut got = Vec::new();
@@ -232,6 +233,7 @@ async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_
         episodes: 2,
         include_traces: false,
         free_air_steps: 0,
+        pressure_solve: String::new(),
     };
     async fn run(c: &mut LoaderGymClient<Channel>, r: pb::EvaluateRequest) -> Result<Vec<pb::EvaluateEpisode>, tonic::Status> {
         let mut stream = c.evaluate(r).await?.into_inner();

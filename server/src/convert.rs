@@ -91,6 +91,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             payload_reward_as_captured: c.payload_reward_as_captured,
             alc_pose_timeout_s: c.alc_pose_timeout_s,
             free_air_steps: c.free_air_steps,
+            pressure_solve: c.pressure_solve,
         })
     }
 }

@@ -53,6 +53,7 @@ pub fn plan(
     let mut plant = plant;
     plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
     crate::gym::set_free_air_steps(&mut plant, r.free_air_steps).map_err(GymError::InvalidArgument)?;
+    crate::gym::set_pressure_solve(&mut plant, &r.pressure_solve).map_err(GymError::InvalidArgument)?;
     let opts = EpisodeOptions {
         control_period_s: policy.control_period_s,
         time_limit_s: setup.episode_time_limit_s,

@@ -193,7 +193,7 @@ def test_a_connection_pickles_as_its_address(address):
 
 def test_v2_ids_observe_scaled_values_and_v1_raw(address):
     v2 = gym.make("LoaderGym/ST14-Dig-v2", address=address)
-    with pytest.warns(DeprecationWarning, match="v4"):
+    with pytest.warns(DeprecationWarning, match="v5"):
         v1 = gym.make("LoaderGym/ST14-Dig-v1", address=address)
     assert (v2.observation_space.low == -1).all() and (v2.observation_space.high == 1).all()
     raw = v1.observation_space

@@ -137,7 +137,7 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.warns(DeprecationWarning, match="v4"), pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v5"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)
 
 
@@ -187,3 +187,41 @@ def test_v4_is_v3_with_free_air_steps(address):
         assert not np.array_equal(obs3[0], obs4[0]), machine
         assert end3["failure"] == end4["failure"] == "", (end3, end4)
         assert end4["payload_weighed_kg"] > 0.5 * end3["payload_weighed_kg"] > 0, (end3, end4)
+
+
+def test_v5_is_v4_with_newtons_pressure_search(address):
+    assert gym.spec("LoaderGym/R520S-Dig-v5").kwargs == {**gym.spec("LoaderGym/R520S-Dig-v4").kwargs, "pressure_solve": "newton"}
+    for machine in ("R520S", "ST14"):
+        v4 = gym.make(f"LoaderGym/{machine}-Dig-v4", address=address)
+        v5 = gym.make(f"LoaderGym/{machine}-Dig-v5", address=address)
+        assert v4.observation_space == v5.observation_space and v4.action_space == v5.action_space
+        v4.close()
+        v5.close()
+        # The ALC's dig from the same seed: the same dig to the solver's tolerance (the
+        # float32 observations of this one equal), the R520S's (whose open centre
+        # searches whenever a valve meters) not to the bit of its weighed load.
+        obs4, end4 = follow_the_alc(f"LoaderGym/{machine}-Dig-v4", 5, address)
+        obs5, end5 = follow_the_alc(f"LoaderGym/{machine}-Dig-v5", 5, address)
+        assert obs4.shape == obs5.shape, machine
+        np.testing.assert_allclose(obs5, obs4, rtol=1e-4, atol=1e-5, err_msg=machine)
+        if machine == "R520S":
+            assert end4["payload_weighed_kg"] != end5["payload_weighed_kg"], machine
+        assert end4["failure"] == end5["failure"] == "", (end4, end5)
+        assert abs(end5["payload_weighed_kg"] - end4["payload_weighed_kg"]) < 1e-4 * end4["payload_weighed_kg"], (end4, end5)
+
+
+def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address):
+    from types import SimpleNamespace
+
+    from loader_gym.connection import require_features
+
+    old = SimpleNamespace(info=SimpleNamespace(features=["packed_arrays", "env_ids", "async_steps"]))
+    with pytest.raises(loader_gym.ProtocolMismatch, match="pressure_solve = 'newton'.*lack pressure_solve"):
+        require_features(old, "newton")
+    require_features(old, "")  # nothing asked, nothing to refuse
+    conn = loader_gym.Connection(address)
+    try:
+        assert "pressure_solve" in conn.info.features
+        require_features(conn, "newton")
+    finally:
+        conn.close()

@@ -53,3 +53,19 @@ def test_evaluate_takes_free_air_steps_checked_by_the_server(server):
         evaluate(episodes=1, free_air_steps=5, connection=server)
     with pytest.raises(ValueError, match="free_air_steps = -1"):
         evaluate(episodes=1, free_air_steps=-1, connection=server)
+
+
+def test_evaluate_takes_the_pressure_solve_checked_by_the_server(server):
+    kw = dict(machine="r520s", pile="queens_limestone", policy="case2", episodes=4, connection=server)
+    bracketed = evaluate(**kw)
+    newton = evaluate(pressure_solve="newton", **kw)
+    assert bracketed["success"].any()
+    np.testing.assert_array_equal(newton["success"], bracketed["success"])
+    # The same digs to the solver's tolerance, not the same bits.
+    ok = bracketed["success"]
+    assert not np.array_equal(newton["payload_weighed_kg"][ok], bracketed["payload_weighed_kg"][ok])
+    np.testing.assert_allclose(newton["payload_weighed_kg"][ok], bracketed["payload_weighed_kg"][ok], rtol=1e-6)
+    with pytest.raises(LoaderGymError, match=r'pressure_solve = "secant": allowed bracketed, newton'):
+        evaluate(episodes=1, pressure_solve="secant", connection=server)
+    with pytest.raises(ValueError, match="pressure_solve = 1"):
+        evaluate(episodes=1, pressure_solve=1, connection=server)

@@ -10,7 +10,7 @@ use super::tensor::{bool_setting, count_setting, number_setting, seed_setting, s
 use crate::pb::{AutoresetMode, EnvConfig};
 
 /// String settings, as the `EnvConfig` field of the same name.
-const STRINGS: [&str; 6] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy"];
+const STRINGS: [&str; 7] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy", "pressure_solve"];
 /// Number settings [SI units, as the field].
 const NUMBERS: [&str; 3] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s"];
 /// Whole-number settings.
@@ -38,6 +38,7 @@ pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, Str
             "pile_model" => c.pile_model = string_setting(&what, t)?,
             "observation_scaling" => c.observation_scaling = string_setting(&what, t)?,
             "baseline_policy" => c.baseline_policy = string_setting(&what, t)?,
+            "pressure_solve" => c.pressure_solve = string_setting(&what, t)?,
             "control_period_s" => c.control_period_s = number_setting(&what, t)?,
             "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
             "alc_pose_timeout_s" => c.alc_pose_timeout_s = number_setting(&what, t)?,
@@ -85,5 +86,17 @@ mod tests {
         }
         let e = world_config(&[("colour".to_string(), tensor(Payload::Int64s(Int64Array { array: vec![1] })))].into()).unwrap_err();
         assert!(e.contains("free_air_steps"), "the allowed settings name it: {e}");
+    }
+
+    #[test]
+    fn the_pressure_solve_is_a_string_setting_checked_as_its_envconfig_field() {
+        use crate::dm::pb::tensor::{Int64Array, StringArray};
+        let newton = [("pressure_solve".to_string(), tensor(Payload::Strings(StringArray { array: vec!["newton".into()] })))].into();
+        let c = world_config(&newton).unwrap();
+        assert_eq!(c.pressure_solve, "newton");
+        let e = crate::gym::GymConfig::try_from(EnvConfig { pressure_solve: "secant".into(), ..c }).unwrap_err().to_string();
+        assert!(e.contains("config.pressure_solve = \"secant\"") && e.contains("allowed bracketed, newton"), "{e}");
+        let e = world_config(&[("pressure_solve".to_string(), tensor(Payload::Int64s(Int64Array { array: vec![1] })))].into()).unwrap_err();
+        assert!(e.starts_with("settings[\"pressure_solve\"]"), "{e}");
     }
 }

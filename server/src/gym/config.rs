@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
 use loader_gym_episode::{Randomisation, StudySetup};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams};
+use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve};
 
 use crate::gym::action::ActionLayout;
 use crate::gym::error::{GymError, echo};
@@ -84,6 +84,9 @@ pub struct GymConfigInput {
     /// Physics steps integrated as one while nothing touches the bucket; 0 for 1
     /// (every step at the plant's `dt_s`, the ids up to v3).
     pub free_air_steps: u32,
+    /// How the supply finds its pressure: "bracketed" or "newton" ("" for bracketed,
+    /// the ids up to v4).
+    pub pressure_solve: String,
 }
 
 /// The env's ALC's time to reach a pose when a config does not set it [s]: the value
@@ -146,6 +149,15 @@ pub fn set_free_air_steps(plant: &mut PlantParams, requested: u32) -> Result<(),
     Ok(())
 }
 
+/// Sets the plant's pressure search from a request's field ("" for bracketed); the
+/// error names the field and the allowed names.
+pub fn set_pressure_solve(plant: &mut PlantParams, requested: &str) -> Result<(), String> {
+    let name = if requested.is_empty() { "bracketed" } else { requested };
+    plant.pressure_solve = PressureSolve::from_name(name)
+        .ok_or_else(|| format!("pressure_solve = {}: allowed {} (\"\" for bracketed)", echo(requested), PressureSolve::NAMES.join(", ")))?;
+    Ok(())
+}
+
 fn invalid(msg: String) -> GymError {
     GymError::InvalidArgument(msg)
 }
@@ -178,6 +190,7 @@ impl GymConfig {
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
         set_free_air_steps(&mut plant, i.free_air_steps).map_err(|e| invalid(format!("config.{e}")))?;
+        set_pressure_solve(&mut plant, &i.pressure_solve).map_err(|e| invalid(format!("config.{e}")))?;
         let m = plant.machine.clone();
         let pose_timeout_s = if i.alc_pose_timeout_s == 0.0 { V2_POSE_TIMEOUT_S } else { i.alc_pose_timeout_s };
         in_range("alc_pose_timeout_s", pose_timeout_s, 1.0, 600.0)?;

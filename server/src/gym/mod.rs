@@ -38,6 +38,12 @@
 //! `GymConfigInput` (the proto's `EnvConfig`).
 //!
 //! # Version History
+//! v5 (the Python ids' settings): v4's, and the supply's pressure found by Newton's
+//! method from the last step's pressure (`pressure_solve = "newton"`) where v4's
+//! bracketed search took about ten evaluations from scratch; both find it to under
+//! 1 Pa, so trajectories agree to that tolerance, not to the bit (the ALC's mean
+//! td, Wd and Md over seeds 1-64 equal to six digits). R520S episodes under the ALC
+//! step 1.3x as fast (`episode/benches/alc_realtime.rs`); the ST14's pump seldom saturates, so its steps hardly change.
 //! v4 (the Python ids' settings): v3's, and free-air steps of 4 (`free_air_steps`):
 //! while nothing touches the bucket (the approach, the lift, the weighing) the plant
 //! integrates four physics steps as one, so the dig task steps 1.2-1.5x as fast;
@@ -51,8 +57,8 @@
 //! captured (`payload_reward_as_captured`); the plant as v1. v1: digs vary and fail
 //! by physical causes (see `Variation`), the R520S refitted to the field, an
 //! operator who is a person, textbook drift densities, a failed dig ending on the
-//! step its failure is detected. v0, the first plant. A config with none of the v2, v3
-//! or v4 settings behaves as v1.
+//! step its failure is detected. v0, the first plant. A config with none of the v2, v3,
+//! v4 or v5 settings behaves as v1.
 
 mod action;
 mod batch;
@@ -69,7 +75,7 @@ mod task;
 pub use action::ActionLayout;
 pub use batch::{EnvBatch, select_envs};
 pub use batch_step::BatchStep;
-pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS, set_free_air_steps};
+pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS, set_free_air_steps, set_pressure_solve};
 pub use env::Env;
 pub use error::{ECHO_CHARS, GymError, cut, echo, field_of};
 pub use info::{EnvPhase, StepInfo};

@@ -1,11 +1,17 @@
 """loader-gym: Gymnasium environments for autonomous bucket loading over gRPC.
 
-`gymnasium.make("LoaderGym/ST14-Dig-v4")` starts a local `loader-gym serve` (the
+`gymnasium.make("LoaderGym/ST14-Dig-v5")` starts a local `loader-gym serve` (the
 binary built into this package, or $LOADER_GYM_BIN, the PATH or a cargo target
 directory) unless `address=` is given; `gymnasium.make_vec(id, n)` puts n envs in
 one server handle.
 
 Version history of the ids:
+- v5: v4's settings, and the supply's pressure found by Newton's method from the
+  last step's pressure (`pressure_solve="newton"`), where v4's bracketed search
+  took about ten evaluations of the cylinders' flows from scratch. Both find the
+  pressure to under 1 Pa, so trajectories agree to that tolerance, not to the bit:
+  the ALC's mean dig time, work and payload over seeds 1-64 are equal to six
+  digits. R520S episodes under the ALC step 1.3x as fast; spaces and rewards as v4.
 - v4: v3's settings, and free-air steps of 4 (`free_air_steps=4`): while nothing
   touches the bucket (the approach, the lift, the weighing) the plant integrates
   four physics steps as one, so the dig task steps 1.2-1.5x as fast; the ALC's
@@ -35,7 +41,7 @@ from .tune import evaluate, score
 from .vector import LoaderGymVectorEnv, SB3VecEnv
 
 #: The current version of every id.
-VERSION = 4
+VERSION = 5
 
 #: What the v2 ids set over v1: what a learner with no tuning needs to learn.
 V2 = {"observation_scaling": "scaled", "payload_reward_as_captured": True}
@@ -46,12 +52,15 @@ V3 = {**V2, "alc_pose_timeout_s": 30.0}
 #: What the v4 ids set: v3's, and four physics steps as one while nothing touches the bucket.
 V4 = {**V3, "free_air_steps": 4}
 
+#: What the v5 ids set: v4's, and the supply's pressure by Newton's method.
+V5 = {**V4, "pressure_solve": "newton"}
+
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
         for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
             # The rock-pile ids: rigid fragments in rapier3d, about 3x real time per env.
             kwargs = {"machine": _machine, "task": _task, **({"pile_model": "rocks"} if _pile == "rocks" else {})}
-            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2), (3, V3), (4, V4)):
+            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2), (3, V3), (4, V4), (5, V5)):
                 register(
                     id=f"LoaderGym/{_name}-{_pname}{_tname}-v{_version}",
                     entry_point="loader_gym.env:LoaderGymEnv",
@@ -59,4 +68,4 @@ for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
                     kwargs={**kwargs, **_learnable},
                 )
 
-__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "VERSION", "evaluate", "score"]
+__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "V5", "VERSION", "evaluate", "score"]

@@ -58,6 +58,18 @@ class ProtocolMismatch(RuntimeError):
     """The server speaks another protocol version."""
 
 
+def require_features(conn, pressure_solve: str = "") -> None:
+    """Raises ProtocolMismatch when the config asks for what this server would
+    ignore: a field added to the protocol after the server was built (proto3 drops
+    fields it does not know, so the env would silently run without it)."""
+    features = set(getattr(conn.info, "features", ()))
+    if pressure_solve and "pressure_solve" not in features:
+        raise ProtocolMismatch(
+            f"pressure_solve = {pressure_solve!r}: this server's ServerInfo.features lack pressure_solve, so it would ignore it "
+            "(an older loader-gym; the v5 ids need a newer server)"
+        )
+
+
 def packaged_binary() -> pathlib.Path:
     """Where `pip install` puts the `loader-gym` binary built with the package."""
     return pathlib.Path(__file__).resolve().parent / "bin" / "loader-gym"

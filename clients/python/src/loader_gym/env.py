@@ -7,7 +7,7 @@ import numpy as np
 
 from loadergym.v2 import loadergym_pb2 as pb
 
-from .connection import Connection, call
+from .connection import Connection, call, require_features
 from .session import Session
 from .spaces import box, check_keywords, env_config, info_dict
 
@@ -67,6 +67,7 @@ class LoaderGymEnv(gym.Env):
         cfg = env_config(machine, task, autoreset="disabled", **config)
         self._conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
+            require_features(self._conn, cfg.pressure_solve)
             made = call(self._conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=1))
         except BaseException:
             self.close()

@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from loadergym.v2 import loadergym_pb2 as pb
 
-from .connection import Connection, LoaderGymError, call
+from .connection import Connection, LoaderGymError, call, require_features
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
 from .session import Session, reset_observations, step_arrays
 from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dict
@@ -37,6 +37,7 @@ class _Batch:
         cfg = env_config(machine, task, autoreset=autoreset, **config)
         self.conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
+            require_features(self.conn, cfg.pressure_solve)
             made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
         except BaseException:
             self.close()

@@ -1,0 +1,94 @@
+//! The plant's real-time factor under the ALC: simulated seconds per wall-clock second
+//! of whole episodes (entry pose, approach, dig, lift, weighing), one thread, for each
+//! machine at its default `dt_s` with the study's first policy, every physics step
+//! and free-air steps of 4 (the -v4 and -v5 ids), and the supply's pressure found by
+//! the bracketed search (up to v4) and by Newton's method (v5). The four variants run
+//! in alternating rounds; the median and range over rounds, and Newton's speed-up as
+//! the median of per-round ratios. Unlike the plant's `realtime` bench, whose scripted
+//! R520S dig stalls in the pile with its boom over the relief, these are the digs a
+//! controller makes. Run: `cargo bench -p loader-gym-episode --bench alc_realtime`
+//! (pin it with `taskset -c 1` on a shared host).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use loader_gym_controllers::{Alc, alc_preset, policies_for};
+use loader_gym_episode::{EpisodeOptions, Simulator, run_on};
+use loader_gym_plant::{PlantParams, PressureSolve, machine_preset, pile_preset};
+
+const ROUNDS: usize = 7;
+const EPISODES: u64 = 50;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+}
+
+/// Seeds 1..=EPISODES on one simulator: simulated seconds and wall seconds.
+fn run(sim: &mut Simulator<Alc>, opts: &EpisodeOptions) -> (f64, f64) {
+    let t0 = Instant::now();
+    let mut simulated = 0.0;
+    for seed in 1..=EPISODES {
+        std::hint::black_box(run_on(sim, seed, opts));
+        simulated += sim.time();
+    }
+    (simulated, t0.elapsed().as_secs_f64())
+}
+
+fn main() {
+    println!("real-time factor of whole ALC episodes, {EPISODES} seeds a run, {ROUNDS} alternating rounds, one thread");
+    println!(
+        "| machine | policy | dt ms | free-air steps | pressure search | simulated s a run | wall ms, median (min-max) | real-time factor, median (min-max) | Newton / bracketed, median of per-round ratios (min-max) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
+        let m = machine_preset(machine).unwrap();
+        let policy = policies_for(&m)[0];
+        let p = alc_preset(&m, policy).unwrap();
+        let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
+        let base = PlantParams::new(m.clone(), pile_preset(pile).unwrap());
+        let variants: Vec<(usize, PressureSolve)> =
+            [1, 4].into_iter().flat_map(|k| [PressureSolve::Bracketed, PressureSolve::Newton].map(|s| (k, s))).collect();
+        let mut sims: Vec<Simulator<Alc>> = variants
+            .iter()
+            .map(|&(k, s)| {
+                let pp = PlantParams { free_air_steps: k, pressure_solve: s, ..base.clone() };
+                Simulator::new(Arc::new(pp), Alc::new(p.clone()), p.control_period_s, 1).unwrap()
+            })
+            .collect();
+        let mut walls = vec![Vec::new(); variants.len()];
+        let mut simulated = vec![0.0; variants.len()];
+        for _ in 0..ROUNDS {
+            for (i, sim) in sims.iter_mut().enumerate() {
+                let (s, w) = run(sim, &opts);
+                simulated[i] = s;
+                walls[i].push(w);
+            }
+        }
+        for (i, &(k, solve)) in variants.iter().enumerate() {
+            let factors: Vec<f64> = walls[i].iter().map(|w| simulated[i] / w).collect();
+            let (wlo, whi) = range(&walls[i]);
+            let (flo, fhi) = range(&factors);
+            let speedup = if solve == PressureSolve::Newton {
+                let ratios: Vec<f64> = walls[i - 1].iter().zip(&walls[i]).map(|(b, n)| b / n).collect();
+                let (lo, hi) = range(&ratios);
+                format!("{:.2} ({lo:.2}-{hi:.2})", median(ratios.clone()))
+            } else {
+                "-".into()
+            };
+            println!(
+                "| {machine} | {policy} | {} | {k} | {solve:?} | {:.0} | {:.1} ({:.1}-{:.1}) | {:.0}x ({flo:.0}-{fhi:.0}) | {speedup} |",
+                base.dt_s * 1e3,
+                simulated[i],
+                median(walls[i].clone()) * 1e3,
+                wlo * 1e3,
+                whi * 1e3,
+                median(factors.clone()),
+            );
+        }
+    }
+}

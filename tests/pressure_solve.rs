@@ -1,0 +1,113 @@
+//! `EnvConfig.pressure_solve` and `EvaluateRequest.pressure_solve` end to end, on the
+//! real server: checked by name, unset is "bracketed" bit for bit, "newton" (what the
+//! -v5 ids ask for) is wired to the plant: the ALC's dig of the same seed differs in
+//! bits and weighs the same load to the solver's tolerance, and Evaluate gives what
+//! the harness gives.
+
+mod common;
+
+use common::{client, create, info, reset, st14, start, step};
+use loader_gym_server::Limits;
+use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
+use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
+use tonic::Code;
+use tonic::transport::Channel;
+
+/// The ALC's own dig from `seed` (the env's baseline action every step): the
+/// observations and rewards of every step as bits, the failure, and the weighed
+/// payload at the end.
+async fn baseline_dig(c: &mut LoaderGymClient<Channel>, config: EnvConfig, seed: u64) -> (Vec<u32>, String, f64) {
+    let h = create(c, config, 1).await;
+    let r = reset(c, &h, Some(seed)).await;
+    let mut action = info(&r.info).baseline_action.clone();
+    let mut bits = Vec::new();
+    loop {
+        let r = step(c, &h, action).await.unwrap();
+        bits.extend(r.observations.iter().chain(&r.rewards).map(|v| v.to_bits()));
+        let i = info(&r.info);
+        if r.terminated[0] || r.truncated[0] {
+            return (bits, i.failure[0].clone(), i.payload_weighed_kg[0]);
+        }
+        action = i.baseline_action.clone();
+    }
+}
+
+#[tokio::test]
+async fn the_pressure_solve_is_checked_unset_is_bracketed_and_newton_reaches_the_plant() {
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    for bad in ["secant", "Newton", " newton"] {
+        let config = EnvConfig { pressure_solve: bad.into(), ..st14(AutoresetMode::NextStep) };
+        let e = c.get_spec(config).await.unwrap_err();
+        assert!(
+            e.code() == Code::InvalidArgument
+                && e.message() == format!("config.pressure_solve = {bad:?}: allowed bracketed, newton (\"\" for bracketed)"),
+            "{}",
+            e.message()
+        );
+    }
+    for machine in ["r520s", "st14"] {
+        let config = |solve: &str| EnvConfig { machine: machine.into(), pressure_solve: solve.into(), ..st14(AutoresetMode::Disabled) };
+        let unset = baseline_dig(&mut c, config(""), 7).await;
+        let bracketed = baseline_dig(&mut c, config("bracketed"), 7).await;
+        let newton = baseline_dig(&mut c, config("newton"), 7).await;
+        assert_eq!(unset, bracketed, "{machine}: unset is not the bracketed search");
+        assert!(unset.1.is_empty() && newton.1.is_empty(), "{machine}: the dig failed: {:?} {:?}", unset.1, newton.1);
+        assert!(unset.2 > 100.0, "{machine}: weighed {} kg", unset.2);
+        assert!((newton.2 - unset.2).abs() < 1e-6 * unset.2, "{machine}: weighed {} kg and {} kg", unset.2, newton.2);
+        if machine == "r520s" {
+            // The ST14's pump seldom saturates under the ALC, so its dig may not search.
+            assert_ne!(unset.0, newton.0, "{machine}: Newton's search changed no bit");
+        }
+    }
+}
+
+#[tokio::test]
+async fn evaluate_takes_the_pressure_solve_and_gives_what_the_harness_gives() {
+    use loader_gym_controllers::{Alc, alc_preset};
+    use loader_gym_episode::{EpisodeOptions, run_batch};
+    let s = start(Limits::default()).await;
+    let mut c = client(&s).await;
+    let req = |solve: &str| pb::EvaluateRequest {
+        machine: "r520s".into(),
+        pile: "queens_limestone".into(),
+        policy: "case2".into(),
+        seed: 3,
+        episodes: 4,
+        pressure_solve: solve.into(),
+        ..Default::default()
+    };
+    let e = c.evaluate(req("bisect")).await.unwrap_err();
+    assert!(
+        e.code() == Code::InvalidArgument && e.message() == "pressure_solve = \"bisect\": allowed bracketed, newton (\"\" for bracketed)",
+        "{}",
+        e.message()
+    );
+    let mut stream = c.evaluate(req("newton")).await.unwrap().into_inner();
+    let mut got = Vec::new();
+    while let Some(e) = stream.message().await.unwrap() {
+        got.push(e);
+    }
+    let m = loader_gym_plant::r520s();
+    let p = alc_preset(&m, "case2").unwrap();
+    let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("queens_limestone").unwrap());
+    plant.initial.lip_to_toe_m = 1.5;
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
+    let bracketed = run_batch(&std::sync::Arc::new(plant.clone()), &Alc::new(p.clone()), &[3, 4, 5, 6], 1, &opts);
+    plant.pressure_solve = loader_gym_plant::PressureSolve::Newton;
+    let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[3, 4, 5, 6], 1, &opts);
+    // The weighed loads differ in bits (so the field reaches the plant), not beyond the tolerance.
+    let loads = |eps: &[loader_gym_episode::Episode]| eps.iter().map(|e| e.metrics.payload_weighed_kg).collect::<Vec<_>>();
+    assert_ne!(loads(&want), loads(&bracketed));
+    for (n, b) in loads(&want).into_iter().zip(loads(&bracketed)) {
+        match (n, b) {
+            (Some(n), Some(b)) => assert!((n - b).abs() < 1e-6 * b, "weighed {b} kg and {n} kg"),
+            (n, b) => assert_eq!(n, b, "one search weighed a load, the other not"),
+        }
+    }
+    assert!(loads(&want).iter().flatten().count() >= 2, "the digs weigh loads: {:?}", loads(&want));
+    assert_eq!(got.len(), 4);
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!((g.seed, g.dig_time_s, g.payload_weighed_kg), (w.metrics.seed, w.metrics.dig_time_s, w.metrics.payload_weighed_kg));
+    }
+}
