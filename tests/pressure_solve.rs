@@ -6,31 +6,10 @@
 
 mod common;
 
-use common::{client, create, info, reset, st14, start, step};
+use common::{baseline_dig, client, st14, start};
 use loader_gym_server::Limits;
-use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
 use tonic::Code;
-use tonic::transport::Channel;
-
-/// The ALC's own dig from `seed` (the env's baseline action every step): the
-/// observations and rewards of every step as bits, the failure, and the weighed
-/// payload at the end.
-async fn baseline_dig(c: &mut LoaderGymClient<Channel>, config: EnvConfig, seed: u64) -> (Vec<u32>, String, f64) {
-    let h = create(c, config, 1).await;
-    let r = reset(c, &h, Some(seed)).await;
-    let mut action = info(&r.info).baseline_action.clone();
-    let mut bits = Vec::new();
-    loop {
-        let r = step(c, &h, action).await.unwrap();
-        bits.extend(r.observations.iter().chain(&r.rewards).map(|v| v.to_bits()));
-        let i = info(&r.info);
-        if r.terminated[0] || r.truncated[0] {
-            return (bits, i.failure[0].clone(), i.payload_weighed_kg[0]);
-        }
-        action = i.baseline_action.clone();
-    }
-}
 
 #[tokio::test]
 async fn the_pressure_solve_is_checked_unset_is_bracketed_and_newton_reaches_the_plant() {

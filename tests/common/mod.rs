@@ -126,6 +126,25 @@ pub async fn step(c: &mut LoaderGymClient<Channel>, handle: &str, actions: Vec<f
     c.step(pb::StepRequest { handle: handle.into(), actions, ..Default::default() }).await.map(|r| r.into_inner())
 }
 
+/// The ALC's own dig from `seed` (the env's baseline action every step): the
+/// observations and rewards of every step as bits, the failure, and the weighed
+/// payload at the end.
+pub async fn baseline_dig(c: &mut LoaderGymClient<Channel>, config: EnvConfig, seed: u64) -> (Vec<u32>, String, f64) {
+    let h = create(c, config, 1).await;
+    let r = reset(c, &h, Some(seed)).await;
+    let mut action = info(&r.info).baseline_action.clone();
+    let mut bits = Vec::new();
+    loop {
+        let r = step(c, &h, action).await.unwrap();
+        bits.extend(r.observations.iter().chain(&r.rewards).map(|v| v.to_bits()));
+        let i = info(&r.info);
+        if r.terminated[0] || r.truncated[0] {
+            return (bits, i.failure[0].clone(), i.payload_weighed_kg[0]);
+        }
+        action = i.baseline_action.clone();
+    }
+}
+
 /// The server's info now.
 pub async fn server_info(c: &mut LoaderGymClient<Channel>) -> pb::ServerInfo {
     c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner()
