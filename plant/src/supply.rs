@@ -195,9 +195,11 @@ pub fn solve<const N: usize>(
         }
         SupplyParams::ClosedCentre { pressure_pa, max_displacement_m3_per_rad } => {
             let q_max = max_displacement_m3_per_rad * engine_speed;
-            let q = flow_at(&m, *pressure_pa);
+            // Mostly the pump keeps up: the solutions at the set pressure are the answer.
+            let sols = solve_all(&m, *pressure_pa);
+            let q = sols.iter().fold(0.0, |flow, s| flow + s.supply_flow);
             if q <= q_max {
-                return (*pressure_pa, solve_all(&m, *pressure_pa));
+                return (*pressure_pa, sols);
             }
             // Demand beyond the pump's maximum flow: pressure sags until flow matches.
             let p = match search.method {
