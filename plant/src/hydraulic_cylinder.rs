@@ -184,18 +184,29 @@ impl<'a> Metering<'a> {
         self.a_in * supply_pa - self.back
     }
 
-    /// Rod speed [m/s] when the cylinder moves at `supply_pa` [Pa]: the orifice drops
-    /// and the resistance absorb the available force. `None` when closed, stalled or
-    /// at its stop.
+    /// `sqrt(c^2 + 4 k2 (available - opposing))` [N] when the cylinder moves at
+    /// `supply_pa` [Pa] (the rod speed solves `k2 u^2 + c u = available - opposing`);
+    /// `None` when closed, stalled or at its stop.
     #[inline]
-    fn speed(&self, supply_pa: f64) -> Option<f64> {
+    fn moving_root(&self, supply_pa: f64) -> Option<f64> {
         let available = self.available(supply_pa);
         let moves = self.d != 0.0 && self.opposing < available && !self.at_stop;
-        if !moves {
-            return None;
-        }
         let c = self.load.damping;
-        Some((-c + (c * c + 4.0 * self.k2 * (available - self.opposing)).sqrt()) / (2.0 * self.k2))
+        moves.then(|| (c * c + 4.0 * self.k2 * (available - self.opposing)).sqrt())
+    }
+
+    /// Rod speed [m/s] from `moving_root`: the orifice drops and the resistance absorb
+    /// the available force.
+    #[inline]
+    fn speed_of(&self, root: f64) -> f64 {
+        (-self.load.damping + root) / (2.0 * self.k2)
+    }
+
+    /// Rod speed [m/s] when the cylinder moves at `supply_pa` [Pa]; `None` when
+    /// closed, stalled or at its stop.
+    #[inline]
+    fn speed(&self, supply_pa: f64) -> Option<f64> {
+        self.moving_root(supply_pa).map(|root| self.speed_of(root))
     }
 
     /// Flow drawn from the supply at `supply_pa` [m^3/s]: `solve(supply_pa).supply_flow`.
@@ -209,14 +220,7 @@ impl<'a> Metering<'a> {
     /// rod moves (infinite where it starts to, without damping), else zero.
     #[inline]
     pub fn supply_flow_slope(&self, supply_pa: f64) -> (f64, f64) {
-        let available = self.available(supply_pa);
-        let moves = self.d != 0.0 && self.opposing < available && !self.at_stop;
-        if !moves {
-            return (0.0, 0.0);
-        }
-        let c = self.load.damping;
-        let root = (c * c + 4.0 * self.k2 * (available - self.opposing)).sqrt();
-        (self.a_in * ((-c + root) / (2.0 * self.k2)), self.a_in * self.a_in / root)
+        self.moving_root(supply_pa).map_or((0.0, 0.0), |root| (self.a_in * self.speed_of(root), self.a_in * self.a_in / root))
     }
 
     /// Velocity, force and pressures at the supply pressure `supply_pa` [Pa].
