@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{baseline_dig, client, st14, start};
+use common::{baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
 use tonic::Code;
@@ -40,34 +40,14 @@ async fn free_air_steps_are_checked_unset_is_every_step_and_four_reaches_the_pla
 
 #[tokio::test]
 async fn evaluate_takes_free_air_steps_and_gives_what_the_harness_gives() {
-    use loader_gym_controllers::{Alc, alc_preset};
-    use loader_gym_episode::{EpisodeOptions, run_batch};
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let req = |k: u32| pb::EvaluateRequest {
-        machine: "r520s".into(),
-        pile: "queens_limestone".into(),
-        policy: "case2".into(),
-        seed: 3,
-        episodes: 4,
-        free_air_steps: k,
-        ..Default::default()
-    };
+    let req = |k: u32| pb::EvaluateRequest { free_air_steps: k, ..r520s_case2_evaluation() };
     let e = c.evaluate(req(5)).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message() == "free_air_steps = 5: allowed [0, 4] (0 for 1)", "{}", e.message());
-    let mut stream = c.evaluate(req(4)).await.unwrap().into_inner();
-    let mut got = Vec::new();
-    while let Some(e) = stream.message().await.unwrap() {
-        got.push(e);
-    }
-    let m = loader_gym_plant::r520s();
-    let p = alc_preset(&m, "case2").unwrap();
-    let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("queens_limestone").unwrap());
-    plant.initial.lip_to_toe_m = 1.5;
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
-    let every_step = run_batch(&std::sync::Arc::new(plant.clone()), &Alc::new(p.clone()), &[3, 4, 5, 6], 1, &opts);
-    plant.free_air_steps = 4;
-    let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[3, 4, 5, 6], 1, &opts);
+    let got = evaluate_all(&mut c, req(4)).await.unwrap();
+    let every_step = r520s_case2_harness(|_| {});
+    let want = r520s_case2_harness(|p| p.free_air_steps = 4);
     let key = |m: &loader_gym_controllers::DigMetrics| (m.dig_time_s, m.payload_weighed_kg);
     assert_ne!(want.iter().map(|e| key(&e.metrics)).collect::<Vec<_>>(), every_step.iter().map(|e| key(&e.metrics)).collect::<Vec<_>>());
     assert_eq!(got.len(), 4);

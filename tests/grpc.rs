@@ -5,7 +5,7 @@ mod common;
 
 use std::time::Duration;
 
-use common::{client, create, info, reset, st14, start, step};
+use common::{client, create, evaluate_all, info, reset, st14, start, step};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
@@ -195,11 +195,7 @@ async fn evaluate_streams_what_the_harness_computes() {
         free_air_steps: 0,
         pressure_solve: String::new(),
     };
-    let mut stream = c.evaluate(req).await.unwrap().into_inner();
-    let mut got = Vec::new();
-    while let Some(e) = stream.message().await.unwrap() {
-        got.push(e);
-    }
+    let got = evaluate_all(&mut c, req).await.unwrap();
     let m = loader_gym_plant::st14();
     let mut p = alc_preset(&m, "case3").unwrap();
     if let loader_gym_controllers::DigLaw::Admittance { law: loader_gym_controllers::AdmittanceLaw::TwoSidedP { target, .. }, .. } =
@@ -235,18 +231,10 @@ async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_
         free_air_steps: 0,
         pressure_solve: String::new(),
     };
-    async fn run(c: &mut LoaderGymClient<Channel>, r: pb::EvaluateRequest) -> Result<Vec<pb::EvaluateEpisode>, tonic::Status> {
-        let mut stream = c.evaluate(r).await?.into_inner();
-        let mut out = Vec::new();
-        while let Some(e) = stream.message().await? {
-            out.push(e);
-        }
-        Ok(out)
-    }
     // A deep field by its dotted path and by its tail: both change the digs alike.
-    let base = run(&mut c, eval(&[])).await.unwrap();
-    let by_path = run(&mut c, eval(&[("law.valve.full_scale_velocity_mps", 0.02)])).await.unwrap();
-    let by_tail = run(&mut c, eval(&[("full_scale_velocity_mps", 0.02)])).await.unwrap();
+    let base = evaluate_all(&mut c, eval(&[])).await.unwrap();
+    let by_path = evaluate_all(&mut c, eval(&[("law.valve.full_scale_velocity_mps", 0.02)])).await.unwrap();
+    let by_tail = evaluate_all(&mut c, eval(&[("full_scale_velocity_mps", 0.02)])).await.unwrap();
     assert_eq!(by_path.len(), 2);
     assert_eq!(by_path, by_tail);
     assert_ne!(by_path[0].dig_time_s, base[0].dig_time_s);
@@ -258,7 +246,7 @@ async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_
         (vec![("bogus", 1.0)], vec!["bogus", "unknown parameter", "law.law.ki"]),
         (vec![("deadband_compensation", 0.5)], vec!["ambiguous", "pose_control.deadband_compensation"]),
     ] {
-        let e = run(&mut c, eval(&params)).await.unwrap_err();
+        let e = evaluate_all(&mut c, eval(&params)).await.unwrap_err();
         assert_eq!(e.code(), Code::InvalidArgument, "{params:?}: {}", e.message());
         for n in needles {
             assert!(e.message().contains(n), "{params:?}: {n} not in {}", e.message());

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{baseline_dig, client, st14, start};
+use common::{baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
 use tonic::Code;
@@ -43,38 +43,18 @@ async fn the_pressure_solve_is_checked_unset_is_bracketed_and_newton_reaches_the
 
 #[tokio::test]
 async fn evaluate_takes_the_pressure_solve_and_gives_what_the_harness_gives() {
-    use loader_gym_controllers::{Alc, alc_preset};
-    use loader_gym_episode::{EpisodeOptions, run_batch};
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let req = |solve: &str| pb::EvaluateRequest {
-        machine: "r520s".into(),
-        pile: "queens_limestone".into(),
-        policy: "case2".into(),
-        seed: 3,
-        episodes: 4,
-        pressure_solve: solve.into(),
-        ..Default::default()
-    };
+    let req = |solve: &str| pb::EvaluateRequest { pressure_solve: solve.into(), ..r520s_case2_evaluation() };
     let e = c.evaluate(req("bisect")).await.unwrap_err();
     assert!(
         e.code() == Code::InvalidArgument && e.message() == "pressure_solve = \"bisect\": allowed bracketed, newton (\"\" for bracketed)",
         "{}",
         e.message()
     );
-    let mut stream = c.evaluate(req("newton")).await.unwrap().into_inner();
-    let mut got = Vec::new();
-    while let Some(e) = stream.message().await.unwrap() {
-        got.push(e);
-    }
-    let m = loader_gym_plant::r520s();
-    let p = alc_preset(&m, "case2").unwrap();
-    let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("queens_limestone").unwrap());
-    plant.initial.lip_to_toe_m = 1.5;
-    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
-    let bracketed = run_batch(&std::sync::Arc::new(plant.clone()), &Alc::new(p.clone()), &[3, 4, 5, 6], 1, &opts);
-    plant.pressure_solve = loader_gym_plant::PressureSolve::Newton;
-    let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[3, 4, 5, 6], 1, &opts);
+    let got = evaluate_all(&mut c, req("newton")).await.unwrap();
+    let bracketed = r520s_case2_harness(|_| {});
+    let want = r520s_case2_harness(|p| p.pressure_solve = loader_gym_plant::PressureSolve::Newton);
     // The weighed loads differ in bits (so the field reaches the plant), not beyond the tolerance.
     let loads = |eps: &[loader_gym_episode::Episode]| eps.iter().map(|e| e.metrics.payload_weighed_kg).collect::<Vec<_>>();
     assert_ne!(loads(&want), loads(&bracketed));

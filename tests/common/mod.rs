@@ -145,6 +145,43 @@ pub async fn baseline_dig(c: &mut LoaderGymClient<Channel>, config: EnvConfig, s
     }
 }
 
+/// Evaluate's R520S Case 2 digs on the Queens limestone pile from seed 3, four of
+/// them: the request the plant-setting tests vary one field of.
+pub fn r520s_case2_evaluation() -> pb::EvaluateRequest {
+    pb::EvaluateRequest {
+        machine: "r520s".into(),
+        pile: "queens_limestone".into(),
+        policy: "case2".into(),
+        seed: 3,
+        episodes: 4,
+        ..Default::default()
+    }
+}
+
+/// The digs `r520s_case2_evaluation` asks for, run by the harness in this process as
+/// Evaluate runs them (the study's 1.5 m start, 120 s), on the plant `plant` makes.
+pub fn r520s_case2_harness(plant: impl FnOnce(&mut loader_gym_plant::PlantParams)) -> Vec<loader_gym_episode::Episode> {
+    use loader_gym_controllers::{Alc, alc_preset};
+    use loader_gym_episode::{EpisodeOptions, run_batch};
+    let m = loader_gym_plant::r520s();
+    let p = alc_preset(&m, "case2").unwrap();
+    let mut params = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("queens_limestone").unwrap());
+    params.initial.lip_to_toe_m = 1.5;
+    plant(&mut params);
+    let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
+    run_batch(&std::sync::Arc::new(params), &Alc::new(p), &[3, 4, 5, 6], 1, &opts)
+}
+
+/// Every dig an Evaluate call streams, or its status.
+pub async fn evaluate_all(c: &mut LoaderGymClient<Channel>, r: pb::EvaluateRequest) -> Result<Vec<pb::EvaluateEpisode>, tonic::Status> {
+    let mut stream = c.evaluate(r).await?.into_inner();
+    let mut out = Vec::new();
+    while let Some(e) = stream.message().await? {
+        out.push(e);
+    }
+    Ok(out)
+}
+
 /// The server's info now.
 pub async fn server_info(c: &mut LoaderGymClient<Channel>) -> pb::ServerInfo {
     c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner()
