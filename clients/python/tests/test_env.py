@@ -172,14 +172,19 @@ def test_v3_weighs_the_loads_whose_weighing_pose_v2_timed_out(address):
         assert end3["time_s"] > end2["time_s"]
 
 
+def assert_same_spaces(id_a, id_b, address):
+    a, b = gym.make(id_a, address=address), gym.make(id_b, address=address)
+    try:
+        assert a.observation_space == b.observation_space and a.action_space == b.action_space, (id_a, id_b)
+    finally:
+        a.close()
+        b.close()
+
+
 def test_v4_is_v3_with_free_air_steps(address):
     assert gym.spec("LoaderGym/ST14-Dig-v4").kwargs == {**gym.spec("LoaderGym/ST14-Dig-v3").kwargs, "free_air_steps": 4}
     for machine in ("ST14", "R520S"):
-        v3 = gym.make(f"LoaderGym/{machine}-Dig-v3", address=address)
-        v4 = gym.make(f"LoaderGym/{machine}-Dig-v4", address=address)
-        assert v3.observation_space == v4.observation_space and v3.action_space == v4.action_space
-        v3.close()
-        v4.close()
+        assert_same_spaces(f"LoaderGym/{machine}-Dig-v3", f"LoaderGym/{machine}-Dig-v4", address)
         # The ALC's dig from the same seed: the approach in free-air steps reaches the
         # pile a little differently, and the dig still weighs its load.
         obs3, end3 = follow_the_alc(f"LoaderGym/{machine}-Dig-v3", 5, address)
@@ -192,11 +197,7 @@ def test_v4_is_v3_with_free_air_steps(address):
 def test_v5_is_v4_with_newtons_pressure_search(address):
     assert gym.spec("LoaderGym/R520S-Dig-v5").kwargs == {**gym.spec("LoaderGym/R520S-Dig-v4").kwargs, "pressure_solve": "newton"}
     for machine in ("R520S", "ST14"):
-        v4 = gym.make(f"LoaderGym/{machine}-Dig-v4", address=address)
-        v5 = gym.make(f"LoaderGym/{machine}-Dig-v5", address=address)
-        assert v4.observation_space == v5.observation_space and v4.action_space == v5.action_space
-        v4.close()
-        v5.close()
+        assert_same_spaces(f"LoaderGym/{machine}-Dig-v4", f"LoaderGym/{machine}-Dig-v5", address)
         # The ALC's dig from the same seed: the same dig to the solver's tolerance (the
         # float32 observations of this one equal), the R520S's (whose open centre
         # searches whenever a valve meters) not to the bit of its weighed load.
@@ -210,18 +211,34 @@ def test_v5_is_v4_with_newtons_pressure_search(address):
         assert abs(end5["payload_weighed_kg"] - end4["payload_weighed_kg"]) < 1e-4 * end4["payload_weighed_kg"], (end4, end5)
 
 
-def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address):
-    from types import SimpleNamespace
+def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address, monkeypatch):
+    import loader_gym.env
+    import loader_gym.vector
 
-    from loader_gym.connection import require_features
-
-    old = SimpleNamespace(info=SimpleNamespace(features=["packed_arrays", "env_ids", "async_steps"]))
-    with pytest.raises(loader_gym.ProtocolMismatch, match="pressure_solve = 'newton'.*lack pressure_solve"):
-        require_features(old, "newton")
-    require_features(old, "")  # nothing asked, nothing to refuse
-    conn = loader_gym.Connection(address)
+    real = loader_gym.Connection(address)
     try:
-        assert "pressure_solve" in conn.info.features
-        require_features(conn, "newton")
+        assert "pressure_solve" in real.info.features
     finally:
-        conn.close()
+        real.close()
+    # A name the server refuses is named, by the single and the vector env alike.
+    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
+        with pytest.raises(LoaderGymError, match='config.pressure_solve = "secant": allowed bracketed, newton'):
+            make("r520s", address=address, pressure_solve="secant")
+
+    class OlderServer(loader_gym.Connection):
+        """The real server, as one built before the field would describe itself."""
+
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            kept = [f for f in self.info.features if f != "pressure_solve"]
+            del self.info.features[:]
+            self.info.features.extend(kept)
+
+    monkeypatch.setattr(loader_gym.env, "Connection", OlderServer)
+    monkeypatch.setattr(loader_gym.vector, "Connection", OlderServer)
+    for make in (lambda **kw: LoaderGymEnv("r520s", address=address, **kw), lambda **kw: loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, **kw)):
+        with pytest.raises(loader_gym.ProtocolMismatch, match="pressure_solve = 'newton'.*lack pressure_solve"):
+            make(pressure_solve="newton")
+        make().close()  # nothing asked, nothing to refuse
+    with pytest.raises(loader_gym.ProtocolMismatch, match="lack pressure_solve"):
+        loader_gym.evaluate(episodes=1, pressure_solve="newton", connection=OlderServer(address))

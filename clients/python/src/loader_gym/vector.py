@@ -29,7 +29,8 @@ class _Batch:
     """One server handle of `num_envs` envs; the config is checked before any server starts."""
 
     def __init__(self, owner: str, num_envs: int, machine: str, task: str, address: str | None, autoreset: str, config: dict):
-        self.conn = None
+        # What `close` reads, set before anything can fail.
+        self.conn, self.session = None, None
         token, tls_roots = config.pop("token", None), config.pop("tls_roots", None)
         check_keywords(owner, config)
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
@@ -46,7 +47,6 @@ class _Batch:
         self.n, self.obs_len, self.act_len = num_envs, len(made.spec.observations), len(made.spec.actions)
         features = set(getattr(self.conn.info, "features", ()))
         self.packed, self.asynchronous = "packed_arrays" in features, "async_steps" in features
-        self.session = None
         # The envs of each send not yet received, oldest first (a send's envs come
         # back in its order, and sends finish in the order sent).
         self._sends: collections.deque[list[int]] = collections.deque()
