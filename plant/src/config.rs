@@ -104,18 +104,10 @@ impl PlantConfig {
             params.free_air_steps = k;
         }
         if let Some(name) = self.pressure_solve.as_deref() {
-            params.pressure_solve = PressureSolve::from_name(name).ok_or_else(|| ParamError {
-                field: "pressure_solve".into(),
-                value: format!("{name:?}"),
-                allowed: PressureSolve::NAMES.join(", "),
-            })?;
+            params.pressure_solve = by_name("pressure_solve", name, PressureSolve::from_name, &PressureSolve::NAMES)?;
         }
         if let Some(name) = self.pile_model.as_deref() {
-            params.pile_model = PileModel::from_name(name).ok_or_else(|| ParamError {
-                field: "pile_model".into(),
-                value: format!("{name:?}"),
-                allowed: PileModel::NAMES.join(", "),
-            })?;
+            params.pile_model = by_name("pile_model", name, PileModel::from_name, &PileModel::NAMES)?;
         }
         if let Some(fields) = self.rocks {
             params.rocks = overlay("rocks", &params.rocks, fields)?;
@@ -126,6 +118,11 @@ impl PlantConfig {
         params.validate()?;
         Ok(params)
     }
+}
+
+/// The choice `field` names by `name`; an unknown name is an error listing `names`.
+fn by_name<T>(field: &str, name: &str, from_name: fn(&str) -> Option<T>, names: &[&str]) -> Result<T, ParamError> {
+    from_name(name).ok_or_else(|| ParamError { field: field.into(), value: format!("{name:?}"), allowed: names.join(", ") })
 }
 
 /// `base` with the fields of `fields` replaced; an unknown field or a value of the

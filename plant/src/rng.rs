@@ -108,8 +108,7 @@ impl Rng {
             Spare::Pair(u1, u2) => return Normal::Pair { u1: f64::from_bits(u1), u2: f64::from_bits(u2), second: true }.value(),
             Spare::Empty => {}
         }
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
+        let (u1, u2) = self.pair_uniforms();
         let (r, (s, c)) = box_muller(u1, u2);
         self.spare = Spare::Value((r * s).to_bits());
         r * c
@@ -124,12 +123,18 @@ impl Rng {
             Spare::Value(bits) => Normal::Value(f64::from_bits(bits)),
             Spare::Pair(u1, u2) => Normal::Pair { u1: f64::from_bits(u1), u2: f64::from_bits(u2), second: true },
             Spare::Empty => {
-                let u1 = 1.0 - self.uniform(); // (0, 1]
-                let u2 = self.uniform();
+                let (u1, u2) = self.pair_uniforms();
                 self.spare = Spare::Pair(u1.to_bits(), u2.to_bits());
                 Normal::Pair { u1, u2, second: false }
             }
         }
+    }
+
+    /// The uniforms of a Box-Muller pair: the radius's in (0, 1], the angle's in [0, 1).
+    #[inline]
+    fn pair_uniforms(&mut self) -> (f64, f64) {
+        let u1 = 1.0 - self.uniform();
+        (u1, self.uniform())
     }
 
     /// Poisson-distributed count with mean `lambda` (Knuth's method; `lambda` is small here).
