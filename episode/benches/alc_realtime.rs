@@ -76,7 +76,7 @@ fn main() {
             let speedup = if solve == PressureSolve::Newton {
                 let ratios: Vec<f64> = walls[i - 1].iter().zip(&walls[i]).map(|(b, n)| b / n).collect();
                 let (lo, hi) = range(&ratios);
-                format!("{:.2} ({lo:.2}-{hi:.2})", median(ratios.clone()))
+                format!("{:.2} ({lo:.2}-{hi:.2})", median(ratios))
             } else {
                 "-".into()
             };
@@ -87,7 +87,7 @@ fn main() {
                 median(walls[i].clone()) * 1e3,
                 wlo * 1e3,
                 whi * 1e3,
-                median(factors.clone()),
+                median(factors),
             );
         }
     }
