@@ -98,10 +98,14 @@ impl Ground {
         if s.is_nan() || s <= 0.0 {
             return self.heights[0];
         }
-        let i = s as usize;
-        if i >= NODES - 1 {
+        // `s as usize >= NODES - 1` exactly, without converting first: an unsigned
+        // 64-bit conversion is a dozen instructions on x86-64, and this runs several
+        // times a physics step.
+        if s >= (NODES - 1) as f64 {
             return self.heights[NODES - 1];
         }
+        // 0 < s < NODES - 1: its whole part fits a u32.
+        let i = s as u32 as usize;
         let t = s - i as f64;
         let w = t * t * (3.0 - 2.0 * t);
         self.heights[i] + (self.heights[i + 1] - self.heights[i]) * w
@@ -160,6 +164,39 @@ mod tests {
         let hs: Vec<f64> = (0..400).map(|s| Ground::draw(&p.floor, &p, s, &Variation::STUDY).floor_at(0.3)).collect();
         let sd = (hs.iter().map(|h| h * h).sum::<f64>() / hs.len() as f64).sqrt();
         assert!((sd - p.floor.roughness_sd_m).abs() < 0.25 * p.floor.roughness_sd_m, "sd {sd}");
+    }
+
+    #[test]
+    fn the_profile_is_read_as_with_the_unsigned_index_bit_for_bit() {
+        // The lookup as it was written with `s as usize`, the reference.
+        let reference = |g: &Ground, x: f64| {
+            let s = (x - g.first) * g.inv_spacing;
+            if s.is_nan() || s <= 0.0 {
+                return g.heights[0];
+            }
+            let i = s as usize;
+            if i >= NODES - 1 {
+                return g.heights[NODES - 1];
+            }
+            let t = s - i as f64;
+            g.heights[i] + (g.heights[i + 1] - g.heights[i]) * (t * t * (3.0 - 2.0 * t))
+        };
+        let p = pile_preset("queens_limestone").unwrap();
+        let g = Ground::draw(&p.floor, &p, 3, &Variation::STUDY);
+        let (first, last) = (g.first, g.first + (NODES - 1) as f64 / g.inv_spacing);
+        // Across the profile, at its nodes, just inside and outside both ends, far off
+        // and not a number.
+        let mut xs: Vec<f64> = (0..=4000).map(|k| first - 1.0 + (last - first + 2.0) * k as f64 / 4000.0).collect();
+        xs.extend((0..NODES).map(|i| first + i as f64 / g.inv_spacing));
+        for end in [first, last] {
+            xs.extend([end, end.next_up(), end.next_down(), end + 1e-9, end - 1e-9]);
+        }
+        xs.extend([f64::MAX, f64::MIN, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e300]);
+        let beyond = xs.iter().filter(|&&x| x >= last).count();
+        assert!(beyond > 50, "{beyond} positions at or past the last node");
+        for x in xs {
+            assert_eq!(g.floor_at(x).to_bits(), reference(&g, x).to_bits(), "x = {x}");
+        }
     }
 
     #[test]
