@@ -1,8 +1,10 @@
 //! gRPC round trips and batched throughput, measured side by side in one run, in
 //! alternating rounds: single-env step latency (unary and bidi streaming) against a
 //! plain TCP echo of the same number of bytes (the floor), and env-steps per second
-//! for batches of 1 to 1024 over gRPC (unary, and in two halves sent asynchronously
-//! on a Session) against the same batch stepped in-process; for 256 envs also over
+//! for batches of 1 to 1024 over gRPC (unary, with packed arrays, on a Session stream
+//! a step at a time with packed arrays as the Python client steps, and in two halves
+//! sent asynchronously on a Session) against the same batch stepped in-process; for
+//! 256 envs also over
 //! whole episodes (1,000 steps, resets included), the work a learner's steps carry.
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
@@ -107,7 +109,7 @@ fn server(io_threads: usize) -> (tokio::runtime::Runtime, String, String) {
 const IO_THREADS: [usize; 2] = [1, 2];
 
 /// The batches run on the server with this many I/O threads: one per core on a
-/// 2-core host, the default.
+/// 2-core host, the default. The Session rows run on both servers.
 const BATCH_IO_THREADS: usize = 2;
 
 /// Set in the child process that measures the latency rows on one core.
@@ -269,9 +271,9 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             rounds[k].push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
         }
     }
-    let batch_server = IO_THREADS.iter().position(|&n| n == BATCH_IO_THREADS).expect("a server with BATCH_IO_THREADS");
-    let mut c = paths[batch_server].0.clone();
-    drop(paths);
+    // A client of each server, by its I/O threads.
+    let clients: Vec<_> = paths.into_iter().map(|p| p.0).collect();
+    let client_of = |io: usize| clients[IO_THREADS.iter().position(|&n| n == io).expect("a server with these I/O threads")].clone();
 
     println!("host load average: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
     println!(
@@ -301,19 +303,26 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
         "| batch | gRPC env-steps/s, median (min-max) | in-process env-steps/s, median (min-max) | gRPC / in-process, median of per-round ratios (min-max) |"
     );
     println!("|---|---|---|---|");
-    for (batch, mode) in [
-        (1usize, Mode::Unary),
-        (4, Mode::Unary),
-        (16, Mode::Unary),
-        (64, Mode::Unary),
-        (256, Mode::Unary),
-        (256, Mode::Episodes),
-        (256, Mode::Packed),
-        (256, Mode::AsyncHalves),
-        (1024, Mode::Unary),
-        (1024, Mode::Packed),
-        (1024, Mode::AsyncHalves),
+    // The Session rows on both servers: a step's answer crosses the I/O threads.
+    let b = BATCH_IO_THREADS;
+    for (batch, mode, io) in [
+        (1usize, Mode::Unary, b),
+        (4, Mode::Unary, b),
+        (16, Mode::Unary, b),
+        (64, Mode::Unary, b),
+        (256, Mode::Unary, b),
+        (256, Mode::Episodes, b),
+        (256, Mode::Packed, b),
+        (256, Mode::SessionPacked, 1),
+        (256, Mode::SessionPacked, 2),
+        (256, Mode::AsyncHalves, b),
+        (1024, Mode::Unary, b),
+        (1024, Mode::Packed, b),
+        (1024, Mode::SessionPacked, 1),
+        (1024, Mode::SessionPacked, 2),
+        (1024, Mode::AsyncHalves, b),
     ] {
+        let mut c = client_of(io);
         let steps = if mode == Mode::Episodes { EPISODE_STEPS } else { (30_000 / batch).clamp(30, 1000) };
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
@@ -324,12 +333,13 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             let t0 = Instant::now();
             match mode {
                 Mode::AsyncHalves => async_halves(&mut c, &h, batch, steps).await,
+                Mode::SessionPacked => session_steps(&mut c, &h, &actions, steps).await,
                 Mode::Unary | Mode::Episodes | Mode::Packed => {
                     for _ in 0..steps {
                         let request = if mode == Mode::Packed {
                             pb::StepRequest {
                                 handle: h.clone(),
-                                actions_packed: actions.iter().flat_map(|a| a.to_le_bytes()).collect(),
+                                actions_packed: packed_actions(&actions),
                                 packed: true,
                                 ..Default::default()
                             }
@@ -356,6 +366,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             Mode::Unary => batch.to_string(),
             Mode::Episodes => format!("{batch}, {EPISODE_STEPS} steps: whole episodes with their resets"),
             Mode::Packed => format!("{batch}, packed arrays"),
+            Mode::SessionPacked => format!("{batch}, packed arrays, each step a message each way on a Session; server of {io} I/O threads"),
             Mode::AsyncHalves => format!("{batch}, two halves sent asynchronously on a Session"),
         };
         println!("| {name} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
@@ -379,10 +390,33 @@ enum Mode {
     Episodes,
     /// Unary Step of every env, arrays as packed bytes.
     Packed,
+    /// Step of every env on a Session stream, arrays as packed bytes: one message
+    /// each way a step, no call set up per step, as the Python vector env steps.
+    SessionPacked,
     /// On a Session stream, in EnvPool's manner: both halves sent, then each recv of
     /// one half sends that half's next actions with it, so the server steps one half
     /// while the other's results travel. The same env-steps as the unary rows.
     AsyncHalves,
+}
+
+/// `steps` steps of every env of `handle`, as `Mode::SessionPacked`.
+async fn session_steps(c: &mut LoaderGymClient<tonic::transport::Channel>, handle: &str, actions: &[f32], steps: usize) {
+    use pb::session_request::Request;
+    let (tx, rx) = tokio::sync::mpsc::channel(4);
+    let mut resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+    for _ in 0..steps {
+        let step = pb::StepRequest { handle: handle.into(), actions_packed: packed_actions(actions), packed: true, ..Default::default() };
+        tx.send(pb::SessionRequest { request: Some(Request::Step(step)) }).await.unwrap();
+        match resp.message().await.unwrap().unwrap().response {
+            Some(pb::session_response::Response::Step(_)) => {}
+            other => panic!("a step's answer: {other:?}"),
+        }
+    }
+}
+
+/// Actions as the packed field's little-endian bytes.
+fn packed_actions(actions: &[f32]) -> Vec<u8> {
+    actions.iter().flat_map(|a| a.to_le_bytes()).collect()
 }
 
 /// `steps` steps of every env of `handle` (`batch` envs), as `Mode::AsyncHalves`.
