@@ -1,8 +1,11 @@
 """Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task), in alternating rounds; the 256-env vector env following the ALC with the v3 ids'
-settings against the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped
-loop (a policy forward pass of about 1 ms per batch between steps) with synchronous
-steps against EnvPool-style asynchronous ones, in alternating rounds; then the time of one rgb_array frame (`env.render()`,
+and 256 (ST14 dig task; the 256 also with the current ids' settings), in alternating
+rounds; the 256-env vector env following the ALC with the v3 ids' settings against
+the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped loop (a policy
+forward pass of about 1 ms per batch between steps, on the CPU and on an
+accelerator) with synchronous steps against EnvPool-style asynchronous ones over 2
+and 3 times the batch's envs, in alternating rounds, with the best any overlap could
+give on this host's cores; then the time of one rgb_array frame (`env.render()`,
 the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames;
 then what a connection costs: to a running server, and with an embedded server
 started and stopped (alternating, median and range of 30 each); last, one env's
@@ -21,7 +24,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import V3, V4, Connection, LoaderGymEnv, LoaderGymVectorEnv
+from loader_gym import V3, V4, V5, VERSION, Connection, LoaderGymEnv, LoaderGymVectorEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -172,12 +175,15 @@ def main():
 
     # Every env alive at once, each stepped for 2 s in turn, in alternating rounds:
     # one host moment does not make one row.
-    vecs = {n: LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
+    # The raw config's defaults (every step at the plant's dt), and the 256 envs also
+    # with the current ids' settings (LoaderGym/ST14-Dig-v5: free-air steps).
+    vecs = {f"vector env, {n} envs": LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
+    vecs[f"vector env, 256 envs, v{VERSION} ids' settings"] = LoaderGymVectorEnv(256, "st14", address=conn.address, **V5)
     steppers = [("single env (gymnasium.Env)", 1, single)]
-    for n, v in vecs.items():
+    for name, v in vecs.items():
         v.reset(seed=1)
-        acts = np.full((n, 1), 0.3, dtype=np.float32)
-        steppers.append((f"vector env, {n} envs", n, lambda v=v, acts=acts: v.step(acts)))
+        acts = np.full((v.num_envs, 1), 0.3, dtype=np.float32)
+        steppers.append((name, v.num_envs, lambda v=v, acts=acts: v.step(acts)))
     rates = {name: [] for name, _, _ in steppers}
     for _ in range(5):
         for name, n, step in steppers:
@@ -191,7 +197,8 @@ def main():
     for name, n, _ in steppers:
         print(f"| {name} | {n} | {spread(rates[name])} |")
     by_version(conn.address)
-    ppo_shaped(conn.address, conn.process.pid if conn.process is not None else None)
+    for policy in (Policy(1e-3), AcceleratorPolicy(1e-3)):
+        ppo_shaped(conn.address, policy, conn.process.pid if conn.process is not None else None)
     print("\n| frame | size | ms per frame, median (min-max) over rounds |")
     print("|---|---|---|")
     for machine, pile, size in (("st14", "reduced", (480, 240)), ("st14", "reduced", (960, 480)), ("r520s", "reduced", (480, 240)), ("st14", "rocks", (480, 240))):
@@ -215,24 +222,33 @@ def main():
     one_core()
 
 
+def median_call_ms(call, obs):
+    """The median of 9 timings of 20 calls [ms], so a burst of other work does not
+    skew a calibration."""
+    timings = []
+    for _ in range(9):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            call(obs)
+        timings.append((time.perf_counter() - t0) / 20)
+    return sorted(timings)[4] * 1e3
+
+
 class Policy:
-    """A stand-in forward pass: matrix products (numpy releases the GIL in them, as
-    torch does), repeated to take about `seconds` per batch whatever its size."""
+    """A stand-in forward pass on the CPU: matrix products (numpy releases the GIL in
+    them, as torch does), repeated to take about `seconds` per batch whatever its
+    size. It competes with the server for this host's cores."""
+
+    name = "inference on the CPU"
+    wait_ms = 0.0
 
     def __init__(self, seconds: float):
         rng = np.random.default_rng(0)
         self.w = rng.standard_normal((256, 256)).astype(np.float32) / 16
         self.x = rng.standard_normal((64, 256)).astype(np.float32)
-        # The median of 9 timings of 20 products, so a burst of other work does not
-        # skew the calibration.
         self.reps = 1
-        timings = []
-        for _ in range(9):
-            t0 = time.perf_counter()
-            for _ in range(20):
-                self._work()
-            timings.append((time.perf_counter() - t0) / 20)
-        self.reps = max(1, round(seconds / sorted(timings)[4]))
+        self.reps = max(1, round(seconds * 1e3 / median_call_ms(lambda _: self._work(), None)))
+        self.call_ms = median_call_ms(self, np.zeros((128, 14), dtype=np.float32))
 
     def _work(self):
         y = self.x
@@ -242,7 +258,32 @@ class Policy:
 
     def __call__(self, obs):
         self._work()
-        return np.clip(obs[:, :1] * 0.0 + 0.5, -1, 1).astype(np.float32)
+        return constant_actions(obs)
+
+
+class AcceleratorPolicy:
+    """A stand-in forward pass on an accelerator: the client waits about `seconds`
+    per batch with its CPU free (the GIL released, as while a GPU computes), so the
+    server has both cores meanwhile."""
+
+    name = "inference on an accelerator (the CPU free while it runs)"
+
+    def __init__(self, seconds: float):
+        # time.sleep overshoots by tens of microseconds: aim so the median call lasts `seconds`.
+        self.sleep_s = seconds
+        over = median_call_ms(self, np.zeros((1, 1), dtype=np.float32)) * 1e-3 - seconds
+        self.sleep_s = max(seconds - over, 1e-5)
+        self.call_ms = median_call_ms(self, np.zeros((128, 14), dtype=np.float32))
+        self.wait_ms = self.call_ms
+
+    def __call__(self, obs):
+        time.sleep(self.sleep_s)
+        return constant_actions(obs)
+
+
+def constant_actions(obs):
+    """The stand-in policies' actions: 0.5 for every env."""
+    return np.full((obs.shape[0], 1), 0.5, dtype=np.float32)
 
 
 def cpu_s(pid):
@@ -257,30 +298,23 @@ def cpu_s(pid):
         return None
 
 
-def ppo_shaped(address, server_pid=None, batch=128, rounds=7, seconds=1.5):
+def ppo_shaped(address, policy, server_pid=None, batch=128, rounds=7, seconds=1.5, depths=(2, 3)):
     """Env-steps per second of `obs -> policy -> step` over `batch` envs, against
-    EnvPool's asynchronous loop over 2 x `batch` envs with batch_size `batch`
-    (`recv -> policy -> send`): the same policy call per `batch` env-steps, but the
-    server steps one half while the policy runs on the other. Alternating rounds.
-    With the server's PID (an embedded server), also the CPU each side spends per
-    policy call, and the best the overlap could give on this host's cores: the sync
-    loop's time over the busier side's CPU time (the policy and the client on one
-    core, the server on the others)."""
-    policy = Policy(1e-3)
-    calls = []
-    for _ in range(9):
-        t0 = time.perf_counter()
-        for _ in range(20):
-            policy(np.zeros((batch, 14), dtype=np.float32))
-        calls.append((time.perf_counter() - t0) / 20)
-    infer_ms = sorted(calls)[4] * 1e3
+    EnvPool's asynchronous loop over `k * batch` envs with batch_size `batch` for each
+    k in `depths` (`recv -> policy -> send`): the same policy call per `batch`
+    env-steps, but the server steps the other envs while the policy runs. Alternating
+    rounds. With the server's PID (an embedded server), also the CPU each side spends
+    per policy call, and the best any overlap could give on this host's cores: the
+    synchronous loop's wall over the larger of the client's serial time (its CPU and
+    the policy's wait) and all the CPU spread over every core."""
     sync = LoaderGymVectorEnv(batch, "st14", address=address)
-    pool = LoaderGymVectorEnv(2 * batch, "st14", address=address, batch_size=batch)
+    pools = {k: LoaderGymVectorEnv(k * batch, "st14", address=address, batch_size=batch) for k in depths}
     obs, _ = sync.reset(seed=1)
-    pool.async_reset(seed=1)
+    for pool in pools.values():
+        pool.async_reset(seed=1)
 
     # Per round of each loop: ms of wall, client CPU and server CPU per policy call.
-    costs = {"sync": [], "async": []}
+    costs = {"sync": [], **{k: [] for k in pools}}
 
     def timed(loop, one):
         t0, c0, s0, k = time.perf_counter(), time.process_time(), cpu_s(server_pid), 0
@@ -296,35 +330,42 @@ def ppo_shaped(address, server_pid=None, batch=128, rounds=7, seconds=1.5):
         nonlocal obs
         obs = sync.step(policy(obs))[0]
 
-    def async_one():
+    def async_one(pool):
         o, _, _, _, info = pool.recv()
         pool.send(policy(o), info["env_id"])
 
-    timed("sync", sync_one), timed("async", async_one)  # warm up
+    loops = [("sync", sync_one)] + [(k, lambda pool=pool: async_one(pool)) for k, pool in pools.items()]
+    for loop, one in loops:  # warm up
+        timed(loop, one)
     for rows in costs.values():
         rows.clear()
-    s, a = [], []
+    rates = {loop: [] for loop, _ in loops}
     for _ in range(rounds):
-        s.append(timed("sync", sync_one))
-        a.append(timed("async", async_one))
-    ratio = sorted(x / y for x, y in zip(a, s))
+        for loop, one in loops:
+            rates[loop].append(timed(loop, one))
     med = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
-    print(f"\nPPO-shaped loop, {batch} envs per policy call ({infer_ms:.2f} ms per call), {rounds} alternating rounds of {seconds} s; host load {os.getloadavg()[0]:.2f}")
-    print("| loop | env-steps/s, median (min-max) |")
-    print("|---|---|")
-    print(f"| synchronous: step {batch} envs, then the policy | {med(s):,.0f} ({min(s):,.0f}-{max(s):,.0f}) |")
-    print(f"| asynchronous: {2 * batch} envs, recv/send {batch} (EnvPool) | {med(a):,.0f} ({min(a):,.0f}-{max(a):,.0f}) |")
-    print(f"| asynchronous / synchronous, median of per-round ratios | {med(ratio):.2f} ({ratio[0]:.2f}-{ratio[-1]:.2f}) |")
+    cores = os.cpu_count()
+    print(f"\nPPO-shaped loop, {batch} envs per policy call, {policy.name} ({policy.call_ms:.2f} ms a call), {rounds} alternating rounds of {seconds} s; host load {os.getloadavg()[0]:.2f}")
+    print("| loop | env-steps/s, median (min-max) | over synchronous, median of per-round ratios (min-max) |")
+    print("|---|---|---|")
+    print(f"| synchronous: step {batch} envs, then the policy | {spread(rates['sync'])} | |")
+    for k in pools:
+        ratio = [a / b for a, b in zip(rates[k], rates["sync"])]
+        print(f"| asynchronous: {k * batch} envs, recv/send {batch} (EnvPool) | {spread(rates[k])} | {spread(ratio, '{:.2f}')} |")
     if server_pid is not None:
-        print(f"\nCPU per policy call ({batch} env-steps), median over rounds; {os.cpu_count()} cores")
+        print(f"\nCPU per policy call ({batch} env-steps), median over rounds; {cores} cores")
         print("| loop | wall ms | client CPU ms (policy included) | server CPU ms |")
         print("|---|---|---|---|")
         for loop, rows in costs.items():
-            print(f"| {loop} | {med([r[0] for r in rows]):.2f} | {med([r[1] for r in rows]):.2f} | {med([r[2] for r in rows]):.2f} |")
-        bound = sorted(w / max(c, sv) for w, c, sv in costs["sync"])
-        print(f"| best overlap: sync wall / the busier side's CPU, median (min-max) | {med(bound):.2f}x ({bound[0]:.2f}-{bound[-1]:.2f}) | | |")
+            name = "sync" if loop == "sync" else f"async, {loop * batch} envs"
+            print(f"| {name} | {med([r[0] for r in rows]):.2f} | {med([r[1] for r in rows]):.2f} | {med([r[2] for r in rows]):.2f} |")
+        # The client's part is serial (its CPU and the policy's wait, each call); all
+        # the CPU shares the cores. No overlap can beat the larger of the two.
+        bound = [w / max(c + policy.wait_ms, (c + sv) / cores) for w, c, sv in costs["sync"]]
+        print(f"| best any overlap could give: sync wall / max(client CPU + policy wait, all CPU / {cores} cores), median (min-max) | {spread(bound, '{:.2f}x')} | | |")
     sync.close()
-    pool.close()
+    for pool in pools.values():
+        pool.close()
 
 
 if __name__ == "__main__":
