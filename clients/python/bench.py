@@ -24,7 +24,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import V3, V4, V5, VERSION, Connection, LoaderGymEnv, LoaderGymVectorEnv
+from loader_gym import V3, V4, V5, Connection, LoaderGymEnv, LoaderGymVectorEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -178,7 +178,7 @@ def main():
     # The raw config's defaults (every step at the plant's dt), and the 256 envs also
     # with the current ids' settings (LoaderGym/ST14-Dig-v5: free-air steps).
     vecs = {f"vector env, {n} envs": LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
-    vecs[f"vector env, 256 envs, v{VERSION} ids' settings"] = LoaderGymVectorEnv(256, "st14", address=conn.address, **V5)
+    vecs["vector env, 256 envs, v5 ids' settings"] = LoaderGymVectorEnv(256, "st14", address=conn.address, **V5)
     steppers = [("single env (gymnasium.Env)", 1, single)]
     for name, v in vecs.items():
         v.reset(seed=1)

@@ -4,8 +4,8 @@
 //! for batches of 1 to 1024 over gRPC (unary, with packed arrays, on a Session stream
 //! a step at a time with packed arrays as the Python client steps, and in two halves
 //! sent asynchronously on a Session) against the same batch stepped in-process; for
-//! 256 envs also over
-//! whole episodes (1,000 steps, resets included), the work a learner's steps carry.
+//! 256 envs also over whole episodes (1,000 steps, resets included), the work a
+//! learner's steps carry.
 //! Every ratio is the median of per-round ratios, shown with its range, and the
 //! floor's own spread is printed so a busy host shows (a slowed echo flatters a
 //! ratio against it). The latency rows compare servers with 1 and 2 I/O threads
