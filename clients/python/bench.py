@@ -1,16 +1,17 @@
-"""Env-steps per second from Python over gRPC: one env, and vector envs of 16, 64
-and 256 (ST14 dig task; the 256 also with the current ids' settings), in alternating
-rounds; the 256-env vector env following the ALC with the v3 ids' settings against
-the v4 ids' (free-air steps) in alternating rounds; a PPO-shaped loop (a policy
-forward pass of about 1 ms per batch between steps, on the CPU and on an
-accelerator) with synchronous steps against EnvPool-style asynchronous ones over 2
-and 3 times the batch's envs, in alternating rounds, with the best any overlap could
-give on this host's cores; then the time of one rgb_array frame (`env.render()`,
-the Render RPC and the array) mid-dig, median and range over 5 rounds of 50 frames;
-then what a connection costs: to a running server, and with an embedded server
-started and stopped (alternating, median and range of 30 each); last, one env's
-step with the client and its server where the kernel puts them against both kept to
-one core (two child processes, alternating rounds).
+"""Env-steps per second from Python over gRPC: one env, vector envs of 16, 64 and 256
+(ST14 dig task; the 256 also with the current ids' settings) and the SB3 VecEnv
+adapter over 256, in alternating rounds; the 256-env vector env following the ALC
+with the v3 ids' settings against the v4 ids' (free-air steps) in alternating
+rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per batch between
+steps, on the CPU and on an accelerator) with synchronous steps against
+EnvPool-style asynchronous ones over 2 and 3 times the batch's envs, in alternating
+rounds, with the best any overlap could give on this host's cores; then the time of
+one rgb_array frame (`env.render()`, the Render RPC and the array) mid-dig, median
+and range over 5 rounds of 50 frames; then what a connection costs: to a running
+server, and with an embedded server started and stopped (alternating, median and
+range of 30 each); last, one env's step with the client and its server where the
+kernel puts them against both kept to one core (two child processes, alternating
+rounds).
 `python clients/python/bench.py [ADDRESS]`."""
 
 import os
@@ -24,7 +25,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import V3, V4, V5, Connection, LoaderGymEnv, LoaderGymVectorEnv
+from loader_gym import V3, V4, V5, Connection, LoaderGymEnv, LoaderGymVectorEnv, SB3VecEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -184,11 +185,17 @@ def main():
         v.reset(seed=1)
         acts = np.full((v.num_envs, 1), 0.3, dtype=np.float32)
         steppers.append((name, v.num_envs, lambda v=v, acts=acts: v.step(acts)))
+    # SB3's VecEnv: its step is step_async then step_wait, an info dict per env.
+    sb3 = SB3VecEnv(256, "st14", address=conn.address)
+    sb3.reset()
+    acts = np.full((256, 1), 0.3, dtype=np.float32)
+    steppers.append(("SB3 VecEnv adapter, 256 envs", 256, lambda: sb3.step(acts)))
     rates = {name: [] for name, _, _ in steppers}
     for _ in range(5):
         for name, n, step in steppers:
             rates[name].append(rate(step, n, 2.0))
     env.close()
+    sb3.close()
     for v in vecs.values():
         v.close()
     print(f"host load {os.getloadavg()[0]:.2f}")

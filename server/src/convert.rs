@@ -160,7 +160,7 @@ pub fn batch_info(infos: &[StepInfo]) -> pb::BatchInfo {
         dig_work: col(&|i| i.dig_work.unwrap_or(nan)),
         payload_weighed_kg: col(&|i| i.payload_weighed_kg.unwrap_or(nan)),
         payload_true_kg: col(&|i| i.payload_true_kg),
-        baseline_action: infos.iter().flat_map(|i| i.baseline_action.iter().copied()).collect(),
+        baseline_action: baseline_actions(infos),
         reward_time: col(&|i| i.reward_time),
         reward_work: col(&|i| i.reward_work),
         reward_payload: col(&|i| i.reward_payload),
@@ -168,6 +168,19 @@ pub fn batch_info(infos: &[StepInfo]) -> pb::BatchInfo {
         time_s: col(&|i| i.time_s),
         episode: infos.iter().map(|i| i.episode).collect(),
     }
+}
+
+/// The baseline actions, env i's at [i*A, (i+1)*A): an info without one (the
+/// placeholder of an env that did not end, in `final_info`) gets A NaNs, so every
+/// env's stays in its place.
+fn baseline_actions(infos: &[StepInfo]) -> Vec<f32> {
+    let a = infos.iter().map(|i| i.baseline_action.len()).max().unwrap_or(0);
+    let mut out = Vec::with_capacity(infos.len() * a);
+    for i in infos {
+        out.extend_from_slice(&i.baseline_action);
+        out.resize(out.len() + a - i.baseline_action.len(), f32::NAN);
+    }
+    out
 }
 
 impl From<BatchStep> for pb::StepResponse {
@@ -268,6 +281,19 @@ mod tests {
             let estimate = cfg.response_bytes(n);
             assert!(worst <= estimate && 3 * worst >= estimate, "{task} {mode:?}: {worst} B measured, {estimate} B estimated");
         }
+    }
+
+    #[test]
+    fn each_envs_baseline_action_stays_in_its_place_beside_placeholders() {
+        let ended = |a: Vec<f32>| StepInfo { baseline_action: a, ..Default::default() };
+        // Envs 0 and 2 did not end (placeholders), 1 and 3 did.
+        let infos = [StepInfo::default(), ended(vec![0.5, -0.25]), StepInfo::default(), ended(vec![1.0, 0.0])];
+        let b = batch_info(&infos).baseline_action;
+        assert_eq!(b.len(), 8);
+        assert_eq!((&b[2..4], &b[6..8]), (&[0.5, -0.25][..], &[1.0, 0.0][..]));
+        assert!(b[0..2].iter().chain(&b[4..6]).all(|x| x.is_nan()), "{b:?}");
+        // No env with one: an empty column, as before.
+        assert!(batch_info(&[StepInfo::default(), StepInfo::default()]).baseline_action.is_empty());
     }
 
     #[test]

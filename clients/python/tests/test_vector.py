@@ -67,3 +67,59 @@ def test_sb3_adapter_terminal_observation_is_the_true_last_observation(address):
         raise AssertionError("no episode ended")
     sb3.close()
     ref.close()
+
+
+def test_batch_infos_are_each_envs_info_exactly(address):
+    """`info_dicts`, the SB3 adapter's and the final infos' column-wise path, gives
+    each env's `info_dict`: the same keys in the same order, values of the same type,
+    NaN as None; from packed and from plain responses, over steps that end episodes
+    and digs that reach breakout, and for a subset of envs."""
+    from loader_gym.session import step_arrays
+    from loader_gym.spaces import info_columns, info_dict, info_dicts
+
+    def same(fast, ref):
+        assert len(fast) == len(ref)
+        for a, b in zip(fast, ref):
+            assert list(a) == list(b)
+            for k in b:
+                if k == "baseline_action":
+                    assert a[k].dtype == b[k].dtype and np.array_equal(a[k], b[k])
+                else:
+                    assert type(a[k]) is type(b[k]) and a[k] == b[k], k
+
+    envs = {p: LoaderGymVectorEnv(3, "st14", address=address, autoreset="same_step") for p in (True, False)}
+    envs[False]._b.packed = envs[False]._b.asynchronous = False  # plain repeated fields
+    seen = {"none": 0, "value": 0, "final": 0}
+    for packed, env in envs.items():
+        b = env._b
+        r = b.reset(seed=2)
+        cols, _ = info_columns(r, 3)
+        same(info_dicts(r.info, 3, b.act_len, cols), [info_dict(r.info, i, b.act_len, cols) for i in range(3)])
+        acts = env._result(b.step(np.zeros((3, 1), dtype=np.float32)), 3)[4]["baseline_action"]
+        for _ in range(3000):
+            r = b.step(acts)
+            assert r.HasField("packed") == packed
+            cols, final_cols = info_columns(r, 3)
+            infos = info_dicts(r.info, 3, b.act_len, cols)
+            same(infos, [info_dict(r.info, i, b.act_len, cols) for i in range(3)])
+            same(info_dicts(r.info, 3, b.act_len, cols, [2, 0]), [infos[2], infos[0]])
+            seen["none"] += sum(d["dig_time_s"] is None for d in infos)
+            ended = [int(i) for i in np.flatnonzero(step_arrays(r, 3, b.obs_len)[4])]
+            if ended:
+                finals = info_dicts(r.final_info, 3, b.act_len, final_cols, ended)
+                same(finals, [info_dict(r.final_info, i, b.act_len, final_cols) for i in ended])
+                seen["final"] += len(ended)
+                seen["value"] += sum(d["dig_time_s"] is not None for d in finals)
+            acts = env._result(r, 3)[4]["baseline_action"]
+            if seen["final"] >= 3 * (1 + (not packed)) and seen["value"]:
+                break
+        env.close()
+    assert seen["none"] and seen["value"] and seen["final"] >= 6, seen
+
+
+def test_phases_outside_the_enum_read_unknown():
+    from loadergym.v2 import loadergym_pb2 as pb
+
+    from loader_gym.spaces import info_arrays
+
+    assert list(info_arrays(pb.BatchInfo(phase=[2, 99, -3, 5]), 4, 1)["phase"]) == ["dig", "unknown", "unknown", "failed"]

@@ -22,7 +22,7 @@ from loadergym.v2 import loadergym_pb2 as pb
 from .connection import Connection, LoaderGymError, call, require_features
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
 from .session import Session, reset_observations, step_arrays
-from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dict
+from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dicts
 
 
 class _Batch:
@@ -235,7 +235,11 @@ class LoaderGymVectorEnv(VectorEnv):
         infos = info_arrays(r.info, n, self._b.act_len, columns)
         if final_columns is not None and has_final.any():
             infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
-            infos["final_info"] = np.array([info_dict(r.final_info, i, self._b.act_len, final_columns) if has_final[i] else None for i in range(n)], dtype=object)
+            ended = np.flatnonzero(has_final)
+            final_infos = np.full(n, None, dtype=object)
+            for i, d in zip(ended, info_dicts(r.final_info, n, self._b.act_len, final_columns, ended)):
+                final_infos[i] = d
+            infos["final_info"] = final_infos
             infos["_final_obs"] = has_final.copy()
         return obs, rewards, terminated, truncated, infos
 
@@ -382,18 +386,16 @@ class SB3VecEnv(_SB3Base):
         self._returns += rewards
         self._lengths += 1
         columns, final_columns = info_columns(r, self.num_envs)
-        infos = []
-        for i in range(self.num_envs):
-            if has_final[i]:
-                info = info_dict(r.final_info, i, self._b.act_len, final_columns)
-                info["terminal_observation"] = final[i]
-                info["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
-                # What SB3's Monitor would report, for its episode statistics.
-                info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._t0, 6)}
-                self._returns[i], self._lengths[i] = 0.0, 0
-            else:
-                info = info_dict(r.info, i, self._b.act_len, columns)
-            infos.append(info)
+        # An env that ended reports its final info (this step's is the reset's).
+        infos = info_dicts(r.info, self.num_envs, self._b.act_len, columns)
+        ended = np.flatnonzero(has_final)
+        for i, info in zip(ended, info_dicts(r.final_info, self.num_envs, self._b.act_len, final_columns, ended) if len(ended) else ()):
+            info["terminal_observation"] = final[i]
+            info["TimeLimit.truncated"] = bool(truncated[i]) and not bool(terminated[i])
+            # What SB3's Monitor would report, for its episode statistics.
+            info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": round(time.time() - self._t0, 6)}
+            self._returns[i], self._lengths[i] = 0.0, 0
+            infos[i] = info
         return obs, rewards, terminated | truncated, infos
 
     def close(self):
