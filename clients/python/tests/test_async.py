@@ -136,3 +136,54 @@ def test_sb3_step_async_and_step_wait_send_and_receive_and_match_step(address):
                 assert np.array_equal(x["terminal_observation"], y["terminal_observation"])
     a.close()
     b.close()
+
+
+def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_the_env(address):
+    import threading
+
+    def readers():
+        return [t for t in threading.enumerate() if t.name == "loader-gym-session-reader"]
+
+    before = len(readers())
+    env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=2)
+    env.async_reset(seed=5)
+    for _ in range(3):  # the reset's observations, no server call
+        obs, _, _, _, info = env.recv()
+        env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
+    assert env._b._ahead is None and len(readers()) == before
+    obs, _, _, _, info = env.recv()
+    # 4 envs still in flight: the next recv of 2 is on the stream already, and the
+    # send after it goes at once (nothing would carry it).
+    assert env._b._ahead == 2 and len(readers()) == before + 1
+    assert list(info["env_id"]) == [0, 1]
+    env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
+    assert env._b._unsent is None
+    with pytest.raises(RuntimeError, match="6 envs are sent and not yet received"):
+        env.step(np.zeros((6, 1)))
+    assert list(env.recv()[4]["env_id"]) == [2, 3]
+    # Drained: the last recv finds too few in flight to go ahead.
+    assert list(env.recv()[4]["env_id"]) == [4, 5] and list(env.recv()[4]["env_id"]) == [0, 1]
+    assert env._b.in_flight == 0 and env._b._ahead is None
+    env.step(np.zeros((6, 1)))  # synchronous steps again
+    env.close()
+    for t in readers()[before:]:
+        t.join(timeout=5)
+    assert len(readers()) == before, "the reader thread ended with its stream"
+
+
+def test_env_ids_must_be_whole_numbers_in_range_each_once(address):
+    env = LoaderGymVectorEnv(3, "st14", address=address, batch_size=1)
+    env.reset(seed=1)
+    for ids, message in (
+        ([1.5], r"env_id = \[1.5\]: allowed whole numbers 0 to 2"),
+        ([True], r"env_id = \[True\]: allowed whole numbers 0 to 2"),
+        ([3], r"env_id = 3: allowed 0 to 2"),
+        ([-1], r"env_id = -1: allowed 0 to 2"),
+        ([1, 1], r"env_id: \[1, 1\] repeats an env"),
+        ([], r"env_id: no envs; allowed one or more"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            env.send(np.zeros((len(ids), 1)), ids)
+    env.send(np.zeros((1, 1)), [2.0])  # a whole number as a float is env 2
+    assert list(env.recv()[4]["env_id"]) == [2]
+    env.close()

@@ -4,12 +4,19 @@ manner, and the packed arrays a response carries.
 `send` starts stepping some envs of a handle and does not wait: the server answers
 it at once, and that answer is read (and any error in it raised) by the next call on
 the stream. `recv` waits until `batch_size` envs sent are stepped and returns them
-with their `env_ids`, in the order they finished. Responses come in request order,
-so one reader thread is all it takes."""
+with their `env_ids`, in the order they finished. Responses come in request order.
+
+A recv can be put on the stream ahead (`put_ahead`, answered by `take_ahead`), so
+that its answer travels while the caller computes. grpcio only reads a stream's next
+message when asked for it, so from the first recv put ahead a reader thread asks for
+every message as it comes and queues it: without it the answer waits for the ask,
+and a recv put ahead saved nothing (0.96x in an EnvPool loop; 1.38-1.40x with it)."""
 
 from __future__ import annotations
 
+import collections
 import queue
+import threading
 import weakref
 
 import grpc
@@ -23,6 +30,24 @@ _CODES = {s.value[0]: s for s in grpc.StatusCode}
 _END = object()
 
 
+def _error(e: grpc.RpcError) -> LoaderGymError:
+    if e.code() == grpc.StatusCode.UNAVAILABLE:
+        return ServerUnavailable(e.details())
+    return LoaderGymError(e.code(), e.details())
+
+
+def _read_all(responses, inbox: queue.SimpleQueue):
+    """The reader thread: every message of the stream into `inbox` as it comes, then
+    the error that ended the stream (it holds no reference to the Session, which an
+    abandoned Session's finalizer needs)."""
+    try:
+        for r in responses:
+            inbox.put(r)
+        inbox.put(ServerUnavailable("session: the stream ended"))
+    except grpc.RpcError as e:
+        inbox.put(_error(e))
+
+
 class Session:
     """One Session stream on a connection; `close()` ends it (the server frees what
     was created on it; handles created by unary calls stay)."""
@@ -32,16 +57,27 @@ class Session:
         self._responses = conn.stub.Session(iter(self._requests.get, _END))
         # An abandoned session still ends its stream (and grpc's thread feeding it).
         weakref.finalize(self, self._requests.put, _END)
-        self._unread = 0
+        # What each request put and not yet answered is, in order: "send", or
+        # "ahead" (a recv put ahead).
+        self._expect: collections.deque[str] = collections.deque()
+        # The reader thread's messages, from the first recv put ahead; the error
+        # that ended the stream, once seen.
+        self._inbox: queue.SimpleQueue | None = None
+        self._ended: LoaderGymError | None = None
         self._closed = False
 
     def _next(self) -> pb.SessionResponse:
-        try:
-            return next(self._responses)
-        except grpc.RpcError as e:
-            if e.code() == grpc.StatusCode.UNAVAILABLE:
-                raise ServerUnavailable(e.details()) from None
-            raise LoaderGymError(e.code(), e.details()) from None
+        if self._inbox is None:
+            try:
+                return next(self._responses)
+            except grpc.RpcError as e:
+                raise _error(e) from None
+        if self._ended is None:
+            got = self._inbox.get()
+            if isinstance(got, pb.SessionResponse):
+                return got
+            self._ended = got
+        raise self._ended
 
     @staticmethod
     def _unwrap(r: pb.SessionResponse, want: str):
@@ -56,10 +92,11 @@ class Session:
         return getattr(r, want)
 
     def _acks(self):
-        """Reads the answers to earlier sends; raises the first error among them."""
+        """Reads the answers to the sends put before anything else still unanswered;
+        raises the first error among them."""
         first = None
-        while self._unread:
-            self._unread -= 1
+        while self._expect and self._expect[0] == "send":
+            self._expect.popleft()
             try:
                 self._unwrap(self._next(), "send")
             except LoaderGymError as e:
@@ -74,6 +111,8 @@ class Session:
 
     def call(self, kind: str, request):
         """A request (`kind`: "step", "recv", ...) and its answer."""
+        if "ahead" in self._expect:
+            raise RuntimeError(f"session: a recv put ahead is not yet taken; take it before a {kind}")
         self._put(**{kind: request})
         try:
             self._acks()
@@ -85,11 +124,36 @@ class Session:
     def send(self, request: pb.SendRequest):
         """Starts stepping; its answer (or error) is read by the next call."""
         self._put(send=request)
-        self._unread += 1
+        self._expect.append("send")
 
     def recv(self, request: pb.RecvRequest) -> pb.StepResponse:
         """The next `batch_size` envs stepped."""
         return self.call("recv", request)
+
+    def put_ahead(self, request: pb.RecvRequest):
+        """Puts a recv on the stream now; `take_ahead` returns its answer. The server
+        answers requests in order, so it is for envs sent before it."""
+        if "ahead" in self._expect:
+            raise RuntimeError("session: a recv is already put ahead; take it first")
+        self._put(recv=request)
+        self._expect.append("ahead")
+        if self._inbox is None:
+            self._inbox = queue.SimpleQueue()
+            threading.Thread(target=_read_all, args=(self._responses, self._inbox), name="loader-gym-session-reader", daemon=True).start()
+
+    def take_ahead(self) -> pb.StepResponse:
+        """The answer to the recv put ahead, once the answers to the sends before it
+        are read (the first error among them raised, as `call` does)."""
+        if "ahead" not in self._expect:
+            raise RuntimeError("session: no recv is put ahead")
+        try:
+            self._acks()
+        except LoaderGymError:
+            self._expect.popleft()
+            self._next()  # the recv's own answer, read to keep the stream in step
+            raise
+        self._expect.popleft()
+        return self._unwrap(self._next(), "recv")
 
     def close(self):
         if not self._closed:

@@ -53,6 +53,8 @@ class _Batch:
         self._flying = np.zeros(num_envs, dtype=bool)
         # The last send, not yet transmitted: it goes with the next recv.
         self._unsent = None
+        # The batch size of the recv put ahead on the stream, if one is.
+        self._ahead = None
 
     @property
     def in_flight(self) -> int:
@@ -76,18 +78,24 @@ class _Batch:
             raise ValueError(f"actions: expected {envs} envs x {self.act_len} components, got shape {np.shape(actions)}")
         return a.reshape(-1)
 
-    def _ids(self, env_ids) -> list[int]:
-        ids = [int(i) for i in np.asarray(env_ids).reshape(-1)]
-        bad = [i for i in ids if not 0 <= i < self.n]
-        if bad:
-            raise ValueError(f"env_id = {bad[0]}: allowed 0 to {self.n - 1}")
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"env_id: {ids} repeats an env; each env at most once")
-        return ids
+    def _ids(self, env_ids) -> np.ndarray:
+        """The env ids as an int64 array, checked: whole numbers in range, each once."""
+        a = np.asarray(env_ids).reshape(-1)
+        if a.dtype.kind not in "iu":
+            if a.dtype.kind != "f" or not np.all(np.isfinite(a) & (a == np.round(a))):
+                raise ValueError(f"env_id = {env_ids!r}: allowed whole numbers 0 to {self.n - 1}")
+            a = a.astype(np.int64)
+        bad = (a < 0) | (a >= self.n)
+        if bad.any():
+            raise ValueError(f"env_id = {int(a[bad.argmax()])}: allowed 0 to {self.n - 1}")
+        a = a.astype(np.int64, copy=False)
+        if a.size and np.bincount(a, minlength=self.n).max() > 1:
+            raise ValueError(f"env_id: {a.tolist()} repeats an env; each env at most once")
+        return a
 
     def step(self, actions, env_ids=None):
         self._idle("step")
-        ids = None if env_ids is None else self._ids(env_ids)
+        ids = None if env_ids is None else self._ids(env_ids).tolist()
         a = self._actions(actions, self.n if ids is None else len(ids))
         req = pb.StepRequest(handle=self.handle, packed=self.packed, env_ids=ids or [])
         if self.packed:
@@ -104,32 +112,52 @@ class _Batch:
     def send(self, actions, env_ids=None):
         """Starts stepping `env_ids` (all when None); returns at once. The request
         travels with the next `recv` (one message, as EnvPool's loop sends a batch
-        and then waits for the next), or alone when another send comes first."""
+        and then waits for the next), or alone when another send comes first or a
+        recv is put ahead."""
         if not self.asynchronous:
             raise RuntimeError("send: this server has no asynchronous steps (its ServerInfo.features lacks async_steps)")
-        ids = list(range(self.n)) if env_ids is None else self._ids(env_ids)
-        a = self._actions(actions, len(ids))
-        busy = [i for i in ids if self._flying[i]]
-        if busy:
-            raise ValueError(f"env_id = {busy[0]}: env {busy[0]} is sent and not yet received; recv it before sending it again")
+        sent = np.arange(self.n) if env_ids is None else self._ids(env_ids)
+        if not sent.size:
+            raise ValueError("env_id: no envs; allowed one or more")
+        a = self._actions(actions, sent.size)
+        busy = np.flatnonzero(self._flying[sent])
+        if busy.size:
+            i = int(sent[busy[0]])
+            raise ValueError(f"env_id = {i}: env {i} is sent and not yet received; recv it before sending it again")
+        ids = sent.tolist()
         if self.session is None:
             self.session = Session(self.conn)
         if self._unsent is not None:
             self.session.send(self._unsent)
         self._unsent = pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes())
+        if self._ahead is not None:
+            # Behind the recv put ahead: it goes now, nothing comes to carry it.
+            self.session.send(self._unsent)
+            self._unsent = None
         self._sends.append(ids)
-        self._flying[ids] = True
+        self._flying[sent] = True
 
-    def recv(self, batch_size: int):
-        """The next `batch_size` envs stepped (a StepResponse with `env_ids`)."""
+    def recv(self, batch_size: int, ahead: int | None = None):
+        """The next `batch_size` envs stepped (a StepResponse with `env_ids`). With
+        `ahead`, the next recv of `ahead` envs goes on the stream at once when that
+        many are in flight without the next send, so its answer travels while the
+        caller computes; the recv after takes it (its `batch_size` must be `ahead`).
+        The server answers in order, from the oldest sends, so either way a recv
+        returns the same envs."""
         if not 1 <= batch_size <= self.in_flight:
             raise ValueError(f"batch_size = {batch_size}: allowed 1 to {self.in_flight} (the envs sent and not yet received)")
-        request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
-        if self._unsent is not None:
-            request.send.CopyFrom(self._unsent)
-            self._unsent = None
+        if self._ahead is not None and batch_size != self._ahead:
+            raise ValueError(f"batch_size = {batch_size}: a recv of {self._ahead} envs is already put ahead; allowed {self._ahead}")
         try:
-            r = self.session.recv(request)
+            if self._ahead is not None:
+                self._ahead = None
+                r = self.session.take_ahead()
+            else:
+                request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
+                if self._unsent is not None:
+                    request.send.CopyFrom(self._unsent)
+                    self._unsent = None
+                r = self.session.recv(request)
         except LoaderGymError as e:
             if e.failed_send_env_ids:
                 # The oldest send failed (bad actions, an env not reset): the server
@@ -153,6 +181,9 @@ class _Batch:
             k -= take
             if not front:
                 self._sends.popleft()
+        if ahead is not None and self.in_flight >= ahead:
+            self.session.put_ahead(pb.RecvRequest(handle=self.handle, batch_size=ahead, packed=True))
+            self._ahead = ahead
         return r
 
     def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
@@ -270,7 +301,7 @@ class LoaderGymVectorEnv(VectorEnv):
             return obs[start:end], np.zeros(k, dtype=np.float32), np.zeros(k, dtype=bool), np.zeros(k, dtype=bool), infos
         if not self._b.in_flight:
             raise RuntimeError("recv: no envs are sent and not yet received; call async_reset() or send() first")
-        r = self._b.recv(min(self.batch_size, self._b.in_flight))
+        r = self._b.recv(min(self.batch_size, self._b.in_flight), ahead=self.batch_size)
         n = len(r.env_ids)
         obs, rewards, terminated, truncated, infos = self._result(r, n)
         self._last_ids = np.array(r.env_ids, dtype=np.int32)
