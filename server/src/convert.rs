@@ -296,6 +296,61 @@ mod tests {
         assert!(batch_info(&[StepInfo::default(), StepInfo::default()]).baseline_action.is_empty());
     }
 
+    /// Every column of a BatchInfo holds one entry per env (`a` per env for the
+    /// baseline action, 0 where no env has one), as the proto says clients may
+    /// index them.
+    fn assert_columns(info: &pb::BatchInfo, n: usize, a: usize, what: &str) {
+        let lens = [
+            ("phase", info.phase.len()),
+            ("failure", info.failure.len()),
+            ("dig_time_s", info.dig_time_s.len()),
+            ("dig_work", info.dig_work.len()),
+            ("payload_weighed_kg", info.payload_weighed_kg.len()),
+            ("payload_true_kg", info.payload_true_kg.len()),
+            ("reward_time", info.reward_time.len()),
+            ("reward_work", info.reward_work.len()),
+            ("reward_payload", info.reward_payload.len()),
+            ("reward_failure", info.reward_failure.len()),
+            ("time_s", info.time_s.len()),
+            ("episode", info.episode.len()),
+        ];
+        for (name, len) in lens {
+            assert_eq!(len, n, "{what}.{name}");
+        }
+        assert_eq!(info.baseline_action.len(), n * a, "{what}.baseline_action");
+    }
+
+    #[test]
+    fn every_info_column_has_an_entry_per_env_in_info_and_final_info() {
+        let input = pb::EnvConfig { autoreset_mode: pb::AutoresetMode::SameStep as i32, episode_time_limit_s: 14.0, ..config() };
+        let cfg = Arc::new(GymConfig::try_from(input).unwrap());
+        let (n, a) = (5, cfg.action_len());
+        let mut b = EnvBatch::new(cfg.clone(), n);
+        let (_, infos) = b.reset(Some(3), &[]).unwrap();
+        assert_columns(&batch_info(&infos), n, a, "reset info");
+        let (mut partly, mut all) = (0, 0);
+        for t in 0..2000 {
+            // Envs end at different steps: some of each step's envs have a final info.
+            let actions: Vec<f32> = (0..n * a).map(|i| ((0.7 * i as f32 + 0.13 * t as f32).sin())).collect();
+            let r: pb::StepResponse = b.step(&actions).unwrap().into();
+            assert_columns(r.info.as_ref().unwrap(), n, a, "info");
+            let ended = r.has_final.iter().filter(|&&f| f).count();
+            if let Some(f) = &r.final_info {
+                assert_columns(f, n, if ended > 0 { a } else { 0 }, "final_info");
+                for (i, &has) in r.has_final.iter().enumerate().filter(|_| ended > 0) {
+                    let row = &f.baseline_action[i * a..(i + 1) * a];
+                    assert_eq!(row.iter().all(|x| x.is_nan()), !has, "env {i}'s final baseline action: {row:?}");
+                }
+            }
+            partly += usize::from(ended > 0 && ended < n);
+            all += ended;
+            if partly >= 3 {
+                break;
+            }
+        }
+        assert!(partly >= 3, "steps where some envs but not all ended: {partly} ({all} ends)");
+    }
+
     #[test]
     fn the_reduced_envs_memory_estimate_bounds_its_size() {
         let cfg = GymConfig::try_from(config()).unwrap();
