@@ -150,20 +150,20 @@ def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_th
     for _ in range(3):  # the reset's observations, no server call
         obs, _, _, _, info = env.recv()
         env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
-    assert env._b._ahead is None and len(readers()) == before
+    assert not env._b._ahead and len(readers()) == before
     obs, _, _, _, info = env.recv()
-    # 4 envs still in flight: the next recv of 2 is on the stream already, and the
-    # send after it goes at once (nothing would carry it).
-    assert env._b._ahead == 2 and len(readers()) == before + 1
+    # 4 envs still in flight: the next recv of 2 is on the stream already.
+    assert list(env._b._ahead) == [2] and len(readers()) == before + 1
     assert list(info["env_id"]) == [0, 1]
+    # The send goes at once and carries the recv after next (one message).
     env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
-    assert env._b._unsent is None
+    assert list(env._b._ahead) == [2, 2] and env._b._unsent is None
     with pytest.raises(RuntimeError, match="6 envs are sent and not yet received"):
         env.step(np.zeros((6, 1)))
     assert list(env.recv()[4]["env_id"]) == [2, 3]
-    # Drained: the last recv finds too few in flight to go ahead.
+    # Drained without sends: the answers put ahead, then one put when 2 were left.
     assert list(env.recv()[4]["env_id"]) == [4, 5] and list(env.recv()[4]["env_id"]) == [0, 1]
-    assert env._b.in_flight == 0 and env._b._ahead is None
+    assert env._b.in_flight == 0 and not env._b._ahead
     env.step(np.zeros((6, 1)))  # synchronous steps again
     env.close()
     for t in readers()[before:]:
@@ -186,4 +186,58 @@ def test_env_ids_must_be_whole_numbers_in_range_each_once(address):
             env.send(np.zeros((len(ids), 1)), ids)
     env.send(np.zeros((1, 1)), [2.0])  # a whole number as a float is env 2
     assert list(env.recv()[4]["env_id"]) == [2]
+    env.close()
+
+
+def test_a_failed_send_behind_recvs_put_ahead_is_reported_once_and_the_rest_come_back(address):
+    env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=2)
+    env.async_reset(seed=5)
+    zeros = np.zeros((2, 1), dtype=np.float32)
+    for _ in range(7):
+        env.send(zeros, env.recv()[4]["env_id"])
+    assert len(env._b._ahead) == 2
+    bad = [int(i) for i in env.recv()[4]["env_id"]]
+    env.send(np.full((2, 1), 5.0, dtype=np.float32), bad)  # out of range: fails as it steps
+    seen, errors = [], []
+    while env._b.in_flight:
+        try:
+            seen += [int(i) for i in env.recv()[4]["env_id"]]
+        except LoaderGymError as e:
+            errors.append(e)
+    assert len(errors) == 1 and sorted(errors[0].failed_send_env_ids) == sorted(bad), errors
+    assert "bucket_valve" in errors[0].message
+    assert sorted(seen) == sorted(set(range(6)) - set(bad))
+    assert env._b.session is not None and not env._b._ahead  # the stream goes on
+    obs = env.step(np.zeros((6, 1)))[0]
+    assert obs.shape == (6, 14)
+    env.close()
+
+
+def test_a_recv_put_ahead_that_a_failed_send_left_short_is_dropped_not_the_stream(address):
+    """A send of 4 envs (two recvs' worth) fails while recvs of 2 are put ahead; one
+    of them, put when the 4 still counted as in flight, now asks for more envs than
+    stay, and the server refuses it. The user sees the send's error once, the next
+    answer stands in, every good env comes back and the stream goes on."""
+    env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=2)
+    env.async_reset(seed=5)
+    for _ in range(6):
+        env.send(np.zeros((2, 1), dtype=np.float32), env.recv()[4]["env_id"])
+    held = [int(i) for i in env.recv()[4]["env_id"]] + [int(i) for i in env.recv()[4]["env_id"]]
+    env.send(np.full((4, 1), 5.0, dtype=np.float32), held)  # out of range: fails as it steps
+    errors, back, one_by_one = [], [], []
+    while env._b.in_flight or one_by_one:
+        if one_by_one:  # sends of one env each: too few to fill a recv of 2 alone
+            env.send(np.zeros((1, 1), dtype=np.float32), [one_by_one.pop()])
+        try:
+            ids = [int(i) for i in env.recv()[4]["env_id"]]
+        except LoaderGymError as e:
+            errors.append(e)
+            continue
+        back += ids
+        if len(back) <= 4:
+            one_by_one += ids
+    assert len(errors) == 1 and sorted(errors[0].failed_send_env_ids) == sorted(held), errors
+    assert set(back) == set(range(6)) - set(held)
+    assert env._b.session is not None and not env._b._ahead
+    env.step(np.zeros((6, 1)))
     env.close()

@@ -131,10 +131,9 @@ class Session:
         return self.call("recv", request)
 
     def put_ahead(self, request: pb.RecvRequest):
-        """Puts a recv on the stream now; `take_ahead` returns its answer. The server
-        answers requests in order, so it is for envs sent before it."""
-        if "ahead" in self._expect:
-            raise RuntimeError("session: a recv is already put ahead; take it first")
+        """Puts a recv (with the send it carries, if any) on the stream now; each
+        `take_ahead` returns the answer of the oldest one put. The server answers
+        requests in order, so it is for envs sent before it."""
         self._put(recv=request)
         self._expect.append("ahead")
         if self._inbox is None:
@@ -142,8 +141,8 @@ class Session:
             threading.Thread(target=_read_all, args=(self._responses, self._inbox), name="loader-gym-session-reader", daemon=True).start()
 
     def take_ahead(self) -> pb.StepResponse:
-        """The answer to the recv put ahead, once the answers to the sends before it
-        are read (the first error among them raised, as `call` does)."""
+        """The answer to the oldest recv put ahead, once the answers to the sends
+        before it are read (the first error among them raised, as `call` does)."""
         if "ahead" not in self._expect:
             raise RuntimeError("session: no recv is put ahead")
         try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import time
 
+import grpc
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -53,8 +54,12 @@ class _Batch:
         self._flying = np.zeros(num_envs, dtype=bool)
         # The last send, not yet transmitted: it goes with the next recv.
         self._unsent = None
-        # The batch size of the recv put ahead on the stream, if one is.
-        self._ahead = None
+        # The batch sizes of the recvs put ahead on the stream and not yet taken,
+        # oldest first; and the batch size a recv carried by the next send asks for.
+        self._ahead: collections.deque[int] = collections.deque()
+        self._carry = None
+        # How many of those were put before a send failed (they may be refused).
+        self._stale = 0
 
     @property
     def in_flight(self) -> int:
@@ -130,47 +135,61 @@ class _Batch:
         if self._unsent is not None:
             self.session.send(self._unsent)
         self._unsent = pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes())
-        if self._ahead is not None:
-            # Behind the recv put ahead: it goes now, nothing comes to carry it.
-            self.session.send(self._unsent)
-            self._unsent = None
         self._sends.append(ids)
         self._flying[sent] = True
+        if self._ahead:
+            # Behind a recv put ahead, it goes now: with the recv after next when
+            # enough envs are in flight for it, else alone.
+            carry, self._carry = self._carry, None
+            if carry is not None and self._free() >= carry:
+                self._put_ahead(carry, self._unsent)
+            else:
+                self.session.send(self._unsent)
+            self._unsent = None
+
+    def _free(self) -> int:
+        """Envs in flight that no recv put ahead will take."""
+        return self.in_flight - sum(self._ahead)
+
+    def _put_ahead(self, batch_size: int, send=None):
+        request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
+        if send is not None:
+            request.send.CopyFrom(send)
+        self.session.put_ahead(request)
+        self._ahead.append(batch_size)
 
     def recv(self, batch_size: int, ahead: int | None = None):
         """The next `batch_size` envs stepped (a StepResponse with `env_ids`). With
-        `ahead`, the next recv of `ahead` envs goes on the stream at once when that
-        many are in flight without the next send, so its answer travels while the
-        caller computes; the recv after takes it (its `batch_size` must be `ahead`).
-        The server answers in order, from the oldest sends, so either way a recv
+        `ahead`, recvs of `ahead` envs go on the stream before they are called for,
+        so their answers travel while the caller computes: the next one at once
+        when that many envs are in flight without the next send, and from then on
+        each with the send after it (one message), for the recv after next. A recv
+        put ahead is taken by a later `recv`, whose `batch_size` must be its. The
+        server answers in order, from the oldest sends, so either way a recv
         returns the same envs."""
         if not 1 <= batch_size <= self.in_flight:
             raise ValueError(f"batch_size = {batch_size}: allowed 1 to {self.in_flight} (the envs sent and not yet received)")
-        if self._ahead is not None and batch_size != self._ahead:
-            raise ValueError(f"batch_size = {batch_size}: a recv of {self._ahead} envs is already put ahead; allowed {self._ahead}")
+        if self._ahead and not self._stale and batch_size != self._ahead[0]:
+            raise ValueError(f"batch_size = {batch_size}: a recv of {self._ahead[0]} envs is already put ahead; allowed {self._ahead[0]}")
         try:
-            if self._ahead is not None:
-                self._ahead = None
-                r = self.session.take_ahead()
-            else:
-                request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
-                if self._unsent is not None:
-                    request.send.CopyFrom(self._unsent)
-                    self._unsent = None
-                r = self.session.recv(request)
+            r = self._answer(batch_size)
         except LoaderGymError as e:
             if e.failed_send_env_ids:
                 # The oldest send failed (bad actions, an env not reset): the server
-                # freed its envs.
+                # freed its envs, so a recv put ahead may now ask for more than stay.
                 self._sends.popleft()
                 self._flying[list(e.failed_send_env_ids)] = False
+                self._stale = len(self._ahead)
             else:
                 # The stream itself failed (the handle is gone, the server stops):
                 # nothing sent on it will come back.
                 self._sends.clear()
                 self._flying[:] = False
+                self._ahead.clear()
+                self._stale = 0
                 self.session.close()
                 self.session = None
+            self._carry = None
             raise
         k = len(r.env_ids)
         while k:
@@ -181,10 +200,33 @@ class _Batch:
             k -= take
             if not front:
                 self._sends.popleft()
-        if ahead is not None and self.in_flight >= ahead:
-            self.session.put_ahead(pb.RecvRequest(handle=self.handle, batch_size=ahead, packed=True))
-            self._ahead = ahead
+        self._carry = None
+        if ahead is not None:
+            if not self._ahead and self._free() >= ahead:
+                self._put_ahead(ahead)
+            if self._ahead:
+                self._carry = ahead
         return r
+
+    def _answer(self, batch_size: int):
+        """This recv's answer: the oldest recv put ahead's, else a recv's sent now."""
+        while self._ahead:
+            self._ahead.popleft()
+            stale = self._stale > 0
+            self._stale -= stale
+            try:
+                return self.session.take_ahead()
+            except LoaderGymError as e:
+                # Put before an older send failed, it asked for more envs than stayed
+                # in flight, and the server refused it (any send it carried went):
+                # the next recv put ahead, or a new one, answers instead.
+                if not (stale and e.code == grpc.StatusCode.INVALID_ARGUMENT and not e.failed_send_env_ids):
+                    raise
+        request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
+        if self._unsent is not None:
+            request.send.CopyFrom(self._unsent)
+            self._unsent = None
+        return self.session.recv(request)
 
     def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
         return frame(call(self.conn.stub.Render, pb.RenderRequest(handle=self.handle, env_index=i, width=size[0], height=size[1])))
