@@ -38,7 +38,8 @@ from .compare import ComparisonError, compare, protocol
 from .connection import Connection, LoaderGymError, ProtocolMismatch, ServerNotFound, ServerUnavailable
 from .env import LoaderGymEnv
 from .tune import evaluate, score
-from .vector import LoaderGymVectorEnv, SB3VecEnv
+from .sb3 import SB3VecEnv
+from .vector import LoaderGymVectorEnv
 
 #: The current version of every id.
 VERSION = 5
