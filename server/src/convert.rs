@@ -331,7 +331,7 @@ mod tests {
         let (mut partly, mut all) = (0, 0);
         for t in 0..2000 {
             // Envs end at different steps: some of each step's envs have a final info.
-            let actions: Vec<f32> = (0..n * a).map(|i| ((0.7 * i as f32 + 0.13 * t as f32).sin())).collect();
+            let actions: Vec<f32> = (0..n * a).map(|i| (0.7 * i as f32 + 0.13 * t as f32).sin()).collect();
             let r: pb::StepResponse = b.step(&actions).unwrap().into();
             assert_columns(r.info.as_ref().unwrap(), n, a, "info");
             let ended = r.has_final.iter().filter(|&&f| f).count();
