@@ -241,3 +241,19 @@ def test_a_recv_put_ahead_that_a_failed_send_left_short_is_dropped_not_the_strea
     assert env._b.session is not None and not env._b._ahead
     env.step(np.zeros((6, 1)))
     env.close()
+
+
+def test_a_failed_send_behind_a_partly_received_one_frees_its_own_envs(address):
+    env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=3)
+    env.reset(seed=2)
+    env.send(np.zeros((4, 1), dtype=np.float32), [0, 1, 2, 3])
+    assert list(env.recv()[4]["env_id"]) == [0, 1, 2]  # env 3 stepped, not yet received
+    env.send(np.full((2, 1), 5.0, dtype=np.float32), [4, 5])
+    with pytest.raises(LoaderGymError) as failed:
+        env.recv()
+    assert failed.value.failed_send_env_ids == (4, 5)
+    # The client forgets the failed send, not the older one it still waits on.
+    assert list(env.recv()[4]["env_id"]) == [3]
+    assert env._b.in_flight == 0 and not env._b._sends
+    env.step(np.zeros((6, 1)))
+    env.close()

@@ -173,11 +173,18 @@ class _Batch:
             r = self._answer(batch_size)
         except LoaderGymError as e:
             if e.failed_send_env_ids:
-                # The oldest send failed (bad actions, an env not reset): the server
-                # freed its envs, so a recv put ahead may now ask for more than stay.
-                self._sends.popleft()
-                self._flying[list(e.failed_send_env_ids)] = False
+                # A send failed (bad actions, an env not reset): the server freed its
+                # envs, so a recv put ahead may now ask for more than stay. It is the
+                # oldest the server still steps, not always the oldest here: a recv
+                # can hold an older send's envs stepped before it reached this one.
+                failed = list(e.failed_send_env_ids)
+                entry = next((ids for ids in self._sends if ids == failed), None)
+                if entry is not None:
+                    self._sends.remove(entry)
+                self._flying[failed] = False
                 self._stale = len(self._ahead)
+                if not self.in_flight:
+                    self._drop_refused()
             else:
                 # The stream itself failed (the handle is gone, the server stops):
                 # nothing sent on it will come back.
@@ -206,6 +213,18 @@ class _Batch:
                 self._carry = ahead
         return r
 
+    def _drop_refused(self):
+        """Reads the refusals of the recvs still put ahead once nothing stays in
+        flight (the server answers each with an error), so the stream is idle again."""
+        while self._ahead:
+            self._ahead.popleft()
+            try:
+                self.session.take_ahead()
+            except LoaderGymError:
+                continue
+            raise LoaderGymError(grpc.StatusCode.INTERNAL, "recv: a recv put ahead was answered with no envs in flight")
+        self._stale = 0
+
     def _answer(self, batch_size: int):
         """This recv's answer: the oldest recv put ahead's, else a recv's sent now."""
         while self._ahead:
@@ -218,7 +237,8 @@ class _Batch:
                 # Put before an older send failed, it asked for more envs than stayed
                 # in flight, and the server refused it (any send it carried went):
                 # the next recv put ahead, or a new one, answers instead.
-                if not (stale and e.code == grpc.StatusCode.INVALID_ARGUMENT and not e.failed_send_env_ids):
+                refused = e.code in (grpc.StatusCode.INVALID_ARGUMENT, grpc.StatusCode.FAILED_PRECONDITION)
+                if not (stale and refused and not e.failed_send_env_ids):
                     raise
         request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
         if self._unsent is not None:
