@@ -257,3 +257,42 @@ def test_a_failed_send_behind_a_partly_received_one_frees_its_own_envs(address):
     assert env._b.in_flight == 0 and not env._b._sends
     env.step(np.zeros((6, 1)))
     env.close()
+
+
+def test_random_sequences_of_recvs_and_sends_with_failures_stay_in_step(address):
+    """Seeded random EnvPool-style sequences: recvs, sends of random subsets of the
+    envs held, one send in five out of range. Each failed send is raised once, by
+    name; every other env comes back; the stream and the envs go on."""
+    import random
+
+    rng = random.Random(1)
+    for trial in range(60):
+        n = rng.choice([3, 4, 6, 8])
+        batch = rng.choice([b for b in (1, 2, 3) if b <= n // 2])
+        env = LoaderGymVectorEnv(n, "st14", address=address, batch_size=batch)
+        env.async_reset(seed=trial)
+        held, errors, bad = [], 0, 0
+
+        def recv():
+            nonlocal errors
+            try:
+                return [int(i) for i in env.recv()[4]["env_id"]]
+            except LoaderGymError as e:
+                assert e.failed_send_env_ids and "bucket_valve" in e.message, (trial, e)
+                errors += 1
+                return []
+
+        for _ in range(30):
+            if (env._b.in_flight or env._reset_left is not None) and (not held or rng.random() < 0.6):
+                held += recv()
+            elif held:
+                k = rng.randint(1, len(held))
+                part, held = held[:k], held[k:]
+                wrong = rng.random() < 0.2
+                bad += wrong
+                env.send(np.full((k, 1), 5.0 if wrong else 0.0, dtype=np.float32), part)
+        while env._b.in_flight:
+            recv()
+        assert errors == bad and not env._b._ahead and env._b.session is not None, (trial, n, batch, errors, bad)
+        env.step(np.zeros((n, 1), dtype=np.float32))
+        env.close()
