@@ -87,7 +87,6 @@ class _Batch:
         if a.dtype.kind not in "iu":
             if a.dtype.kind != "f" or not np.all(np.isfinite(a) & (a == np.round(a))):
                 raise ValueError(f"env_id = {env_ids!r}: allowed whole numbers 0 to {self.n - 1}")
-            a = a.astype(np.int64)
         bad = (a < 0) | (a >= self.n)
         if bad.any():
             raise ValueError(f"env_id = {int(a[bad.argmax()])}: allowed 0 to {self.n - 1}")
@@ -149,11 +148,14 @@ class _Batch:
         """Envs in flight that no recv put ahead will take."""
         return self.in_flight - sum(self._ahead)
 
-    def _put_ahead(self, batch_size: int, send=None):
+    def _recv_request(self, batch_size: int, send=None) -> pb.RecvRequest:
         request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
         if send is not None:
             request.send.CopyFrom(send)
-        self.session.put_ahead(request)
+        return request
+
+    def _put_ahead(self, batch_size: int, send=None):
+        self.session.put_ahead(self._recv_request(batch_size, send))
         self._ahead.append(batch_size)
 
     def recv(self, batch_size: int, ahead: int | None = None):
@@ -178,13 +180,10 @@ class _Batch:
                 # oldest the server still steps, not always the oldest here: a recv
                 # can hold an older send's envs stepped before it reached this one.
                 failed = list(e.failed_send_env_ids)
-                entry = next((ids for ids in self._sends if ids == failed), None)
-                if entry is not None:
-                    self._sends.remove(entry)
+                if failed in self._sends:
+                    self._sends.remove(failed)
                 self._flying[failed] = False
                 self._stale = len(self._ahead)
-                if not self.in_flight:
-                    self._drop_refused()
             else:
                 # The stream itself failed (the handle is gone, the server stops):
                 # nothing sent on it will come back.
@@ -213,18 +212,6 @@ class _Batch:
                 self._carry = ahead
         return r
 
-    def _drop_refused(self):
-        """Reads the refusals of the recvs still put ahead once nothing stays in
-        flight (the server answers each with an error), so the stream is idle again."""
-        while self._ahead:
-            self._ahead.popleft()
-            try:
-                self.session.take_ahead()
-            except LoaderGymError:
-                continue
-            raise LoaderGymError(grpc.StatusCode.INTERNAL, "recv: a recv put ahead was answered with no envs in flight")
-        self._stale = 0
-
     def _answer(self, batch_size: int):
         """This recv's answer: the oldest recv put ahead's, else a recv's sent now."""
         while self._ahead:
@@ -240,10 +227,7 @@ class _Batch:
                 refused = e.code in (grpc.StatusCode.INVALID_ARGUMENT, grpc.StatusCode.FAILED_PRECONDITION)
                 if not (stale and refused and not e.failed_send_env_ids):
                     raise
-        request = pb.RecvRequest(handle=self.handle, batch_size=batch_size, packed=True)
-        if self._unsent is not None:
-            request.send.CopyFrom(self._unsent)
-            self._unsent = None
+        request, self._unsent = self._recv_request(batch_size, self._unsent), None
         return self.session.recv(request)
 
     def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
