@@ -150,7 +150,8 @@ def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_th
     for _ in range(3):  # the reset's observations, no server call
         obs, _, _, _, info = env.recv()
         env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
-    assert not env._b._ahead and len(readers()) == before
+    # The first send opened the stream, and with it its reader.
+    assert not env._b._ahead and len(readers()) == before + 1
     obs, _, _, _, info = env.recv()
     # 4 envs still in flight: the next recv of 2 is on the stream already.
     assert list(env._b._ahead) == [2] and len(readers()) == before + 1

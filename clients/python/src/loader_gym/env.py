@@ -94,7 +94,9 @@ class LoaderGymEnv(gym.Env):
         req = pb.StepRequest(handle=self._handle, actions=a.tolist())
         if "async_steps" in getattr(self._conn.info, "features", ()):
             # On a Session stream: one message each way, no call set up per step.
-            if self._session is None:
+            # An interrupt while it waits gives the stream up (`Session._whole`); the
+            # next step opens another.
+            if self._session is None or self._session.closed:
                 self._session = Session(self._conn)
             r = self._session.call("step", req)
         else:

@@ -8,9 +8,15 @@ with their `env_ids`, in the order they finished. Responses come in request orde
 
 A recv can be put on the stream ahead (`put_ahead`, answered by `take_ahead`), so
 that its answer travels while the caller computes. grpcio only reads a stream's next
-message when asked for it, so from the first recv put ahead a reader thread asks for
-every message as it comes and queues it: without it the answer waits for the ask,
-and a recv put ahead saved nothing (0.96x in an EnvPool loop; 1.38-1.40x with it)."""
+message when asked for it, so a reader thread asks for each message as soon as its
+request is put and queues it: without it the answer waits for the ask, and a recv
+put ahead saved nothing (0.96x in an EnvPool loop; 1.38-1.40x with it). The same
+thread keeps grpcio's reads off the caller's thread, where an interrupt could break
+the channel (`Session`).
+
+An interrupt while a call is under way (Ctrl-C, an exception from a signal handler)
+gives the stream up (`Session._whole`): its state is unknown, and the owner opens a
+new stream for its next call."""
 
 from __future__ import annotations
 
@@ -36,42 +42,53 @@ def _error(e: grpc.RpcError) -> LoaderGymError:
     return LoaderGymError(e.code(), e.details())
 
 
-def _read_all(responses, inbox: queue.SimpleQueue):
-    """The reader thread: every message of the stream into `inbox` as it comes, then
-    the error that ended the stream (it holds no reference to the Session, which an
-    abandoned Session's finalizer needs)."""
+def _read_all(responses, inbox: queue.SimpleQueue, asked: queue.SimpleQueue):
+    """The reader thread: the stream's next message into `inbox` each time one is
+    asked for (one per request put), then the error that ended the stream. It holds
+    no reference to the Session, which an abandoned Session's finalizer needs."""
     try:
-        for r in responses:
-            inbox.put(r)
+        while asked.get():
+            inbox.put(next(responses))
+    except StopIteration:
         inbox.put(ServerUnavailable("session: the stream ended"))
     except grpc.RpcError as e:
         inbox.put(_error(e))
 
 
+def _end(requests: queue.SimpleQueue, asked: queue.SimpleQueue):
+    """Ends the request stream, and the reader thread once the stream is over."""
+    requests.put(_END)
+    asked.put(False)
+
+
 class Session:
     """One Session stream on a connection; `close()` ends it (the server frees what
-    was created on it; handles created by unary calls stay)."""
+    was created on it; handles created by unary calls stay).
+
+    Its messages are read on a thread of its own, never on the caller's: grpcio's
+    blocking read takes and releases locks in Python, and an interrupt there (Ctrl-C
+    lands on the main thread) can leave one held, after which every call on the
+    channel hangs (random-time interrupts of a step loop hung it within the first 4
+    in each of 3 runs when the caller read). The caller waits on a queue, where an
+    interrupt is safe."""
 
     def __init__(self, conn):
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
         self._responses = conn.stub.Session(iter(self._requests.get, _END))
+        # True for each message the reader thread is to read; False ends it.
+        self._asked: queue.SimpleQueue = queue.SimpleQueue()
+        # The reader thread's messages; the error that ended the stream, once seen.
+        self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        threading.Thread(target=_read_all, args=(self._responses, self._inbox, self._asked), name="loader-gym-session-reader", daemon=True).start()
         # An abandoned session still ends its stream (and grpc's thread feeding it).
-        weakref.finalize(self, self._requests.put, _END)
+        weakref.finalize(self, _end, self._requests, self._asked)
         # What each request put and not yet answered is, in order: "send", or
         # "ahead" (a recv put ahead).
         self._expect: collections.deque[str] = collections.deque()
-        # The reader thread's messages, from the first recv put ahead; the error
-        # that ended the stream, once seen.
-        self._inbox: queue.SimpleQueue | None = None
         self._ended: LoaderGymError | None = None
         self._closed = False
 
     def _next(self) -> pb.SessionResponse:
-        if self._inbox is None:
-            try:
-                return next(self._responses)
-            except grpc.RpcError as e:
-                raise _error(e) from None
         if self._ended is None:
             got = self._inbox.get()
             if isinstance(got, pb.SessionResponse):
@@ -108,11 +125,33 @@ class Session:
         if self._closed:
             raise LoaderGymError(grpc.StatusCode.FAILED_PRECONDITION, "session: closed")
         self._requests.put(pb.SessionRequest(**request))
+        self._asked.put(True)
+
+    @property
+    def closed(self) -> bool:
+        """Whether the stream is over: closed, or given up after an interrupt."""
+        return self._closed
+
+    def _whole(self, work):
+        """`work()`, which puts requests on the stream or reads their answers, done
+        whole or the stream given up: an interrupt in it (a KeyboardInterrupt, an
+        exception from a signal handler) closes the stream, as a request put and not
+        counted, or an answer left unread, would be taken as the next request's."""
+        try:
+            return work()
+        except LoaderGymError:
+            raise
+        except BaseException:
+            self.close()
+            raise
 
     def call(self, kind: str, request):
         """A request (`kind`: "step", "recv", ...) and its answer."""
         if "ahead" in self._expect:
             raise RuntimeError(f"session: a recv put ahead is not yet taken; take it before a {kind}")
+        return self._whole(lambda: self._answer(kind, request))
+
+    def _answer(self, kind: str, request):
         self._put(**{kind: request})
         try:
             self._acks()
@@ -123,8 +162,11 @@ class Session:
 
     def send(self, request: pb.SendRequest):
         """Starts stepping; its answer (or error) is read by the next call."""
-        self._put(send=request)
-        self._expect.append("send")
+        self._whole(lambda: self._expecting("send", send=request))
+
+    def _expecting(self, what: str, **request):
+        self._put(**request)
+        self._expect.append(what)
 
     def recv(self, request: pb.RecvRequest) -> pb.StepResponse:
         """The next `batch_size` envs stepped."""
@@ -134,17 +176,16 @@ class Session:
         """Puts a recv (with the send it carries, if any) on the stream now; each
         `take_ahead` returns the answer of the oldest one put. The server answers
         requests in order, so it is for envs sent before it."""
-        self._put(recv=request)
-        self._expect.append("ahead")
-        if self._inbox is None:
-            self._inbox = queue.SimpleQueue()
-            threading.Thread(target=_read_all, args=(self._responses, self._inbox), name="loader-gym-session-reader", daemon=True).start()
+        self._whole(lambda: self._expecting("ahead", recv=request))
 
     def take_ahead(self) -> pb.StepResponse:
         """The answer to the oldest recv put ahead, once the answers to the sends
         before it are read (the first error among them raised, as `call` does)."""
         if "ahead" not in self._expect:
             raise RuntimeError("session: no recv is put ahead")
+        return self._whole(self._ahead_answer)
+
+    def _ahead_answer(self):
         try:
             self._acks()
         except LoaderGymError:
@@ -162,6 +203,7 @@ class Session:
                 self._responses.cancel()
             except Exception:  # noqa: BLE001
                 pass
+            self._asked.put(False)
 
 
 def floats(b: bytes, shape) -> np.ndarray:

@@ -107,9 +107,37 @@ class _Batch:
         if not self.asynchronous:
             return call(self.conn.stub.Step, req)
         # On the Session stream: one message each way, no call set up per step.
+        return self._on_stream(lambda: self._stream().call("step", req))
+
+    def _stream(self) -> Session:
+        """The Session stream, opened on first use and after one was given up."""
         if self.session is None:
             self.session = Session(self.conn)
-        return self.session.call("step", req)
+        return self.session
+
+    def _on_stream(self, work):
+        """`work()`, which uses the stream and this handle's bookkeeping of it. An
+        interrupt in it (the Session gives its stream up when one comes while it
+        waits) loses the stream and every env in flight on it: their answers cannot
+        come back, and the next call opens a new stream. The server steps what was
+        sent, as a recv would have found it."""
+        try:
+            return work()
+        except LoaderGymError:
+            raise
+        except BaseException:
+            self._lose_stream()
+            raise
+
+    def _lose_stream(self):
+        """Closes the stream and forgets every env in flight on it."""
+        if self.session is not None:
+            self.session.close()
+            self.session = None
+        self._sends.clear()
+        self._flying[:] = False
+        self._ahead.clear()
+        self._unsent, self._carry, self._stale = None, None, 0
 
     def send(self, actions, env_ids=None):
         """Starts stepping `env_ids` (all when None); returns at once. The request
@@ -126,11 +154,12 @@ class _Batch:
         if busy.size:
             i = int(sent[busy[0]])
             raise ValueError(f"env_id = {i}: env {i} is sent and not yet received; recv it before sending it again")
+        self._on_stream(lambda: self._send(sent, a))
+
+    def _send(self, sent: np.ndarray, a: np.ndarray):
         ids = sent.tolist()
-        if self.session is None:
-            self.session = Session(self.conn)
         if self._unsent is not None:
-            self.session.send(self._unsent)
+            self._stream().send(self._unsent)
         self._unsent = pb.SendRequest(handle=self.handle, env_ids=ids, actions_packed=a.tobytes())
         self._sends.append(ids)
         self._flying[sent] = True
@@ -171,6 +200,9 @@ class _Batch:
             raise ValueError(f"batch_size = {batch_size}: allowed 1 to {self.in_flight} (the envs sent and not yet received)")
         if self._ahead and not self._stale and batch_size != self._ahead[0]:
             raise ValueError(f"batch_size = {batch_size}: a recv of {self._ahead[0]} envs is already put ahead; allowed {self._ahead[0]}")
+        return self._on_stream(lambda: self._recv(batch_size, ahead))
+
+    def _recv(self, batch_size: int, ahead: int | None):
         try:
             r = self._answer(batch_size)
         except LoaderGymError as e:
@@ -187,12 +219,7 @@ class _Batch:
             else:
                 # The stream itself failed (the handle is gone, the server stops):
                 # nothing sent on it will come back.
-                self._sends.clear()
-                self._flying[:] = False
-                self._ahead.clear()
-                self._stale = 0
-                self.session.close()
-                self.session = None
+                self._lose_stream()
             self._carry = None
             raise
         k = len(r.env_ids)
@@ -228,7 +255,7 @@ class _Batch:
                 if not (stale and refused and not e.failed_send_env_ids):
                     raise
         request, self._unsent = self._recv_request(batch_size, self._unsent), None
-        return self.session.recv(request)
+        return self._stream().recv(request)
 
     def render(self, i: int, size: tuple[int, int]) -> np.ndarray:
         return frame(call(self.conn.stub.Render, pb.RenderRequest(handle=self.handle, env_index=i, width=size[0], height=size[1])))
