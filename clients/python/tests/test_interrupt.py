@@ -176,3 +176,17 @@ def test_grpc_never_reads_the_stream_on_the_callers_thread(address):
         env.close()
         sb3.close()
         one.close()
+
+
+def test_a_read_on_a_closed_session_raises_instead_of_waiting(address):
+    from loader_gym import Connection, LoaderGymError
+
+    conn = Connection(address)
+    try:
+        s = Session(conn)
+        s.close()
+        s._expect.append("ahead")  # as if a recv put ahead were still unanswered
+        with pytest.raises(LoaderGymError, match="session: closed"):
+            s.take_ahead()
+    finally:
+        conn.close()

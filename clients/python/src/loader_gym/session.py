@@ -204,6 +204,9 @@ class Session:
             except Exception:  # noqa: BLE001
                 pass
             self._asked.put(False)
+            # A read after this (none is made) gets an error, not a wait for a reader
+            # that may have ended.
+            self._inbox.put(LoaderGymError(grpc.StatusCode.FAILED_PRECONDITION, "session: closed"))
 
 
 def floats(b: bytes, shape) -> np.ndarray:
