@@ -55,6 +55,19 @@ def _read_all(responses, inbox: queue.SimpleQueue, asked: queue.SimpleQueue):
         inbox.put(_error(e))
 
 
+def or_give_up(work, give_up):
+    """`work()`; an interrupt in it (a KeyboardInterrupt, an exception from a signal
+    handler: anything but the server's LoaderGymError) calls `give_up()` before it
+    goes on up."""
+    try:
+        return work()
+    except LoaderGymError:
+        raise
+    except BaseException:
+        give_up()
+        raise
+
+
 def _end(requests: queue.SimpleQueue, asked: queue.SimpleQueue):
     """Ends the request stream, and the reader thread once the stream is over."""
     requests.put(_END)
@@ -81,7 +94,7 @@ class Session:
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         threading.Thread(target=_read_all, args=(self._responses, self._inbox, self._asked), name="loader-gym-session-reader", daemon=True).start()
         # An abandoned session still ends its stream (and grpc's thread feeding it).
-        weakref.finalize(self, _end, self._requests, self._asked)
+        self._end = weakref.finalize(self, _end, self._requests, self._asked)
         # What each request put and not yet answered is, in order: "send", or
         # "ahead" (a recv put ahead).
         self._expect: collections.deque[str] = collections.deque()
@@ -137,13 +150,7 @@ class Session:
         whole or the stream given up: an interrupt in it (a KeyboardInterrupt, an
         exception from a signal handler) closes the stream, as a request put and not
         counted, or an answer left unread, would be taken as the next request's."""
-        try:
-            return work()
-        except LoaderGymError:
-            raise
-        except BaseException:
-            self.close()
-            raise
+        return or_give_up(work, self.close)
 
     def call(self, kind: str, request):
         """A request (`kind`: "step", "recv", ...) and its answer."""
@@ -198,12 +205,11 @@ class Session:
     def close(self):
         if not self._closed:
             self._closed = True
-            self._requests.put(_END)
+            self._end()  # the finalizer's work, done now and once
             try:
                 self._responses.cancel()
             except Exception:  # noqa: BLE001
                 pass
-            self._asked.put(False)
             # A read after this (none is made) gets an error, not a wait for a reader
             # that may have ended.
             self._inbox.put(LoaderGymError(grpc.StatusCode.FAILED_PRECONDITION, "session: closed"))

@@ -20,7 +20,7 @@ from loadergym.v2 import loadergym_pb2 as pb
 
 from .connection import Connection, LoaderGymError, call, require_features
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
-from .session import Session, reset_observations, step_arrays
+from .session import Session, or_give_up, reset_observations, step_arrays
 from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dicts
 
 
@@ -121,13 +121,7 @@ class _Batch:
         waits) loses the stream and every env in flight on it: their answers cannot
         come back, and the next call opens a new stream. The server steps what was
         sent, as a recv would have found it."""
-        try:
-            return work()
-        except LoaderGymError:
-            raise
-        except BaseException:
-            self._lose_stream()
-            raise
+        return or_give_up(work, self._lose_stream)
 
     def _lose_stream(self):
         """Closes the stream and forgets every env in flight on it."""
