@@ -94,7 +94,7 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
     }
     let hostile = r.pick(&[0, 0, 1, 1, 2, 4]);
     for _ in 0..hostile {
-        match r.below(17) {
+        match r.below(18) {
             0 => c.machine = r.string(MACHINES),
             1 => c.pile = r.string(PILES),
             2 => c.task = r.string(&["dig", "full", "carry"]),
@@ -118,6 +118,7 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
             13 => c.alc_pose_timeout_s = r.f64(30.0),
             14 => c.free_air_steps = r.pick(&[0, 1, 4, 5, 17, u32::MAX]),
             15 => c.pressure_solve = r.string(&["bracketed", "newton", "secant"]),
+            16 => c.physics_step_s = r.f64(0.01),
             _ => {
                 let range = Some(pb::Range { min: r.f64(0.5), max: r.f64(1.0) });
                 match r.below(6) {

@@ -194,6 +194,7 @@ async fn evaluate_streams_what_the_harness_computes() {
         include_traces: false,
         free_air_steps: 0,
         pressure_solve: String::new(),
+        physics_step_s: 0.0,
     };
     let got = evaluate_all(&mut c, req).await.unwrap();
     let m = loader_gym_plant::st14();
@@ -230,6 +231,7 @@ async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_
         include_traces: false,
         free_air_steps: 0,
         pressure_solve: String::new(),
+        physics_step_s: 0.0,
     };
     // A deep field by its dotted path and by its tail: both change the digs alike.
     let base = evaluate_all(&mut c, eval(&[])).await.unwrap();

@@ -108,6 +108,7 @@ async fn evaluate_refuses_parameters_the_controller_would_panic_on() {
         include_traces: false,
         free_air_steps: 0,
         pressure_solve: String::new(),
+        physics_step_s: 0.0,
     };
     let e = c.evaluate(r).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message().contains("integral_max"), "{}", e.message());

@@ -2,9 +2,11 @@
 //! of whole episodes (entry pose, approach, dig, lift, weighing), one thread, for each
 //! machine at its default `dt_s` with the study's first policy, every physics step
 //! and free-air steps of 4 (the -v4 and -v5 ids), and the supply's pressure found by
-//! the bracketed search (up to v4) and by Newton's method (v5). The four variants run
-//! in alternating rounds; the median and range over rounds, and Newton's speed-up as
-//! the median of per-round ratios. Unlike the plant's `realtime` bench, whose scripted
+//! the bracketed search (up to v4) and by Newton's method (v5); for the R520S also
+//! the 4 ms step with free-air steps of 2 of its -v6 ids. The variants run in
+//! alternating rounds; the median and range over rounds, and each speed-up (Newton's
+//! over the bracketed search, v6 over v5) as the median of per-round ratios of wall
+//! time per simulated second. Unlike the plant's `realtime` bench, whose scripted
 //! R520S dig stalls in the pile with its boom over the relief, these are the digs a
 //! controller makes. Run: `cargo bench -p loader-gym-episode --bench alc_realtime`
 //! (pin it with `taskset -c 1` on a shared host).
@@ -42,7 +44,7 @@ fn run(sim: &mut Simulator<Alc>, opts: &EpisodeOptions) -> (f64, f64) {
 fn main() {
     println!("real-time factor of whole ALC episodes, {EPISODES} seeds a run, {ROUNDS} alternating rounds, one thread");
     println!(
-        "| machine | policy | dt ms | free-air steps | pressure search | simulated s a run | wall ms, median (min-max) | real-time factor, median (min-max) | Newton / bracketed, median of per-round ratios (min-max) |"
+        "| machine | policy | dt ms | free-air steps | pressure search | simulated s a run | wall ms, median (min-max) | real-time factor, median (min-max) | speed-up, median of per-round ratios (min-max) |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
@@ -51,12 +53,21 @@ fn main() {
         let p = alc_preset(&m, policy).unwrap();
         let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 90.0, record_trace: false, randomisation: None };
         let base = PlantParams::new(m.clone(), pile_preset(pile).unwrap());
-        let variants: Vec<(usize, PressureSolve)> =
-            [1, 4].into_iter().flat_map(|k| [PressureSolve::Bracketed, PressureSolve::Newton].map(|s| (k, s))).collect();
+        // (dt, free-air steps, search, the variant its speed-up is over): each search
+        // at each free-air setting, Newton's over the bracketed; for the R520S also
+        // its v6 ids' 4 ms step, over the v5 ids' plant.
+        let mut variants: Vec<(f64, usize, PressureSolve, Option<usize>)> = Vec::new();
+        for k in [1, 4] {
+            variants.push((base.dt_s, k, PressureSolve::Bracketed, None));
+            variants.push((base.dt_s, k, PressureSolve::Newton, Some(variants.len() - 1)));
+        }
+        if machine == "r520s" {
+            variants.push((0.004, 2, PressureSolve::Newton, Some(variants.len() - 1)));
+        }
         let mut sims: Vec<Simulator<Alc>> = variants
             .iter()
-            .map(|&(k, s)| {
-                let pp = PlantParams { free_air_steps: k, pressure_solve: s, ..base.clone() };
+            .map(|&(dt_s, k, s, _)| {
+                let pp = PlantParams { dt_s, free_air_steps: k, pressure_solve: s, ..base.clone() };
                 Simulator::new(Arc::new(pp), Alc::new(p.clone()), p.control_period_s, 1).unwrap()
             })
             .collect();
@@ -69,20 +80,24 @@ fn main() {
                 walls[i].push(w);
             }
         }
-        for (i, &(k, solve)) in variants.iter().enumerate() {
-            let factors: Vec<f64> = walls[i].iter().map(|w| simulated[i] / w).collect();
+        for (i, &(dt_s, k, solve, over)) in variants.iter().enumerate() {
+            // Per simulated second: the variants' runs simulate slightly different times.
+            let per_s = |j: usize| walls[j].iter().map(|w| w / simulated[j]).collect::<Vec<f64>>();
+            let factors: Vec<f64> = per_s(i).iter().map(|w| 1.0 / w).collect();
             let (wlo, whi) = range(&walls[i]);
             let (flo, fhi) = range(&factors);
-            let speedup = if solve == PressureSolve::Newton {
-                let ratios: Vec<f64> = walls[i - 1].iter().zip(&walls[i]).map(|(b, n)| b / n).collect();
-                let (lo, hi) = range(&ratios);
-                format!("{:.2} ({lo:.2}-{hi:.2})", median(ratios))
-            } else {
-                "-".into()
+            let speedup = match over {
+                Some(j) => {
+                    let ratios: Vec<f64> = per_s(j).iter().zip(per_s(i)).map(|(b, n)| b / n).collect();
+                    let (lo, hi) = range(&ratios);
+                    let (dt_j, k_j, s_j, _) = variants[j];
+                    format!("{:.2} ({lo:.2}-{hi:.2}) over {} ms, {k_j}, {s_j:?}", median(ratios), dt_j * 1e3)
+                }
+                None => "-".into(),
             };
             println!(
                 "| {machine} | {policy} | {} | {k} | {solve:?} | {:.0} | {:.1} ({:.1}-{:.1}) | {:.0}x ({flo:.0}-{fhi:.0}) | {speedup} |",
-                base.dt_s * 1e3,
+                dt_s * 1e3,
                 simulated[i],
                 median(walls[i].clone()) * 1e3,
                 wlo * 1e3,

@@ -1,6 +1,7 @@
 //! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
 //! dig on one core (drive in, curl at full valve once the boom force rises, lift),
-//! for both presets, with the median over repeated runs. Each run is taken twice in
+//! for both presets (each at its default step, the ST14 also at 2 ms and the R520S
+//! at the 4 ms of its -v6 ids), with the median over repeated runs. Each run is taken twice in
 //! alternation, with steps at rest (`plant/src/rest.rs`, the default) and with every
 //! step taken whole, so what resting adds shows beside the share of the dig it
 //! rests: the ST14 holds its boom against the stop for the dig's last seconds, the
@@ -25,10 +26,14 @@ fn main() {
         "| machine | pile | dt ms | physics steps | steps at rest | wall ms (median) | wall ms (min) | real-time factor (median) | every step whole: real-time factor (median) | payload kg |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    // Each machine at its default step; the ST14 also at 2 ms, like the R520S.
-    for (machine, pile, dt) in
-        [("st14", "drift165_granite", None), ("st14", "drift165_granite", Some(0.002)), ("r520s", "queens_limestone", None)]
-    {
+    // Each machine at its default step; the ST14 also at 2 ms, like the R520S, and
+    // the R520S also at the 4 ms of its -v6 ids.
+    for (machine, pile, dt) in [
+        ("st14", "drift165_granite", None),
+        ("st14", "drift165_granite", Some(0.002)),
+        ("r520s", "queens_limestone", None),
+        ("r520s", "queens_limestone", Some(0.004)),
+    ] {
         let mut params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
         if let Some(dt) = dt {
             params.dt_s = dt;

@@ -141,10 +141,15 @@ fn fastest_sensor_hz(machine: &MachineParams) -> f64 {
 
 /// Default physics step: a quarter of the fastest sensor's period, rounded down to
 /// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
-/// 5 ms). The quasi-static model is stable at any of these. Between 1 ms and 5 ms
-/// (`episode/examples/dt_check.rs`, 16 seeds) the ST14's td and Md change by under
-/// 1 %, the R520S's Md too; the R520S's mean td by 2.3 % (Case 2) and 8 % (Case 1,
-/// whose successful digs, over which td is averaged, differ from step to step).
+/// 5 ms). The quasi-static model is stable at any of these. Under the ALC, seeds
+/// 1-1,000 per policy against the same seeds at 1 ms (`episode/examples/dt_check.rs`,
+/// Newton's pressure search): the ST14 at 5 ms flips 0-2 digs between success and
+/// failure, its mean td and Md within 0.3 %; the R520S at 2 ms flips 2.4-4.0 % of
+/// its digs (they are that sensitive), at 4 ms 5.5-7.6 %, the mean td, Wd and Md
+/// within 0.6 % at either, success within a point. (With 16 seeds a step seemed to
+/// move the R520S's mean td by up to 8 %: which digs succeed, and so enter the
+/// mean, changes.) The R520S's -v6 ids ask for 4 ms (`physics_step_s`); this
+/// default stays, the step of every config that does not ask.
 pub fn default_dt(machine: &MachineParams) -> f64 {
     ((250.0 / fastest_sensor_hz(machine)).floor() / 1000.0).clamp(0.001, 0.005)
 }

@@ -92,6 +92,7 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             alc_pose_timeout_s: c.alc_pose_timeout_s,
             free_air_steps: c.free_air_steps,
             pressure_solve: c.pressure_solve,
+            physics_step_s: c.physics_step_s,
         })
     }
 }

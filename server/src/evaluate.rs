@@ -52,6 +52,7 @@ pub fn plan(
     }
     let mut plant = plant;
     plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
+    crate::gym::set_physics_step(&mut plant, r.physics_step_s).map_err(GymError::InvalidArgument)?;
     crate::gym::set_free_air_steps(&mut plant, r.free_air_steps).map_err(GymError::InvalidArgument)?;
     crate::gym::set_pressure_solve(&mut plant, &r.pressure_solve).map_err(GymError::InvalidArgument)?;
     let opts = EpisodeOptions {

@@ -46,7 +46,7 @@ impl Stepper for Service {
 }
 
 /// The optional protocol features this server has (`ServerInfo.features`).
-pub const FEATURES: [&str; 4] = ["packed_arrays", "env_ids", "async_steps", "pressure_solve"];
+pub const FEATURES: [&str; 5] = ["packed_arrays", "env_ids", "async_steps", "pressure_solve", "physics_step"];
 
 /// Creating at least this many reduced-pile envs is heavy (a rock pile's always is).
 /// A step or reset is heavy when it runs on the env step pool

@@ -211,34 +211,74 @@ def test_v5_is_v4_with_newtons_pressure_search(address):
         assert abs(end5["payload_weighed_kg"] - end4["payload_weighed_kg"]) < 1e-4 * end4["payload_weighed_kg"], (end4, end5)
 
 
-def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address, monkeypatch):
+def server_without(feature, address, monkeypatch):
+    """Checks the real server names `feature`, then makes the envs (and returns a
+    connection class) see it as a server built before the feature would describe
+    itself: the same server, its ServerInfo.features without that name."""
     import loader_gym.env
     import loader_gym.vector
 
     real = loader_gym.Connection(address)
     try:
-        assert "pressure_solve" in real.info.features
+        assert feature in real.info.features
     finally:
         real.close()
-    # A name the server refuses is named, by the single and the vector env alike.
-    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
-        with pytest.raises(LoaderGymError, match='config.pressure_solve = "secant": allowed bracketed, newton'):
-            make("r520s", address=address, pressure_solve="secant")
 
     class OlderServer(loader_gym.Connection):
-        """The real server, as one built before the field would describe itself."""
-
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
-            kept = [f for f in self.info.features if f != "pressure_solve"]
+            kept = [f for f in self.info.features if f != feature]
             del self.info.features[:]
             self.info.features.extend(kept)
 
     monkeypatch.setattr(loader_gym.env, "Connection", OlderServer)
     monkeypatch.setattr(loader_gym.vector, "Connection", OlderServer)
+    return OlderServer
+
+
+def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address, monkeypatch):
+    # A name the server refuses is named, by the single and the vector env alike.
+    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
+        with pytest.raises(LoaderGymError, match='config.pressure_solve = "secant": allowed bracketed, newton'):
+            make("r520s", address=address, pressure_solve="secant")
+    OlderServer = server_without("pressure_solve", address, monkeypatch)
     for make in (lambda **kw: LoaderGymEnv("r520s", address=address, **kw), lambda **kw: loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, **kw)):
         with pytest.raises(loader_gym.ProtocolMismatch, match="pressure_solve = 'newton'.*lack pressure_solve"):
             make(pressure_solve="newton")
         make().close()  # nothing asked, nothing to refuse
     with pytest.raises(loader_gym.ProtocolMismatch, match="lack pressure_solve"):
         loader_gym.evaluate(episodes=1, pressure_solve="newton", connection=OlderServer(address))
+
+
+def test_v6_is_v5_with_a_4_ms_step_for_the_r520s_alone(address):
+    assert gym.spec("LoaderGym/R520S-Dig-v6").kwargs == {**gym.spec("LoaderGym/R520S-Dig-v5").kwargs, "physics_step_s": 0.004, "free_air_steps": 2}
+    assert gym.spec("LoaderGym/R520S-Full-v6").kwargs["physics_step_s"] == 0.004
+    # The ST14 (5 ms already) and the rock piles stay at v5.
+    for unchanged in ("ST14-Dig", "ST14-Full", "R520S-Rocks-Dig", "ST14-Rocks-Full"):
+        with pytest.raises(gym.error.VersionNotFound):
+            gym.spec(f"LoaderGym/{unchanged}-v6")
+    assert_same_spaces("LoaderGym/R520S-Dig-v5", "LoaderGym/R520S-Dig-v6", address)
+    # The ALC's dig from the same seed: another dig (the step reaches the plant),
+    # about as long, weighing about the same load.
+    obs5, end5 = follow_the_alc("LoaderGym/R520S-Dig-v5", 5, address)
+    obs6, end6 = follow_the_alc("LoaderGym/R520S-Dig-v6", 5, address)
+    assert end5["failure"] == end6["failure"] == "", (end5, end6)
+    assert obs5.shape != obs6.shape or not np.array_equal(obs5, obs6)
+    assert abs(end6["payload_weighed_kg"] / end5["payload_weighed_kg"] - 1) < 0.05, (end5, end6)
+    assert abs(end6["dig_time_s"] / end5["dig_time_s"] - 1) < 0.1, (end5, end6)
+
+
+def test_a_server_without_the_physics_step_refuses_a_v6_config_instead_of_ignoring_it(address, monkeypatch):
+    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
+        with pytest.raises(LoaderGymError, match=r"config.physics_step_s = 0.05: allowed 0 \(the machine's default, 0.002 s\) or \[0.0005, 0.005\]"):
+            make("r520s", address=address, physics_step_s=0.05)
+        with pytest.raises(LoaderGymError, match=r"config.free_air_steps = 4: allowed \[0, 2\]"):
+            make("r520s", address=address, physics_step_s=0.004, free_air_steps=4)
+    OlderServer = server_without("physics_step", address, monkeypatch)
+    with pytest.raises(loader_gym.ProtocolMismatch, match="physics_step_s = 0.004.*lack physics_step"):
+        gym.make("LoaderGym/R520S-Dig-v6", address=address)
+    with pytest.raises(loader_gym.ProtocolMismatch, match="lack physics_step"):
+        loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, **loader_gym.V6)
+    gym.make("LoaderGym/R520S-Dig-v5", address=address).close()  # nothing asked, nothing to refuse
+    with pytest.raises(loader_gym.ProtocolMismatch, match="lack physics_step"):
+        loader_gym.evaluate(episodes=1, machine="r520s", pile="queens_limestone", policy="case2", physics_step_s=0.004, connection=OlderServer(address))

@@ -69,3 +69,19 @@ def test_evaluate_takes_the_pressure_solve_checked_by_the_server(server):
         evaluate(episodes=1, pressure_solve="secant", connection=server)
     with pytest.raises(ValueError, match="pressure_solve = 1"):
         evaluate(episodes=1, pressure_solve=1, connection=server)
+
+
+def test_evaluate_takes_the_physics_step_checked_by_the_server(server):
+    kw = dict(machine="r520s", pile="queens_limestone", policy="case2", episodes=4, connection=server)
+    default = evaluate(**kw)
+    coarse = evaluate(physics_step_s=0.004, **kw)
+    assert default["success"].any() and coarse["success"].any()
+    # Other digs (the step reaches the plant), loads of the same size.
+    assert not np.array_equal(coarse["dig_time_s"], default["dig_time_s"])
+    assert abs(np.nanmean(coarse["payload_weighed_kg"]) / np.nanmean(default["payload_weighed_kg"]) - 1) < 0.05
+    with pytest.raises(LoaderGymError, match=r"physics_step_s = 0.02: allowed 0 \(the machine's default, 0.002 s\) or \[0.0005, 0.005\]"):
+        evaluate(episodes=1, physics_step_s=0.02, **{k: v for k, v in kw.items() if k != "episodes"})
+    with pytest.raises(LoaderGymError, match=r"free_air_steps = 4: allowed \[0, 2\]"):
+        evaluate(episodes=1, physics_step_s=0.004, free_air_steps=4, connection=server, machine="r520s", pile="queens_limestone", policy="case2")
+    with pytest.raises(ValueError, match="physics_step_s = '4ms'"):
+        evaluate(episodes=1, physics_step_s="4ms", connection=server)

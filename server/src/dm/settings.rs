@@ -12,7 +12,7 @@ use crate::pb::{AutoresetMode, EnvConfig};
 /// String settings, as the `EnvConfig` field of the same name.
 const STRINGS: [&str; 7] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy", "pressure_solve"];
 /// Number settings [SI units, as the field].
-const NUMBERS: [&str; 3] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s"];
+const NUMBERS: [&str; 4] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s", "physics_step_s"];
 /// Whole-number settings.
 const COUNTS: [&str; 1] = ["free_air_steps"];
 /// Bool settings.
@@ -42,6 +42,7 @@ pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, Str
             "control_period_s" => c.control_period_s = number_setting(&what, t)?,
             "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
             "alc_pose_timeout_s" => c.alc_pose_timeout_s = number_setting(&what, t)?,
+            "physics_step_s" => c.physics_step_s = number_setting(&what, t)?,
             "free_air_steps" => c.free_air_steps = count_setting(&what, t)?,
             "clip_actions" => c.clip_actions = bool_setting(&what, t)?,
             "agent_commands_boom" => c.agent_commands_boom = bool_setting(&what, t)?,
@@ -98,5 +99,21 @@ mod tests {
         assert!(e.contains("config.pressure_solve = \"secant\"") && e.contains("allowed bracketed, newton"), "{e}");
         let e = world_config(&[("pressure_solve".to_string(), tensor(Payload::Int64s(Int64Array { array: vec![1] })))].into()).unwrap_err();
         assert!(e.starts_with("settings[\"pressure_solve\"]"), "{e}");
+    }
+
+    #[test]
+    fn the_physics_step_is_a_number_setting_checked_as_its_envconfig_field() {
+        use crate::dm::pb::tensor::{DoubleArray, StringArray};
+        let step = |v: f64| [("physics_step_s".to_string(), tensor(Payload::Doubles(DoubleArray { array: vec![v] })))].into();
+        let c = world_config(&step(0.004)).unwrap();
+        assert_eq!(c.physics_step_s, 0.004);
+        let r520s = |physics_step_s: f64| EnvConfig { machine: "r520s".into(), physics_step_s, ..c.clone() };
+        let cfg = crate::gym::GymConfig::try_from(r520s(0.004)).unwrap();
+        assert_eq!(cfg.plant.dt_s, 0.004);
+        assert_eq!(crate::gym::GymConfig::try_from(r520s(0.0)).unwrap().plant.dt_s, 0.002);
+        let e = crate::gym::GymConfig::try_from(r520s(0.02)).unwrap_err().to_string();
+        assert!(e.contains("config.physics_step_s = 0.02: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]"), "{e}");
+        let e = world_config(&[("physics_step_s".to_string(), tensor(Payload::Strings(StringArray { array: vec!["4ms".into()] })))].into()).unwrap_err();
+        assert!(e.starts_with("settings[\"physics_step_s\"]"), "{e}");
     }
 }

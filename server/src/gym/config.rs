@@ -87,6 +87,9 @@ pub struct GymConfigInput {
     /// How the supply finds its pressure: "bracketed" or "newton" ("" for bracketed,
     /// the ids up to v4).
     pub pressure_solve: String,
+    /// The plant's physics step [s]; 0 for the machine's default (`default_dt`, the
+    /// ids up to v5).
+    pub physics_step_s: f64,
 }
 
 /// The env's ALC's time to reach a pose when a config does not set it [s]: the value
@@ -137,6 +140,25 @@ pub const VARIABILITY_FIELDS: [&str; 6] = [
     "heterogeneity_variability",
     "sensor_variability",
 ];
+
+/// Physics steps a config may ask for [s]: from a quarter of the R520S's default
+/// to the ST14's default, the range the plant's model was checked over.
+pub const PHYSICS_STEP_RANGE_S: (f64, f64) = (0.0005, 0.005);
+
+/// Sets the plant's physics step from a request's field (0 for the machine's
+/// default); the error names the field and the allowed range. Before the free-air
+/// steps, whose limit depends on it.
+pub fn set_physics_step(plant: &mut PlantParams, requested: f64) -> Result<(), String> {
+    if requested == 0.0 {
+        return Ok(());
+    }
+    let (lo, hi) = PHYSICS_STEP_RANGE_S;
+    if !(requested.is_finite() && (lo..=hi).contains(&requested)) {
+        return Err(format!("physics_step_s = {requested}: allowed 0 (the machine's default, {} s) or [{lo}, {hi}]", plant.dt_s));
+    }
+    plant.dt_s = requested;
+    Ok(())
+}
 
 /// Sets the plant's free-air steps from a request's field (0 for 1, every step at the
 /// physics step); the error names the field and the machine's allowed range.
@@ -189,6 +211,7 @@ impl GymConfig {
             PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
                 .into_params()
                 .map_err(|e| invalid(format!("config: {e}")))?;
+        set_physics_step(&mut plant, i.physics_step_s).map_err(|e| invalid(format!("config.{e}")))?;
         set_free_air_steps(&mut plant, i.free_air_steps).map_err(|e| invalid(format!("config.{e}")))?;
         set_pressure_solve(&mut plant, &i.pressure_solve).map_err(|e| invalid(format!("config.{e}")))?;
         let m = plant.machine.clone();

@@ -38,6 +38,11 @@
 //! `GymConfigInput` (the proto's `EnvConfig`).
 //!
 //! # Version History
+//! v6 (the Python R520S reduced-pile ids' settings): v5's, and a physics step of 4 ms
+//! for the R520S's 2 ms (`physics_step_s = 0.004`) with free-air steps of 2 (8 ms, as
+//! v5's); R520S episodes under the ALC step 1.76x as fast, and over 1,000 seeds per
+//! policy are as close to the plant at 1 ms as v5's (`episode/examples/dt_check.rs`).
+//! The ST14's ids and the rock-pile ids stay at v5.
 //! v5 (the Python ids' settings): v4's, and the supply's pressure found by Newton's
 //! method from the last step's pressure (`pressure_solve = "newton"`) where v4's
 //! bracketed search took about ten evaluations from scratch; both find it to under
@@ -58,7 +63,7 @@
 //! by physical causes (see `Variation`), the R520S refitted to the field, an
 //! operator who is a person, textbook drift densities, a failed dig ending on the
 //! step its failure is detected. v0, the first plant. A config with none of the v2, v3,
-//! v4 or v5 settings behaves as v1.
+//! v4, v5 or v6 settings behaves as v1.
 
 mod action;
 mod batch;
@@ -75,7 +80,9 @@ mod task;
 pub use action::ActionLayout;
 pub use batch::{EnvBatch, select_envs};
 pub use batch_step::BatchStep;
-pub use config::{AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS, set_free_air_steps, set_pressure_solve};
+pub use config::{
+    AutoresetMode, GymConfig, GymConfigInput, RewardWeights, VARIABILITY_FIELDS, set_free_air_steps, set_physics_step, set_pressure_solve,
+};
 pub use env::Env;
 pub use error::{ECHO_CHARS, GymError, cut, echo, field_of};
 pub use info::{EnvPhase, StepInfo};

@@ -6,6 +6,17 @@ directory) unless `address=` is given; `gymnasium.make_vec(id, n)` puts n envs i
 one server handle.
 
 Version history of the ids:
+- v6, the R520S's reduced-pile ids only (`LoaderGym/R520S-{Dig,Full}-v6`): v5's
+  settings, and a physics step of 4 ms for the R520S's 2 ms (`physics_step_s=0.004`),
+  with free-air steps of 2 (`free_air_steps=2`: 8 ms, as v5's 4 x 2 ms, within its
+  107 Hz pressure sensors' period). R520S episodes under the ALC step 1.76x as
+  fast. Over 1,000 seeds per ALC policy (`episode/examples/dt_check.rs`), against
+  the same seeds at 1 ms every step: success within 0.8 points, mean dig time
+  within 0.9 %, work and payload within 0.6 %, as close as v5's plant (1.3 points,
+  1.1 %, 0.4 %). Seed by seed the R520S's digs are sensitive: 3.4-4.5 % of seeds
+  succeed under v5 and fail under v6 or the other way (2.4-4.0 % between 2 ms and
+  1 ms every step; the ST14's 0-0.2 %). Spaces and rewards as v5. The ST14's ids
+  (5 ms already) and the rock-pile ids (whose cost is their fragments') stay at v5.
 - v5: v4's settings, and the supply's pressure found by Newton's method from the
   last step's pressure (`pressure_solve="newton"`), where v4's bracketed search
   took about ten evaluations of the cylinders' flows from scratch. Both find the
@@ -41,7 +52,7 @@ from .tune import evaluate, score
 from .sb3 import SB3VecEnv
 from .vector import LoaderGymVectorEnv
 
-#: The current version of every id.
+#: The current version of every id but the R520S's reduced-pile ids, which are at 6 (`V6`).
 VERSION = 5
 
 #: What the v2 ids set over v1: what a learner with no tuning needs to learn.
@@ -56,6 +67,10 @@ V4 = {**V3, "free_air_steps": 4}
 #: What the v5 ids set: v4's, and the supply's pressure by Newton's method.
 V5 = {**V4, "pressure_solve": "newton"}
 
+#: What the R520S's reduced-pile v6 ids set: v5's, and a 4 ms physics step with
+#: free-air steps of 2 (8 ms, as v5's 4 x 2 ms).
+V6 = {**V5, "physics_step_s": 0.004, "free_air_steps": 2}
+
 for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
     for _task, _tname in (("dig", "Dig"), ("full", "Full")):
         for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
@@ -68,5 +83,12 @@ for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
                     vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
                     kwargs={**kwargs, **_learnable},
                 )
+            if _machine == "r520s" and _pile == "reduced":
+                register(
+                    id=f"LoaderGym/{_name}-{_tname}-v6",
+                    entry_point="loader_gym.env:LoaderGymEnv",
+                    vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
+                    kwargs={**kwargs, **V6},
+                )
 
-__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "V5", "VERSION", "evaluate", "score"]
+__all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "V5", "V6", "VERSION", "evaluate", "score"]

@@ -58,16 +58,17 @@ class ProtocolMismatch(RuntimeError):
     """The server speaks another protocol version."""
 
 
-def require_features(conn, pressure_solve: str = "") -> None:
+def require_features(conn, pressure_solve: str = "", physics_step_s: float = 0.0) -> None:
     """Raises ProtocolMismatch when the config asks for what this server would
     ignore: a field added to the protocol after the server was built (proto3 drops
     fields it does not know, so the env would silently run without it)."""
     features = set(getattr(conn.info, "features", ()))
-    if pressure_solve and "pressure_solve" not in features:
-        raise ProtocolMismatch(
-            f"pressure_solve = {pressure_solve!r}: this server's ServerInfo.features lack pressure_solve, so it would ignore it "
-            "(an older loader-gym; the v5 ids need a newer server)"
-        )
+    for field, value, feature, ids in (("pressure_solve", pressure_solve, "pressure_solve", "v5"), ("physics_step_s", physics_step_s, "physics_step", "R520S's v6")):
+        if value and feature not in features:
+            raise ProtocolMismatch(
+                f"{field} = {value!r}: this server's ServerInfo.features lack {feature}, so it would ignore it "
+                f"(an older loader-gym; the {ids} ids need a newer server)"
+            )
 
 
 def packaged_binary() -> pathlib.Path:

@@ -67,7 +67,7 @@ class LoaderGymEnv(gym.Env):
         cfg = env_config(machine, task, autoreset="disabled", **config)
         self._conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
-            require_features(self._conn, cfg.pressure_solve)
+            require_features(self._conn, cfg.pressure_solve, cfg.physics_step_s)
             made = call(self._conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=1))
         except BaseException:
             self.close()

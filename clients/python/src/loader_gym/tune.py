@@ -19,15 +19,17 @@ def score(result: dict) -> float:
     return float(pay / 1000.0 / time) if time > 0.0 else float("nan")
 
 
-def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = ""):
+def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = "", physics_step_s: float = 0.0):
     """Yields each dig's result (an `EvaluateEpisode`) as the server streams it, in
     seed order; `arrays(rows)` turns those so far into `evaluate`'s arrays."""
     if not isinstance(free_air_steps, int) or isinstance(free_air_steps, bool) or free_air_steps < 0:
         raise ValueError(f"free_air_steps = {free_air_steps!r}: allowed a whole number from 0 (the server checks the upper bound)")
     if not isinstance(pressure_solve, str):
         raise ValueError(f"pressure_solve = {pressure_solve!r}: allowed a name (the server checks it: bracketed, newton)")
-    require_features(connection, pressure_solve)
-    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve)
+    if not isinstance(physics_step_s, (int, float)) or isinstance(physics_step_s, bool):
+        raise ValueError(f"physics_step_s = {physics_step_s!r}: allowed a number of seconds (the server checks it: 0 or [0.0005, 0.005])")
+    require_features(connection, pressure_solve, physics_step_s)
+    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve, physics_step_s=physics_step_s)
     try:
         yield from connection.stub.Evaluate(req)
     except grpc.RpcError as e:
@@ -49,7 +51,7 @@ def arrays(rows) -> dict:
     }
 
 
-def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = "", connection: Connection | None = None) -> dict:
+def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = "", physics_step_s: float = 0.0, connection: Connection | None = None) -> dict:
     """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
     brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
     returns arrays: seed, success, dig_time_s, dig_work, payload_weighed_kg,
@@ -60,11 +62,13 @@ def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "
     bucket (as the v4 env ids do): 1.0-1.9x faster by policy, the mean metrics within 1.2 %; 0
     (default) steps every physics step. `pressure_solve="newton"` finds the supply's
     pressure by Newton's method (as the v5 env ids do): the same digs to the solver's
-    1 Pa, R520S digs about 1.3x faster; "" (default) is the bracketed search."""
+    1 Pa, R520S digs about 1.3x faster; "" (default) is the bracketed search.
+    `physics_step_s=0.004` steps the plant at 4 ms (as the R520S's v6 env ids do,
+    with `free_air_steps=2`); 0 (default) at the machine's own step."""
     own = connection is None
     conn = connection or Connection()
     try:
-        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve)))
+        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve, physics_step_s=physics_step_s)))
     finally:
         if own:
             conn.close()

@@ -37,7 +37,7 @@ class _Batch:
         cfg = env_config(machine, task, autoreset=autoreset, **config)
         self.conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
-            require_features(self.conn, cfg.pressure_solve)
+            require_features(self.conn, cfg.pressure_solve, cfg.physics_step_s)
             made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
         except BaseException:
             self.close()
