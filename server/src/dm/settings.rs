@@ -113,7 +113,8 @@ mod tests {
         assert_eq!(crate::gym::GymConfig::try_from(r520s(0.0)).unwrap().plant.dt_s, 0.002);
         let e = crate::gym::GymConfig::try_from(r520s(0.02)).unwrap_err().to_string();
         assert!(e.contains("config.physics_step_s = 0.02: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]"), "{e}");
-        let e = world_config(&[("physics_step_s".to_string(), tensor(Payload::Strings(StringArray { array: vec!["4ms".into()] })))].into()).unwrap_err();
+        let e = world_config(&[("physics_step_s".to_string(), tensor(Payload::Strings(StringArray { array: vec!["4ms".into()] })))].into())
+            .unwrap_err();
         assert!(e.starts_with("settings[\"physics_step_s\"]"), "{e}");
     }
 }
