@@ -47,6 +47,10 @@ enum Cmd {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// The plant's physics step [s], 0.0005 to 0.005 (overrides the config file's;
+        /// default each machine's own: R520S 0.002, ST14 0.005).
+        #[arg(long)]
+        physics_step_s: Option<f64>,
     },
     /// Serve environments over gRPC until SIGINT or SIGTERM.
     Serve(Box<serve::ServeArgs>),
@@ -109,8 +113,8 @@ enum Cmd {
 
 fn main() -> Result<()> {
     match Cli::parse().command {
-        Cmd::Reproduce { out, episodes, seed, config, only, print_config, threads } => {
-            reproduce::reproduce(out, episodes, seed, config, only, print_config, threads)
+        Cmd::Reproduce { out, episodes, seed, config, only, print_config, threads, physics_step_s } => {
+            reproduce::reproduce(out, reproduce::Overrides { episodes, seed, physics_step_s }, config, only, print_config, threads)
         }
         Cmd::Serve(args) => serve::serve(*args),
         Cmd::Run(args) => run::run(args),

@@ -6,11 +6,20 @@ use anyhow::{Context, Result, bail};
 use loader_gym_episode::default_threads;
 use loader_gym_report::{Study, study, write_report};
 
+/// What the command line sets over the study's own.
+pub struct Overrides {
+    /// Digs per variant.
+    pub episodes: Option<u64>,
+    /// First seed.
+    pub seed: Option<u64>,
+    /// The plant's physics step [s].
+    pub physics_step_s: Option<f64>,
+}
+
 /// Runs the study (built in, or from `config`) and writes its report to `out`.
 pub fn reproduce(
     out: PathBuf,
-    episodes: Option<u64>,
-    seed: Option<u64>,
+    Overrides { episodes, seed, physics_step_s }: Overrides,
     config: Option<PathBuf>,
     only: Vec<String>,
     print_config: bool,
@@ -28,6 +37,9 @@ pub fn reproduce(
     }
     if let Some(s) = seed {
         st.seed = s;
+    }
+    if physics_step_s.is_some() {
+        st.physics_step_s = physics_step_s;
     }
     if !only.is_empty() {
         let ids: Vec<String> = st.experiment.iter().map(|e| e.id.clone()).collect();

@@ -40,11 +40,12 @@ pub fn write_report(study: &Study, out: &Path, threads: usize) -> Result<String,
     let mut md = format!(
         "# loader-gym: the field study's experiments\n\n{} digs per variant, seeds {} to {}, start {} m from the pile toe. \
          td: entry to breakout; Wd: actuator work (trapezoid rule, sensed forces); Md: weighed with the machine's \
-         calibration; statistics over successful digs; Δ: change of the mean against the baseline.\n",
+         calibration; statistics over successful digs; Δ: change of the mean against the baseline.{}\n",
         study.episodes,
         study.seed,
         study.seed + study.episodes - 1,
-        study.lip_to_toe_m
+        study.lip_to_toe_m,
+        study.physics_step_s.map_or(String::new(), |dt| format!(" Physics step {} ms (not each machine's default).", dt * 1e3))
     );
     let mut failure = None;
     let mut filmed: Vec<String> = Vec::new();

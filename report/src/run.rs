@@ -76,6 +76,9 @@ pub fn plant_params(study: &Study, e: &Experiment, v: &Variant, field: &str) -> 
     let cfg = PlantConfig { machine: Some(e.machine.clone()), pile: Some(v.pile.clone()), ..Default::default() };
     let mut p = cfg.into_params().map_err(|source| StudyError::Plant { field: field.to_string(), source })?;
     p.initial.lip_to_toe_m = study.lip_to_toe_m;
+    if let Some(dt) = study.physics_step_s {
+        p.dt_s = dt;
+    }
     p.validate().map_err(|e| StudyError::Plant { field: field.to_string(), source: e.into() })?;
     Ok(Arc::new(p))
 }
@@ -84,6 +87,11 @@ pub fn plant_params(study: &Study, e: &Experiment, v: &Variant, field: &str) -> 
 pub fn validate(study: &Study) -> Result<(), StudyError> {
     if !(1..=100_000).contains(&study.episodes) {
         return Err(invalid("episodes".into(), format!("{} is out of range: allowed 1 to 100000", study.episodes)));
+    }
+    if let Some(dt) = study.physics_step_s
+        && !(dt.is_finite() && (0.0005..=0.005).contains(&dt))
+    {
+        return Err(invalid("physics_step_s".into(), format!("{dt} is out of range: allowed 0.0005 to 0.005")));
     }
     if study.experiment.is_empty() {
         return Err(invalid("experiment".into(), "no experiments: allowed one or more".into()));

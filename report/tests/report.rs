@@ -106,3 +106,25 @@ fn the_report_sets_the_fields_r520s_table_beside_the_simulation_and_lists_the_fi
     assert!(findings.iter().any(|f| f.claim.contains("PI ALC (Case 2) loads more")));
     assert!(findings.iter().all(|f| !f.claim.contains("operator")), "no ST14 operator experiment in this run");
 }
+
+#[test]
+fn a_studys_physics_step_reaches_every_plant_and_is_checked() {
+    let mut st = small();
+    let (e, v) = (&st.experiment[0], &st.experiment[0].variants[0]);
+    assert_eq!(plant_params(&st, e, v, "test").unwrap().dt_s, 0.002, "unset: the R520S's own step");
+    st.physics_step_s = Some(0.004);
+    for e in &st.experiment {
+        for v in &e.variants {
+            assert_eq!(plant_params(&st, e, v, "test").unwrap().dt_s, 0.004, "{} {}", e.id, v.label);
+        }
+    }
+    // The TOML says so, and a study without it reads as unset.
+    let text = toml::to_string(&st).unwrap();
+    assert!(text.contains("physics_step_s = 0.004"), "{text}");
+    assert!(!toml::to_string(&small()).unwrap().contains("physics_step_s"));
+    for bad in [0.0, 0.02, f64::NAN] {
+        st.physics_step_s = Some(bad);
+        let e = run_study(&st, 1, |_| {}).unwrap_err().to_string();
+        assert!(e.contains("physics_step_s") && e.contains("allowed 0.0005 to 0.005"), "{e}");
+    }
+}
