@@ -1,5 +1,6 @@
 """Env-steps per second from Python over gRPC: one env, vector envs of 16, 64 and 256
-(ST14 dig task; the 256 also with the current ids' settings) and the SB3 VecEnv
+(ST14 dig task; the 256 also with the current ids' settings; the R520S's 256 with its
+v5 and v6 ids' settings) and the SB3 VecEnv
 adapter over 256, in alternating rounds; the 256-env vector env following the ALC
 with the v3 ids' settings against the v4 ids' (free-air steps) in alternating
 rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per batch between
@@ -25,7 +26,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import V3, V4, V5, Connection, LoaderGymEnv, LoaderGymVectorEnv, SB3VecEnv
+from loader_gym import V3, V4, V5, V6, Connection, LoaderGymEnv, LoaderGymVectorEnv, SB3VecEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -180,6 +181,9 @@ def main():
     # with the current ids' settings (LoaderGym/ST14-Dig-v5: free-air steps).
     vecs = {f"vector env, {n} envs": LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
     vecs["vector env, 256 envs, v5 ids' settings"] = LoaderGymVectorEnv(256, "st14", address=conn.address, **V5)
+    # The R520S's dig task with its v5 ids' plant and its v6 ids' (a 4 ms step).
+    vecs["R520S vector env, 256 envs, v5 ids' settings"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, **V5)
+    vecs["R520S vector env, 256 envs, v6 ids' settings"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, **V6)
     steppers = [("single env (gymnasium.Env)", 1, single)]
     for name, v in vecs.items():
         v.reset(seed=1)

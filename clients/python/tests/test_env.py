@@ -12,13 +12,15 @@ from loader_gym import LoaderGymEnv, LoaderGymError
 
 
 def test_check_env_passes_without_warnings(address):
-    env = LoaderGymEnv("st14", address=address)
-    with warnings.catch_warnings(record=True) as w:
-        warnings.simplefilter("always")
-        check_env(env, skip_render_check=True)
-    assert not [x for x in w if issubclass(x.category, UserWarning)], [str(x.message) for x in w]
-    env.close()
-    env.close()  # safe twice
+    # The raw config, and the R520S's v6 ids' settings (its 4 ms step).
+    for machine, settings in (("st14", {}), ("r520s", loader_gym.V6)):
+        env = LoaderGymEnv(machine, address=address, **settings)
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            check_env(env, skip_render_check=True)
+        assert not [x for x in w if issubclass(x.category, UserWarning)], (machine, [str(x.message) for x in w])
+        env.close()
+        env.close()  # safe twice
 
 
 def test_gymnasium_make_with_registered_ids(address):
