@@ -147,10 +147,20 @@ pub const PHYSICS_STEP_RANGE_S: (f64, f64) = (0.0005, 0.005);
 
 /// Sets the plant's physics step from a request's field (0 for the machine's
 /// default); the error names the field and the allowed range. Before the free-air
-/// steps, whose limit depends on it.
+/// steps, whose limit depends on it. Only the reduced pile takes another step: the
+/// piles with bodies were checked at each machine's own (their fragments' physics
+/// step is a whole number of plant steps; one R520S dig on the rock pile at 4 ms
+/// weighed 347 kg against 537 kg at 2 ms, and nothing says which is right).
 pub fn set_physics_step(plant: &mut PlantParams, requested: f64) -> Result<(), String> {
     if requested == 0.0 {
         return Ok(());
+    }
+    if plant.pile_model != PileModel::Reduced {
+        return Err(format!(
+            "physics_step_s = {requested}: allowed 0 (the machine's default, {} s) with pile_model {}; another step only with the reduced pile",
+            plant.dt_s,
+            plant.pile_model.name()
+        ));
     }
     let (lo, hi) = PHYSICS_STEP_RANGE_S;
     if !(requested.is_finite() && (lo..=hi).contains(&requested)) {

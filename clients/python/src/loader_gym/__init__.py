@@ -16,7 +16,9 @@ Version history of the ids:
   1.1 %, 0.4 %). Seed by seed the R520S's digs are sensitive: 3.4-4.5 % of seeds
   succeed under v5 and fail under v6 or the other way (2.4-4.0 % between 2 ms and
   1 ms every step; the ST14's 0-0.2 %). Spaces and rewards as v5. The ST14's ids
-  (5 ms already) and the rock-pile ids (whose cost is their fragments') stay at v5.
+  (5 ms already) and the rock-pile ids (whose cost is their fragments', and which
+  were not checked at another step: a pile with bodies refuses `physics_step_s`)
+  stay at v5.
 - v5: v4's settings, and the supply's pressure found by Newton's method from the
   last step's pressure (`pressure_solve="newton"`), where v4's bracketed search
   took about ten evaluations of the cylinders' flows from scratch. Both find the
