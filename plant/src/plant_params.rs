@@ -139,6 +139,11 @@ fn fastest_sensor_hz(machine: &MachineParams) -> f64 {
     s.extension_rate_hz.max(s.pressure_rate_hz).max(s.speed_rate_hz)
 }
 
+/// Physics steps a config may ask for instead of `default_dt` [s]: from a quarter of
+/// the R520S's default to the ST14's default, the range the reduced pile's digs were
+/// checked over (`episode/examples/dt_check.rs`).
+pub const PHYSICS_STEP_RANGE_S: (f64, f64) = (0.0005, 0.005);
+
 /// Default physics step: a quarter of the fastest sensor's period, rounded down to
 /// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
 /// 5 ms). The quasi-static model is stable at any of these. Under the ALC, seeds

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
 use loader_gym_episode::{Randomisation, StudySetup};
-use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve};
+use loader_gym_plant::{MACHINE_PRESETS, PHYSICS_STEP_RANGE_S, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve};
 
 use crate::gym::action::ActionLayout;
 use crate::gym::error::{GymError, echo};
@@ -140,10 +140,6 @@ pub const VARIABILITY_FIELDS: [&str; 6] = [
     "heterogeneity_variability",
     "sensor_variability",
 ];
-
-/// Physics steps a config may ask for [s]: from a quarter of the R520S's default
-/// to the ST14's default, the range the plant's model was checked over.
-pub const PHYSICS_STEP_RANGE_S: (f64, f64) = (0.0005, 0.005);
 
 /// Sets the plant's physics step from a request's field (0 for the machine's
 /// default); the error names the field and the allowed range. Before the free-air
