@@ -7,10 +7,9 @@
 
 mod common;
 
-use common::{baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
+use common::{assert_invalid, baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
-use tonic::Code;
 
 fn r520s(physics_step_s: f64) -> EnvConfig {
     EnvConfig { machine: "r520s".into(), physics_step_s, ..st14(AutoresetMode::Disabled) }
@@ -22,12 +21,7 @@ async fn the_physics_step_is_checked_unset_is_the_machines_own_and_a_set_one_rea
     let mut c = client(&s).await;
     for bad in [-0.002, 0.0004, 0.0051, 0.01, f64::NAN, f64::INFINITY] {
         let e = c.get_spec(r520s(bad)).await.unwrap_err();
-        assert!(
-            e.code() == Code::InvalidArgument
-                && e.message() == format!("config.physics_step_s = {bad}: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]"),
-            "{}",
-            e.message()
-        );
+        assert_invalid(&e, &format!("config.physics_step_s = {bad}: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]"));
     }
     // The piles with bodies keep the machine's own step.
     for pile_model in ["rocks", "multiscale"] {
@@ -66,12 +60,7 @@ async fn evaluate_takes_the_physics_step_and_gives_what_the_harness_gives() {
     let mut c = client(&s).await;
     let req = |physics_step_s: f64| pb::EvaluateRequest { physics_step_s, ..r520s_case2_evaluation() };
     let e = c.evaluate(req(0.02)).await.unwrap_err();
-    assert!(
-        e.code() == Code::InvalidArgument
-            && e.message() == "physics_step_s = 0.02: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]",
-        "{}",
-        e.message()
-    );
+    assert_invalid(&e, "physics_step_s = 0.02: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]");
     let got = evaluate_all(&mut c, req(0.004)).await.unwrap();
     let want = r520s_case2_harness(|p| p.dt_s = 0.004);
     let default = r520s_case2_harness(|_| {});

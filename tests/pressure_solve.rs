@@ -6,10 +6,9 @@
 
 mod common;
 
-use common::{baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
+use common::{assert_invalid, baseline_dig, client, evaluate_all, r520s_case2_evaluation, r520s_case2_harness, st14, start};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
-use tonic::Code;
 
 #[tokio::test]
 async fn the_pressure_solve_is_checked_unset_is_bracketed_and_newton_reaches_the_plant() {
@@ -18,12 +17,7 @@ async fn the_pressure_solve_is_checked_unset_is_bracketed_and_newton_reaches_the
     for bad in ["secant", "Newton", " newton"] {
         let config = EnvConfig { pressure_solve: bad.into(), ..st14(AutoresetMode::NextStep) };
         let e = c.get_spec(config).await.unwrap_err();
-        assert!(
-            e.code() == Code::InvalidArgument
-                && e.message() == format!("config.pressure_solve = {bad:?}: allowed bracketed, newton (\"\" for bracketed)"),
-            "{}",
-            e.message()
-        );
+        assert_invalid(&e, &format!("config.pressure_solve = {bad:?}: allowed bracketed, newton (\"\" for bracketed)"));
     }
     for machine in ["r520s", "st14"] {
         let config = |solve: &str| EnvConfig { machine: machine.into(), pressure_solve: solve.into(), ..st14(AutoresetMode::Disabled) };
@@ -47,11 +41,7 @@ async fn evaluate_takes_the_pressure_solve_and_gives_what_the_harness_gives() {
     let mut c = client(&s).await;
     let req = |solve: &str| pb::EvaluateRequest { pressure_solve: solve.into(), ..r520s_case2_evaluation() };
     let e = c.evaluate(req("bisect")).await.unwrap_err();
-    assert!(
-        e.code() == Code::InvalidArgument && e.message() == "pressure_solve = \"bisect\": allowed bracketed, newton (\"\" for bracketed)",
-        "{}",
-        e.message()
-    );
+    assert_invalid(&e, "pressure_solve = \"bisect\": allowed bracketed, newton (\"\" for bracketed)");
     let got = evaluate_all(&mut c, req("newton")).await.unwrap();
     let bracketed = r520s_case2_harness(|_| {});
     let want = r520s_case2_harness(|p| p.pressure_solve = loader_gym_plant::PressureSolve::Newton);

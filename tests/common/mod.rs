@@ -263,3 +263,8 @@ pub async fn raw_stream_at(
     let path = http::uri::PathAndQuery::try_from(path.to_string()).unwrap();
     g.streaming(tonic::Request::new(messages), path, Raw).await.map(|r| r.into_inner())
 }
+
+/// Asserts `e` is INVALID_ARGUMENT with exactly the message `want`.
+pub fn assert_invalid(e: &tonic::Status, want: &str) {
+    assert!(e.code() == tonic::Code::InvalidArgument && e.message() == want, "{:?}: {} (wanted {want})", e.code(), e.message());
+}
