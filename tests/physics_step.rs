@@ -50,6 +50,7 @@ async fn the_physics_step_is_checked_unset_is_the_machines_own_and_a_set_one_rea
     // 4 ms reaches the plant: other bits, the same kind of dig.
     let coarse = baseline_dig(&mut c, r520s(0.004), 7).await;
     assert_ne!(unset.0, coarse.0, "r520s: a 4 ms step changed no bit");
+    assert_eq!(coarse, baseline_dig(&mut c, r520s(0.004), 7).await, "r520s at 4 ms: the same seed gave another dig");
     assert!(unset.1.is_empty() && coarse.1.is_empty(), "the dig failed: {:?} {:?}", unset.1, coarse.1);
     assert!(unset.2 > 100.0 && (coarse.2 - unset.2).abs() < 0.05 * unset.2, "weighed {} kg at 2 ms and {} kg at 4 ms", unset.2, coarse.2);
 }
