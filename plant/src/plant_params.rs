@@ -57,7 +57,9 @@ pub struct PlantParams {
     /// policy (`episode/examples/free_air.rs`): whole episodes 1.0-1.9x faster; every
     /// policy's mean td, Wd and Md within 1.2 % (halving `dt_s` moves them up to 1.1 %
     /// on the ST14, 2.3 % on the R520S); success equal on the ST14 and within one dig
-    /// of 64 on the R520S but for Case 1 (47 against 50; at half `dt_s` 50).
+    /// of 64 on the R520S but for Case 1 (47 against 50; at half `dt_s` 50). Over
+    /// 1,000 seeds (`episode/examples/dt_check.rs`) halving the R520S's `dt_s` moves
+    /// its means by at most 0.27 %, free-air steps of 4 by at most 1.1 % (`default_dt`).
     #[serde(default = "one_step")]
     pub free_air_steps: usize,
     /// How the supply finds its pressure (`PressureSolve`): bracketed (the default) or
