@@ -78,19 +78,15 @@ for _machine, _name in (("st14", "ST14"), ("r520s", "R520S")):
         for _pile, _pname in (("reduced", ""), ("rocks", "Rocks-")):
             # The rock-pile ids: rigid fragments in rapier3d, about 3x real time per env.
             kwargs = {"machine": _machine, "task": _task, **({"pile_model": "rocks"} if _pile == "rocks" else {})}
-            for _version, _learnable in ((1, {"observation_scaling": "raw"}), (2, V2), (3, V3), (4, V4), (5, V5)):
+            _versions = [(1, {"observation_scaling": "raw"}), (2, V2), (3, V3), (4, V4), (5, V5)]
+            if _machine == "r520s" and _pile == "reduced":
+                _versions.append((6, V6))
+            for _version, _learnable in _versions:
                 register(
                     id=f"LoaderGym/{_name}-{_pname}{_tname}-v{_version}",
                     entry_point="loader_gym.env:LoaderGymEnv",
                     vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
                     kwargs={**kwargs, **_learnable},
-                )
-            if _machine == "r520s" and _pile == "reduced":
-                register(
-                    id=f"LoaderGym/{_name}-{_tname}-v6",
-                    entry_point="loader_gym.env:LoaderGymEnv",
-                    vector_entry_point="loader_gym.vector:LoaderGymVectorEnv",
-                    kwargs={**kwargs, **V6},
                 )
 
 __all__ = ["ComparisonError", "compare", "protocol", "Connection", "LoaderGymEnv", "LoaderGymVectorEnv", "SB3VecEnv", "LoaderGymError", "ProtocolMismatch", "ServerNotFound", "ServerUnavailable", "V2", "V3", "V4", "V5", "V6", "VERSION", "evaluate", "score"]
