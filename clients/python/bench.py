@@ -4,7 +4,8 @@ v5 and v6 ids' settings) and the SB3 VecEnv
 adapter over 256, in alternating rounds; the 256-env vector env following the ALC
 with the v3 ids' settings against the v4 ids' (free-air steps) in alternating
 rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per batch between
-steps, on the CPU and on an accelerator) with synchronous steps against
+steps, on the CPU and on an accelerator, whose actions explore as a new policy's
+do) with synchronous steps against
 EnvPool-style asynchronous ones over 2 and 3 times the batch's envs, in alternating
 rounds, with the best any overlap could give on this host's cores; then the time of
 one rgb_array frame (`env.render()`, the Render RPC and the array) mid-dig, median
@@ -257,6 +258,7 @@ class Policy:
         rng = np.random.default_rng(0)
         self.w = rng.standard_normal((256, 256)).astype(np.float32) / 16
         self.x = rng.standard_normal((64, 256)).astype(np.float32)
+        self.explore = Exploring()
         self.reps = 1
         self.reps = max(1, round(seconds * 1e3 / median_call_ms(lambda _: self._work(), None)))
         self.call_ms = median_call_ms(self, np.zeros((128, 14), dtype=np.float32))
@@ -269,7 +271,7 @@ class Policy:
 
     def __call__(self, obs):
         self._work()
-        return constant_actions(obs)
+        return self.explore(obs)
 
 
 class AcceleratorPolicy:
@@ -280,6 +282,7 @@ class AcceleratorPolicy:
     name = "inference on an accelerator (the CPU free while it runs)"
 
     def __init__(self, seconds: float):
+        self.explore = Exploring()
         # time.sleep overshoots by tens of microseconds: aim so the median call lasts `seconds`.
         self.sleep_s = seconds
         over = median_call_ms(self, np.zeros((1, 1), dtype=np.float32)) * 1e-3 - seconds
@@ -289,12 +292,23 @@ class AcceleratorPolicy:
 
     def __call__(self, obs):
         time.sleep(self.sleep_s)
-        return constant_actions(obs)
+        return self.explore(obs)
 
 
-def constant_actions(obs):
-    """The stand-in policies' actions: 0.5 for every env."""
-    return np.full((obs.shape[0], 1), 0.5, dtype=np.float32)
+class Exploring:
+    """The stand-in policies' actions: uniform in [-1, 1] for each env, from a seeded
+    generator, as a new policy's exploration spreads them. One action for every env
+    (0.5, as these loops once sent) keeps the envs' episodes in step: of 128 envs
+    over 2,500 steps, 25 % of the episodes ended in steps where 5 or more ended
+    (up to 8 at once), against 1 % with these, so every few hundred steps one batch
+    held several weighings and resets (a sync step's p99 5.7 ms against its p50
+    0.95 ms), which no learner's envs do for long."""
+
+    def __init__(self):
+        self.rng = np.random.default_rng(0)
+
+    def __call__(self, obs):
+        return self.rng.uniform(-1.0, 1.0, size=(obs.shape[0], 1)).astype(np.float32)
 
 
 def cpu_s(pid):

@@ -1,7 +1,9 @@
 //! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
 //! dig on one core (drive in, curl at full valve once the boom force rises, lift),
 //! for both presets (each at its default step, the ST14 also at 2 ms and the R520S
-//! at the 4 ms of its -v6 ids), with the median over repeated runs. Each run is taken twice in
+//! at the 4 ms of its -v6 ids), and each machine's plant as its current env ids
+//! set it (the ST14's -v5, the R520S's -v6: Newton's supply solve, free-air steps),
+//! with the median over repeated runs. Each run is taken twice in
 //! alternation, with steps at rest (`plant/src/rest.rs`, the default) and with every
 //! step taken whole, so what resting adds shows beside the share of the dig it
 //! rests: the ST14 holds its boom against the stop for the dig's last seconds, the
@@ -11,7 +13,7 @@
 
 use std::time::Instant;
 
-use loader_gym_plant::{AnyPile, Plant, PlantParams, machine_preset, pile_preset};
+use loader_gym_plant::{AnyPile, Plant, PlantParams, PressureSolve, machine_preset, pile_preset};
 
 const SIM_S: f64 = 30.0;
 const CONTROL_DT: f64 = 0.02;
@@ -23,20 +25,29 @@ use common::{median, scripted_dig};
 fn main() {
     println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
     println!(
-        "| machine | pile | dt ms | physics steps | steps at rest | wall ms (median) | wall ms (min) | real-time factor (median) | every step whole: real-time factor (median) | payload kg |"
+        "| machine | pile | plant | dt ms | physics steps | steps at rest | wall ms (median) | wall ms (min) | real-time factor (median) | every step whole: real-time factor (median) | payload kg |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     // Each machine at its default step; the ST14 also at 2 ms, like the R520S, and
-    // the R520S also at the 4 ms of its -v6 ids.
-    for (machine, pile, dt) in [
-        ("st14", "drift165_granite", None),
-        ("st14", "drift165_granite", Some(0.002)),
-        ("r520s", "queens_limestone", None),
-        ("r520s", "queens_limestone", Some(0.004)),
+    // the R520S also at the 4 ms of its -v6 ids; then each as its current ids set
+    // the plant: (step, free-air steps, Newton's solve).
+    for (machine, pile, ids, dt, free_air, newton) in [
+        ("st14", "drift165_granite", "default", None, None, false),
+        ("st14", "drift165_granite", "default", Some(0.002), None, false),
+        ("r520s", "queens_limestone", "default", None, None, false),
+        ("r520s", "queens_limestone", "default", Some(0.004), None, false),
+        ("st14", "drift165_granite", "-v5 ids", None, Some(4), true),
+        ("r520s", "queens_limestone", "-v6 ids", Some(0.004), Some(2), true),
     ] {
         let mut params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
         if let Some(dt) = dt {
             params.dt_s = dt;
+        }
+        if let Some(k) = free_air {
+            params.free_air_steps = k;
+        }
+        if newton {
+            params.pressure_solve = PressureSolve::Newton;
         }
         let steps = (SIM_S / params.dt_s).round() as u64;
         let mut plant = Plant::new(params, 1).unwrap();
@@ -60,7 +71,7 @@ fn main() {
         let med = median(walls.clone());
         let min = walls.iter().cloned().fold(f64::INFINITY, f64::min);
         println!(
-            "| {machine} | {pile} | {} | {steps} | {rested} | {:.2} | {:.2} | {:.0}x | {:.0}x | {payload:.0} |",
+            "| {machine} | {pile} | {ids} | {} | {steps} | {rested} | {:.2} | {:.2} | {:.0}x | {:.0}x | {payload:.0} |",
             plant.params().dt_s * 1e3,
             med * 1e3,
             min * 1e3,
