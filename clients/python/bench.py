@@ -7,7 +7,8 @@ rounds; a PPO-shaped loop (a policy forward pass of about 1 ms per batch between
 steps, on the CPU and on an accelerator, whose actions explore as a new policy's
 do) with synchronous steps against
 EnvPool-style asynchronous ones over 2 and 3 times the batch's envs, in alternating
-rounds, with the best any overlap could give on this host's cores; then the time of
+rounds, with the best an overlap of the synchronous loop's costs could give on this
+host's cores; then the time of
 one rgb_array frame (`env.render()`, the Render RPC and the array) mid-dig, median
 and range over 5 rounds of 50 frames; then what a connection costs: to a running
 server, and with an embedded server started and stopped (alternating, median and
@@ -329,9 +330,10 @@ def ppo_shaped(address, policy, server_pid=None, batch=128, rounds=7, seconds=1.
     k in `depths` (`recv -> policy -> send`): the same policy call per `batch`
     env-steps, but the server steps the other envs while the policy runs. Alternating
     rounds. With the server's PID (an embedded server), also the CPU each side spends
-    per policy call, and the best any overlap could give on this host's cores: the
-    synchronous loop's wall over the larger of the client's serial time (its CPU and
-    the policy's wait) and all the CPU spread over every core."""
+    per policy call, and the best an overlap of the synchronous loop's costs could
+    give on this host's cores: its wall over the larger of the client's serial time
+    (its CPU and the policy's wait) and all the CPU spread over every core. An
+    asynchronous loop that spends less CPU a call than the synchronous one can pass it."""
     sync = LoaderGymVectorEnv(batch, "st14", address=address)
     pools = {k: LoaderGymVectorEnv(k * batch, "st14", address=address, batch_size=batch) for k in depths}
     obs, _ = sync.reset(seed=1)
@@ -387,7 +389,7 @@ def ppo_shaped(address, policy, server_pid=None, batch=128, rounds=7, seconds=1.
         # The client's part is serial (its CPU and the policy's wait, each call); all
         # the CPU shares the cores. No overlap can beat the larger of the two.
         bound = [w / max(c + policy.wait_ms, (c + sv) / cores) for w, c, sv in costs["sync"]]
-        print(f"| best any overlap could give: sync wall / max(client CPU + policy wait, all CPU / {cores} cores), median (min-max) | {spread(bound, '{:.2f}x')} | | |")
+        print(f"| best an overlap of the synchronous loop's costs could give: sync wall / max(client CPU + policy wait, all CPU / {cores} cores), median (min-max) | {spread(bound, '{:.2f}x')} | | |")
     sync.close()
     for pool in pools.values():
         pool.close()
