@@ -26,11 +26,11 @@ async fn the_physics_step_is_checked_unset_is_the_machines_own_and_a_set_one_rea
     // The piles with bodies keep the machine's own step.
     for pile_model in ["rocks", "multiscale"] {
         let e = c.get_spec(EnvConfig { pile_model: pile_model.into(), ..r520s(0.004) }).await.unwrap_err();
-        assert_eq!(
-            e.message(),
-            format!(
+        assert_invalid(
+            &e,
+            &format!(
                 "config.physics_step_s = 0.004: allowed 0 (the machine's default, 0.002 s) with pile_model {pile_model}; another step only with the reduced pile"
-            )
+            ),
         );
         c.get_spec(EnvConfig { pile_model: pile_model.into(), ..r520s(0.0) }).await.unwrap();
     }

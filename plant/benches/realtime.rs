@@ -23,7 +23,9 @@ mod common;
 use common::{median, scripted_dig};
 
 fn main() {
-    println!("plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core, each machine's default dt");
+    println!(
+        "plant real-time factor, {SIM_S} s dig, {RUNS} runs each, one core: each machine's default plant, other steps, and its current ids' plant"
+    );
     println!(
         "| machine | pile | plant | dt ms | physics steps | steps at rest | wall ms (median) | wall ms (min) | real-time factor (median) | every step whole: real-time factor (median) | payload kg |"
     );

@@ -146,6 +146,13 @@ fn fastest_sensor_hz(machine: &MachineParams) -> f64 {
 /// checked over (`episode/examples/dt_check.rs`).
 pub const PHYSICS_STEP_RANGE_S: (f64, f64) = (0.0005, 0.005);
 
+/// Whether a config may ask for the physics step `dt_s` [s]: within
+/// `PHYSICS_STEP_RANGE_S` (a NaN is not).
+pub fn physics_step_allowed(dt_s: f64) -> bool {
+    let (lo, hi) = PHYSICS_STEP_RANGE_S;
+    (lo..=hi).contains(&dt_s)
+}
+
 /// Default physics step: a quarter of the fastest sensor's period, rounded down to
 /// whole milliseconds, within [1, 5] ms (R520S, 107 Hz pressures: 2 ms; ST14, 50 Hz:
 /// 5 ms). The quasi-static model is stable at any of these. Under the ALC, seeds

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use indicatif::{ProgressBar, ProgressStyle};
 use loader_gym_controllers::{Alc, DigLaw, DigMetrics};
 use loader_gym_episode::{EpisodeOptions, TraceRow, run_batch, run_episode};
-use loader_gym_plant::{PHYSICS_STEP_RANGE_S, PlantConfig, PlantParams};
+use loader_gym_plant::{PHYSICS_STEP_RANGE_S, PlantConfig, PlantParams, physics_step_allowed};
 
 use crate::study::{Experiment, Study, Variant};
 
@@ -88,10 +88,10 @@ pub fn validate(study: &Study) -> Result<(), StudyError> {
     if !(1..=100_000).contains(&study.episodes) {
         return Err(invalid("episodes".into(), format!("{} is out of range: allowed 1 to 100000", study.episodes)));
     }
-    let (lo, hi) = PHYSICS_STEP_RANGE_S;
     if let Some(dt) = study.physics_step_s
-        && !(dt.is_finite() && (lo..=hi).contains(&dt))
+        && !physics_step_allowed(dt)
     {
+        let (lo, hi) = PHYSICS_STEP_RANGE_S;
         return Err(invalid("physics_step_s".into(), format!("{dt} is out of range: allowed {lo} to {hi}")));
     }
     if study.experiment.is_empty() {

@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
 use loader_gym_episode::{Randomisation, StudySetup};
-use loader_gym_plant::{MACHINE_PRESETS, PHYSICS_STEP_RANGE_S, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve};
+use loader_gym_plant::{
+    MACHINE_PRESETS, PHYSICS_STEP_RANGE_S, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve, physics_step_allowed,
+};
 
 use crate::gym::action::ActionLayout;
 use crate::gym::error::{GymError, echo};
@@ -158,8 +160,8 @@ pub fn set_physics_step(plant: &mut PlantParams, requested: f64) -> Result<(), S
             plant.pile_model.name()
         ));
     }
-    let (lo, hi) = PHYSICS_STEP_RANGE_S;
-    if !(requested.is_finite() && (lo..=hi).contains(&requested)) {
+    if !physics_step_allowed(requested) {
+        let (lo, hi) = PHYSICS_STEP_RANGE_S;
         return Err(format!("physics_step_s = {requested}: allowed 0 (the machine's default, {} s) or [{lo}, {hi}]", plant.dt_s));
     }
     plant.dt_s = requested;
