@@ -333,7 +333,9 @@ def ppo_shaped(address, policy, server_pid=None, batch=128, rounds=7, seconds=1.
     per policy call, and the best an overlap of the synchronous loop's costs could
     give on this host's cores: its wall over the larger of the client's serial time
     (its CPU and the policy's wait) and all the CPU spread over every core. An
-    asynchronous loop that spends less CPU a call than the synchronous one can pass it."""
+    asynchronous loop can pass it: it may spend less CPU a call than the synchronous
+    one, and part of its client CPU (the recv's answer decoded on the session's reader
+    thread) runs while the policy does, off the serial path the bound assumes."""
     sync = LoaderGymVectorEnv(batch, "st14", address=address)
     pools = {k: LoaderGymVectorEnv(k * batch, "st14", address=address, batch_size=batch) for k in depths}
     obs, _ = sync.reset(seed=1)

@@ -3,12 +3,26 @@ arrays against a real server: the same trajectories as synchronous steps, envs
 returned in the order they finished, misuse refused with a message, the stream
 still serving."""
 
+import threading
+
 import numpy as np
 import pytest
 
 from loader_gym import LoaderGymError, LoaderGymVectorEnv, SB3VecEnv
 
 SHORT = {"episode_time_limit_s": 2.0}
+
+
+def session_readers() -> list:
+    """The Session reader threads alive now."""
+    return [t for t in threading.enumerate() if t.name == "loader-gym-session-reader"]
+
+
+def recv_and_send_zeros(env, times: int):
+    """`times` recvs, each answered with a send of zero actions for its envs."""
+    for _ in range(times):
+        info = env.recv()[4]
+        env.send(np.zeros((len(info["env_id"]), 1), dtype=np.float32), info["env_id"])
 
 
 def action(env: int, t: int) -> np.ndarray:
@@ -57,30 +71,32 @@ def test_send_and_recv_follow_the_synchronous_trajectories(address):
     pool.close()
 
 
+def same_infos(a: dict, b: dict):
+    """Two vector-env info dicts hold the same keys and values (final infos too)."""
+    assert a.keys() == b.keys()
+    for k in a:
+        if k in ("final_info", "final_obs"):
+            for x, y in zip(a[k], b[k]):
+                if isinstance(x, dict):
+                    assert x.keys() == y.keys() and all(np.array_equal(x[j], y[j]) or x[j] == y[j] for j in x if x[j] is not None), k
+                else:
+                    assert np.array_equal(x, y), k
+        else:
+            assert np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f"), k
+
+
 def test_packed_infos_equal_plain_ones(address):
     packed = LoaderGymVectorEnv(3, "st14", address=address, autoreset="same_step", **SHORT)
     plain = LoaderGymVectorEnv(3, "st14", address=address, autoreset="same_step", **SHORT)
     plain._b.packed = False
     plain._b.asynchronous = False  # unary steps with repeated fields: the reference
 
-    def same(a, b):
-        assert a.keys() == b.keys()
-        for k in a:
-            if k in ("final_info", "final_obs"):
-                for x, y in zip(a[k], b[k]):
-                    if isinstance(x, dict):
-                        assert x.keys() == y.keys() and all(np.array_equal(x[j], y[j]) or x[j] == y[j] for j in x if x[j] is not None), k
-                    else:
-                        assert np.array_equal(x, y), k
-            else:
-                assert np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f"), k
-
-    same(packed.reset(seed=4)[1], plain.reset(seed=4)[1])
+    same_infos(packed.reset(seed=4)[1], plain.reset(seed=4)[1])
     ended = 0
     for t in range(60):
         acts = np.stack([action(e, t) for e in range(3)])
         a, b = packed.step(acts), plain.step(acts)
-        same(a[4], b[4])
+        same_infos(a[4], b[4])
         ended += int(a[2].any() or a[3].any())
     assert ended, "no episode ended: final infos not compared"
     packed.close()
@@ -139,17 +155,11 @@ def test_sb3_step_async_and_step_wait_send_and_receive_and_match_step(address):
 
 
 def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_the_env(address):
-    import threading
-
-    def readers():
-        return [t for t in threading.enumerate() if t.name == "loader-gym-session-reader"]
-
+    readers = session_readers
     before = len(readers())
     env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=2)
     env.async_reset(seed=5)
-    for _ in range(3):  # the reset's observations, no server call
-        obs, _, _, _, info = env.recv()
-        env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
+    recv_and_send_zeros(env, 3)  # the reset's observations, no server call
     # The first send opened the stream, and with it its reader.
     assert not env._b._ahead and len(readers()) == before + 1
     obs, _, _, _, info = env.recv()
@@ -297,3 +307,53 @@ def test_random_sequences_of_recvs_and_sends_with_failures_stay_in_step(address)
         assert errors == bad and not env._b._ahead and env._b.session is not None, (trial, n, batch, errors, bad)
         env.step(np.zeros((n, 1), dtype=np.float32))
         env.close()
+
+
+def test_recvs_decoded_on_the_reader_thread_equal_those_the_caller_decodes(address):
+    on = []
+    pools, caller_decodes = [], [0, 0]
+    for k in range(2):
+        p = LoaderGymVectorEnv(6, "st14", address=address, autoreset="same_step", batch_size=2, **SHORT)
+        if k == 0:
+            d = p._b.decode
+            p._b.decode = lambda r, d=d: (on.append(threading.current_thread().name), d(r))[1]
+        else:
+            p._b.decode = None  # every answer decoded by the caller: the reference
+        result = p._result
+        p._result = lambda r, n, k=k, result=result: (caller_decodes.__setitem__(k, caller_decodes[k] + 1), result(r, n))[1]
+        p.async_reset(seed=7)
+        pools.append(p)
+    ended = 0
+    for t in range(90):
+        a, b = pools[0].recv(), pools[1].recv()
+        for x, y in zip(a[:4], b[:4]):
+            assert np.array_equal(x, y), f"recv {t}"
+        same_infos(a[4], b[4])
+        ended += int("final_info" in a[4])
+        ids = a[4]["env_id"]
+        acts = np.stack([action(int(e), t) for e in ids])
+        pools[0].send(acts, ids)
+        pools[1].send(acts, ids)
+    assert ended, "no episode ended: final infos not compared"
+    # The first three recvs are the reset's observations, read without the server.
+    assert caller_decodes == [0, 87], "every answer of the first env was decoded on its reader thread"
+    assert len(on) >= 87 and set(on) == {"loader-gym-session-reader"}
+    for p in pools:
+        p.close()
+
+
+def test_a_dropped_env_in_the_middle_of_asynchronous_steps_ends_its_reader_thread(address):
+    import gc
+
+    before = set(session_readers())
+    env = LoaderGymVectorEnv(4, "st14", address=address, batch_size=2)
+    env.async_reset(seed=3)
+    recv_and_send_zeros(env, 6)
+    # This env's reader, whatever other tests' readers do meanwhile.
+    (mine,) = set(session_readers()) - before
+    assert env._b.in_flight == 4 and env._b._ahead
+    # Nothing the reader thread holds (its decoder included) keeps the env alive.
+    del env
+    gc.collect()
+    mine.join(timeout=10)
+    assert not mine.is_alive(), "the dropped env's reader thread still runs"

@@ -42,13 +42,23 @@ def _error(e: grpc.RpcError) -> LoaderGymError:
     return LoaderGymError(e.code(), e.details())
 
 
-def _read_all(responses, inbox: queue.SimpleQueue, asked: queue.SimpleQueue):
+def _read_all(responses, inbox: queue.SimpleQueue, asked: queue.SimpleQueue, decode):
     """The reader thread: the stream's next message into `inbox` each time one is
-    asked for (one per request put), then the error that ended the stream. It holds
-    no reference to the Session, which an abandoned Session's finalizer needs."""
+    asked for (one per request put), then the error that ended the stream. A recv's
+    answer goes with `decode` of it when there is a `decode` and it succeeds (the
+    caller decodes again, and sees the error, when it fails). It holds no reference
+    to the Session, which an abandoned Session's finalizer needs, nor may `decode`."""
     try:
         while asked.get():
-            inbox.put(next(responses))
+            m = next(responses)
+            decoded = None
+            if decode is not None and m.WhichOneof("response") == "recv":
+                r = m.recv
+                try:
+                    decoded = (r, decode(r))
+                except Exception:  # noqa: BLE001
+                    decoded = None
+            inbox.put((m, decoded))
     except StopIteration:
         inbox.put(ServerUnavailable("session: the stream ended"))
     except grpc.RpcError as e:
@@ -85,14 +95,23 @@ class Session:
     in each of 3 runs when the caller read). The caller waits on a queue, where an
     interrupt is safe."""
 
-    def __init__(self, conn):
+    def __init__(self, conn, decode=None):
+        """`decode`, when given, is applied on the reader thread to each recv's answer
+        (a StepResponse) as it arrives, so that the work is done while the caller
+        computes; `decoded` hands its result over. It must hold no reference to the
+        Session or its owner (the reader thread would keep them alive)."""
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
         self._responses = conn.stub.Session(iter(self._requests.get, _END))
         # True for each message the reader thread is to read; False ends it.
         self._asked: queue.SimpleQueue = queue.SimpleQueue()
-        # The reader thread's messages; the error that ended the stream, once seen.
+        # The reader thread's messages, each with its answer's decoding or None; the
+        # error that ended the stream, once seen.
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
-        threading.Thread(target=_read_all, args=(self._responses, self._inbox, self._asked), name="loader-gym-session-reader", daemon=True).start()
+        threading.Thread(
+            target=_read_all, args=(self._responses, self._inbox, self._asked, decode), name="loader-gym-session-reader", daemon=True
+        ).start()
+        # The last recv answer read with its decoding, until `decoded` takes it.
+        self._decoded = None
         # An abandoned session still ends its stream (and grpc's thread feeding it).
         self._end = weakref.finalize(self, _end, self._requests, self._asked)
         # What each request put and not yet answered is, in order: "send", or
@@ -104,10 +123,19 @@ class Session:
     def _next(self) -> pb.SessionResponse:
         if self._ended is None:
             got = self._inbox.get()
-            if isinstance(got, pb.SessionResponse):
-                return got
+            if isinstance(got, tuple):
+                message, decoded = got
+                if decoded is not None:
+                    self._decoded = decoded
+                return message
             self._ended = got
         raise self._ended
+
+    def decoded(self, r: pb.StepResponse):
+        """The reader thread's `decode` of the recv answer `r`, if it made one
+        (taken once), else None."""
+        d, self._decoded = self._decoded, None
+        return d[1] if d is not None and d[0] is r else None
 
     @staticmethod
     def _unwrap(r: pb.SessionResponse, want: str):

@@ -10,6 +10,7 @@ Arrays come packed from the server (little-endian bytes) and are read with
 from __future__ import annotations
 
 import collections
+import functools
 
 import grpc
 import numpy as np
@@ -30,6 +31,8 @@ class _Batch:
     def __init__(self, owner: str, num_envs: int, machine: str, task: str, address: str | None, autoreset: str, config: dict):
         # What `close` reads, set before anything can fail.
         self.conn, self.session = None, None
+        # What the Session's reader thread makes of each recv's answer (`Session`), if anything.
+        self.decode = None
         token, tls_roots = config.pop("token", None), config.pop("tls_roots", None)
         check_keywords(owner, config)
         if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
@@ -112,8 +115,12 @@ class _Batch:
     def _stream(self) -> Session:
         """The Session stream, opened on first use and after one was given up."""
         if self.session is None:
-            self.session = Session(self.conn)
+            self.session = Session(self.conn, decode=self.decode)
         return self.session
+
+    def decoded(self, r: pb.StepResponse):
+        """The Session's reader thread's `decode` of the recv answer `r`, or None."""
+        return self.session.decoded(r) if self.session is not None else None
 
     def _on_stream(self, work):
         """`work()`, which uses the stream and this handle's bookkeeping of it. An
@@ -301,6 +308,11 @@ class LoaderGymVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self._render_size = size_pair(render_size)
         self._b = _Batch(type(self).__name__, num_envs, machine, task, address, autoreset, config)
+        # A recv's answer decoded on the Session's reader thread: the arrays and infos
+        # are ready when the policy returns (1.04-1.08x the EnvPool loop's env-steps
+        # per second over 256 and 384 envs). A partial of a module function, so that
+        # the reader thread holds no reference to this env.
+        self._b.decode = functools.partial(_recv_result, obs_len=self._b.obs_len, act_len=self._b.act_len)
         self.num_envs = num_envs
         self.batch_size = num_envs if batch_size is None else batch_size
         # async_reset's observations not yet handed out by recv, and the last recv's envs.
@@ -326,18 +338,7 @@ class LoaderGymVectorEnv(VectorEnv):
         return self._result(self._b.step(actions), self.num_envs)
 
     def _result(self, r, n: int):
-        obs, rewards, terminated, truncated, has_final, final = step_arrays(r, n, self._b.obs_len)
-        columns, final_columns = info_columns(r, n)
-        infos = info_arrays(r.info, n, self._b.act_len, columns)
-        if final_columns is not None and has_final.any():
-            infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
-            ended = np.flatnonzero(has_final)
-            final_infos = np.full(n, None, dtype=object)
-            for i, d in zip(ended, info_dicts(r.final_info, n, self._b.act_len, final_columns, ended)):
-                final_infos[i] = d
-            infos["final_info"] = final_infos
-            infos["_final_obs"] = has_final.copy()
-        return obs, rewards, terminated, truncated, infos
+        return step_result(r, n, self._b.obs_len, self._b.act_len)
 
     def async_reset(self, *, seed: int | None = None, options: dict | None = None):
         """Resets every env; the following `recv()`s return their first observations,
@@ -368,7 +369,9 @@ class LoaderGymVectorEnv(VectorEnv):
             raise RuntimeError("recv: no envs are sent and not yet received; call async_reset() or send() first")
         r = self._b.recv(min(self.batch_size, self._b.in_flight), ahead=self.batch_size)
         n = len(r.env_ids)
-        obs, rewards, terminated, truncated, infos = self._result(r, n)
+        # Mostly decoded already, on the Session's reader thread while the policy ran.
+        got = self._b.decoded(r)
+        obs, rewards, terminated, truncated, infos = got if got is not None else self._result(r, n)
         self._last_ids = np.array(r.env_ids, dtype=np.int32)
         infos["env_id"] = self._last_ids
         return obs, rewards, terminated, truncated, infos
@@ -380,3 +383,25 @@ class LoaderGymVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         self._b.close()
+
+
+def step_result(r, n: int, obs_len: int, act_len: int):
+    """(obs, rewards, terminated, truncated, infos) of a step or recv response over
+    n envs, in the vector env's layout."""
+    obs, rewards, terminated, truncated, has_final, final = step_arrays(r, n, obs_len)
+    columns, final_columns = info_columns(r, n)
+    infos = info_arrays(r.info, n, act_len, columns)
+    if final_columns is not None and has_final.any():
+        infos["final_obs"] = np.array([final[i] if has_final[i] else None for i in range(n)], dtype=object)
+        ended = np.flatnonzero(has_final)
+        final_infos = np.full(n, None, dtype=object)
+        for i, d in zip(ended, info_dicts(r.final_info, n, act_len, final_columns, ended)):
+            final_infos[i] = d
+        infos["final_info"] = final_infos
+        infos["_final_obs"] = has_final.copy()
+    return obs, rewards, terminated, truncated, infos
+
+
+def _recv_result(r, obs_len: int, act_len: int):
+    """`step_result` of a recv's answer (its envs are its `env_ids`)."""
+    return step_result(r, len(r.env_ids), obs_len, act_len)
