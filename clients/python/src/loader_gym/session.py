@@ -12,7 +12,9 @@ message when asked for it, so a reader thread asks for each message as soon as i
 request is put and queues it: without it the answer waits for the ask, and a recv
 put ahead saved nothing (0.96x in an EnvPool loop; 1.38-1.40x with it). The same
 thread keeps grpcio's reads off the caller's thread, where an interrupt could break
-the channel (`Session`).
+the channel (`Session`), and can decode a recv's answer as it arrives (`decode`), so
+that the caller finds it ready (1.04-1.09x in an EnvPool loop with the policy on an
+accelerator).
 
 An interrupt while a call is under way (Ctrl-C, an exception from a signal handler)
 gives the stream up (`Session._whole`): its state is unknown, and the owner opens a

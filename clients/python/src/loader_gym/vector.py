@@ -309,7 +309,7 @@ class LoaderGymVectorEnv(VectorEnv):
         self._render_size = size_pair(render_size)
         self._b = _Batch(type(self).__name__, num_envs, machine, task, address, autoreset, config)
         # A recv's answer decoded on the Session's reader thread: the arrays and infos
-        # are ready when the policy returns (1.04-1.08x the EnvPool loop's env-steps
+        # are ready when the policy returns (1.04-1.09x the EnvPool loop's env-steps
         # per second over 256 and 384 envs). A partial of a module function, so that
         # the reader thread holds no reference to this env.
         self._b.decode = functools.partial(_recv_result, obs_len=self._b.obs_len, act_len=self._b.act_len)
