@@ -155,16 +155,15 @@ def test_sb3_step_async_and_step_wait_send_and_receive_and_match_step(address):
 
 
 def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_the_env(address):
-    readers = session_readers
-    before = len(readers())
+    before = len(session_readers())
     env = LoaderGymVectorEnv(6, "st14", address=address, batch_size=2)
     env.async_reset(seed=5)
     recv_and_send_zeros(env, 3)  # the reset's observations, no server call
     # The first send opened the stream, and with it its reader.
-    assert not env._b._ahead and len(readers()) == before + 1
+    assert not env._b._ahead and len(session_readers()) == before + 1
     obs, _, _, _, info = env.recv()
     # 4 envs still in flight: the next recv of 2 is on the stream already.
-    assert list(env._b._ahead) == [2] and len(readers()) == before + 1
+    assert list(env._b._ahead) == [2] and len(session_readers()) == before + 1
     assert list(info["env_id"]) == [0, 1]
     # The send goes at once and carries the recv after next (one message).
     env.send(np.zeros((2, 1), dtype=np.float32), info["env_id"])
@@ -177,9 +176,9 @@ def test_a_recv_goes_ahead_while_the_caller_computes_and_its_reader_ends_with_th
     assert env._b.in_flight == 0 and not env._b._ahead
     env.step(np.zeros((6, 1)))  # synchronous steps again
     env.close()
-    for t in readers()[before:]:
+    for t in session_readers()[before:]:
         t.join(timeout=5)
-    assert len(readers()) == before, "the reader thread ended with its stream"
+    assert len(session_readers()) == before, "the reader thread ended with its stream"
 
 
 def test_env_ids_must_be_whole_numbers_in_range_each_once(address):

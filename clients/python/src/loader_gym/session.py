@@ -58,8 +58,8 @@ def _read_all(responses, inbox: queue.SimpleQueue, asked: queue.SimpleQueue, dec
                 r = m.recv
                 try:
                     decoded = (r, decode(r))
-                except Exception:  # noqa: BLE001
-                    decoded = None
+                except Exception:  # noqa: BLE001, S110: the caller decodes it again and raises
+                    pass
             inbox.put((m, decoded))
     except StopIteration:
         inbox.put(ServerUnavailable("session: the stream ended"))
