@@ -8,8 +8,12 @@
 //! over the bracketed search, v6 over v5) as the median of per-round ratios of wall
 //! time per simulated second. Unlike the plant's `realtime` bench, whose scripted
 //! R520S dig stalls in the pile with its boom over the relief, these are the digs a
-//! controller makes. Run: `cargo bench -p loader-gym-episode --bench alc_realtime`
-//! (pin it with `taskset -c 1` on a shared host).
+//! controller makes. Each row also gives the steps the plant takes whole per simulated
+//! second (a free-air step spanning several counted once; steps at rest apart) and
+//! the wall time per such step, controller and steps at rest included, whose
+//! product is the wall time per simulated second. Run:
+//! `cargo bench -p loader-gym-episode --bench alc_realtime` (pin it with
+//! `taskset -c 1` on a shared host).
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -30,23 +34,25 @@ fn range(v: &[f64]) -> (f64, f64) {
     (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
 }
 
-/// Seeds 1..=EPISODES on one simulator: simulated seconds and wall seconds.
-fn run(sim: &mut Simulator<Alc>, opts: &EpisodeOptions) -> (f64, f64) {
+/// Seeds 1..=EPISODES on one simulator: simulated seconds, wall seconds and the
+/// steps the plant took whole.
+fn run(sim: &mut Simulator<Alc>, opts: &EpisodeOptions) -> (f64, f64, u64) {
     let t0 = Instant::now();
-    let mut simulated = 0.0;
+    let (mut simulated, mut whole) = (0.0, 0);
     for seed in 1..=EPISODES {
         std::hint::black_box(run_on(sim, seed, opts));
         simulated += sim.time();
+        whole += sim.plant().whole_steps();
     }
-    (simulated, t0.elapsed().as_secs_f64())
+    (simulated, t0.elapsed().as_secs_f64(), whole)
 }
 
 fn main() {
     println!("real-time factor of whole ALC episodes, {EPISODES} seeds a run, {ROUNDS} alternating rounds, one thread");
     println!(
-        "| machine | policy | dt ms | free-air steps | pressure search | simulated s a run | wall ms, median (min-max) | real-time factor, median (min-max) | speed-up, median of per-round ratios (min-max) |"
+        "| machine | policy | dt ms | free-air steps | pressure search | simulated s a run | wall ms, median (min-max) | real-time factor, median (min-max) | speed-up, median of per-round ratios (min-max) | steps taken whole per simulated s | wall ns per step taken whole, median |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
         let m = machine_preset(machine).unwrap();
         let policy = policies_for(&m)[0];
@@ -73,10 +79,12 @@ fn main() {
             .collect();
         let mut walls = vec![Vec::new(); variants.len()];
         let mut simulated = vec![0.0; variants.len()];
+        let mut whole = vec![0; variants.len()];
         for _ in 0..ROUNDS {
             for (i, sim) in sims.iter_mut().enumerate() {
-                let (s, w) = run(sim, &opts);
+                let (s, w, n) = run(sim, &opts);
                 simulated[i] = s;
+                whole[i] = n;
                 walls[i].push(w);
             }
         }
@@ -96,13 +104,15 @@ fn main() {
                 None => "-".into(),
             };
             println!(
-                "| {machine} | {policy} | {} | {k} | {solve:?} | {:.0} | {:.1} ({:.1}-{:.1}) | {:.0}x ({flo:.0}-{fhi:.0}) | {speedup} |",
+                "| {machine} | {policy} | {} | {k} | {solve:?} | {:.0} | {:.1} ({:.1}-{:.1}) | {:.0}x ({flo:.0}-{fhi:.0}) | {speedup} | {:.0} | {:.0} |",
                 dt_s * 1e3,
                 simulated[i],
                 median(walls[i].clone()) * 1e3,
                 wlo * 1e3,
                 whi * 1e3,
                 median(factors),
+                whole[i] as f64 / simulated[i],
+                median(walls[i].clone()) * 1e9 / whole[i] as f64,
             );
         }
     }

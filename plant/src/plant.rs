@@ -135,6 +135,13 @@ impl<P: Pile> Plant<P> {
         self.state.rest_steps
     }
 
+    /// Steps taken whole since the reset: every step that was not a step at rest, a
+    /// free-air step spanning several physics steps counted once. What a simulated
+    /// second costs is about this count times a whole step's cost.
+    pub fn whole_steps(&self) -> u64 {
+        self.state.whole_steps
+    }
+
     /// Why the episode ended, if it has.
     pub fn ended(&self) -> Option<EndReason> {
         self.state.ended

@@ -106,6 +106,8 @@ pub(crate) struct State {
     pub resting: Resting,
     /// Physics steps taken at rest since the reset.
     pub rest_steps: u64,
+    /// Steps taken whole since the reset, a free-air step spanning several counted once.
+    pub whole_steps: u64,
     pub truth: Truth,
     pub ended: Option<EndReason>,
 }
@@ -275,6 +277,7 @@ pub(crate) fn initial_state<P: Pile>(params: &PlantParams, initial: &InitialPara
         pending: sensors::Pending::default(),
         resting: Resting::No,
         rest_steps: 0,
+        whole_steps: 0,
         truth: Truth::default(),
         ended: None,
     };

@@ -98,6 +98,7 @@ impl<P: Pile> Plant<P> {
             || s.ended.is_some();
         let free_air = loads.floor_force == 0.0;
         s.resting = s.resting.after(Taken { cmd, span, openings, free_air, moving }, || s.rest_inputs());
+        s.whole_steps += 1;
         span
     }
 

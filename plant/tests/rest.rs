@@ -65,3 +65,35 @@ fn a_machine_at_rest_steps_as_the_same_steps_taken_whole() {
         }
     }
 }
+
+#[test]
+fn each_physics_step_is_counted_once_taken_whole_or_at_rest() {
+    for free_air_steps in [1, 4] {
+        let mut p = PlantParams::new(machine_preset("st14").unwrap(), pile_preset("drift165_granite").unwrap());
+        p.free_air_steps = free_air_steps;
+        p.initial.lip_to_toe_m = 6.0;
+        let dt = p.dt_s;
+        let mut plant = Plant::new(p, 5).unwrap();
+        let hold = Command { throttle: 1.0, brake: 1.0, gear: Gear::Neutral, ..Default::default() };
+        // The boom raised for a second (moving, the bucket in free air), then held.
+        for (cmd, seconds) in [(Command { boom: 1.0, ..hold }, 1.0), (hold, 2.0)] {
+            for _ in 0..(seconds / 0.02f64).round() as usize {
+                plant.step(&cmd, 0.02).unwrap();
+            }
+        }
+        let steps = (3.0 / dt).round() as u64;
+        let (whole, rested) = (plant.whole_steps(), plant.rest_steps());
+        assert!(rested > 0 && whole > 0, "free air {free_air_steps}: {whole} whole, {rested} at rest");
+        if free_air_steps == 1 {
+            assert_eq!(whole + rested, steps, "every physics step is one or the other");
+        } else {
+            // A free-air step spanning several counts once.
+            assert!(
+                whole + rested < steps && whole * free_air_steps as u64 + rested >= steps,
+                "{whole} whole, {rested} at rest of {steps}"
+            );
+        }
+        plant.reset(5);
+        assert_eq!((plant.whole_steps(), plant.rest_steps()), (0, 0), "a reset starts the counts again");
+    }
+}

@@ -315,6 +315,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
         (256, Mode::Packed, b),
         (256, Mode::SessionPacked, 1),
         (256, Mode::SessionPacked, 2),
+        (256, Mode::SessionEpisodes, b),
         (256, Mode::AsyncHalves, b),
         (1024, Mode::Unary, b),
         (1024, Mode::Packed, b),
@@ -323,7 +324,8 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
         (1024, Mode::AsyncHalves, b),
     ] {
         let mut c = client_of(io);
-        let steps = if mode == Mode::Episodes { EPISODE_STEPS } else { (30_000 / batch).clamp(30, 1000) };
+        let whole = matches!(mode, Mode::Episodes | Mode::SessionEpisodes);
+        let steps = if whole { EPISODE_STEPS } else { (30_000 / batch).clamp(30, 1000) };
         let actions = vec![0.5f32; batch];
         let (mut grpc, mut local) = (Vec::new(), Vec::new());
         for _ in 0..ROUNDS_BATCH {
@@ -333,7 +335,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             let t0 = Instant::now();
             match mode {
                 Mode::AsyncHalves => async_halves(&mut c, &h, batch, steps).await,
-                Mode::SessionPacked => session_steps(&mut c, &h, &actions, steps).await,
+                Mode::SessionPacked | Mode::SessionEpisodes => session_steps(&mut c, &h, &actions, steps).await,
                 Mode::Unary | Mode::Episodes | Mode::Packed => {
                     for _ in 0..steps {
                         let request = if mode == Mode::Packed {
@@ -367,6 +369,9 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             Mode::Episodes => format!("{batch}, {EPISODE_STEPS} steps: whole episodes with their resets"),
             Mode::Packed => format!("{batch}, packed arrays"),
             Mode::SessionPacked => format!("{batch}, packed arrays, each step a message each way on a Session; server of {io} I/O threads"),
+            Mode::SessionEpisodes => {
+                format!("{batch}, {EPISODE_STEPS} steps: whole episodes, packed arrays on a Session (as the Python vector env trains)")
+            }
             Mode::AsyncHalves => format!("{batch}, two halves sent asynchronously on a Session"),
         };
         println!("| {name} | {} | {} | {} |", spread(&grpc, 0), spread(&local, 0), spread(&ratio, 2));
@@ -393,6 +398,9 @@ enum Mode {
     /// Step of every env on a Session stream, arrays as packed bytes: one message
     /// each way a step, no call set up per step, as the Python vector env steps.
     SessionPacked,
+    /// As `SessionPacked`, for `EPISODE_STEPS` steps: whole episodes with their
+    /// resets, the way the Python vector env steps while a learner trains.
+    SessionEpisodes,
     /// On a Session stream, in EnvPool's manner: both halves sent, then each recv of
     /// one half sends that half's next actions with it, so the server steps one half
     /// while the other's results travel. The same env-steps as the unary rows.
