@@ -92,6 +92,7 @@ fn main() {
             // Per simulated second: the variants' runs simulate slightly different times.
             let per_s = |j: usize| walls[j].iter().map(|w| w / simulated[j]).collect::<Vec<f64>>();
             let factors: Vec<f64> = per_s(i).iter().map(|w| 1.0 / w).collect();
+            let wall = median(walls[i].clone());
             let (wlo, whi) = range(&walls[i]);
             let (flo, fhi) = range(&factors);
             let speedup = match over {
@@ -107,12 +108,12 @@ fn main() {
                 "| {machine} | {policy} | {} | {k} | {solve:?} | {:.0} | {:.1} ({:.1}-{:.1}) | {:.0}x ({flo:.0}-{fhi:.0}) | {speedup} | {:.0} | {:.0} |",
                 dt_s * 1e3,
                 simulated[i],
-                median(walls[i].clone()) * 1e3,
+                wall * 1e3,
                 wlo * 1e3,
                 whi * 1e3,
                 median(factors),
                 whole[i] as f64 / simulated[i],
-                median(walls[i].clone()) * 1e9 / whole[i] as f64,
+                wall * 1e9 / whole[i] as f64,
             );
         }
     }
