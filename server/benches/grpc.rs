@@ -24,85 +24,18 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use loader_gym_server::Limits;
 use loader_gym_server::gym::{EnvBatch, GymConfig};
+use loader_gym_server::pb;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
-use loader_gym_server::pb::{self, EnvConfig};
 use prost::Message;
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::{TcpListener, TcpStream};
 
-/// Rounds of the latency and the throughput measurements.
 mod common;
 use common::spread;
+use common::wire::{config, echo_latency, idle_policy, packed_actions, percentile, server, session_steps};
 
+/// Rounds of the latency and the throughput measurements.
 const ROUNDS: usize = 7;
 const ROUNDS_BATCH: usize = 5;
-
-fn config() -> EnvConfig {
-    EnvConfig { machine: "st14".into(), ..Default::default() }
-}
-
-fn percentile(v: &mut [Duration], p: f64) -> f64 {
-    v.sort();
-    v[((v.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e6
-}
-
-async fn echo_server() -> String {
-    let l = TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = l.local_addr().unwrap().to_string();
-    tokio::spawn(async move {
-        while let Ok((mut s, _)) = l.accept().await {
-            s.set_nodelay(true).unwrap();
-            tokio::spawn(async move {
-                let mut buf = vec![0u8; 1 << 16];
-                loop {
-                    match s.read(&mut buf).await {
-                        Ok(0) | Err(_) => break,
-                        Ok(n) => {
-                            if s.write_all(&buf[..n]).await.is_err() {
-                                break;
-                            }
-                        }
-                    }
-                }
-            });
-        }
-    });
-    addr
-}
-
-async fn echo_latency(addr: &str, request: usize, response: usize, n: usize) -> Vec<Duration> {
-    // The echo sends the request's bytes and waits for as many back; it then sends
-    // the response's worth too, so the floor moves the same bytes as a gRPC step.
-    let mut s = TcpStream::connect(addr).await.unwrap();
-    s.set_nodelay(true).unwrap();
-    let bytes = request.max(response);
-    let out = vec![7u8; bytes];
-    let mut back = vec![0u8; bytes];
-    let mut t = Vec::with_capacity(n);
-    for _ in 0..n {
-        let t0 = Instant::now();
-        s.write_all(&out).await.unwrap();
-        s.read_exact(&mut back).await.unwrap();
-        t.push(t0.elapsed());
-    }
-    t
-}
-
-/// A server and a TCP echo on a runtime of their own with `io_threads` workers, as
-/// `loader-gym serve --io-threads` runs them; returns the runtime (keep it) and the
-/// gRPC and echo addresses.
-fn server(io_threads: usize) -> (tokio::runtime::Runtime, String, String) {
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(io_threads).enable_all().build().unwrap();
-    let (addr, echo) = rt.block_on(async {
-        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = format!("http://{}", listener.local_addr().unwrap());
-        tokio::spawn(loader_gym_server::run(listener, std::future::pending(), Limits::default()));
-        (addr, echo_server().await)
-    });
-    (rt, addr, echo)
-}
 
 /// Servers with these I/O threads, side by side; the client runs on a current-thread
 /// runtime of its own, as another process would.
@@ -276,6 +209,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
     let client_of = |io: usize| clients[IO_THREADS.iter().position(|&n| n == io).expect("a server with these I/O threads")].clone();
 
     println!("host load average: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    println!("idle policy: {}", idle_policy());
     println!(
         "single-env step round trip on loopback, {ROUNDS} alternating rounds of {per_round} calls of each, ST14 dig task (protobuf: {req_bytes} B request, {resp_bytes} B response); each server and its echo on a runtime with that many I/O threads, the client on a current-thread runtime of its own"
     );
@@ -405,26 +339,6 @@ enum Mode {
     /// one half sends that half's next actions with it, so the server steps one half
     /// while the other's results travel. The same env-steps as the unary rows.
     AsyncHalves,
-}
-
-/// `steps` steps of every env of `handle`, as `Mode::SessionPacked`.
-async fn session_steps(c: &mut LoaderGymClient<tonic::transport::Channel>, handle: &str, actions: &[f32], steps: usize) {
-    use pb::session_request::Request;
-    let (tx, rx) = tokio::sync::mpsc::channel(4);
-    let mut resp = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
-    for _ in 0..steps {
-        let step = pb::StepRequest { handle: handle.into(), actions_packed: packed_actions(actions), packed: true, ..Default::default() };
-        tx.send(pb::SessionRequest { request: Some(Request::Step(step)) }).await.unwrap();
-        match resp.message().await.unwrap().unwrap().response {
-            Some(pb::session_response::Response::Step(_)) => {}
-            other => panic!("a step's answer: {other:?}"),
-        }
-    }
-}
-
-/// Actions as the packed field's little-endian bytes.
-fn packed_actions(actions: &[f32]) -> Vec<u8> {
-    actions.iter().flat_map(|a| a.to_le_bytes()).collect()
 }
 
 /// `steps` steps of every env of `handle` (`batch` envs), as `Mode::AsyncHalves`.

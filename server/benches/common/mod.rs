@@ -1,6 +1,8 @@
 //! What the server benches share: the median of a sample, and its median and range
-//! as a table cell. Each bench uses part of it.
+//! as a table cell; the wire as they drive it (`wire`). Each bench uses part of it.
 #![allow(dead_code)]
+
+pub mod wire;
 
 /// Median of a sample (the upper of the two middle values for an even count).
 pub fn median(v: &[f64]) -> f64 {
