@@ -21,17 +21,15 @@
 //! vCPU's wake-ups do not set, for the same paths.
 //! Run: `cargo bench -p loader-gym-server --bench grpc`.
 
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use loader_gym_server::gym::{EnvBatch, GymConfig};
 use loader_gym_server::pb;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use prost::Message;
 
 mod common;
 use common::spread;
-use common::wire::{config, echo_latency, idle_policy, packed_actions, percentile, server, session_steps};
+use common::wire::{config, echo_latency, idle_policy, in_process, packed_actions, percentile, server, session_round_trips, session_steps};
 
 /// Rounds of the latency and the throughput measurements.
 const ROUNDS: usize = 7;
@@ -194,13 +192,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
                 c.step(req.clone()).await.unwrap();
                 unary.push(t0.elapsed());
             }
-            let mut streaming = Vec::with_capacity(per_round);
-            for _ in 0..per_round {
-                let t0 = Instant::now();
-                tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
-                resp.message().await.unwrap().unwrap();
-                streaming.push(t0.elapsed());
-            }
+            let mut streaming = session_round_trips(tx, resp, req, per_round).await;
             rounds[k].push([percentile(&mut echo, 0.5), percentile(&mut unary, 0.5), percentile(&mut streaming, 0.5)]);
         }
     }
@@ -288,14 +280,7 @@ async fn measure(servers: Vec<(String, String)>, latency_only: bool) {
             }
             grpc.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
             c.close(pb::CloseRequest { handle: h }).await.unwrap();
-            let cfg = Arc::new(GymConfig::try_from(config()).unwrap());
-            let mut b = EnvBatch::new(cfg, batch);
-            b.reset(Some(1), &[]).unwrap();
-            let t0 = Instant::now();
-            for _ in 0..steps {
-                std::hint::black_box(b.step(&actions).unwrap());
-            }
-            local.push((steps * batch) as f64 / t0.elapsed().as_secs_f64());
+            local.push(in_process(batch, &actions, steps));
         }
         let ratio: Vec<f64> = grpc.iter().zip(&local).map(|(g, l)| g / l).collect();
         let name = match mode {

@@ -14,20 +14,17 @@
 //! with Ctrl-C. Otherwise it prints the setting and what it would need. Run:
 //! `LOADER_GYM_BENCH_IDLE_POLICY=1 cargo bench -p loader-gym-server --bench idle_policy`.
 
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use loader_gym_server::gym::{EnvBatch, GymConfig};
 use loader_gym_server::pb;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use prost::Message;
 
 mod common;
-use common::wire::{config, echo_latency, idle_policy, packed_actions, percentile, server, session_steps};
+use common::wire::{
+    HALT_POLL, config, echo_latency, idle_policy, in_process, packed_actions, percentile, server, session_round_trips, session_steps,
+};
 use common::{median, spread};
-
-/// The haltpoll driver's longest poll before an idle vCPU halts [ns].
-const HALT_POLL: &str = "/sys/module/haltpoll/parameters/guest_halt_poll_ns";
 
 /// Asks for the run (it changes `HALT_POLL` while it runs).
 const ASK: &str = "LOADER_GYM_BENCH_IDLE_POLICY";
@@ -80,6 +77,7 @@ fn main() {
         println!("nothing measured: set {ASK}=1 to compare halting and polling idle vCPUs (root; the value is put back after)");
         return;
     }
+    // Writing the value found changes nothing, and shows whether this may write it.
     if let Err(e) = std::fs::write(HALT_POLL, &found) {
         println!("{HALT_POLL} is not writable here ({e}): run as root; nothing measured");
         return;
@@ -148,24 +146,10 @@ async fn measure(addr: String, echo: String) {
         session_steps(&mut c, &h, &actions, STEPS).await;
         let grpc = (STEPS * BATCH) as f64 / t0.elapsed().as_secs_f64();
         c.close(pb::CloseRequest { handle: h }).await.unwrap();
-        let mut b = EnvBatch::new(Arc::new(GymConfig::try_from(config()).unwrap()), BATCH);
-        b.reset(Some(1), &[]).unwrap();
-        let t0 = Instant::now();
-        for _ in 0..STEPS {
-            std::hint::black_box(b.step(&actions).unwrap());
-        }
-        let local = (STEPS * BATCH) as f64 / t0.elapsed().as_secs_f64();
+        let local = in_process(BATCH, &actions, STEPS);
         let echo_batch = percentile(&mut echo_latency(&echo, batch_req.encoded_len(), batch_bytes, CALLS / 5).await, 0.5);
         let echo_single = percentile(&mut echo_latency(&echo, single_req.encoded_len(), single_bytes, CALLS).await, 0.5);
-        let mut single = Vec::with_capacity(CALLS);
-        for _ in 0..CALLS {
-            let t0 = Instant::now();
-            let step = pb::session_request::Request::Step(single_req.clone());
-            tx.send(pb::SessionRequest { request: Some(step) }).await.unwrap();
-            single_session.message().await.unwrap().unwrap();
-            single.push(t0.elapsed());
-        }
-        let single = percentile(&mut single, 0.5);
+        let single = percentile(&mut session_round_trips(&tx, &mut single_session, &single_req, CALLS).await, 0.5);
         if r >= 2 {
             rounds[k].push(Round { grpc, local, echo_batch, echo_single, single });
         }

@@ -3,18 +3,23 @@
 //! and a Session stepping a batch with packed arrays, as the Python vector env does.
 #![allow(dead_code)]
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use loader_gym_server::Limits;
+use loader_gym_server::gym::{EnvBatch, GymConfig};
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use loader_gym_server::pb::{self, EnvConfig};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 
+/// The haltpoll driver's longest poll before an idle vCPU halts [ns].
+pub const HALT_POLL: &str = "/sys/module/haltpoll/parameters/guest_halt_poll_ns";
+
 /// The guest's idle policy, for a bench's header: how long an idle vCPU polls before
 /// it halts (`--bench idle_policy` measures what that does to the batch rows).
 pub fn idle_policy() -> String {
-    match std::fs::read_to_string("/sys/module/haltpoll/parameters/guest_halt_poll_ns") {
+    match std::fs::read_to_string(HALT_POLL) {
         Ok(ns) if ns.trim() == "0" => {
             "idle vCPUs halt at once (haltpoll guest_halt_poll_ns = 0): each wake-up of one is an exit to the host".into()
         }
@@ -111,4 +116,34 @@ pub async fn session_steps(c: &mut LoaderGymClient<tonic::transport::Channel>, h
 /// Actions as the packed field's little-endian bytes.
 pub fn packed_actions(actions: &[f32]) -> Vec<u8> {
     actions.iter().flat_map(|a| a.to_le_bytes()).collect()
+}
+
+/// `n` single-env steps on an open Session (`tx` its requests, `resp` its answers),
+/// each round trip timed.
+pub async fn session_round_trips(
+    tx: &tokio::sync::mpsc::Sender<pb::SessionRequest>,
+    resp: &mut tonic::Streaming<pb::SessionResponse>,
+    req: &pb::StepRequest,
+    n: usize,
+) -> Vec<Duration> {
+    let mut t = Vec::with_capacity(n);
+    for _ in 0..n {
+        let t0 = Instant::now();
+        tx.send(pb::SessionRequest { request: Some(pb::session_request::Request::Step(req.clone())) }).await.unwrap();
+        resp.message().await.unwrap().unwrap();
+        t.push(t0.elapsed());
+    }
+    t
+}
+
+/// Env-steps per second of `steps` steps of `batch` envs of `config()` stepped
+/// in-process from a reset, every env with `actions`' share.
+pub fn in_process(batch: usize, actions: &[f32], steps: usize) -> f64 {
+    let mut b = EnvBatch::new(Arc::new(GymConfig::try_from(config()).unwrap()), batch);
+    b.reset(Some(1), &[]).unwrap();
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        std::hint::black_box(b.step(actions).unwrap());
+    }
+    (steps * batch) as f64 / t0.elapsed().as_secs_f64()
 }
