@@ -20,6 +20,7 @@ from ray.tune.search.optuna import OptunaSearch
 
 import loader_gym.ray as lgr
 from loader_gym import evaluate, score
+from lifetime import alive
 
 
 def _start_cluster():
@@ -54,14 +55,6 @@ def ray_job(cluster):
     ray.init(address=cluster.address, logging_level="ERROR", log_to_driver=False)
     yield cluster
     ray.shutdown()
-
-
-def alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split()[2] != "Z"
-    except FileNotFoundError:
-        return False
 
 
 def gone(pids, timeout_s=15.0) -> bool:
