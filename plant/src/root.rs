@@ -55,11 +55,18 @@ pub fn bracketed(mut lo: f64, (mut hi, mut f_hi): (f64, f64), f: impl Fn(f64) ->
 /// would leave it (a kink, where a cylinder starts moving, or an infinite or zero
 /// slope) bisects instead. Stops when a step is under 0.01 Pa or the bracket under
 /// 1 Pa. From the last step's pressure, about two evaluations.
-pub fn newton(mut lo: f64, mut hi: f64, guess: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
-    let mut x = if guess > lo && guess < hi { guess } else { 0.5 * (lo + hi) };
+pub fn newton(lo: f64, hi: f64, guess: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let x = if guess > lo && guess < hi { guess } else { 0.5 * (lo + hi) };
+    newton_from(lo, hi, x, f(x), f)
+}
+
+/// `newton` from `x` strictly inside [lo, hi], whose value and slope `at_x` the
+/// caller has already evaluated: the same trials and the same root, bit for bit.
+pub fn newton_from(mut lo: f64, mut hi: f64, mut x: f64, at_x: (f64, f64), f: impl Fn(f64) -> (f64, f64)) -> f64 {
     let mut below = false;
+    let mut at = at_x;
     for _ in 0..60 {
-        let (fx, slope) = f(x);
+        let (fx, slope) = at;
         if fx > 0.0 {
             hi = x;
         } else if fx < 0.0 {
@@ -79,6 +86,7 @@ pub fn newton(mut lo: f64, mut hi: f64, guess: f64, f: impl Fn(f64) -> (f64, f64
             break;
         }
         x = next;
+        at = f(x);
     }
     // Every trial above the root down to the bracket's low end: the root is there
     // if the function is not below zero at it.

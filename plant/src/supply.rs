@@ -177,19 +177,31 @@ pub fn solve<const N: usize>(
             // a loaded cylinder starts moving later than a light one.
             let k_bypass = bypass_coefficient * (1.0 - max_open / bypass_closed_at).max(0.0).powi(2);
             let excess_of = |q: f64, p: f64| q + k_bypass * (p - tank_pa).max(0.0).sqrt() - q_pump;
+            let excess_slope = |p: f64| {
+                let (q, slope) = flow_slope_at(&m, p);
+                let head = (p - tank_pa).max(0.0).sqrt();
+                (q + k_bypass * head - q_pump, slope + 0.5 * k_bypass / head)
+            };
+            // Newton's first trial is the last step's pressure: where the excess is
+            // already positive there, the root lies below it (the excess rises with
+            // pressure), so the relief need not be tried; the search then takes the
+            // same trials as from the relief's check, to the bit.
+            let (guess, relief) = (search.guess_pa, *relief_pa);
+            let first = (search.method == PressureSolve::Newton && guess > tank_pa && guess < relief).then(|| (guess, excess_slope(guess)));
+            if let Some((x, at_x)) = first.filter(|(_, (e, _))| *e > 0.0) {
+                let p = root::newton_from(tank_pa, relief, x, at_x, excess_slope);
+                return (p, solve_all(&m, p));
+            }
             // Flow delivered rises with pressure; find where it equals pump flow. At
             // the relief every actuator is stalled or slowed and the excess dumps.
-            let excess_at_relief = excess_of(flow_at(&m, *relief_pa), *relief_pa);
+            let excess_at_relief = excess_of(flow_at(&m, relief), relief);
             if excess_at_relief <= 0.0 {
-                return (*relief_pa, solve_all(&m, *relief_pa));
+                return (relief, solve_all(&m, relief));
             }
-            let p = match search.method {
-                PressureSolve::Bracketed => root::bracketed(tank_pa, (*relief_pa, excess_at_relief), |p| excess_of(flow_at(&m, p), p)),
-                PressureSolve::Newton => root::newton(tank_pa, *relief_pa, search.guess_pa, |p| {
-                    let (q, slope) = flow_slope_at(&m, p);
-                    let head = (p - tank_pa).max(0.0).sqrt();
-                    (q + k_bypass * head - q_pump, slope + 0.5 * k_bypass / head)
-                }),
+            let p = match (search.method, first) {
+                (PressureSolve::Newton, Some((x, at_x))) => root::newton_from(tank_pa, relief, x, at_x, excess_slope),
+                (PressureSolve::Newton, None) => root::newton(tank_pa, relief, guess, excess_slope),
+                (PressureSolve::Bracketed, _) => root::bracketed(tank_pa, (relief, excess_at_relief), |p| excess_of(flow_at(&m, p), p)),
             };
             (p, solve_all(&m, p))
         }
@@ -251,6 +263,52 @@ mod tests {
         assert_eq!(p, 21e6);
         assert_eq!(s[0].velocity, 0.0);
         assert!(s[0].stalled);
+    }
+
+    #[test]
+    fn newton_from_a_guess_above_the_root_skips_the_relief_and_finds_the_same_bits() {
+        // The order before the relief's check was skipped: the relief first, then
+        // Newton from the guess (`root::newton` evaluates the guess itself).
+        let reference = |sp: &SupplyParams, guess: f64, speed: f64, acts: &[Actuator; 2]| {
+            let SupplyParams::OpenCentre { displacement_m3_per_rad, bypass_coefficient, bypass_closed_at, relief_pa } = *sp else {
+                unreachable!()
+            };
+            let m = meterings(acts, 0.3e6);
+            let max_open = acts.iter().fold(0.0f64, |m, a| m.max(a.opening.abs()));
+            let k_bypass = bypass_coefficient * (1.0 - max_open / bypass_closed_at).max(0.0).powi(2);
+            let q_pump = displacement_m3_per_rad * speed;
+            if flow_at(&m, relief_pa) + k_bypass * (relief_pa - 0.3e6).sqrt() - q_pump <= 0.0 {
+                return relief_pa;
+            }
+            root::newton(0.3e6, relief_pa, guess, |p| {
+                let (q, slope) = flow_slope_at(&m, p);
+                let head = (p - 0.3e6).max(0.0).sqrt();
+                (q + k_bypass * head - q_pump, slope + 0.5 * k_bypass / head)
+            })
+        };
+        let c = cyl();
+        let sp = open_centre();
+        let (mut above, mut below, mut relief) = (0, 0, 0);
+        for (o0, o1) in [(1.0, 0.0), (0.3, 0.6), (0.05, -0.2), (1.0, 1.0), (0.0, 0.0)] {
+            for (f0, f1) in [(20e3, 5e3), (60e3, -10e3), (104e3, 30e3), (110e3, 110e3)] {
+                for speed in [0.0, 120.0, 280.0] {
+                    let acts = [act(&c, o0, f0), act(&c, o1, f1)];
+                    for guess in [0.0, 0.3e6, 1e6, 5e6, 9e6, 14e6, 20.9e6, 21e6, 30e6, f64::NAN] {
+                        let (p, sols) = solve(&sp, Search { method: PressureSolve::Newton, guess_pa: guess }, speed, 0.3e6, &acts);
+                        let want = reference(&sp, guess, speed, &acts);
+                        assert_eq!(p.to_bits(), want.to_bits(), "openings {o0} {o1} loads {f0} {f1} speed {speed} guess {guess}");
+                        let m = meterings(&acts, 0.3e6);
+                        assert_eq!(sols, solve_all(&m, want));
+                        match p {
+                            _ if p == 21e6 => relief += 1,
+                            _ if guess > p && guess < 21e6 => above += 1,
+                            _ => below += 1,
+                        }
+                    }
+                }
+            }
+        }
+        assert!(above > 50 && below > 50 && relief > 10, "guesses above {above}, below {below}, at the relief {relief}");
     }
 
     #[test]
