@@ -64,9 +64,8 @@ pub fn newton(lo: f64, hi: f64, guess: f64, f: impl Fn(f64) -> (f64, f64)) -> f6
 /// caller has already evaluated: the same trials and the same root, bit for bit.
 pub fn newton_from(mut lo: f64, mut hi: f64, mut x: f64, at_x: (f64, f64), f: impl Fn(f64) -> (f64, f64)) -> f64 {
     let mut below = false;
-    let mut at = at_x;
-    for _ in 0..60 {
-        let (fx, slope) = at;
+    for trial in 0..60 {
+        let (fx, slope) = if trial == 0 { at_x } else { f(x) };
         if fx > 0.0 {
             hi = x;
         } else if fx < 0.0 {
@@ -86,7 +85,6 @@ pub fn newton_from(mut lo: f64, mut hi: f64, mut x: f64, at_x: (f64, f64), f: im
             break;
         }
         x = next;
-        at = f(x);
     }
     // Every trial above the root down to the bracket's low end: the root is there
     // if the function is not below zero at it.

@@ -187,9 +187,9 @@ pub fn solve<const N: usize>(
             // pressure), so the relief need not be tried; the search then takes the
             // same trials as from the relief's check, to the bit.
             let (guess, relief) = (search.guess_pa, *relief_pa);
-            let first = (search.method == PressureSolve::Newton && guess > tank_pa && guess < relief).then(|| (guess, excess_slope(guess)));
-            if let Some((x, at_x)) = first.filter(|(_, (e, _))| *e > 0.0) {
-                let p = root::newton_from(tank_pa, relief, x, at_x, excess_slope);
+            let at_guess = (search.method == PressureSolve::Newton && guess > tank_pa && guess < relief).then(|| excess_slope(guess));
+            if let Some(at) = at_guess.filter(|(excess, _)| *excess > 0.0) {
+                let p = root::newton_from(tank_pa, relief, guess, at, excess_slope);
                 return (p, solve_all(&m, p));
             }
             // Flow delivered rises with pressure; find where it equals pump flow. At
@@ -198,8 +198,8 @@ pub fn solve<const N: usize>(
             if excess_at_relief <= 0.0 {
                 return (relief, solve_all(&m, relief));
             }
-            let p = match (search.method, first) {
-                (PressureSolve::Newton, Some((x, at_x))) => root::newton_from(tank_pa, relief, x, at_x, excess_slope),
+            let p = match (search.method, at_guess) {
+                (PressureSolve::Newton, Some(at)) => root::newton_from(tank_pa, relief, guess, at, excess_slope),
                 (PressureSolve::Newton, None) => root::newton(tank_pa, relief, guess, excess_slope),
                 (PressureSolve::Bracketed, _) => root::bracketed(tank_pa, (relief, excess_at_relief), |p| excess_of(flow_at(&m, p), p)),
             };
