@@ -31,6 +31,9 @@ pub struct CompareArgs {
     /// Side b: a built-in policy or a policy TOML file.
     #[arg(long)]
     b: String,
+    /// The env revision whose plant knobs the digs use; 0 for the latest.
+    #[arg(long, default_value_t = 0)]
+    revision: u32,
     /// Digs (default: the protocol's 100).
     #[arg(long)]
     digs: Option<u64>,
@@ -81,7 +84,7 @@ fn side_policy(machine: &str, spec: &str) -> Result<(String, loader_gym_controll
 pub fn compare(c: CompareArgs) -> Result<()> {
     let setup = StudySetup::named(&c.machine).with_context(|| format!("--machine {}: allowed r520s, st14", c.machine))?;
     let pile = c.pile.clone().unwrap_or_else(|| setup.pile.to_string());
-    let params = plant_params(None, &c.machine, &pile)?;
+    let params = plant_params(None, &c.machine, &pile, c.revision)?;
     let (la, pa) = side_policy(&c.machine, &c.a)?;
     let (lb, pb) = side_policy(&c.machine, &c.b)?;
     for (name, p) in [("--a", &pa), ("--b", &pb)] {

@@ -12,6 +12,7 @@ use loader_gym_episode::{EpisodeOptions, Simulator, StudySetup, default_threads,
 use loader_gym_plant::{MACHINE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset};
 use loader_gym_render::{Filming, Size, film_dig};
 use loader_gym_report::{CSV_HEADER, SUMMARY_HEADER, csv_row, summary_row};
+use loader_gym_server::gym::{apply_plant_knobs, revision as revision_of};
 
 /// Arguments of `run`.
 #[derive(Debug, Args)]
@@ -25,6 +26,10 @@ pub struct RunArgs {
     /// A plant TOML file (see `loader-gym preset`) instead of --machine and --pile.
     #[arg(long)]
     plant: Option<PathBuf>,
+    /// The env revision whose plant knobs (physics step, free-air steps, pressure
+    /// search) the digs use; 0 for the latest. Ignored with --plant.
+    #[arg(long, default_value_t = 0)]
+    revision: u32,
     /// Built-in policy: case1, case2, case3, saturated, operator.
     #[arg(long, default_value = "case3")]
     policy: String,
@@ -60,7 +65,7 @@ pub struct RunArgs {
 
 /// Runs the digs and prints their summary.
 pub fn run(a: RunArgs) -> Result<()> {
-    let params = plant_params(a.plant.as_ref(), &a.machine, &a.pile)?;
+    let params = plant_params(a.plant.as_ref(), &a.machine, &a.pile, a.revision)?;
     let overrides = a.params.iter().map(|kv| parse_param(kv)).collect::<Result<Vec<_>>>()?;
     let alc = policy_params(a.policy_file.as_ref(), &params.machine.name, &a.policy, &overrides)?;
     alc.validate_for("policy", &params.machine)?;
@@ -107,11 +112,18 @@ fn parse_param(kv: &str) -> Result<(String, f64)> {
     Ok((k.trim().to_string(), v))
 }
 
-/// The plant from a file, or from presets at the study's start distance.
-pub fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str) -> Result<Arc<PlantParams>> {
+/// The plant from a file, or from presets at the study's start distance with a
+/// revision's plant knobs (0: the latest).
+pub fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str, revision: u32) -> Result<Arc<PlantParams>> {
     let mut p = match file {
         Some(f) => load_plant_params(f).with_context(|| format!("loading {}", f.display()))?,
-        None => PlantConfig { machine: Some(machine.into()), pile: Some(pile.into()), ..Default::default() }.into_params()?,
+        None => {
+            let mut p = PlantConfig { machine: Some(machine.into()), pile: Some(pile.into()), ..Default::default() }.into_params()?;
+            let r = revision_of("--revision", revision)?;
+            let knobs = r.knobs_for(machine, p.pile_model);
+            apply_plant_knobs(&mut p, "--revision", &knobs)?;
+            p
+        }
     };
     if file.is_none()
         && let Some(setup) = StudySetup::of(&p.machine)

@@ -94,7 +94,7 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
     }
     let hostile = r.pick(&[0, 0, 1, 1, 2, 4]);
     for _ in 0..hostile {
-        match r.below(18) {
+        match r.below(19) {
             0 => c.machine = r.string(MACHINES),
             1 => c.pile = r.string(PILES),
             2 => c.task = r.string(&["dig", "full", "carry"]),
@@ -115,10 +115,11 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
             10 => (c.pile_resistance_scale_min, c.pile_resistance_scale_max) = (r.f64(1.0), r.f64(1.0)),
             11 => (c.rock_density_scale_min, c.rock_density_scale_max) = (r.f64(1.0), r.f64(1.0)),
             12 => c.pile_model = r.string(&["reduced", "sand"]),
-            13 => c.alc_pose_timeout_s = r.f64(30.0),
-            14 => c.free_air_steps = r.pick(&[0, 1, 4, 5, 17, u32::MAX]),
-            15 => c.pressure_solve = r.string(&["bracketed", "newton", "secant"]),
-            16 => c.physics_step_s = r.f64(0.01),
+            13 => c.overrides.get_or_insert_default().alc_pose_timeout_s = Some(r.f64(30.0)),
+            14 => c.overrides.get_or_insert_default().free_air_steps = Some(r.pick(&[0, 1, 4, 5, 17, u32::MAX])),
+            15 => c.overrides.get_or_insert_default().pressure_solve = Some(r.string(&["bracketed", "newton", "secant"])),
+            16 => c.overrides.get_or_insert_default().physics_step_s = Some(r.f64(0.01)),
+            17 => c.revision = r.pick(&[0, 1, 6, 7, u32::MAX]),
             _ => {
                 let range = Some(pb::Range { min: r.f64(0.5), max: r.f64(1.0) });
                 match r.below(6) {
@@ -269,7 +270,7 @@ fn process_request(r: &mut Rng, worlds: &[String]) -> Vec<u8> {
     let settings = |r: &mut Rng, keys: &[&str]| (0..r.below(3)).map(|_| (r.string(keys), tensor(r))).collect();
     let payload = match r.below(8) {
         0 => Q::CreateWorld(dm::CreateWorldRequest {
-            settings: settings(r, &["machine", "task", "pile", "nominal", "control_period_s", "observation_scaling", "x"]),
+            settings: settings(r, &["machine", "task", "pile", "nominal", "control_period_s", "observation_scaling", "revision", "x"]),
         }),
         1 => Q::JoinWorld(dm::JoinWorldRequest { world_name: world(r), settings: settings(r, &["seed", "x"]) }),
         2 | 3 => Q::Step(dm::StepRequest {

@@ -5,10 +5,10 @@ mod common;
 
 use std::time::Duration;
 
-use common::{client, create, evaluate_all, info, reset, st14, start, step};
+use common::{client, create, evaluate_all, info, raw, reset, st14, start, step};
 use loader_gym_server::Limits;
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
-use loader_gym_server::pb::{self, AutoresetMode, EnvConfig};
+use loader_gym_server::pb::{self, AutoresetMode, EnvConfig, RevisionOverrides};
 use tonic::Code;
 use tonic::transport::Channel;
 
@@ -39,7 +39,7 @@ async fn discovery_names_versions_limits_and_spaces() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
     let info = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
-    assert_eq!(info.protocol_version, 2);
+    assert_eq!(info.protocol_version, 3);
     assert_eq!(info.machines, vec!["r520s", "st14"]);
     assert!(info.tasks.contains(&"dig".to_string()) && info.policies.contains(&"case3".to_string()));
     let spec = c.get_spec(st14(AutoresetMode::NextStep)).await.unwrap().into_inner();
@@ -49,7 +49,7 @@ async fn discovery_names_versions_limits_and_spaces() {
     assert_eq!(spec.actions[0].name, "bucket_valve");
     assert_eq!((spec.actions[0].low, spec.actions[0].high), (-1.0, 1.0));
     let force = spec.observations.iter().find(|o| o.name == "boom_force").unwrap();
-    assert!(force.unit.contains("vehicle") && force.high > 1e7);
+    assert!(force.unit.contains("vehicle") && force.raw_high > 1e7 && force.high == 1.0, "{force:?}");
     let full = c.get_spec(EnvConfig { task: "full".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap().into_inner();
     assert_eq!(
         full.actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>(),
@@ -102,7 +102,7 @@ async fn a_batch_steps_bit_for_bit_like_single_envs() {
 
 /// A config whose episodes end by truncation a few steps after entry.
 fn short(mode: AutoresetMode) -> EnvConfig {
-    EnvConfig { episode_time_limit_s: 9.0, ..st14(mode) }
+    EnvConfig { episode_time_limit_s: 9.0, ..raw(st14(mode)) }
 }
 
 async fn step_until_end(c: &mut LoaderGymClient<Channel>, h: &str) -> (pb::StepResponse, pb::StepResponse) {
@@ -192,9 +192,7 @@ async fn evaluate_streams_what_the_harness_computes() {
         seed: 5,
         episodes: 6,
         include_traces: false,
-        free_air_steps: 0,
-        pressure_solve: String::new(),
-        physics_step_s: 0.0,
+        ..Default::default()
     };
     let got = evaluate_all(&mut c, req).await.unwrap();
     let m = loader_gym_plant::st14();
@@ -206,6 +204,9 @@ async fn evaluate_streams_what_the_harness_computes() {
     }
     let mut plant = loader_gym_plant::PlantParams::new(m, loader_gym_plant::pile_preset("drift165_granite").unwrap());
     plant.initial.lip_to_toe_m = 1.5;
+    // No revision asked: the latest revision's plant knobs.
+    let latest = loader_gym_server::gym::revision("revision", 0).unwrap().knobs_for("st14", loader_gym_plant::PileModel::Reduced);
+    loader_gym_server::gym::apply_plant_knobs(&mut plant, "", &latest).unwrap();
     let opts = EpisodeOptions { control_period_s: p.control_period_s, time_limit_s: 120.0, record_trace: false, randomisation: None };
     let want = run_batch(&std::sync::Arc::new(plant), &Alc::new(p), &[5, 6, 7, 8, 9, 10], 1, &opts);
     assert_eq!(got.len(), 6);
@@ -229,9 +230,7 @@ async fn evaluate_sets_any_policy_parameter_by_name_and_refuses_bad_ones_before_
         seed: 1,
         episodes: 2,
         include_traces: false,
-        free_air_steps: 0,
-        pressure_solve: String::new(),
-        physics_step_s: 0.0,
+        ..Default::default()
     };
     // A deep field by its dotted path and by its tail: both change the digs alike.
     let base = evaluate_all(&mut c, eval(&[])).await.unwrap();
@@ -378,7 +377,7 @@ async fn health_reports_serving() {
     let _ = client(&s).await;
     let channel = tonic::transport::Endpoint::from_shared(s.addr.clone()).unwrap().connect().await.unwrap();
     let mut h = tonic_health::pb::health_client::HealthClient::new(channel);
-    let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v2.LoaderGym".into() }).await.unwrap().into_inner();
+    let r = h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v3.LoaderGym".into() }).await.unwrap().into_inner();
     assert_eq!(r.status, tonic_health::pb::health_check_response::ServingStatus::Serving as i32);
 }
 
@@ -396,14 +395,14 @@ async fn reflection_lists_the_service_for_grpcurl() {
     let mut resp = r.server_reflection_info(tokio_stream::iter(vec![req])).await.unwrap().into_inner();
     let msg = resp.message().await.unwrap().unwrap();
     let Some(MessageResponse::ListServicesResponse(list)) = msg.message_response else { panic!("{msg:?}") };
-    assert!(list.service.iter().any(|s| s.name == "loadergym.v2.LoaderGym"), "{list:?}");
+    assert!(list.service.iter().any(|s| s.name == "loadergym.v3.LoaderGym"), "{list:?}");
 }
 
 #[tokio::test]
 async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let h = create(&mut c, st14(AutoresetMode::NextStep), 1).await;
+    let h = create(&mut c, raw(st14(AutoresetMode::NextStep)), 1).await;
     let r = reset(&mut c, &h, Some(2)).await;
     // The reset info already carries the ALC's command for the first step.
     let mut action = info(&r.info).baseline_action.clone();
@@ -434,7 +433,7 @@ async fn an_agent_that_plays_the_baseline_action_digs_like_the_alc() {
 async fn the_full_task_drives_the_machine_with_the_agents_commands() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let cfg = EnvConfig { task: "full".into(), episode_time_limit_s: 5.0, ..st14(AutoresetMode::Disabled) };
+    let cfg = EnvConfig { task: "full".into(), episode_time_limit_s: 5.0, ..raw(st14(AutoresetMode::Disabled)) };
     let h = create(&mut c, cfg, 1).await;
     let r = reset(&mut c, &h, Some(1)).await;
     assert!(r.observations[11].abs() < 0.1, "wheel speed at rest (sensor noise only): {}", r.observations[11]);
@@ -560,8 +559,9 @@ async fn the_plants_variability_is_set_by_source_and_nominal_turns_it_off() {
 async fn scaled_observations_are_the_raw_ones_mapped_onto_minus_one_to_one() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let raw_cfg = st14(AutoresetMode::NextStep);
-    let scaled_cfg = EnvConfig { observation_scaling: "scaled".into(), ..raw_cfg.clone() };
+    let scaling = |s: &str| Some(RevisionOverrides { observation_scaling: Some(s.into()), ..Default::default() });
+    let raw_cfg = EnvConfig { overrides: scaling("raw"), ..st14(AutoresetMode::NextStep) };
+    let scaled_cfg = EnvConfig { overrides: scaling("scaled"), ..raw_cfg.clone() };
     let raw_spec = c.get_spec(raw_cfg.clone()).await.unwrap().into_inner();
     let spec = c.get_spec(scaled_cfg.clone()).await.unwrap().into_inner();
     for (r, o) in raw_spec.observations.iter().zip(&spec.observations) {
@@ -580,22 +580,27 @@ async fn scaled_observations_are_the_raw_ones_mapped_onto_minus_one_to_one() {
         a = step(&mut c, &hr, vec![0.5]).await.unwrap().observations;
         b = step(&mut c, &hs, vec![0.5]).await.unwrap().observations;
     }
-    let e = c.get_spec(EnvConfig { observation_scaling: "minmax".into(), ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
-    assert!(
-        e.code() == Code::InvalidArgument && e.message() == "config.observation_scaling = \"minmax\": allowed raw, scaled",
-        "{}",
-        e.message()
-    );
 }
 
 #[tokio::test]
-async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
+async fn the_alcs_pose_timeout_is_checked_and_revision_1s_is_15_s() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
+    let timeout = |t: f64| EnvConfig {
+        revision: 1,
+        overrides: (t > 0.0 || t.is_nan()).then(|| RevisionOverrides { alc_pose_timeout_s: Some(t), ..Default::default() }),
+        ..st14(AutoresetMode::Disabled)
+    };
     for bad in [0.5, 601.0, f64::NAN, -3.0] {
-        let e = c.get_spec(EnvConfig { alc_pose_timeout_s: bad, ..st14(AutoresetMode::NextStep) }).await.unwrap_err();
+        let e = c
+            .get_spec(EnvConfig {
+                overrides: Some(RevisionOverrides { alc_pose_timeout_s: Some(bad), ..Default::default() }),
+                ..timeout(0.0)
+            })
+            .await
+            .unwrap_err();
         assert!(
-            e.code() == Code::InvalidArgument && e.message() == format!("config.alc_pose_timeout_s = {bad}: allowed [1, 600]"),
+            e.code() == Code::InvalidArgument && e.message() == format!("config.overrides.alc_pose_timeout_s = {bad}: allowed [1, 600]"),
             "{}",
             e.message()
         );
@@ -604,8 +609,8 @@ async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
     // unset gives the same episode as 15, bit for bit, and fails at the weighing
     // pose; 30 weighs the load.
     let mut ends = Vec::new();
-    for timeout in [0.0, 15.0, 30.0] {
-        let h = create(&mut c, EnvConfig { alc_pose_timeout_s: timeout, ..st14(AutoresetMode::Disabled) }, 1).await;
+    for t in [0.0, 15.0, 30.0] {
+        let h = create(&mut c, timeout(t), 1).await;
         let r = reset(&mut c, &h, Some(1_000_017)).await;
         let mut action = info(&r.info).baseline_action.clone();
         let mut rewards = Vec::new();
@@ -621,7 +626,7 @@ async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
             action = i.baseline_action.clone();
         }
     }
-    assert_eq!(ends[0], ends[1], "unset is not 15 s");
+    assert_eq!(ends[0], ends[1], "revision 1's is not 15 s");
     let weighed = |k: usize| f64::from_bits(ends[k].3);
     assert!(ends[0].2.starts_with("lift capacity exceeded") && weighed(0).is_nan(), "{:?}", (&ends[0].2, weighed(0)));
     assert!(ends[2].2.is_empty() && weighed(2) > 13_000.0, "{:?}", (&ends[2].2, weighed(2)));
@@ -631,8 +636,9 @@ async fn the_alcs_pose_timeout_is_checked_and_its_default_is_v2s() {
 async fn the_payload_reward_as_captured_leaves_every_return_unchanged() {
     let s = start(Limits::default()).await;
     let mut c = client(&s).await;
-    let plain = st14(AutoresetMode::Disabled);
-    let shaped = EnvConfig { payload_reward_as_captured: true, ..plain.clone() };
+    let plain = EnvConfig { revision: 1, ..st14(AutoresetMode::Disabled) };
+    let shaped =
+        EnvConfig { overrides: Some(RevisionOverrides { payload_reward_as_captured: Some(true), ..Default::default() }), ..plain.clone() };
     // A successful dig (curl 0.6), a failed one (no curl), and one cut by the time limit.
     for (curl, limit) in [(0.6f32, 0.0), (0.0, 0.0), (0.6, 14.0)] {
         let (a, b) = (

@@ -106,9 +106,7 @@ async fn evaluate_refuses_parameters_the_controller_would_panic_on() {
         seed: 1,
         episodes: 4,
         include_traces: false,
-        free_air_steps: 0,
-        pressure_solve: String::new(),
-        physics_step_s: 0.0,
+        ..Default::default()
     };
     let e = c.evaluate(r).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message().contains("integral_max"), "{}", e.message());
@@ -175,7 +173,7 @@ async fn shutdown_drains_open_streams_and_returns() {
         eventually(Duration::from_secs(5), || {
             let mut h = health.clone();
             async move {
-                h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v2.LoaderGym".into() })
+                h.check(tonic_health::pb::HealthCheckRequest { service: "loadergym.v3.LoaderGym".into() })
                     .await
                     .is_ok_and(|r| r.into_inner().status == not_serving)
             }

@@ -207,3 +207,54 @@ fn the_controllers_never_hold_a_plant() {
         assert!(!holds, "controllers::{m} names Plant or Truth");
     }
 }
+
+/// Whether a line names an env id or a revision: an id's version (`-v6`, "the v5
+/// ids"), an id itself, or a revision number. Those belong to the server's gym layer.
+fn names_an_id_version(line: &str) -> bool {
+    let l = line.to_lowercase();
+    let words: Vec<&str> = l.split(|c: char| !c.is_alphanumeric() && c != '-').filter(|w| !w.is_empty()).collect();
+    let version = |w: &str| w.len() > 1 && w.starts_with('v') && w[1..].chars().all(|c| c.is_ascii_digit());
+    l.contains("loadergym/")
+        || words.iter().any(|w| w.rsplit_once("-v").is_some_and(|(_, n)| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit())))
+        || words.windows(2).any(|p| version(p[0]) && (p[1] == "ids" || p[1] == "id"))
+        || words.windows(2).any(|p| (p[0] == "env" && (p[1] == "ids" || p[1] == "id")) || (p[0] == "the" && p[1] == "ids"))
+        || words.windows(2).any(|p| p[0] == "revision" && p[1].chars().all(|c| c.is_ascii_digit()))
+}
+
+#[test]
+fn no_crate_below_the_gym_layer_names_an_env_id_or_revision() {
+    assert!(names_an_id_version("the R520S's -v6 ids ask for 4 ms"));
+    assert!(names_an_id_version("LoaderGym/ST14-Dig-v2"));
+    assert!(names_an_id_version("at 15 s (the v2 ids)"));
+    assert!(names_an_id_version("as revision 5 does"));
+    assert!(!names_an_id_version("soft-step sequential impulses (Box2D v3)"));
+    assert!(!names_an_id_version("Evaluation protocol v1: which seeds"));
+    assert!(!names_an_id_version("allowed the id of a box"));
+    for krate in ["plant", "controllers", "episode", "report", "render"] {
+        let mut files = Vec::new();
+        for dir in ["src", "tests", "benches", "examples"] {
+            let d = root().join(krate).join(dir);
+            if d.is_dir() {
+                rust_files(&d, &mut files);
+            }
+        }
+        for f in files {
+            for (n, line) in std::fs::read_to_string(&f).unwrap().lines().enumerate() {
+                assert!(!names_an_id_version(line), "{}:{}: names an env id or revision: {line}", f.display(), n + 1);
+            }
+        }
+    }
+}
+
+#[test]
+fn no_module_comment_is_over_25_lines() {
+    for krate in CRATES {
+        let mut files = Vec::new();
+        rust_files(&root().join(krate).join("src"), &mut files);
+        for f in files {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let n = text.lines().take_while(|l| l.starts_with("//!")).count();
+            assert!(n <= 25, "{} opens with a {n}-line module comment; say what it is and why in a few lines", f.display());
+        }
+    }
+}

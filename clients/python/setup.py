@@ -35,11 +35,11 @@ def generate():
         f"-I{include}",
         f"--python_out={OUT}",
         f"--grpc_python_out={OUT}",
-        str(PROTO_DIR / "loadergym" / "v2" / "loadergym.proto"),
+        str(PROTO_DIR / "loadergym" / "v3" / "loadergym.proto"),
     ]
     if protoc.main(args) != 0:
         raise RuntimeError(f"protoc failed on {PROTO_DIR}")
-    for d in [OUT / "loadergym", OUT / "loadergym" / "v2"]:
+    for d in [OUT / "loadergym", OUT / "loadergym" / "v3"]:
         (d / "__init__.py").touch()
 
 

@@ -78,7 +78,7 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
         },
         // Estimate: twice the slowest approach measured. A loaded ST14 raising its boom
         // from the dig to the weighing pose takes 14.8-15.0 s (the proportional
-        // approach crawls over its last centimetres). At 15 s (v2 and before) that
+        // approach crawls over its last centimetres). At 15 s (an earlier default) that
         // approach timed out in 3 of 100 study digs on the reduced pile and in 6 of 20
         // on the multiscale pile, a failure the field never reported (its failed digs
         // failed at entry).

@@ -1,11 +1,10 @@
 //! The plant's real-time factor under the ALC: simulated seconds per wall-clock second
 //! of whole episodes (entry pose, approach, dig, lift, weighing), one thread, for each
 //! machine at its default `dt_s` with the study's first policy, every physics step
-//! and free-air steps of 4 (the -v4 and -v5 ids), and the supply's pressure found by
-//! the bracketed search (up to v4) and by Newton's method (v5); for the R520S also
-//! the 4 ms step with free-air steps of 2 of its -v6 ids. The variants run in
-//! alternating rounds; the median and range over rounds, and each speed-up (Newton's
-//! over the bracketed search, v6 over v5) as the median of per-round ratios of wall
+//! and free-air steps of 4, and the supply's pressure found by the bracketed search
+//! and by Newton's method; for the R520S also the 4 ms step with free-air steps of
+//! 2. The variants run in alternating rounds; the median and range over rounds, and
+//! each speed-up (Newton's over the bracketed search, 4 ms over 2 ms) as the median of per-round ratios of wall
 //! time per simulated second. Unlike the plant's `realtime` bench, whose scripted
 //! R520S dig stalls in the pile with its boom over the relief, these are the digs a
 //! controller makes. Each row also gives the steps the plant takes whole per simulated
@@ -61,7 +60,7 @@ fn main() {
         let base = PlantParams::new(m.clone(), pile_preset(pile).unwrap());
         // (dt, free-air steps, search, the variant its speed-up is over): each search
         // at each free-air setting, Newton's over the bracketed; for the R520S also
-        // its v6 ids' 4 ms step, over the v5 ids' plant.
+        // the 4 ms step with free-air steps of 2, over 2 ms with 4.
         let mut variants: Vec<(f64, usize, PressureSolve, Option<usize>)> = Vec::new();
         for k in [1, 4] {
             variants.push((base.dt_s, k, PressureSolve::Bracketed, None));

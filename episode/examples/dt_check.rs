@@ -1,5 +1,5 @@
-//! The evidence for the physics steps the env ids use (`default_dt`, the R520S's
-//! -v6 ids' 4 ms): every ALC policy of a machine over the same seeds at several
+//! The evidence for a physics step (`default_dt`, or another a config asks for):
+//! every ALC policy of a machine over the same seeds at several
 //! physics steps, each with its free-air steps, Newton's pressure search. Per step:
 //! success rate, mean td, Wd and Md with their standard errors; and paired with the
 //! first (finest) step, seed by seed: how many seeds succeed at one step and fail at

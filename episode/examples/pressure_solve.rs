@@ -1,7 +1,7 @@
 //! The evidence for `PlantParams::pressure_solve`: the ALC's dig metrics and the
 //! wall time of whole episodes with the supply's pressure found by the bracketed
 //! search and by Newton's method, same seeds, with free-air steps of `K` (1: every
-//! step at the machine's `dt_s`; the -v4 and -v5 ids: 4). The metrics to more
+//! step at the machine's `dt_s`). The metrics to more
 //! digits than the study's, so that differences at the solver's tolerance show.
 //! `cargo run --release -p loader-gym-episode --example pressure_solve -- r520s queens_limestone 64 4`
 use std::sync::Arc;

@@ -1,9 +1,9 @@
 //! Real-time factor of the plant: simulated seconds per wall-clock second for a 30 s
 //! dig on one core (drive in, curl at full valve once the boom force rises, lift),
 //! for both presets (each at its default step, the ST14 also at 2 ms and the R520S
-//! at the 4 ms of its -v6 ids), and each machine's plant as its current env ids
-//! set it (the ST14's -v5, the R520S's -v6: Newton's supply solve, free-air steps),
-//! with the median over repeated runs. Each run is taken twice in
+//! at 4 ms), and each machine's plant with Newton's supply solve and free-air steps
+//! (ST14 5 ms x 4, R520S 4 ms x 2, the envs' current settings), with the median
+//! over repeated runs. Each run is taken twice in
 //! alternation, with steps at rest (`plant/src/rest.rs`, the default) and with every
 //! step taken whole, so what resting adds shows beside the share of the dig it
 //! rests: the ST14 holds its boom against the stop for the dig's last seconds, the
@@ -31,15 +31,15 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     // Each machine at its default step; the ST14 also at 2 ms, like the R520S, and
-    // the R520S also at the 4 ms of its -v6 ids; then each as its current ids set
-    // the plant: (step, free-air steps, Newton's solve).
+    // the R520S also at 4 ms; then each with Newton's solve and free-air steps:
+    // (step, free-air steps, Newton's solve).
     for (machine, pile, ids, dt, free_air, newton) in [
         ("st14", "drift165_granite", "default", None, None, false),
         ("st14", "drift165_granite", "default", Some(0.002), None, false),
         ("r520s", "queens_limestone", "default", None, None, false),
         ("r520s", "queens_limestone", "default", Some(0.004), None, false),
-        ("st14", "drift165_granite", "-v5 ids", None, Some(4), true),
-        ("r520s", "queens_limestone", "-v6 ids", Some(0.004), Some(2), true),
+        ("st14", "drift165_granite", "Newton, free-air x4", None, Some(4), true),
+        ("r520s", "queens_limestone", "Newton, free-air x2", Some(0.004), Some(2), true),
     ] {
         let mut params = PlantParams::new(machine_preset(machine).unwrap(), pile_preset(pile).unwrap());
         if let Some(dt) = dt {

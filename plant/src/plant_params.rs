@@ -162,8 +162,8 @@ pub fn physics_step_allowed(dt_s: f64) -> bool {
 /// its digs (they are that sensitive), at 4 ms 5.5-7.6 %, the mean td, Wd and Md
 /// within 0.6 % at either, success within a point. (With 16 seeds a step seemed to
 /// move the R520S's mean td by up to 8 %: which digs succeed, and so enter the
-/// mean, changes.) The R520S's -v6 ids ask for 4 ms (`physics_step_s`); this
-/// default stays, the step of every config that does not ask.
+/// mean, changes.) A config may ask for another step (`dt_s`); this default is
+/// the step of every config that does not.
 pub fn default_dt(machine: &MachineParams) -> f64 {
     ((250.0 / fastest_sensor_hz(machine)).floor() / 1000.0).clamp(0.001, 0.005)
 }

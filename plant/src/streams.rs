@@ -2,7 +2,7 @@
 //! fixed streams that build shared assets), in one place so that no two subsystems
 //! share a stream by accident. `Rng::stream(seed, label)` derives each; adding a
 //! draw to one stream never shifts another's. Changing a label changes every
-//! trajectory that uses it: it is part of an env id's version.
+//! trajectory that uses it, and so what every published env does.
 
 /// Per-episode valve deadbands (the R520S's servo-driven valves).
 pub const VALVE_DEADBAND: u64 = 0xDEAD;

@@ -21,13 +21,12 @@ use crate::root;
 /// flow against bypass and actuators; closed centre: a saturated pump against the
 /// actuators). Both find the pressure to under 1 Pa; they give the same
 /// trajectories to that tolerance, not the same bits, so the choice is part of what
-/// an env id does.
+/// an env does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PressureSolve {
     /// Regula falsi (Illinois) on [tank, relief] from scratch at each step: about
-    /// ten evaluations of the actuators' flows (`root::bracketed`). The default, and
-    /// the env ids up to v4.
+    /// ten evaluations of the actuators' flows (`root::bracketed`). The default.
     #[default]
     Bracketed,
     /// Newton's method from the last step's pressure with the flows' slopes, kept

@@ -45,7 +45,7 @@ pub struct Study {
     /// Distance from the lip to the pile's toe at the start [m].
     pub lip_to_toe_m: f64,
     /// The plant's physics step [s], [0.0005, 0.005]; unset for each machine's
-    /// default (R520S 2 ms, ST14 5 ms). The R520S's -v6 env ids step 4 ms.
+    /// default (R520S 2 ms, ST14 5 ms).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physics_step_s: Option<f64>,
     /// The experiments.

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use loader_gym_server::gym::{Env, GymConfig};
-use loader_gym_server::pb::EnvConfig;
+use loader_gym_server::pb::{self, EnvConfig};
 
 mod common;
 use common::{median, spread};
@@ -72,7 +72,8 @@ fn main() {
         let mut envs: Vec<Env> = settings
             .iter()
             .map(|&(_, free_air_steps)| {
-                let cfg = GymConfig::try_from(EnvConfig { machine: machine.into(), free_air_steps, ..Default::default() }).unwrap();
+                let overrides = Some(pb::RevisionOverrides { free_air_steps: Some(free_air_steps), ..Default::default() });
+                let cfg = GymConfig::try_from(EnvConfig { machine: machine.into(), revision: 3, overrides, ..Default::default() }).unwrap();
                 Env::new(Arc::new(cfg))
             })
             .collect();

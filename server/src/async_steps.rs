@@ -126,10 +126,13 @@ impl AsyncSteps {
         let in_flight = q.count();
         let k = if r.batch_size == 0 { in_flight } else { r.batch_size as usize };
         if k > in_flight {
-            return Err(GymError::InvalidArgument(format!(
-                "batch_size = {}: allowed 1 to {in_flight} (the envs sent and not yet received), or 0 for all of them",
-                r.batch_size
-            ))
+            return Err(GymError::invalid(
+                "batch_size",
+                format!(
+                    "batch_size = {}: allowed 1 to {in_flight} (the envs sent and not yet received), or 0 for all of them",
+                    r.batch_size
+                ),
+            )
             .into());
         }
         while q.ready.len() < k {
@@ -174,7 +177,7 @@ fn prefixed(e: GymError, ids: &[u32]) -> GymError {
     let more = if ids.len() > 8 { format!(", ... ({} envs)", ids.len()) } else { String::new() };
     let which = format!("the send of envs [{}{more}] failed", shown.join(", "));
     match e {
-        GymError::InvalidArgument(m) => GymError::InvalidArgument(format!("{m} ({which})")),
+        GymError::InvalidArgument { field, message } => GymError::InvalidArgument { field, message: format!("{message} ({which})") },
         GymError::FailedPrecondition(m) => GymError::FailedPrecondition(format!("{which}: {m}")),
         GymError::NotFound(m) => GymError::NotFound(format!("{which}: {m}")),
         other => other,

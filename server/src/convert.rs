@@ -8,7 +8,7 @@ use tonic::Status;
 use tonic_types::StatusExt;
 
 use crate::gym::{
-    AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, RewardWeights, Scales, StepInfo, echo, field_of,
+    AutoresetMode, BatchStep, Component, EnvPhase, GymConfig, GymError, OBSERVATIONS, Overrides, RewardWeights, Scales, StepInfo, echo,
 };
 use crate::pb;
 
@@ -16,14 +16,12 @@ impl From<GymError> for Status {
     fn from(e: GymError) -> Status {
         match e {
             // The field violation also as google.rpc.BadRequest, for clients that read details.
-            GymError::InvalidArgument(m) => match field_of(&m).map(str::to_string) {
-                Some(field) => Status::with_error_details(
-                    tonic::Code::InvalidArgument,
-                    m.clone(),
-                    tonic_types::ErrorDetails::with_bad_request_violation(field, m),
-                ),
-                None => Status::invalid_argument(m),
-            },
+            GymError::InvalidArgument { field: Some(field), message } => Status::with_error_details(
+                tonic::Code::InvalidArgument,
+                message.clone(),
+                tonic_types::ErrorDetails::with_bad_request_violation(field, message),
+            ),
+            GymError::InvalidArgument { field: None, message } => Status::invalid_argument(message),
             GymError::NotFound(m) => Status::not_found(m),
             GymError::FailedPrecondition(m) => Status::failed_precondition(m),
             GymError::ResourceExhausted(m) => Status::resource_exhausted(m),
@@ -38,9 +36,10 @@ fn autoreset(mode: i32) -> Result<AutoresetMode, GymError> {
         Ok(pb::AutoresetMode::NextStep) => Ok(AutoresetMode::NextStep),
         Ok(pb::AutoresetMode::SameStep) => Ok(AutoresetMode::SameStep),
         Ok(pb::AutoresetMode::Disabled) => Ok(AutoresetMode::Disabled),
-        Err(_) => {
-            Err(GymError::InvalidArgument(format!("config.autoreset_mode = {mode}: allowed 0 (next step), 1 (same step), 2 (disabled)")))
-        }
+        Err(_) => Err(GymError::invalid(
+            "config.autoreset_mode",
+            format!("config.autoreset_mode = {mode}: allowed 0 (next step), 1 (same step), 2 (disabled)"),
+        )),
     }
 }
 
@@ -87,13 +86,22 @@ impl TryFrom<pb::EnvConfig> for GymConfig {
             ]
             .map(|r| r.map(|r| (r.min, r.max))),
             nominal: c.nominal,
-            observation_scaling: c.observation_scaling,
-            payload_reward_as_captured: c.payload_reward_as_captured,
-            alc_pose_timeout_s: c.alc_pose_timeout_s,
-            free_air_steps: c.free_air_steps,
-            pressure_solve: c.pressure_solve,
-            physics_step_s: c.physics_step_s,
+            revision: c.revision,
+            overrides: c.overrides.map(Overrides::from).unwrap_or_default(),
         })
+    }
+}
+
+impl From<pb::RevisionOverrides> for Overrides {
+    fn from(o: pb::RevisionOverrides) -> Overrides {
+        Overrides {
+            observation_scaling: o.observation_scaling,
+            payload_reward_as_captured: o.payload_reward_as_captured,
+            alc_pose_timeout_s: o.alc_pose_timeout_s,
+            free_air_steps: o.free_air_steps,
+            pressure_solve: o.pressure_solve,
+            physics_step_s: o.physics_step_s,
+        }
     }
 }
 
@@ -112,7 +120,7 @@ pub fn render_size(width: u32, height: u32, max_message_bytes: usize) -> Result<
     let size = if (width, height) == (0, 0) {
         Size::DEFAULT
     } else {
-        Size::new(width as usize, height as usize).map_err(|e| GymError::InvalidArgument(e.to_string()))?
+        Size::new(width as usize, height as usize).map_err(|e| GymError::invalid("width", e.to_string()))?
     };
     let bytes = size.width * size.height * 3 + 64;
     if bytes > max_message_bytes {
@@ -137,6 +145,8 @@ pub fn spec(cfg: &GymConfig) -> pb::EnvSpec {
         actions: cfg.actions.components().iter().map(component).collect(),
         control_period_s: cfg.control_period_s,
         autoreset_mode: autoreset_pb(cfg.autoreset) as i32,
+        revision: cfg.revision,
+        overrides: cfg.overridden.iter().map(|s| s.to_string()).collect(),
     }
 }
 
@@ -210,7 +220,8 @@ pub fn policy_with_overrides(mut p: AlcParams, params: &std::collections::HashMa
     for k in keys {
         p = p.with(k, params[k]).map_err(|e| {
             let e = loader_gym_plant::ParamError { field: crate::gym::echo(&e.field), allowed: crate::gym::cut(&e.allowed, 600), ..e };
-            GymError::InvalidArgument(format!("params[{}]: {e}", echo(k)))
+            let field = format!("params[{}]", echo(k));
+            GymError::invalid(&field, format!("{field}: {e}"))
         })?;
     }
     Ok(p)

@@ -25,36 +25,42 @@ pub fn plan(
     r: &pb::EvaluateRequest,
 ) -> Result<(Arc<loader_gym_plant::PlantParams>, loader_gym_controllers::AlcParams, EpisodeOptions), GymError> {
     let Some(setup) = StudySetup::named(&r.machine) else {
-        return Err(GymError::InvalidArgument(format!("machine = {}: allowed {}", echo(&r.machine), MACHINE_PRESETS.join(", "))));
+        return Err(GymError::invalid("machine", format!("machine = {}: allowed {}", echo(&r.machine), MACHINE_PRESETS.join(", "))));
     };
     let pile = if r.pile.is_empty() { setup.pile } else { r.pile.as_str() };
     if !PILE_PRESETS.contains(&pile) {
-        return Err(GymError::InvalidArgument(format!("pile = {}: allowed {}", echo(&r.pile), PILE_PRESETS.join(", "))));
+        return Err(GymError::invalid("pile", format!("pile = {}: allowed {}", echo(&r.pile), PILE_PRESETS.join(", "))));
     }
     let plant = PlantConfig { machine: Some(r.machine.clone()), pile: Some(pile.to_string()), ..Default::default() }
         .into_params()
-        .map_err(|e| GymError::InvalidArgument(crate::gym::cut(&e.to_string(), 600)))?;
+        .map_err(|e| GymError::invalid_request(crate::gym::cut(&e.to_string(), 600)))?;
     let preset = alc_preset(&plant.machine, &r.policy).ok_or_else(|| {
-        GymError::InvalidArgument(format!(
-            "policy = {}: allowed {} for {}",
-            echo(&r.policy),
-            policies_for(&plant.machine).join(", "),
-            r.machine
-        ))
+        GymError::invalid(
+            "policy",
+            format!("policy = {}: allowed {} for {}", echo(&r.policy), policies_for(&plant.machine).join(", "), r.machine),
+        )
     })?;
     let policy = policy_with_overrides(preset, &r.params)?;
     // The machine-specific checks too (poses within the cylinders' strokes).
-    policy
-        .validate_for("", &plant.machine)
-        .map_err(|e| GymError::InvalidArgument(format!("params: {}", crate::gym::cut(&e.to_string(), 600))))?;
+    policy.validate_for("", &plant.machine).map_err(|e| GymError::param("params", &e))?;
     if r.episodes == 0 || r.episodes > 100_000 {
-        return Err(GymError::InvalidArgument(format!("episodes = {}: allowed 1 to 100000", r.episodes)));
+        return Err(GymError::invalid("episodes", format!("episodes = {}: allowed 1 to 100000", r.episodes)));
     }
     let mut plant = plant;
     plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
-    crate::gym::set_physics_step(&mut plant, r.physics_step_s).map_err(GymError::InvalidArgument)?;
-    crate::gym::set_free_air_steps(&mut plant, r.free_air_steps).map_err(GymError::InvalidArgument)?;
-    crate::gym::set_pressure_solve(&mut plant, &r.pressure_solve).map_err(GymError::InvalidArgument)?;
+    let revision = crate::gym::revision("revision", r.revision)?;
+    let overrides = r.overrides.clone().map(crate::gym::Overrides::from).unwrap_or_default();
+    if let Some(env_only) =
+        overrides.names().into_iter().find(|n| matches!(*n, "observation_scaling" | "payload_reward_as_captured" | "alc_pose_timeout_s"))
+    {
+        let field = format!("overrides.{env_only}");
+        return Err(GymError::invalid(
+            &field,
+            format!("{field}: an env knob; allowed here only free_air_steps, pressure_solve, physics_step_s"),
+        ));
+    }
+    let knobs = overrides.apply("overrides", revision.knobs_for(&r.machine, plant.pile_model))?;
+    crate::gym::apply_plant_knobs(&mut plant, "overrides", &knobs)?;
     let opts = EpisodeOptions {
         control_period_s: policy.control_period_s,
         time_limit_s: setup.episode_time_limit_s,

@@ -158,7 +158,7 @@ mod tests {
     fn a_missing_or_wrong_token_is_unauthenticated() {
         let tokens = Some(Arc::new(Tokens::parse("alice 0123456789abcdef0123").unwrap()));
         let req = |auth: Option<&str>| {
-            let mut b = http::Request::builder().uri("/loadergym.v2.LoaderGym/Step");
+            let mut b = http::Request::builder().uri("/loadergym.v3.LoaderGym/Step");
             if let Some(a) = auth {
                 b = b.header("authorization", a);
             }

@@ -76,13 +76,13 @@ pub fn actions(name: &str, repeated: Vec<f32>, packed: &[u8]) -> Result<Vec<f32>
         return Ok(repeated);
     }
     if !repeated.is_empty() {
-        return Err(GymError::InvalidArgument(format!("{name}_packed: set either {name} or {name}_packed, not both")));
+        return Err(GymError::invalid(&format!("{name}_packed"), format!("{name}_packed: set either {name} or {name}_packed, not both")));
     }
     if !packed.len().is_multiple_of(4) {
-        return Err(GymError::InvalidArgument(format!(
-            "{name}_packed: {} bytes; allowed a multiple of 4 (little-endian float32 values)",
-            packed.len()
-        )));
+        return Err(GymError::invalid(
+            &format!("{name}_packed"),
+            format!("{name}_packed: {} bytes; allowed a multiple of 4 (little-endian float32 values)", packed.len()),
+        ));
     }
     Ok(packed.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
 }

@@ -125,7 +125,7 @@ impl Registry {
         let l = &self.limits;
         if envs == 0 || envs > l.max_batch {
             let msg = format!("num_envs = {envs}: allowed 1 to {} per handle", l.max_batch);
-            return Err(if envs == 0 { GymError::InvalidArgument(msg) } else { GymError::ResourceExhausted(msg) });
+            return Err(if envs == 0 { GymError::invalid("num_envs", msg) } else { GymError::ResourceExhausted(msg) });
         }
         let bytes = envs as u64 * bytes_per_env;
         let mut g = self.lock();

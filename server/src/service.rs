@@ -27,8 +27,8 @@ use crate::registry::Registry;
 pub use crate::state::ServerState;
 use crate::state::compute;
 
-/// Protocol version of `proto/loadergym/v2`.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Protocol version of `proto/loadergym/v3`.
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// The service as the asynchronous steps see it.
 impl Stepper for Service {
@@ -46,7 +46,7 @@ impl Stepper for Service {
 }
 
 /// The optional protocol features this server has (`ServerInfo.features`).
-pub const FEATURES: [&str; 5] = ["packed_arrays", "env_ids", "async_steps", "pressure_solve", "physics_step"];
+pub const FEATURES: [&str; 3] = ["packed_arrays", "env_ids", "async_steps"];
 
 /// Creating at least this many reduced-pile envs is heavy (a rock pile's always is).
 /// A step or reset is heavy when it runs on the env step pool
@@ -90,7 +90,7 @@ impl Service {
 
     pub(crate) async fn create(&self, r: pb::CreateEnvsRequest, caller: &Caller) -> Result<pb::CreateEnvsResponse, GymError> {
         self.admit()?;
-        let cfg = Arc::new(GymConfig::try_from(r.config.ok_or_else(|| GymError::InvalidArgument("config: required".into()))?)?);
+        let cfg = Arc::new(GymConfig::try_from(r.config.ok_or_else(|| GymError::invalid("config", "config: required"))?)?);
         let n = r.num_envs as usize;
         let limit = self.registry.limits().max_message_bytes;
         if n > 0 && cfg.response_bytes(n) > limit {
@@ -223,7 +223,7 @@ impl Service {
                 failed_send = e.failed_send;
                 e.error
             }),
-            None => Err(GymError::InvalidArgument("request: one of create, reset, step, close, send, recv is required".into())),
+            None => Err(GymError::invalid("request", "request: one of create, reset, step, close, send, recv is required")),
         };
         let response = result.unwrap_or_else(|e| {
             let s: Status = e.into();
@@ -266,6 +266,11 @@ impl LoaderGym for Service {
             requires_token: self.state.requires_token,
             principal: caller_of(&r).principal.0,
             features: FEATURES.iter().map(|s| s.to_string()).collect(),
+            latest_revision: crate::gym::LATEST_REVISION,
+            revisions: crate::gym::REVISIONS
+                .iter()
+                .map(|r| pb::RevisionInfo { number: r.number, changes: r.changes.split_whitespace().collect::<Vec<_>>().join(" ") })
+                .collect(),
         }))
     }
 

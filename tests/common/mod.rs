@@ -109,6 +109,14 @@ pub fn st14(autoreset: AutoresetMode) -> EnvConfig {
     EnvConfig { machine: "st14".into(), autoreset_mode: autoreset as i32, ..Default::default() }
 }
 
+/// `c` with raw SI observations and the payload reward paid at the end only (the
+/// latest revision's plant otherwise), for tests that read physical values.
+pub fn raw(c: EnvConfig) -> EnvConfig {
+    let overrides =
+        pb::RevisionOverrides { observation_scaling: Some("raw".into()), payload_reward_as_captured: Some(false), ..Default::default() };
+    EnvConfig { overrides: Some(overrides), ..c }
+}
+
 /// The batch info of a response.
 pub fn info(i: &Option<pb::BatchInfo>) -> &pb::BatchInfo {
     i.as_ref().expect("a batch info")
@@ -239,7 +247,7 @@ impl tonic::codec::Decoder for Raw {
 pub async fn raw_unary(ch: &Channel, method: &str, body: Vec<u8>) -> Result<Vec<u8>, tonic::Status> {
     let mut g = tonic::client::Grpc::new(ch.clone());
     g.ready().await.map_err(|e| tonic::Status::unavailable(e.to_string()))?;
-    let path = http::uri::PathAndQuery::try_from(format!("/loadergym.v2.LoaderGym/{method}")).unwrap();
+    let path = http::uri::PathAndQuery::try_from(format!("/loadergym.v3.LoaderGym/{method}")).unwrap();
     g.unary(tonic::Request::new(body), path, Raw).await.map(|r| r.into_inner())
 }
 
@@ -249,7 +257,7 @@ pub async fn raw_stream(
     method: &str,
     messages: impl tokio_stream::Stream<Item = Vec<u8>> + Send + 'static,
 ) -> Result<tonic::Streaming<Vec<u8>>, tonic::Status> {
-    raw_stream_at(ch, &format!("/loadergym.v2.LoaderGym/{method}"), messages).await
+    raw_stream_at(ch, &format!("/loadergym.v3.LoaderGym/{method}"), messages).await
 }
 
 /// A bidirectional stream of raw bytes to any method path ("/package.Service/Method").

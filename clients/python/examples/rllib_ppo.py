@@ -20,7 +20,7 @@ from ray.rllib.algorithms.ppo import PPOConfig
 
 import loader_gym.ray as lgr
 from loader_gym import Connection
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
 
 def main():

@@ -186,14 +186,15 @@ def test_a_connection_pickles_as_its_address(address):
     conn = loader_gym.Connection(address)
     copy = pickle.loads(pickle.dumps(conn))
     assert copy.address == conn.address and copy.process is None
-    assert copy.info.protocol_version == 2
+    assert copy.info.protocol_version == 3
     copy.close()
     conn.close()
 
 
 def test_v2_ids_observe_scaled_values_and_v1_raw(address):
-    v2 = gym.make("LoaderGym/ST14-Dig-v2", address=address)
-    with pytest.warns(DeprecationWarning, match="v5"):
+    with pytest.warns(DeprecationWarning, match="v6"):
+        v2 = gym.make("LoaderGym/ST14-Dig-v2", address=address)
+    with pytest.warns(DeprecationWarning, match="v6"):
         v1 = gym.make("LoaderGym/ST14-Dig-v1", address=address)
     assert (v2.observation_space.low == -1).all() and (v2.observation_space.high == 1).all()
     raw = v1.observation_space

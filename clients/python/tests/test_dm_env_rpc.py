@@ -186,12 +186,15 @@ def test_a_dig_through_dm_env_ends_with_its_payload_and_the_alcs_command_observe
     t = env.reset()
     assert t.first() and set(t.observation) >= {"boom_force", "baseline_action"}
     assert t.reward is None and t.discount is None
-    steps = 0
+    steps, total = 0, 0.0
     while not t.last():
         # Play the ALC's own command: the dig finishes.
         t = env.step({"bucket_valve": np.float32(t.observation["baseline_action"][0])})
         steps += 1
-    assert t.discount == 0.0 and t.reward > 0.3, (t.reward, t.discount)
+        total += float(t.reward)
+    # The latest revision pays the payload as it is captured: the return is the
+    # weighed tonnes, less the time cost.
+    assert t.discount == 0.0 and total > 0.3, (total, t.discount)
     assert 10 < steps < 2000
     env.close()
     link.close()

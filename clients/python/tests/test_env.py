@@ -12,8 +12,9 @@ from loader_gym import LoaderGymEnv, LoaderGymError
 
 
 def test_check_env_passes_without_warnings(address):
-    # The raw config, and the R520S's v6 ids' settings (its 4 ms step).
-    for machine, settings in (("st14", {}), ("r520s", loader_gym.V6)):
+    # The latest revision (the R520S's at its 4 ms step), and revision 1's raw
+    # observations.
+    for machine, settings in (("st14", {}), ("r520s", {}), ("st14", {"revision": 1})):
         env = LoaderGymEnv(machine, address=address, **settings)
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
@@ -24,7 +25,7 @@ def test_check_env_passes_without_warnings(address):
 
 
 def test_gymnasium_make_with_registered_ids(address):
-    env = gym.make("LoaderGym/R520S-Dig-v2", address=address)
+    env = gym.make("LoaderGym/R520S-Dig-v6", address=address)
     obs, info = env.reset(seed=3)
     assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
     assert info["phase"] == "dig"
@@ -82,7 +83,7 @@ def test_missing_unreachable_and_foreign_servers_raise_clear_exceptions(monkeypa
     monkeypatch.setattr(loader_gym.connection, "PROTOCOL_VERSION", 99)
     with pytest.raises(loader_gym.ProtocolMismatch) as e:
         loader_gym.Connection()
-    assert "protocol 2" in str(e.value)
+    assert "protocol 3" in str(e.value)
 
 
 def test_a_server_error_pickles_whole():
@@ -105,7 +106,7 @@ def test_the_embedded_server_starts_and_stops_with_the_env():
 
 
 def test_the_rock_pile_is_selectable_and_seeded_like_the_reduced_pile(address):
-    env = gym.make("LoaderGym/ST14-Rocks-Dig-v2", address=address)
+    env = gym.make("LoaderGym/ST14-Rocks-Dig-v6", address=address)
 
     def run():
         obs, info = env.reset(seed=3)
@@ -139,7 +140,7 @@ def test_variability_is_set_by_source_and_nominal_turns_it_off(address):
 
 
 def test_the_first_plant_version_is_no_longer_served(address):
-    with pytest.warns(DeprecationWarning, match="v5"), pytest.raises(gym.error.DeprecatedEnv):
+    with pytest.warns(DeprecationWarning, match="v6"), pytest.raises(gym.error.DeprecatedEnv):
         gym.make("LoaderGym/ST14-Dig-v0", address=address)
 
 
@@ -183,104 +184,102 @@ def assert_same_spaces(id_a, id_b, address):
         b.close()
 
 
-def test_v4_is_v3_with_free_air_steps(address):
-    assert gym.spec("LoaderGym/ST14-Dig-v4").kwargs == {**gym.spec("LoaderGym/ST14-Dig-v3").kwargs, "free_air_steps": 4}
-    for machine in ("ST14", "R520S"):
-        assert_same_spaces(f"LoaderGym/{machine}-Dig-v3", f"LoaderGym/{machine}-Dig-v4", address)
-        # The ALC's dig from the same seed: the approach in free-air steps reaches the
-        # pile a little differently, and the dig still weighs its load.
-        obs3, end3 = follow_the_alc(f"LoaderGym/{machine}-Dig-v3", 5, address)
-        obs4, end4 = follow_the_alc(f"LoaderGym/{machine}-Dig-v4", 5, address)
-        assert not np.array_equal(obs3[0], obs4[0]), machine
-        assert end3["failure"] == end4["failure"] == "", (end3, end4)
-        assert end4["payload_weighed_kg"] > 0.5 * end3["payload_weighed_kg"] > 0, (end3, end4)
+FAMILIES = [f"{m}-{p}{t}" for m in ("ST14", "R520S") for p in ("", "Rocks-") for t in ("Dig", "Full")]
 
 
-def test_v5_is_v4_with_newtons_pressure_search(address):
-    assert gym.spec("LoaderGym/R520S-Dig-v5").kwargs == {**gym.spec("LoaderGym/R520S-Dig-v4").kwargs, "pressure_solve": "newton"}
-    for machine in ("R520S", "ST14"):
-        assert_same_spaces(f"LoaderGym/{machine}-Dig-v4", f"LoaderGym/{machine}-Dig-v5", address)
-        # The ALC's dig from the same seed: the same dig to the solver's tolerance (the
-        # float32 observations of this one equal), the R520S's (whose open centre
-        # searches whenever a valve meters) not to the bit of its weighed load.
-        obs4, end4 = follow_the_alc(f"LoaderGym/{machine}-Dig-v4", 5, address)
-        obs5, end5 = follow_the_alc(f"LoaderGym/{machine}-Dig-v5", 5, address)
-        assert obs4.shape == obs5.shape, machine
-        np.testing.assert_allclose(obs5, obs4, rtol=1e-4, atol=1e-5, err_msg=machine)
-        if machine == "R520S":
-            assert end4["payload_weighed_kg"] != end5["payload_weighed_kg"], machine
-        assert end4["failure"] == end5["failure"] == "", (end4, end5)
-        assert abs(end5["payload_weighed_kg"] - end4["payload_weighed_kg"]) < 1e-4 * end4["payload_weighed_kg"], (end4, end5)
+def test_every_family_has_one_id_per_revision_and_the_older_ones_warn(address):
+    latest = loader_gym.Connection(address)
+    try:
+        assert latest.info.latest_revision == loader_gym.REVISION
+        assert [r.number for r in latest.info.revisions] == list(range(1, loader_gym.REVISION + 1))
+    finally:
+        latest.close()
+    for family in FAMILIES:
+        versions = sorted(int(i.rsplit("-v", 1)[1]) for i in gym.registry if i.startswith(f"LoaderGym/{family}-v"))
+        assert versions == list(range(1, loader_gym.REVISION + 1)), family
+        for n in versions:
+            assert gym.spec(f"LoaderGym/{family}-v{n}").kwargs["revision"] == n, family
+    with pytest.warns(DeprecationWarning, match=f"ST14-Dig-v5 is out of date.*v{loader_gym.REVISION}"):
+        gym.make("LoaderGym/ST14-Dig-v5", address=address).close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        env = gym.make(f"LoaderGym/ST14-Dig-v{loader_gym.REVISION}", address=address)
+        assert (env.unwrapped.spec_pb.revision, list(env.unwrapped.spec_pb.overrides)) == (loader_gym.REVISION, [])
+        env.close()
 
 
-def server_without(feature, address, monkeypatch):
-    """Checks the real server names `feature`, then makes the envs (and returns a
-    connection class) see it as a server built before the feature would describe
-    itself: the same server, its ServerInfo.features without that name."""
+def test_no_revision_asked_is_the_latest_for_every_entry_point(address):
+    revisions = []
+    env = LoaderGymEnv("st14", address=address)
+    revisions.append(env.spec_pb.revision)
+    env.close()
+    vec = loader_gym.LoaderGymVectorEnv(2, "r520s", address=address)
+    revisions.append(vec.spec_pb.revision)
+    vec.close()
+    sb3 = loader_gym.SB3VecEnv(2, "st14", address=address)
+    revisions.append(sb3.spec_pb.revision)
+    sb3.close()
+    assert revisions == [loader_gym.REVISION] * 3
+    conn = loader_gym.Connection(address)
+    try:
+        latest = loader_gym.evaluate(episodes=2, machine="r520s", pile="queens_limestone", policy="case2", connection=conn)
+        named = loader_gym.evaluate(episodes=2, machine="r520s", pile="queens_limestone", policy="case2", revision=loader_gym.REVISION, connection=conn)
+        first = loader_gym.evaluate(episodes=2, machine="r520s", pile="queens_limestone", policy="case2", revision=1, connection=conn)
+    finally:
+        conn.close()
+    np.testing.assert_array_equal(latest["payload_true_kg"], named["payload_true_kg"])
+    assert not np.array_equal(latest["payload_true_kg"], first["payload_true_kg"])
+
+
+def test_overrides_are_keywords_checked_by_field_and_named_in_the_spec(address):
+    env = LoaderGymEnv("r520s", address=address, pressure_solve="bracketed")
+    assert (env.spec_pb.revision, list(env.spec_pb.overrides)) == (loader_gym.REVISION, ["pressure_solve"])
+    env.close()
+    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
+        with pytest.raises(LoaderGymError, match='config.overrides.pressure_solve = "secant": allowed bracketed, newton'):
+            make("r520s", address=address, pressure_solve="secant")
+        with pytest.raises(LoaderGymError, match=r"config.overrides.physics_step_s = 0.05: allowed 0 \(the machine's default, 0.002 s\) or \[0.0005, 0.005\]"):
+            make("r520s", address=address, physics_step_s=0.05)
+        with pytest.raises(LoaderGymError, match=r"config.overrides.free_air_steps = 4: allowed \[0, 2\]"):
+            make("r520s", address=address, free_air_steps=4)
+        with pytest.raises(LoaderGymError, match=r"config.revision = 99: allowed 0 \(the latest"):
+            make("st14", address=address, revision=99)
+    # Evaluate runs a policy preset: the env's knobs are refused before any call.
+    with pytest.raises(TypeError, match="unexpected keyword argument 'alc_pose_timeout_s'; the plant's overrides are"):
+        loader_gym.evaluate(episodes=1, alc_pose_timeout_s=20.0)
+
+
+def test_a_server_without_the_revision_refuses_it_before_creating_envs(address, monkeypatch):
     import loader_gym.env
     import loader_gym.vector
-
-    real = loader_gym.Connection(address)
-    try:
-        assert feature in real.info.features
-    finally:
-        real.close()
 
     class OlderServer(loader_gym.Connection):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
-            kept = [f for f in self.info.features if f != feature]
-            del self.info.features[:]
-            self.info.features.extend(kept)
+            self.info.latest_revision = loader_gym.REVISION - 1
 
     monkeypatch.setattr(loader_gym.env, "Connection", OlderServer)
     monkeypatch.setattr(loader_gym.vector, "Connection", OlderServer)
-    return OlderServer
+    with pytest.raises(loader_gym.ProtocolMismatch, match=f"revision = {loader_gym.REVISION}: this server's latest revision is {loader_gym.REVISION - 1}"):
+        gym.make(f"LoaderGym/R520S-Dig-v{loader_gym.REVISION}", address=address)
+    with pytest.raises(loader_gym.ProtocolMismatch):
+        loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, revision=loader_gym.REVISION)
+    LoaderGymEnv("r520s", address=address).close()  # 0, the server's latest, it has
+    with pytest.raises(loader_gym.ProtocolMismatch):
+        loader_gym.evaluate(episodes=1, revision=loader_gym.REVISION, connection=OlderServer(address))
 
 
-def test_a_server_without_the_pressure_solve_refuses_a_v5_config_instead_of_ignoring_it(address, monkeypatch):
-    # A name the server refuses is named, by the single and the vector env alike.
-    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
-        with pytest.raises(LoaderGymError, match='config.pressure_solve = "secant": allowed bracketed, newton'):
-            make("r520s", address=address, pressure_solve="secant")
-    OlderServer = server_without("pressure_solve", address, monkeypatch)
-    for make in (lambda **kw: LoaderGymEnv("r520s", address=address, **kw), lambda **kw: loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, **kw)):
-        with pytest.raises(loader_gym.ProtocolMismatch, match="pressure_solve = 'newton'.*lack pressure_solve"):
-            make(pressure_solve="newton")
-        make().close()  # nothing asked, nothing to refuse
-    with pytest.raises(loader_gym.ProtocolMismatch, match="lack pressure_solve"):
-        loader_gym.evaluate(episodes=1, pressure_solve="newton", connection=OlderServer(address))
-
-
-def test_v6_is_v5_with_a_4_ms_step_for_the_r520s_alone(address):
-    assert gym.spec("LoaderGym/R520S-Dig-v6").kwargs == {**gym.spec("LoaderGym/R520S-Dig-v5").kwargs, "physics_step_s": 0.004, "free_air_steps": 2}
-    assert gym.spec("LoaderGym/R520S-Full-v6").kwargs["physics_step_s"] == 0.004
-    # The ST14 (5 ms already) and the rock piles stay at v5.
-    for unchanged in ("ST14-Dig", "ST14-Full", "R520S-Rocks-Dig", "ST14-Rocks-Full"):
-        with pytest.raises(gym.error.VersionNotFound):
-            gym.spec(f"LoaderGym/{unchanged}-v6")
-    assert_same_spaces("LoaderGym/R520S-Dig-v5", "LoaderGym/R520S-Dig-v6", address)
-    # The ALC's dig from the same seed: another dig (the step reaches the plant),
-    # about as long, weighing about the same load.
+def test_revision_6_is_5_but_for_the_r520s_4_ms_step_on_the_reduced_pile(address):
+    for machine in ("ST14", "R520S"):
+        assert_same_spaces(f"LoaderGym/{machine}-Dig-v5", f"LoaderGym/{machine}-Dig-v6", address)
+    obs5, end5 = follow_the_alc("LoaderGym/ST14-Dig-v5", 5, address)
+    obs6, end6 = follow_the_alc("LoaderGym/ST14-Dig-v6", 5, address)
+    np.testing.assert_array_equal(obs5, obs6)
+    # The R520S: another dig (the step reaches the plant), about as long, weighing
+    # about the same load.
     obs5, end5 = follow_the_alc("LoaderGym/R520S-Dig-v5", 5, address)
     obs6, end6 = follow_the_alc("LoaderGym/R520S-Dig-v6", 5, address)
     assert end5["failure"] == end6["failure"] == "", (end5, end6)
     assert obs5.shape != obs6.shape or not np.array_equal(obs5, obs6)
     assert abs(end6["payload_weighed_kg"] / end5["payload_weighed_kg"] - 1) < 0.05, (end5, end6)
     assert abs(end6["dig_time_s"] / end5["dig_time_s"] - 1) < 0.1, (end5, end6)
-
-
-def test_a_server_without_the_physics_step_refuses_a_v6_config_instead_of_ignoring_it(address, monkeypatch):
-    for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
-        with pytest.raises(LoaderGymError, match=r"config.physics_step_s = 0.05: allowed 0 \(the machine's default, 0.002 s\) or \[0.0005, 0.005\]"):
-            make("r520s", address=address, physics_step_s=0.05)
-        with pytest.raises(LoaderGymError, match=r"config.free_air_steps = 4: allowed \[0, 2\]"):
-            make("r520s", address=address, physics_step_s=0.004, free_air_steps=4)
-    OlderServer = server_without("physics_step", address, monkeypatch)
-    with pytest.raises(loader_gym.ProtocolMismatch, match="physics_step_s = 0.004.*lack physics_step"):
-        gym.make("LoaderGym/R520S-Dig-v6", address=address)
-    with pytest.raises(loader_gym.ProtocolMismatch, match="lack physics_step"):
-        loader_gym.LoaderGymVectorEnv(2, "r520s", address=address, **loader_gym.V6)
-    gym.make("LoaderGym/R520S-Dig-v5", address=address).close()  # nothing asked, nothing to refuse
-    with pytest.raises(loader_gym.ProtocolMismatch, match="lack physics_step"):
-        loader_gym.evaluate(episodes=1, machine="r520s", pile="queens_limestone", policy="case2", physics_step_s=0.004, connection=OlderServer(address))

@@ -90,7 +90,7 @@ def test_every_reduced_pile_id_keeps_its_pinned_trajectory(address):
         pytest.skip(f"pins recorded on '{pins['platform']}', this is '{here}': its libm may round the last bits otherwise")
     assert pins["seeds"] == list(SEEDS) and pins["steps"] == STEPS, "the pins were recorded with other seeds or steps"
     ids = pinned_ids()
-    assert len(ids) >= 22, ids
+    assert len(ids) >= 24, ids
     got = {i: trajectory_hash(i, address) for i in ids}
     if os.environ.get("LOADER_GYM_RECORD_PINS") == "1":
         new = {i: h for i, h in got.items() if i not in pins["ids"]}

@@ -255,7 +255,7 @@ def rllib_runner_envs(worker_index: int, num_envs: int):
     calls the creator with env_config | {"num_envs": n}, then resets with
     config.seed + worker_index (config.seed = 0 here)."""
     import gymnasium as gym
-    from loadergym.v2 import loadergym_pb2 as pb
+    from loadergym.v3 import loadergym_pb2 as pb
 
     from loader_gym.connection import call
 

@@ -42,46 +42,30 @@ def test_evaluate_reports_the_time_in_the_dig_and_the_protocols_score(server):
     assert score(failed) < score(r)
 
 
-def test_evaluate_takes_free_air_steps_checked_by_the_server(server):
-    every = evaluate({"target": 11e6}, episodes=6, connection=server)
-    spanning = evaluate({"target": 11e6}, episodes=6, free_air_steps=4, connection=server)
-    assert spanning["success"].all() and (spanning["payload_weighed_kg"] > 10_000).all()
-    # The same digs integrated differently off the pile: not the same bits, close on average.
-    assert not np.array_equal(every["payload_weighed_kg"], spanning["payload_weighed_kg"])
-    assert abs(spanning["payload_weighed_kg"].mean() / every["payload_weighed_kg"].mean() - 1) < 0.05
-    with pytest.raises(LoaderGymError, match=r"free_air_steps = 5: allowed \[0, 4\]"):
-        evaluate(episodes=1, free_air_steps=5, connection=server)
-    with pytest.raises(ValueError, match="free_air_steps = -1"):
-        evaluate(episodes=1, free_air_steps=-1, connection=server)
-
-
-def test_evaluate_takes_the_pressure_solve_checked_by_the_server(server):
+def test_evaluate_takes_a_revision_and_plant_overrides_checked_by_the_server(server):
     kw = dict(machine="r520s", pile="queens_limestone", policy="case2", episodes=4, connection=server)
-    bracketed = evaluate(**kw)
-    newton = evaluate(pressure_solve="newton", **kw)
-    assert bracketed["success"].any()
-    np.testing.assert_array_equal(newton["success"], bracketed["success"])
-    # The same digs to the solver's tolerance, not the same bits.
-    ok = bracketed["success"]
-    assert not np.array_equal(newton["payload_weighed_kg"][ok], bracketed["payload_weighed_kg"][ok])
-    np.testing.assert_allclose(newton["payload_weighed_kg"][ok], bracketed["payload_weighed_kg"][ok], rtol=1e-6)
-    with pytest.raises(LoaderGymError, match=r'pressure_solve = "secant": allowed bracketed, newton'):
+    latest = evaluate(**kw)
+    first = evaluate(revision=1, **kw)
+    bracketed = evaluate(pressure_solve="bracketed", **kw)
+    assert latest["success"].any() and first["success"].any()
+    # Revision 1's plant (2 ms, every step) digs otherwise, loads of the same size.
+    assert not np.array_equal(first["dig_time_s"], latest["dig_time_s"])
+    assert abs(np.nanmean(first["payload_weighed_kg"]) / np.nanmean(latest["payload_weighed_kg"]) - 1) < 0.1
+    # The bracketed search over the latest: the same digs to the solver's tolerance.
+    np.testing.assert_array_equal(bracketed["success"], latest["success"])
+    ok = latest["success"]
+    np.testing.assert_allclose(bracketed["payload_weighed_kg"][ok], latest["payload_weighed_kg"][ok], rtol=1e-5)
+    with pytest.raises(LoaderGymError, match=r'overrides.pressure_solve = "secant": allowed bracketed, newton'):
         evaluate(episodes=1, pressure_solve="secant", connection=server)
-    with pytest.raises(ValueError, match="pressure_solve = 1"):
-        evaluate(episodes=1, pressure_solve=1, connection=server)
-
-
-def test_evaluate_takes_the_physics_step_checked_by_the_server(server):
-    kw = dict(machine="r520s", pile="queens_limestone", policy="case2", episodes=4, connection=server)
-    default = evaluate(**kw)
-    coarse = evaluate(physics_step_s=0.004, **kw)
-    assert default["success"].any() and coarse["success"].any()
-    # Other digs (the step reaches the plant), loads of the same size.
-    assert not np.array_equal(coarse["dig_time_s"], default["dig_time_s"])
-    assert abs(np.nanmean(coarse["payload_weighed_kg"]) / np.nanmean(default["payload_weighed_kg"]) - 1) < 0.05
-    with pytest.raises(LoaderGymError, match=r"physics_step_s = 0.02: allowed 0 \(the machine's default, 0.002 s\) or \[0.0005, 0.005\]"):
-        evaluate(episodes=1, physics_step_s=0.02, **{k: v for k, v in kw.items() if k != "episodes"})
-    with pytest.raises(LoaderGymError, match=r"free_air_steps = 4: allowed \[0, 2\]"):
-        evaluate(episodes=1, physics_step_s=0.004, free_air_steps=4, connection=server, machine="r520s", pile="queens_limestone", policy="case2")
-    with pytest.raises(ValueError, match="physics_step_s = '4ms'"):
-        evaluate(episodes=1, physics_step_s="4ms", connection=server)
+    with pytest.raises(LoaderGymError, match=r"overrides.free_air_steps = 4: allowed \[0, 2\]"):
+        evaluate(free_air_steps=4, **kw)
+    with pytest.raises(LoaderGymError, match=r"overrides.physics_step_s = 0.02: allowed 0"):
+        evaluate(physics_step_s=0.02, **kw)
+    with pytest.raises(LoaderGymError, match=r"revision = 99: allowed 0 \(the latest"):
+        evaluate(revision=99, **kw)
+    with pytest.raises((TypeError, ValueError)):
+        evaluate(episodes=1, free_air_steps=-1, connection=server)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'observation_scaling'"):
+        evaluate(episodes=1, observation_scaling="raw", connection=server)
+    with pytest.raises(ValueError, match="revision = -1"):
+        evaluate(episodes=1, revision=-1, connection=server)

@@ -5,7 +5,7 @@ from gymnasium.vector import AutoresetMode
 
 from loader_gym import LoaderGymVectorEnv, SB3VecEnv
 
-SHORT = {"episode_time_limit_s": 9.0}
+SHORT = {"episode_time_limit_s": 9.0, "observation_scaling": "raw"}
 
 
 def run_to_end(step, n_envs):
@@ -118,7 +118,7 @@ def test_batch_infos_are_each_envs_info_exactly(address):
 
 
 def test_phases_outside_the_enum_read_unknown():
-    from loadergym.v2 import loadergym_pb2 as pb
+    from loadergym.v3 import loadergym_pb2 as pb
 
     from loader_gym.spaces import info_arrays
 

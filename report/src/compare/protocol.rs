@@ -1,7 +1,7 @@
 //! Evaluation protocol v1: which seeds a comparison uses, how many digs, and the
 //! score, fixed so that two results under "protocol v1" can be put side by side.
 //!
-//! - Evaluation seeds: 1,000,000 to 1,000,099 (100 digs) for every env id and
+//! - Evaluation seeds: 1,000,000 to 1,000,099 (100 digs) for every env and
 //!   every built-in machine; the reset seed of each dig, on both sides (common random
 //!   numbers: the same pile, floor, start and sensor noise for both).
 //! - Training: reset seeds below 1,000,000. Autoreset derives later episodes' seeds

@@ -14,7 +14,7 @@ use super::stats::{MetricRow, compare, outcomes};
 /// What is being compared, for the report's heading.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Context {
-    /// The env id or the machine and pile ("LoaderGym/ST14-Dig-v2", "r520s on queens_limestone").
+    /// What was compared: an env's name or the machine and pile ("r520s on queens_limestone").
     pub subject: String,
     /// Wd's scale and unit (kJ; MJ of vehicle units).
     pub work_unit: (f64, &'static str),

@@ -50,10 +50,13 @@ pub fn select_envs(n: usize, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
         .map(|(k, &id)| {
             let i = id as usize;
             if i >= n {
-                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: allowed 0 to {}", n - 1)));
+                return Err(GymError::invalid(&format!("env_ids[{k}]"), format!("env_ids[{k}] = {id}: allowed 0 to {}", n - 1)));
             }
             if std::mem::replace(&mut seen[i], true) {
-                return Err(GymError::InvalidArgument(format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once")));
+                return Err(GymError::invalid(
+                    &format!("env_ids[{k}]"),
+                    format!("env_ids[{k}] = {id}: repeats an earlier entry; each env at most once"),
+                ));
             }
             Ok(i)
         })
@@ -130,7 +133,7 @@ impl EnvBatch {
         let slot = self
             .slots
             .get(index)
-            .ok_or_else(|| GymError::InvalidArgument(format!("env_index = {index}: allowed 0 to {}", self.slots.len() - 1)))?;
+            .ok_or_else(|| GymError::invalid("env_index", format!("env_index = {index}: allowed 0 to {}", self.slots.len() - 1)))?;
         Ok(slot.env.view())
     }
 
@@ -138,11 +141,10 @@ impl EnvBatch {
     /// its own stream when `seed` is None.
     pub fn reset(&mut self, seed: Option<u64>, mask: &[bool]) -> Result<(Vec<f32>, Vec<StepInfo>), GymError> {
         if !mask.is_empty() && mask.len() != self.slots.len() {
-            return Err(GymError::InvalidArgument(format!(
-                "mask: expected {} booleans (one per env) or none, got {}",
-                self.slots.len(),
-                mask.len()
-            )));
+            return Err(GymError::invalid(
+                "mask",
+                format!("mask: expected {} booleans (one per env) or none, got {}", self.slots.len(), mask.len()),
+            ));
         }
         let obs_len = self.obs_len;
         let reset_one = |(i, slot): &mut (usize, &mut Slot)| {
@@ -206,31 +208,29 @@ impl EnvBatch {
     fn checked_actions(&self, ids: &[usize], actions: &[f32]) -> Result<Vec<f32>, GymError> {
         let want = ids.len() * self.act_len;
         if actions.len() != want {
-            return Err(GymError::InvalidArgument(format!(
-                "actions: expected {} envs x {} components = {want} floats, got {}",
-                ids.len(),
-                self.act_len,
-                actions.len()
-            )));
+            return Err(GymError::invalid(
+                "actions",
+                format!("actions: expected {} envs x {} components = {want} floats, got {}", ids.len(), self.act_len, actions.len()),
+            ));
         }
         let names = self.cfg.actions.components();
         let mut out = actions.to_vec();
         for (k, a) in out.iter_mut().enumerate() {
             let (env, c) = (ids[k / self.act_len], &names[k % self.act_len]);
             if !a.is_finite() {
-                return Err(GymError::InvalidArgument(format!(
-                    "actions[{k}] (env {env}, {}) = {a}: allowed a finite number in [-1, 1]",
-                    c.name
-                )));
+                return Err(GymError::invalid(
+                    &format!("actions[{k}]"),
+                    format!("actions[{k}] (env {env}, {}) = {a}: allowed a finite number in [-1, 1]", c.name),
+                ));
             }
             if *a < -1.0 || *a > 1.0 {
                 if self.cfg.clip_actions {
                     *a = a.clamp(-1.0, 1.0);
                 } else {
-                    return Err(GymError::InvalidArgument(format!(
-                        "actions[{k}] (env {env}, {}) = {a}: allowed [-1, 1] (or set clip_actions)",
-                        c.name
-                    )));
+                    return Err(GymError::invalid(
+                        &format!("actions[{k}]"),
+                        format!("actions[{k}] (env {env}, {}) = {a}: allowed [-1, 1] (or set clip_actions)", c.name),
+                    ));
                 }
             }
         }

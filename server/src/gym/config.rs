@@ -1,17 +1,17 @@
 //! An env configuration, validated once into typed values: machine, pile, task,
-//! control period, time limit, reward weights, autoreset mode, observations.
+//! control period, time limit, reward weights, autoreset mode, observations, and
+//! the revision's knobs with any overrides.
 
 use std::sync::Arc;
 
 use loader_gym_controllers::{AlcParams, alc_preset, policies_for};
 use loader_gym_episode::{Randomisation, StudySetup};
-use loader_gym_plant::{
-    MACHINE_PRESETS, PHYSICS_STEP_RANGE_S, PILE_PRESETS, PileModel, PlantConfig, PlantParams, PressureSolve, physics_step_allowed,
-};
+use loader_gym_plant::{MACHINE_PRESETS, PHYSICS_STEP_RANGE_S, PILE_PRESETS, PileModel, PlantConfig, PlantParams, physics_step_allowed};
 
 use crate::gym::action::ActionLayout;
 use crate::gym::error::{GymError, echo};
 use crate::gym::observation::{observation_index, observation_names};
+use crate::gym::revision::{Knobs, Overrides, revision};
 use crate::gym::task::Task;
 
 /// Gymnasium 1.x autoreset modes.
@@ -76,27 +76,11 @@ pub struct GymConfigInput {
     pub variability: [Option<(f64, f64)>; 6],
     /// Every variability source off.
     pub nominal: bool,
-    /// "raw" or "scaled" ("" for raw).
-    pub observation_scaling: String,
-    /// Pay the payload reward as material is captured (settled at the end).
-    pub payload_reward_as_captured: bool,
-    /// The ALC's time to reach a pose (driver and baseline) [s]; 0 for
-    /// `V2_POSE_TIMEOUT_S`.
-    pub alc_pose_timeout_s: f64,
-    /// Physics steps integrated as one while nothing touches the bucket; 0 for 1
-    /// (every step at the plant's `dt_s`, the ids up to v3).
-    pub free_air_steps: u32,
-    /// How the supply finds its pressure: "bracketed" or "newton" ("" for bracketed,
-    /// the ids up to v4).
-    pub pressure_solve: String,
-    /// The plant's physics step [s]; 0 for the machine's default (`default_dt`, the
-    /// ids up to v5).
-    pub physics_step_s: f64,
+    /// The revision (0 for the latest).
+    pub revision: u32,
+    /// Knobs set over the revision's.
+    pub overrides: Overrides,
 }
-
-/// The env's ALC's time to reach a pose when a config does not set it [s]: the value
-/// of the ids up to v2 (the controller presets' is 30 since v3).
-pub const V2_POSE_TIMEOUT_S: f64 = 15.0;
 
 /// A validated env configuration.
 #[derive(Debug, Clone)]
@@ -131,6 +115,10 @@ pub struct GymConfig {
     pub payload_reward_as_captured: bool,
     /// The action layout.
     pub actions: ActionLayout,
+    /// The revision the env follows (never 0).
+    pub revision: u32,
+    /// The knobs overridden over it (empty: the env is the published revision).
+    pub overridden: Vec<&'static str>,
 }
 
 /// The config fields of the variability sources, in `Variation::SOURCES` order.
@@ -143,93 +131,106 @@ pub const VARIABILITY_FIELDS: [&str; 6] = [
     "sensor_variability",
 ];
 
-/// Sets the plant's physics step from a request's field (0 for the machine's
-/// default); the error names the field and the allowed range. Before the free-air
-/// steps, whose limit depends on it. Only the reduced pile takes another step: the
-/// piles with bodies were checked at each machine's own (their fragments' physics
-/// step is a whole number of plant steps; one R520S dig on the rock pile at 4 ms
-/// weighed 347 kg against 537 kg at 2 ms, and nothing says which is right).
-pub fn set_physics_step(plant: &mut PlantParams, requested: f64) -> Result<(), String> {
-    if requested == 0.0 {
-        return Ok(());
-    }
+/// Sets the plant's physics step (None for the machine's default); the error names
+/// `field` and the allowed range. Before the free-air steps, whose limit depends on
+/// it. Only the reduced pile takes another step: the piles with bodies were checked
+/// at each machine's own (their fragments' physics step is a whole number of plant
+/// steps; one R520S dig on the rock pile at 4 ms weighed 347 kg against 537 kg at
+/// 2 ms, and nothing says which is right).
+pub fn set_physics_step(plant: &mut PlantParams, field: &str, requested: Option<f64>) -> Result<(), GymError> {
+    let Some(requested) = requested else { return Ok(()) };
     if plant.pile_model != PileModel::Reduced {
-        return Err(format!(
-            "physics_step_s = {requested}: allowed 0 (the machine's default, {} s) with pile_model {}; another step only with the reduced pile",
-            plant.dt_s,
-            plant.pile_model.name()
+        return Err(GymError::invalid(
+            field,
+            format!(
+                "{field} = {requested}: allowed 0 (the machine's default, {} s) with pile_model {}; another step only with the reduced pile",
+                plant.dt_s,
+                plant.pile_model.name()
+            ),
         ));
     }
     if !physics_step_allowed(requested) {
         let (lo, hi) = PHYSICS_STEP_RANGE_S;
-        return Err(format!("physics_step_s = {requested}: allowed 0 (the machine's default, {} s) or [{lo}, {hi}]", plant.dt_s));
+        return Err(GymError::invalid(
+            field,
+            format!("{field} = {requested}: allowed 0 (the machine's default, {} s) or [{lo}, {hi}]", plant.dt_s),
+        ));
     }
     plant.dt_s = requested;
     Ok(())
 }
 
-/// Sets the plant's free-air steps from a request's field (0 for 1, every step at the
-/// physics step); the error names the field and the machine's allowed range.
-pub fn set_free_air_steps(plant: &mut PlantParams, requested: u32) -> Result<(), String> {
+/// Sets the plant's free-air steps (1 for every step at the physics step); the error
+/// names `field` and the machine's allowed range.
+pub fn set_free_air_steps(plant: &mut PlantParams, field: &str, requested: u32) -> Result<(), GymError> {
     let most = plant.max_free_air_steps();
     if requested as usize > most {
-        return Err(format!("free_air_steps = {requested}: allowed [0, {most}] (0 for 1)"));
+        return Err(GymError::invalid(field, format!("{field} = {requested}: allowed [0, {most}] (0 for 1)")));
     }
     plant.free_air_steps = requested.max(1) as usize;
     Ok(())
 }
 
-/// Sets the plant's pressure search from a request's field ("" for bracketed); the
-/// error names the field and the allowed names.
-pub fn set_pressure_solve(plant: &mut PlantParams, requested: &str) -> Result<(), String> {
-    let name = if requested.is_empty() { "bracketed" } else { requested };
-    plant.pressure_solve = PressureSolve::from_name(name)
-        .ok_or_else(|| format!("pressure_solve = {}: allowed {} (\"\" for bracketed)", echo(requested), PressureSolve::NAMES.join(", ")))?;
+/// The plant knobs of a revision (with overrides) set on `plant`; errors name
+/// `prefix.field`.
+pub fn apply_plant_knobs(plant: &mut PlantParams, prefix: &str, k: &Knobs) -> Result<(), GymError> {
+    set_physics_step(plant, &format!("{prefix}.physics_step_s"), k.physics_step_s)?;
+    set_free_air_steps(plant, &format!("{prefix}.free_air_steps"), k.free_air_steps)?;
+    plant.pressure_solve = k.pressure_solve;
     Ok(())
 }
 
-fn invalid(msg: String) -> GymError {
-    GymError::InvalidArgument(msg)
+fn invalid(field: &str, msg: String) -> GymError {
+    GymError::invalid(field, msg)
 }
 
 fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), GymError> {
-    if v.is_finite() && v >= lo && v <= hi { Ok(()) } else { Err(invalid(format!("config.{field} = {v}: allowed [{lo}, {hi}]"))) }
+    let f = format!("config.{field}");
+    if v.is_finite() && v >= lo && v <= hi { Ok(()) } else { Err(invalid(&f, format!("{f} = {v}: allowed [{lo}, {hi}]"))) }
 }
 
 impl GymConfig {
     /// Validates an input, naming the field and the allowed values on error.
     pub fn from_input(i: GymConfigInput) -> Result<Self, GymError> {
         let Some(setup) = StudySetup::named(&i.machine) else {
-            return Err(invalid(format!("config.machine = {}: allowed {}", echo(&i.machine), MACHINE_PRESETS.join(", "))));
+            return Err(invalid(
+                "config.machine",
+                format!("config.machine = {}: allowed {}", echo(&i.machine), MACHINE_PRESETS.join(", ")),
+            ));
         };
         let pile = if i.pile.is_empty() { setup.pile.to_string() } else { i.pile.clone() };
         if !PILE_PRESETS.contains(&pile.as_str()) {
-            return Err(invalid(format!("config.pile = {}: allowed {}", echo(&i.pile), PILE_PRESETS.join(", "))));
+            return Err(invalid("config.pile", format!("config.pile = {}: allowed {}", echo(&i.pile), PILE_PRESETS.join(", "))));
         }
         let task = match i.task.as_str() {
             "" | "dig" => Task::Dig,
             "full" => Task::Full,
-            other => return Err(invalid(format!("config.task = {}: allowed dig, full", echo(other)))),
+            other => return Err(invalid("config.task", format!("config.task = {}: allowed dig, full", echo(other)))),
         };
         let pile_model = if i.pile_model.is_empty() { "reduced".to_string() } else { i.pile_model.clone() };
         if PileModel::from_name(&pile_model).is_none() {
-            return Err(invalid(format!("config.pile_model = {}: allowed {}", echo(&i.pile_model), PileModel::NAMES.join(", "))));
+            return Err(invalid(
+                "config.pile_model",
+                format!("config.pile_model = {}: allowed {}", echo(&i.pile_model), PileModel::NAMES.join(", ")),
+            ));
         }
         let mut plant =
             PlantConfig { machine: Some(i.machine.clone()), pile: Some(pile), pile_model: Some(pile_model), ..Default::default() }
                 .into_params()
-                .map_err(|e| invalid(format!("config: {e}")))?;
-        set_physics_step(&mut plant, i.physics_step_s).map_err(|e| invalid(format!("config.{e}")))?;
-        set_free_air_steps(&mut plant, i.free_air_steps).map_err(|e| invalid(format!("config.{e}")))?;
-        set_pressure_solve(&mut plant, &i.pressure_solve).map_err(|e| invalid(format!("config.{e}")))?;
+                .map_err(|e| GymError::invalid_request(format!("config: {e}")))?;
+        let revision = revision("config.revision", i.revision)?;
+        let knobs = i.overrides.apply("config.overrides", revision.knobs_for(&i.machine, plant.pile_model))?;
+        apply_plant_knobs(&mut plant, "config.overrides", &knobs)?;
         let m = plant.machine.clone();
-        let pose_timeout_s = if i.alc_pose_timeout_s == 0.0 { V2_POSE_TIMEOUT_S } else { i.alc_pose_timeout_s };
-        in_range("alc_pose_timeout_s", pose_timeout_s, 1.0, 600.0)?;
+        let pose_timeout_s = knobs.alc_pose_timeout_s;
         let mut driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
         driver.pose_timeout_s = pose_timeout_s;
         let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
         let mut baseline = alc_preset(&m, &baseline_name).ok_or_else(|| {
-            invalid(format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", ")))
+            invalid(
+                "config.baseline_policy",
+                format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", ")),
+            )
         })?;
         baseline.pose_timeout_s = pose_timeout_s;
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
@@ -261,7 +262,10 @@ impl GymConfig {
         for (k, (r, name)) in i.variability.iter().zip(VARIABILITY_FIELDS).enumerate() {
             match (r, i.nominal) {
                 (Some(_), true) => {
-                    return Err(invalid(format!("config.{name}: set with config.nominal; allowed one or the other")));
+                    return Err(invalid(
+                        &format!("config.{name}"),
+                        format!("config.{name}: set with config.nominal; allowed one or the other"),
+                    ));
                 }
                 (Some((lo, hi)), false) => {
                     in_range(&format!("{name}.min"), *lo, 0.0, 5.0)?;
@@ -273,32 +277,30 @@ impl GymConfig {
             }
         }
         if i.observations.len() > observation_names().len() {
-            return Err(invalid(format!(
-                "config.observations: {} names: allowed at most {}, each once",
-                i.observations.len(),
-                observation_names().len()
-            )));
+            return Err(invalid(
+                "config.observations",
+                format!("config.observations: {} names: allowed at most {}, each once", i.observations.len(), observation_names().len()),
+            ));
         }
         let mut observations = Vec::with_capacity(i.observations.len());
         for (k, name) in i.observations.iter().enumerate() {
-            let index = observation_index(name)
-                .ok_or_else(|| invalid(format!("config.observations[{k}] = {}: allowed {}", echo(name), observation_names().join(", "))))?;
+            let index = observation_index(name).ok_or_else(|| {
+                invalid(
+                    &format!("config.observations[{k}]"),
+                    format!("config.observations[{k}] = {}: allowed {}", echo(name), observation_names().join(", ")),
+                )
+            })?;
             if let Some(first) = observations.iter().position(|&j| j == index) {
-                return Err(invalid(format!(
-                    "config.observations[{k}] = {}: repeats config.observations[{first}]; allowed each name once",
-                    echo(name)
-                )));
+                return Err(invalid(
+                    &format!("config.observations[{k}]"),
+                    format!("config.observations[{k}] = {}: repeats config.observations[{first}]; allowed each name once", echo(name)),
+                ));
             }
             observations.push(index);
         }
         if observations.is_empty() {
             observations = (0..observation_names().len()).collect();
         }
-        let scaled_observations = match i.observation_scaling.as_str() {
-            "" | "raw" => false,
-            "scaled" => true,
-            other => return Err(invalid(format!("config.observation_scaling = {}: allowed raw, scaled", echo(other)))),
-        };
         Ok(GymConfig {
             plant: Arc::new(plant),
             task,
@@ -312,9 +314,11 @@ impl GymConfig {
             agent_commands_boom: i.agent_commands_boom,
             randomisation: Randomisation { lip_to_toe_range_m: range, resistance_scale_range, density_scale_range, sources },
             observations,
-            scaled_observations,
-            payload_reward_as_captured: i.payload_reward_as_captured,
+            scaled_observations: knobs.scaled_observations,
+            payload_reward_as_captured: knobs.payload_reward_as_captured,
             actions: ActionLayout::of(task, i.agent_commands_boom),
+            revision: revision.number,
+            overridden: i.overrides.names(),
         })
     }
 

@@ -17,6 +17,46 @@ use crate::gym::observation::Scales;
 use crate::gym::task::Task;
 
 /// One env.
+///
+/// # Description
+/// A hydraulic wheel loader (R520S or ST14) digs a fragmented rock pile. In the
+/// `dig` task the built-in ALC (`case2` on the R520S, `case3` on the ST14) runs
+/// entry, breakout and weighing and the agent sets the bucket (optionally the boom)
+/// while digging; in the `full` task the agent does everything.
+///
+/// # Action Space
+/// `dig`: `[bucket]` or `[boom, bucket]` in [-1, 1]. `full`: `[boom, bucket,
+/// throttle, brake, gear]` in [-1, 1] (throttle and brake mapped to [0, 1]; gear
+/// below -1/3 reverse, above 1/3 first, else neutral). See `ActionLayout`.
+///
+/// # Observation Space
+/// The machine's sensor readings, time and time since entry (the `OBSERVATIONS`
+/// table), float32, clipped into the stated bounds.
+///
+/// # Reward
+/// `-time_weight * dt - work_weight * dWd / unit` per step (unit: kJ on the R520S,
+/// MJ of vehicle units on the ST14), `+payload_weight * Md [t]` on a weighed load,
+/// `-failure_penalty` on a failed dig; components in `StepInfo`. With
+/// `payload_reward_as_captured` the payload reward is paid as the true mass in the
+/// bucket grows (`payload_weight` x its change [t] per step) and settled at the end,
+/// so that every episode's return is unchanged (potential-based shaping).
+///
+/// # Starting State
+/// The machine at a distance from the toe drawn from the configured range; pile,
+/// floor, spill, sensor offsets and the rest of the plant's variability (each source
+/// a configurable range, `nominal` for none) from the episode seed; `dig` starts at
+/// entry.
+///
+/// # Episode End
+/// Terminated when a load is weighed or the dig fails (its mechanism in the info's
+/// `failure`); truncated at the time limit.
+///
+/// # Arguments
+/// `GymConfigInput` (the proto's `EnvConfig`).
+///
+/// # Version History
+/// An env follows one revision of the revision table (`revision`, the one home for
+/// what each revision means; 0 asks for the latest); `docs/revisions.md` renders it.
 pub struct Env {
     cfg: Arc<GymConfig>,
     sim: Simulator<Alc>,
@@ -345,9 +385,9 @@ mod tests {
 
     #[test]
     fn a_dig_failed_before_the_agent_acts_still_reports_a_baseline_action() {
-        // ST14 seed 27: the ALC spills before entry, so the episode has failed when
-        // the agent's first step comes.
-        let cfg = Arc::new(GymConfig::from_input(GymConfigInput { machine: "st14".into(), ..Default::default() }).unwrap());
+        // ST14 seed 27 at revision 1: the ALC spills before entry, so the episode
+        // has failed when the agent's first step comes.
+        let cfg = Arc::new(GymConfig::from_input(GymConfigInput { machine: "st14".into(), revision: 1, ..Default::default() }).unwrap());
         let act_len = cfg.actions.size();
         let mut env = Env::new(cfg);
         let info = env.reset(27, 0);

@@ -1,14 +1,23 @@
-//! Errors of env operations, each with the field and the allowed range; the server
-//! maps them to gRPC status codes in one place. User input quoted in a message is
-//! cut to `ECHO_CHARS` characters (`echo`), so a huge value cannot make the error
-//! itself too large to send.
+//! Errors of env operations; a bad field's error carries its path as data beside
+//! the message (which names it and the allowed range), and the server maps them to
+//! gRPC status codes in one place. User input quoted in a message is cut to
+//! `ECHO_CHARS` characters (`echo`), so a huge value cannot make the error itself
+//! too large to send.
+
+use loader_gym_plant::ParamError;
 
 /// What went wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GymError {
-    /// A request field is malformed or out of range.
-    #[error("{0}")]
-    InvalidArgument(String),
+    /// A request field is malformed or out of range: its path (`config.machine`,
+    /// `actions[3]`) where one field is at fault, and the message.
+    #[error("{message}")]
+    InvalidArgument {
+        /// The field's path in the request.
+        field: Option<String>,
+        /// What is wrong and what is allowed, naming the field.
+        message: String,
+    },
     /// The handle does not exist (never created, closed, expired, or another's).
     #[error("{0}")]
     NotFound(String),
@@ -49,12 +58,31 @@ pub fn cut(s: &str, n: usize) -> String {
     }
 }
 
-/// The field an InvalidArgument message names: its text up to the first " = ",
-/// ": " or " (" (messages read "config.machine = ...: allowed ...").
-pub fn field_of(message: &str) -> Option<&str> {
-    let end = [" = ", ": ", " ("].iter().filter_map(|sep| message.find(sep)).min()?;
-    let field = &message[..end];
-    (!field.is_empty() && !field.contains(' ')).then_some(field)
+impl GymError {
+    /// A bad value of the request field at `field`.
+    pub fn invalid(field: &str, message: impl Into<String>) -> Self {
+        GymError::InvalidArgument { field: Some(field.to_string()), message: message.into() }
+    }
+
+    /// A bad request that no single field is at fault for.
+    pub fn invalid_request(message: impl Into<String>) -> Self {
+        GymError::InvalidArgument { field: None, message: message.into() }
+    }
+
+    /// A plant or controller parameter's error, its path under the request's `prefix`.
+    pub fn param(prefix: &str, e: &ParamError) -> Self {
+        let field = if prefix.is_empty() { e.field.clone() } else { format!("{prefix}.{}", e.field) };
+        let message = cut(&format!("{field} = {}: allowed {}", e.value, e.allowed), 600);
+        GymError::InvalidArgument { field: Some(field), message }
+    }
+
+    /// The field at fault, for an InvalidArgument that has one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            GymError::InvalidArgument { field, .. } => field.as_deref(),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -62,15 +90,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn long_input_is_cut_and_fields_are_found() {
+    fn long_input_is_cut_and_a_parameter_error_keeps_its_path() {
         assert_eq!(echo("st14"), "\"st14\"");
         let long = "x".repeat(100_000);
         let e = echo(&long);
         assert!(e.len() < 120 && e.ends_with("(100000 characters)"), "{e}");
-        assert_eq!(field_of("config.machine = \"cat\": allowed r520s, st14"), Some("config.machine"));
-        assert_eq!(field_of("actions[1] (env 1, bucket_valve) = NaN: allowed"), Some("actions[1]"));
-        assert_eq!(field_of("params[\"kp\"]: law.law.kp = -1 is invalid"), Some("params[\"kp\"]"));
-        assert_eq!(field_of("no field here"), None);
+        let p = ParamError { field: "law.kp".into(), value: "-1".into(), allowed: "a finite number in [0, 1]".into() };
+        let e = GymError::param("params", &p);
+        assert_eq!(e.field(), Some("params.law.kp"));
+        assert_eq!(e.to_string(), "params.law.kp = -1: allowed a finite number in [0, 1]");
+        assert_eq!(GymError::invalid_request("no field here").field(), None);
         assert_eq!(cut("abcdef", 3), "abc...");
         assert_eq!(cut("abc", 3), "abc");
     }

@@ -1,68 +1,16 @@
 //! The env step pool: one worker thread per core, kept for the life of the process
 //! and shared by every batch in it, that steps a large batch's envs in parallel.
-//! Each env is a job that whichever worker is free takes next, so a batch whose
-//! envs cost unevenly (most steps take microseconds; a reset, which runs the ALC to
-//! entry, or the weighing at a dig's end takes a millisecond or more) keeps every
-//! core busy to its end. Results come back in the batch's order whichever worker
-//! stepped them.
-//!
-//! Jobs queue first in, first out across batches, and no worker ever waits inside
-//! a batch. The pool's first form handed each batch to the workers as one parallel
-//! iterator: a worker that finished its share waited for the rest, and rayon lets a
-//! waiting worker take up any queued job meanwhile, another client's whole batch
-//! included (a 256-env reset takes 115 ms). A batch of 4 x 2 ms items then answered
-//! after 104 ms in 2 of 6 tries, behind a 100 ms job handed over 0.5 ms after it;
-//! `a_batch_never_waits_for_a_job_handed_over_after_it` fails on that form. One job
-//! per env costs nothing measurable: 1.02x, 1.03x and 1.02x the first form's speed
-//! on 32, 64 and 256 items of 4 us with one in 16 of 1 ms (medians of 9 alternating
-//! rounds).
-//!
-//! A batch handed over while the pool is busy with another steps on its caller's
-//! thread instead of queuing behind everything handed over before it, so the
-//! operating system shares the cores between the two. With one Python client
-//! resetting 256 envs over and over, another's 32-env steps took p50 79-108 ms
-//! over three runs (p99 97-124 ms) queued behind the resets, and take 0.9-1.0 ms (p99 10 ms) this way;
-//! the resets take 128 ms instead of 110 ms, as they now share the cores (medians
-//! of 4 alternating rounds against the build before). A lone client always finds
-//! the pool free.
-//!
-//! Why a pool and not threads spawned for each step (the batch used to step one
-//! half on the calling thread and the other on a scoped thread): on this project's
-//! 2-core virtual machines (Firecracker) the kernel puts a new or woken thread on
-//! the core of the thread that woke it, not on the idle one, and does not move it
-//! for milliseconds, so the two halves mostly ran one after the other.
-//! `server/benches/grpc.rs` measures it last, two items of 300 us of CPU work
-//! against one thread doing both. With 0.5 ms idle between runs, as between a
-//! server's batch steps, the caller and a scoped thread gave 0.88-0.89x in each of
-//! 5 runs; back to back 0.76-0.86x in 4 runs of 5 (1.30x in one). The pool gave
-//! 1.51-1.87x in the runs where its workers sat on both cores (6 of 9 back to
-//! back, 4 of 9 with idle gaps) and 0.74-0.93x where the kernel had put both on
-//! one; they stay where they last ran.
-//! A 128-env batch stepped 1 ms apart in-process, p50: 944 and 832 us with the
-//! scoped thread, 712 and 555 us on this pool. The Python 256-env vector env over
-//! gRPC ran 1.38x as many env-steps per second as with the scoped thread in the
-//! same build, and 1.29x (1.13-1.69) against the previous server's build (medians
-//! of 7 alternating rounds).
-//!
-//! Tried and not adopted, measured the same ways:
-//! - Workers pinned one per core: best on an idle machine (340 us of work on each
-//!   side in 430-510 us), but with another process busy on one core, the worker
-//!   pinned there waits for its time slice holding envs: the 128-env step went from
-//!   0.85 ms to 6-7 ms.
-//! - Moving each worker to its own core at the start of a batch (pinning it, then
-//!   unpinning): the move itself costs more than it gains here (0.53-0.63x).
-//! - Workers spinning up to 2 ms after a batch, waiting for the next: 1.2-1.4x on
-//!   the in-process batch 1 ms apart, no gain for the Python vector env (0.96x), and
-//!   0.8x with another process busy on a core.
-//! - The server handing a call to a worker straight from its async worker (no
-//!   blocking thread waiting between them: two wake-ups fewer a call): a Rust
-//!   client's unary steps of 256, 64 and 32 envs 1.04x, 1.04x and 1.09x (ranges
-//!   0.75-1.38), the Python 256-env vector env 0.99x; but that worker then waits
-//!   inside the batch, the inversion above.
-//!
-//! Niceness: a worker takes the niceness of the thread that hands it a batch
-//! (lowering only, as `priority` does), so in the server env work runs at the
-//! compute threads' niceness, and a batch stepped in-process at the caller's.
+//! Each env is a job that whichever worker is free takes next, so a batch whose envs
+//! cost unevenly (a reset or a weighing takes a millisecond, most steps
+//! microseconds) keeps every core busy to its end; results come back in the batch's
+//! order. Jobs queue first in, first out across batches and no worker waits inside a
+//! batch (a waiting worker would take up another client's queued batch). A batch
+//! handed over while the pool is busy steps on its caller's thread instead, so the
+//! operating system shares the cores between the two. A pool rather than threads
+//! spawned per step: on 2-core virtual machines a woken thread lands on its waker's
+//! core for milliseconds. A worker takes the niceness of the thread that hands it a
+//! batch (lowering only). Measurements, and what was tried and not kept:
+//! `docs/perf/2026-12-env-step-pool.md`.
 
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -24,10 +24,10 @@ import weakref
 
 import grpc
 
-from loadergym.v2 import loadergym_pb2 as pb
-from loadergym.v2 import loadergym_pb2_grpc as pb_grpc
+from loadergym.v3 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2_grpc as pb_grpc
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 
 
 class LoaderGymError(RuntimeError):
@@ -58,17 +58,17 @@ class ProtocolMismatch(RuntimeError):
     """The server speaks another protocol version."""
 
 
-def require_features(conn, pressure_solve: str = "", physics_step_s: float = 0.0) -> None:
-    """Raises ProtocolMismatch when the config asks for what this server would
-    ignore: a field added to the protocol after the server was built (proto3 drops
-    fields it does not know, so the env would silently run without it)."""
-    features = set(getattr(conn.info, "features", ()))
-    for field, value, feature, ids in (("pressure_solve", pressure_solve, "pressure_solve", "v5"), ("physics_step_s", physics_step_s, "physics_step", "R520S's v6")):
-        if value and feature not in features:
-            raise ProtocolMismatch(
-                f"{field} = {value!r}: this server's ServerInfo.features lack {feature}, so it would ignore it "
-                f"(an older loader-gym; the {ids} ids need a newer server)"
-            )
+#: The latest revision this client registers ids for (a server may have newer ones).
+REVISION = 6
+
+
+def require_revision(conn, revision: int = 0) -> None:
+    """Raises ProtocolMismatch when the config asks for a revision this client knows
+    and the server does not (an older server; 0, the latest, every server has). A
+    number neither knows is left to the server to refuse, naming the field."""
+    latest = getattr(conn.info, "latest_revision", 0)
+    if isinstance(revision, int) and latest < revision <= REVISION:
+        raise ProtocolMismatch(f"revision = {revision}: this server's latest revision is {latest} (an older loader-gym)")
 
 
 def packaged_binary() -> pathlib.Path:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
-from .connection import Connection, call, require_features
+from .connection import Connection, call, require_revision
 from .session import Session
 from .spaces import box, check_keywords, env_config, info_dict
 
@@ -41,7 +41,8 @@ class LoaderGymEnv(gym.Env):
     that signed its certificate). `render_mode="rgb_array"` makes `render()` return
     the server's side view of the dig (`render_size` pixels, default 480 x 240).
     Other keyword arguments are EnvConfig fields (see
-    proto/loadergym/v2/loadergym.proto); an unknown one raises TypeError before any
+    proto/loadergym/v3/loadergym.proto; `revision` and the RevisionOverrides
+    fields among them); an unknown one raises TypeError before any
     server is started.
     """
 
@@ -67,7 +68,7 @@ class LoaderGymEnv(gym.Env):
         cfg = env_config(machine, task, autoreset="disabled", **config)
         self._conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
-            require_features(self._conn, cfg.pressure_solve, cfg.physics_step_s)
+            require_revision(self._conn, cfg.revision)
             made = call(self._conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=1))
         except BaseException:
             self.close()

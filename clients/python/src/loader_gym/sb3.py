@@ -94,6 +94,11 @@ class SB3VecEnv(_SB3Base):
         self._lengths = np.zeros(num_envs, dtype=np.int64)
         self._t0 = time.time()
 
+    @property
+    def spec_pb(self):
+        """The server's EnvSpec of these envs: spaces, revision, overrides."""
+        return self._b.spec
+
     def reset(self):
         r = self._b.reset(self._seed)
         self._returns[:] = 0.0

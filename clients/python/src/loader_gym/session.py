@@ -30,7 +30,7 @@ import weakref
 import grpc
 import numpy as np
 
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
 from .connection import LoaderGymError, ServerUnavailable
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
 PHASES = {pb.PHASE_UNSPECIFIED: "unspecified", pb.PHASE_ENTRY: "entry", pb.PHASE_DIG: "dig", pb.PHASE_BREAKOUT: "breakout", pb.PHASE_DONE: "done", pb.PHASE_FAILED: "failed"}
 
@@ -18,9 +18,12 @@ AUTORESET = {"next_step": pb.AUTORESET_MODE_NEXT_STEP, "same_step": pb.AUTORESET
 VARIABILITY = ("entry", "floor", "face", "spillage", "heterogeneity", "sensor")
 
 
+#: The knobs a revision fixes, each settable over it by keyword (RevisionOverrides).
+OVERRIDE_KEYWORDS = tuple(pb.RevisionOverrides.DESCRIPTOR.fields_by_name)
+
 # EnvConfig fields a caller sets by keyword (machine, task and the autoreset mode
-# are arguments of their own).
-CONFIG_KEYWORDS = tuple(f for f in pb.EnvConfig.DESCRIPTOR.fields_by_name if f not in ("machine", "task", "autoreset_mode"))
+# are arguments of their own), and the revision's knobs.
+CONFIG_KEYWORDS = tuple(f for f in pb.EnvConfig.DESCRIPTOR.fields_by_name if f not in ("machine", "task", "autoreset_mode", "overrides")) + OVERRIDE_KEYWORDS
 
 
 def check_keywords(owner: str, kwargs: dict):
@@ -32,7 +35,8 @@ def check_keywords(owner: str, kwargs: dict):
 
 def env_config(machine: str = "st14", task: str = "dig", autoreset: str = "disabled", **kwargs) -> pb.EnvConfig:
     """An EnvConfig; keyword arguments are EnvConfig fields (reward as a dict, each
-    `*_variability` as a number or a (min, max) pair). Unknown keywords and values of
+    `*_variability` as a number or a (min, max) pair; `revision`, 0 or unset for the
+    latest) and RevisionOverrides fields, set over the revision. Unknown keywords and values of
     the wrong type raise TypeError, before any server is involved."""
     check_keywords("env_config", kwargs)
     if autoreset not in AUTORESET:
@@ -45,7 +49,10 @@ def env_config(machine: str = "st14", task: str = "dig", autoreset: str = "disab
             v = kwargs.pop(key)
             lo, hi = (v, v) if isinstance(v, (int, float)) else v
             ranges[key] = pb.Range(min=float(lo), max=float(hi))
+    overrides = {k: kwargs.pop(k) for k in OVERRIDE_KEYWORDS if k in kwargs}
     cfg = pb.EnvConfig(machine=machine, task=task, autoreset_mode=AUTORESET[autoreset], **kwargs)
+    if overrides:
+        cfg.overrides.CopyFrom(pb.RevisionOverrides(**overrides))
     if reward is not None:
         cfg.reward.CopyFrom(pb.RewardWeights(**reward))
     for key, r in ranges.items():

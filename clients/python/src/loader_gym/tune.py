@@ -5,9 +5,9 @@ from __future__ import annotations
 import grpc
 import numpy as np
 
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
-from .connection import Connection, LoaderGymError, require_features
+from .connection import Connection, LoaderGymError, require_revision
 
 
 def score(result: dict) -> float:
@@ -19,17 +19,26 @@ def score(result: dict) -> float:
     return float(pay / 1000.0 / time) if time > 0.0 else float("nan")
 
 
-def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = "", physics_step_s: float = 0.0):
+PLANT_OVERRIDES = ("free_air_steps", "pressure_solve", "physics_step_s")
+
+
+def check_overrides(owner: str, overrides: dict) -> None:
+    """Raises TypeError naming the first keyword that is no plant override."""
+    for k in overrides:
+        if k not in PLANT_OVERRIDES:
+            raise TypeError(f"{owner}() got an unexpected keyword argument {k!r}; the plant's overrides are {', '.join(PLANT_OVERRIDES)}")
+
+
+def digs(params: dict | None = None, *, connection: Connection, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, revision: int = 0, **overrides):
     """Yields each dig's result (an `EvaluateEpisode`) as the server streams it, in
     seed order; `arrays(rows)` turns those so far into `evaluate`'s arrays."""
-    if not isinstance(free_air_steps, int) or isinstance(free_air_steps, bool) or free_air_steps < 0:
-        raise ValueError(f"free_air_steps = {free_air_steps!r}: allowed a whole number from 0 (the server checks the upper bound)")
-    if not isinstance(pressure_solve, str):
-        raise ValueError(f"pressure_solve = {pressure_solve!r}: allowed a name (the server checks it: bracketed, newton)")
-    if not isinstance(physics_step_s, (int, float)) or isinstance(physics_step_s, bool):
-        raise ValueError(f"physics_step_s = {physics_step_s!r}: allowed a number of seconds (the server checks it: 0 or [0.0005, 0.005])")
-    require_features(connection, pressure_solve, physics_step_s)
-    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve, physics_step_s=physics_step_s)
+    check_overrides("digs", overrides)
+    if not isinstance(revision, int) or isinstance(revision, bool) or revision < 0:
+        raise ValueError(f"revision = {revision!r}: allowed 0 (the latest) or a revision number")
+    require_revision(connection, revision)
+    req = pb.EvaluateRequest(machine=machine, pile=pile, policy=policy, params={k: float(v) for k, v in (params or {}).items()}, seed=seed, episodes=episodes, revision=revision)
+    if overrides:
+        req.overrides.CopyFrom(pb.RevisionOverrides(**overrides))
     try:
         yield from connection.stub.Evaluate(req)
     except grpc.RpcError as e:
@@ -51,24 +60,21 @@ def arrays(rows) -> dict:
     }
 
 
-def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, free_air_steps: int = 0, pressure_solve: str = "", physics_step_s: float = 0.0, connection: Connection | None = None) -> dict:
+def evaluate(params: dict | None = None, *, machine: str = "st14", pile: str = "drift165_granite", policy: str = "case3", seed: int = 1, episodes: int = 20, revision: int = 0, connection: Connection | None = None, **overrides) -> dict:
     """Runs a built-in policy with parameter overrides (target, kp, ki, integral_max,
     brake, throttle, entry_force, breakout_extension_m) on `episodes` seeds and
     returns arrays: seed, success, dig_time_s, dig_work, payload_weighed_kg,
     payload_true_kg, saturation_fraction (NaN where a dig did not get that far), and
     digging_s (time in the dig: entry to breakout or to the failure, 0 if never
     entered). `score(r)` gives the evaluation protocol's score of such a result.
-    `free_air_steps=4` integrates four physics steps as one while nothing touches the
-    bucket (as the v4 env ids do): 1.0-1.9x faster by policy, the mean metrics within 1.2 %; 0
-    (default) steps every physics step. `pressure_solve="newton"` finds the supply's
-    pressure by Newton's method (as the v5 env ids do): the same digs to the solver's
-    1 Pa, R520S digs about 1.3x faster; "" (default) is the bracketed search.
-    `physics_step_s=0.004` steps the plant at 4 ms (as the R520S's v6 env ids do,
-    with `free_air_steps=2`); 0 (default) at the machine's own step."""
+    The plant is the env revision `revision`'s (0, the default, for the latest);
+    `free_air_steps=`, `pressure_solve=` and `physics_step_s=` set its plant knobs
+    over it (RevisionOverrides)."""
+    check_overrides("evaluate", overrides)
     own = connection is None
     conn = connection or Connection()
     try:
-        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, free_air_steps=free_air_steps, pressure_solve=pressure_solve, physics_step_s=physics_step_s)))
+        return arrays(list(digs(params, connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes, revision=revision, **overrides)))
     finally:
         if own:
             conn.close()

@@ -17,9 +17,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from loadergym.v2 import loadergym_pb2 as pb
+from loadergym.v3 import loadergym_pb2 as pb
 
-from .connection import Connection, LoaderGymError, call, require_features
+from .connection import Connection, LoaderGymError, call, require_revision
 from .env import RENDER_MODES, check_render_mode, frame, size_pair
 from .session import Session, or_give_up, reset_observations, step_arrays
 from .spaces import box, check_keywords, env_config, info_arrays, info_columns, info_dicts
@@ -40,7 +40,7 @@ class _Batch:
         cfg = env_config(machine, task, autoreset=autoreset, **config)
         self.conn = Connection(address, token=token, tls_roots=tls_roots)
         try:
-            require_features(self.conn, cfg.pressure_solve, cfg.physics_step_s)
+            require_revision(self.conn, cfg.revision)
             made = call(self.conn.stub.CreateEnvs, pb.CreateEnvsRequest(config=cfg, num_envs=num_envs))
         except BaseException:
             self.close()
@@ -324,6 +324,11 @@ class LoaderGymVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         mode = AutoresetMode.NEXT_STEP if autoreset == "next_step" else AutoresetMode.SAME_STEP
         self.metadata = {**type(self).metadata, "autoreset_mode": mode, "render_fps": round(1.0 / self._b.spec.control_period_s)}
+
+    @property
+    def spec_pb(self):
+        """The server's EnvSpec of these envs: spaces, revision, overrides."""
+        return self._b.spec
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if isinstance(seed, (list, tuple)):

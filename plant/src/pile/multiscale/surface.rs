@@ -1,35 +1,19 @@
 //! The surface a multiscale pile's fragments rest on: the continuum's height field as
 //! fixed rapier height fields in square tiles, with a vertex every `stride` cells (a
 //! coarser surface costs fewer triangles per contact). Tiles share their edge
-//! vertices, and the vertices reach a spacing beyond the grid on every side,
-//! repeating the edge heights, so the surface runs into the walls with no gap a
-//! fragment could fall through.
+//! vertices and reach a spacing beyond the grid on every side, so the surface runs
+//! into the walls with no gap a fragment could fall through.
 //!
-//! Why tiles rather than one height field: a tile is rebuilt only when the continuum
-//! under it changed, so the contacts of the fragments resting elsewhere survive a dig
-//! (rebuilding a collider resets every contact on it); and rapier recycles a resting
-//! pair's contacts only while the pair's drift, its relative rotation times the
-//! colliders' extents included, stays under its recycle distance (5 cm), which a
-//! whole pile's height field (extent 10-15 m) exceeds at the slightest rotation.
-//! Each tile's origin sits at its centre and mid height for the same reason.
-//!
-//! One-sided: the fines hold a fragment up from below and never press it down. A
-//! foot whose centre is under the surface is inside the fines, which flow around it:
-//! parry's internal-edge fix (`HeightFieldFlags::FIX_INTERNAL_EDGES`) drops every
-//! contact whose normal points to a triangle's underside, where a plain height field
-//! pushes the foot down with whatever force holds it. That rigid ceiling stood over
-//! the load a height field cannot hollow out: lifting, the bucket met the contents'
-//! feet pressed down by the surface (seed 2 of the ST14's Case 3 at 10 MN: 79-95 kN
-//! down and 69-83 kN forward, against the 65 kN the contents weigh) and the boom
-//! stalled at its relief. Measured, ST14 seeds 1-20, one-sided against two-sided:
-//! success at 11 MN 90-100 % against 60-90 % over tiles of 0.5, 1 and 2 m and one
-//! height field, at 10 MN 85-95 % against 55-90 %; one "lift capacity exceeded" in
-//! those 160 digs, against all the failures before. The same fix keeps a foot
-//! resting on the surface from being pushed sideways by a neighbouring triangle's
-//! edge (a plain height field tilts its normal 63 deg on flat ground).
-//!
+//! Tiles, because a tile is rebuilt only when the continuum under it changed (a
+//! rebuilt collider resets its contacts), and because rapier recycles a resting
+//! pair's contacts only while its drift, rotation times extent included, stays
+//! under 5 cm, which a whole pile's height field exceeds; each tile's origin sits at
+//! its centre for the same reason. One-sided: parry's internal-edge fix drops every
+//! contact from a triangle's underside, so the fines hold a fragment up and never
+//! press it down (a rigid ceiling over the contents stalled the boom at its relief).
 //! parry's height fields are y-up with rows along local z, so each tile is turned a
-//! quarter about x and its rows run along -y.
+//! quarter about x and its rows run along -y. Measurements:
+//! `docs/perf/2026-12-multiscale-surface.md`.
 
 use std::ops::RangeInclusive;
 

@@ -1,8 +1,6 @@
-//! A contact solver of the project's own for rigid spheres, the candidate for a
-//! coarse layer of over 1,000 bodies above 5x real time (rapier3d holds the
-//! multiscale pile's 1,019 hulls at 1.1-1.9x; `plant/examples/sphere_probe.rs` measures
-//! this solver's scheme at 1.9-2.8x rapier's speed on the same 1,019 spheres). No pile
-//! uses it yet.
+//! A contact solver of the project's own for rigid spheres: the multiscale pile's
+//! coarse layer with `coarse_solver = "spheres"` (`sphere_layer`), written to hold
+//! over 1,000 bodies faster than rapier3d holds as many hulls.
 //!
 //! - Dynamic bodies are spheres (`SphereWorld::add_sphere`), with Coulomb friction in
 //!   a cone and rolling resistance (the moment at most `rolling_resistance` x radius x
