@@ -63,6 +63,8 @@ enum Cmd {
     CompareReport(compare::CompareReportArgs),
     /// Print the evaluation protocol (seeds, digs, statistics) as JSON.
     Protocol,
+    /// Print the env revisions (what each changed, every family's knobs) as Markdown.
+    Revisions,
     /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
     Preset {
         /// A machine (r520s, st14) or pile (queens_limestone, drift159_limestone, drift165_granite) preset.
@@ -121,6 +123,10 @@ fn main() -> Result<()> {
         Cmd::Compare(args) => compare::compare(args),
         Cmd::CompareReport(args) => compare::compare_report(args),
         Cmd::Protocol => compare::protocol(),
+        Cmd::Revisions => {
+            print!("{}", loader_gym_server::gym::revisions_markdown());
+            Ok(())
+        }
         Cmd::Preset { name } => presets::preset(&name),
         Cmd::PolicyPreset { machine, policy } => presets::policy_preset(&machine, &policy),
         Cmd::CheckConfig { file } => presets::check_config(&file),

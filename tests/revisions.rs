@@ -177,3 +177,17 @@ fn the_hash_tells_revisions_apart_and_repeats() {
     assert_ne!(a, trajectory_hash(config("r520s", "dig", 6)));
     assert_ne!(trajectory_hash(config("st14", "dig", 1)), trajectory_hash(config("st14", "dig", 2)));
 }
+
+#[test]
+fn the_version_history_in_the_docs_is_the_tables() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs").join("revisions.md");
+    let want = loader_gym_server::gym::revisions_markdown();
+    if std::env::var("LOADER_GYM_WRITE_DOCS").as_deref() == Ok("1") {
+        std::fs::write(&path, &want).unwrap();
+    }
+    let got = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(got == want, "docs/revisions.md differs from the revision table: rewrite it with `loader-gym revisions > docs/revisions.md`");
+    for r in REVISIONS {
+        assert!(got.contains(&format!("## Revision {}\n", r.number)), "revision {} missing", r.number);
+    }
+}

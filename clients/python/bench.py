@@ -28,7 +28,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from loader_gym import V3, V4, V5, V6, Connection, LoaderGymEnv, LoaderGymVectorEnv, SB3VecEnv
+from loader_gym import Connection, LoaderGymEnv, LoaderGymVectorEnv, SB3VecEnv
 
 
 def rate(step, n_envs, seconds=3.0):
@@ -78,7 +78,7 @@ def by_version(address, n=256, rounds=7, seconds=2.0):
     """The n-env vector env with the v3 and the v4 ids' settings, alternating rounds,
     each env stepped with the ALC's own command (`info["baseline_action"]`), so its
     episodes dig, break out and weigh as the study's controller does."""
-    envs = {name: LoaderGymVectorEnv(n, "st14", address=address, **settings) for name, settings in (("v3", V3), ("v4", V4))}
+    envs = {name: LoaderGymVectorEnv(n, "st14", address=address, **settings) for name, settings in (("revision 3", {"revision": 3}), ("revision 4", {"revision": 4}))}
     acts = {name: v.reset(seed=1)[1]["baseline_action"] for name, v in envs.items()}
     rates = {name: [] for name in envs}
 
@@ -180,12 +180,12 @@ def main():
     # Every env alive at once, each stepped for 2 s in turn, in alternating rounds:
     # one host moment does not make one row.
     # The raw config's defaults (every step at the plant's dt), and the 256 envs also
-    # with the current ids' settings (LoaderGym/ST14-Dig-v5: free-air steps).
+    # at the latest revision (LoaderGym/ST14-Dig-v6: free-air steps).
     vecs = {f"vector env, {n} envs": LoaderGymVectorEnv(n, "st14", address=conn.address) for n in (16, 64, 256)}
-    vecs["vector env, 256 envs, v5 ids' settings"] = LoaderGymVectorEnv(256, "st14", address=conn.address, **V5)
+    vecs["vector env, 256 envs, revision 5"] = LoaderGymVectorEnv(256, "st14", address=conn.address, revision=5)
     # The R520S's dig task with its v5 ids' plant and its v6 ids' (a 4 ms step).
-    vecs["R520S vector env, 256 envs, v5 ids' settings"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, **V5)
-    vecs["R520S vector env, 256 envs, v6 ids' settings"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, **V6)
+    vecs["R520S vector env, 256 envs, revision 5"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, revision=5)
+    vecs["R520S vector env, 256 envs, revision 6"] = LoaderGymVectorEnv(256, "r520s", address=conn.address, revision=6)
     steppers = [("single env (gymnasium.Env)", 1, single)]
     for name, v in vecs.items():
         v.reset(seed=1)

@@ -1,4 +1,4 @@
-"""RLlib PPO on the ST14 dig task (LoaderGym/ST14-Dig-v3) with two env runners, each
+"""RLlib PPO on the ST14 dig task (LoaderGym/ST14-Dig-v6) with two env runners, each
 stepping its 8 envs as one batched handle on its node's loader-gym server
 (`loader_gym.ray`), for a few iterations; prints per iteration the mean episode
 return, the env steps sampled and the servers in use.
@@ -33,7 +33,7 @@ def main():
     name = lgr.register_rllib()
     config = (
         PPOConfig()
-        .environment(name, env_config={"env_id": "LoaderGym/ST14-Dig-v3"})
+        .environment(name, env_config={"env_id": "LoaderGym/ST14-Dig-v6"})
         .env_runners(num_env_runners=2, num_envs_per_env_runner=8, gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=0.5)
         .training(train_batch_size_per_learner=4000, minibatch_size=500, num_epochs=4)
         .fault_tolerance(restart_failed_sub_environments=True)

@@ -16,7 +16,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 import loader_gym
-from loader_gym import V3, Connection, SB3VecEnv
+from loader_gym import Connection, SB3VecEnv
 
 
 
@@ -47,14 +47,14 @@ def main():
     conn = Connection()
     # The v3 ids' settings: scaled observations, the payload reward paid as captured,
     # the ALC given 30 s to reach the weighing pose.
-    venv = SB3VecEnv(8, "st14", address=conn.address, seed=1, **V3)
+    venv = SB3VecEnv(8, "st14", address=conn.address, seed=1)
     model = PPO("MlpPolicy", venv, verbose=0, seed=1)
     t0 = time.time()
     model.learn(total_timesteps=steps, callback=Progress())
     print(f"trained {steps} steps in {time.time() - t0:.0f} s")
     model.save(out / "ppo_st14")
     # Under the evaluation protocol: the agent and the ALC on the same 100 seeds.
-    summary = loader_gym.compare(model, "LoaderGym/ST14-Dig-v3", out=out / "ppo_vs_alc", label="PPO", address=conn.address)
+    summary = loader_gym.compare(model, f"LoaderGym/ST14-Dig-v{loader_gym.REVISION}", out=out / "ppo_vs_alc", label="PPO", address=conn.address)
     print(open(summary["report"]).read())
     venv.close()
     conn.close()

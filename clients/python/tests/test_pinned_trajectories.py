@@ -1,8 +1,9 @@
 """Every reduced-pile id keeps its trajectory: two seeded episodes' observations,
 rewards, the ALC's commands and end flags under a fixed sequence of actions, hashed, against the hash pinned when the
 id was published (`pinned_trajectories.json`). A change of what an id does needs a new
-version of the id (the README's Version history), and the old id keeps its bits, so
-that published results stay comparable.
+revision in the server's revision table (docs/revisions.md), and the old id keeps its
+bits, so that published results stay comparable. `tests/revisions.rs` pins the same
+revisions in `cargo test`.
 
 The pins hold on the platform they were recorded on: the plant calls the C library's
 `acos`, `exp`, `sin`, `cos` and `log`, and glibc picks their code by CPU (FMA, AVX2),
@@ -101,7 +102,7 @@ def test_every_reduced_pile_id_keeps_its_pinned_trajectory(address):
     changed = [i for i in ids if got[i] != pins["ids"][i]]
     assert not changed, (
         f"these ids no longer give their published trajectories: {changed}. A change of what an id "
-        "does needs a new version of it (README, Version history); the old one keeps its bits"
+        "does needs a new revision (server/src/gym/revision.rs); the old one keeps its bits"
     )
 
 

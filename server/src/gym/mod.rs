@@ -15,6 +15,7 @@ mod info;
 mod observation;
 pub mod pool;
 mod revision;
+mod revision_doc;
 mod space;
 mod task;
 
@@ -27,5 +28,6 @@ pub use error::{ECHO_CHARS, GymError, cut, echo};
 pub use info::{EnvPhase, StepInfo};
 pub use observation::{OBSERVATIONS, Observation, Scales, observation_index, observation_names};
 pub use revision::{Exception, Knobs, LATEST_REVISION, Overrides, REVISIONS, Revision, revision};
+pub use revision_doc::revisions_markdown;
 pub use space::Component;
 pub use task::Task;

@@ -20,7 +20,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 
-from .connection import LoaderGymError, find_binary
+from .connection import REVISION, LoaderGymError, find_binary
 
 DIGS_HEADER = "side,label,seed,success,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction"
 TRACES_HEADER = "side,seed,time_s,bucket_command,payload_true_kg"
@@ -119,7 +119,7 @@ class _Dig:
         )
 
 
-def compare(agent, env_id: str = "LoaderGym/ST14-Dig-v4", *, digs: int | None = None, seeds=None, out="reports/compare", label: str = "agent",
+def compare(agent, env_id: str = f"LoaderGym/ST14-Dig-v{REVISION}", *, digs: int | None = None, seeds=None, out="reports/compare", label: str = "agent",
             address: str | None = None, progress: bool = True, **env_kwargs) -> dict:
     """Runs `agent` and the ALC on the same seeds of `env_id` and writes the report
     folder `out` (report.md, digs.csv, traces.csv, summary.json, figures).

@@ -3,12 +3,12 @@ server.
 
     loader_gym.ray.register_rllib()                     # registers "loader_gym"
     config = (PPOConfig()
-        .environment("loader_gym", env_config={"env_id": "LoaderGym/ST14-Dig-v4"})
+        .environment("loader_gym", env_config={"env_id": "LoaderGym/ST14-Dig-v6"})
         .env_runners(num_env_runners=2, num_envs_per_env_runner=8,
                      gym_env_vectorize_mode="vector_entry_point")
         .debugging(seed=0))
 
-`env_config`: `env_id`, a registered loader-gym id (default LoaderGym/ST14-Dig-v4), and
+`env_config`: `env_id`, a registered loader-gym id (default the latest ST14 dig id, LoaderGym/ST14-Dig-v6), and
 any keyword the id's envs take (overriding the id's own). With
 `gym_env_vectorize_mode="vector_entry_point"` RLlib hands the creator
 `num_envs_per_env_runner` and the creator returns one `LoaderGymVectorEnv` (one
@@ -37,13 +37,14 @@ import secrets
 import gymnasium as gym
 from gymnasium.vector import VectorWrapper
 
+from ..connection import REVISION
 from ..env import LoaderGymEnv
 from ..vector import LoaderGymVectorEnv
 from .servers import node_address
 
 #: The name `register_rllib` registers the creator under.
 ENV_NAME = "loader_gym"
-DEFAULT_ID = "LoaderGym/ST14-Dig-v4"
+DEFAULT_ID = f"LoaderGym/ST14-Dig-v{REVISION}"
 
 
 class SeedByRunner(VectorWrapper):
