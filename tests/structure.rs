@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 7] = ["plant", "controllers", "episode", "render", "report", "server", "."];
+const CRATES: [&str; 9] = ["params", "spheres", "plant", "controllers", "episode", "render", "report", "server", "."];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -200,6 +200,19 @@ fn the_render_crate_knows_no_network_and_the_plant_no_pictures() {
 }
 
 #[test]
+fn the_sphere_solver_and_the_parameter_checks_stand_alone() {
+    let deps = |krate: &str| {
+        let manifest = std::fs::read_to_string(root().join(krate).join("Cargo.toml")).unwrap();
+        manifest.split("[dependencies]").nth(1).unwrap().split("\n[").next().unwrap().to_string()
+    };
+    let names = |d: String| {
+        d.lines().filter_map(|l| l.split(['.', ' ', '=']).next()).filter(|n| !n.is_empty()).map(str::to_string).collect::<Vec<_>>()
+    };
+    assert_eq!(names(deps("spheres")), ["loader-gym-params", "nalgebra", "serde"]);
+    assert_eq!(names(deps("params")), ["thiserror"]);
+}
+
+#[test]
 fn the_controllers_never_hold_a_plant() {
     for (m, text) in modules("controllers") {
         let code: String = text.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
@@ -230,7 +243,7 @@ fn no_crate_below_the_gym_layer_names_an_env_id_or_revision() {
     assert!(!names_an_id_version("soft-step sequential impulses (Box2D v3)"));
     assert!(!names_an_id_version("Evaluation protocol v1: which seeds"));
     assert!(!names_an_id_version("allowed the id of a box"));
-    for krate in ["plant", "controllers", "episode", "report", "render"] {
+    for krate in ["params", "spheres", "plant", "controllers", "episode", "report", "render"] {
         let mut files = Vec::new();
         for dir in ["src", "tests", "benches", "examples"] {
             let d = root().join(krate).join(dir);

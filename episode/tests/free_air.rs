@@ -1,7 +1,6 @@
 //! Free-air steps against every step at the physics step, over many seeded digs of
 //! each machine's study ALC: the same successes and, on average, the same dig.
-//! `episode/examples/free_air.rs` prints the full table (every policy, and halving
-//! the physics step for scale).
+//! `episode/examples/dt_check.rs` measures every policy over 1,000 seeds.
 
 use std::sync::Arc;
 

@@ -11,7 +11,6 @@
 
 mod bucket;
 mod calibration;
-pub mod check;
 mod command;
 mod config;
 mod coupling;
@@ -40,6 +39,8 @@ mod truth;
 mod variation;
 mod view;
 mod weighing;
+
+pub use loader_gym_params::check;
 
 pub use bucket::BucketParams;
 pub use calibration::{calibrate_weighing, static_boom_force};

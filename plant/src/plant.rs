@@ -16,19 +16,18 @@ use crate::state::{Derived, State, initial_state};
 use crate::truth::Truth;
 use crate::variation::Variation;
 
-/// A loader and a pile. Generic over the pile model; `AnyPile` (the model named by
-/// `PlantParams::pile_model`) is the default.
+/// A loader and a pile (the model `PlantParams::pile_model` names).
 #[derive(Debug, Clone)]
-pub struct Plant<P: Pile = AnyPile> {
+pub struct Plant {
     pub(crate) params: Arc<PlantParams>,
     pub(crate) derived: Derived,
-    pub(crate) pile: P,
+    pub(crate) pile: AnyPile,
     pub(crate) state: State,
     /// Whether steps at rest skip what cannot change (`rest`; on unless turned off).
     pub(crate) rest: bool,
 }
 
-impl Plant<AnyPile> {
+impl Plant {
     /// A plant with the pile model its parameters name, validated, reset to `seed`.
     /// The first rock-pile plant of a process pours its piles (seconds); later ones
     /// clone the shared snapshots.
@@ -61,11 +60,9 @@ impl Plant<AnyPile> {
         };
         Ok(Self::with_pile(params, pile, seed))
     }
-}
 
-impl<P: Pile> Plant<P> {
-    /// A plant with a given pile model; `params` must be valid.
-    pub fn with_pile(params: Arc<PlantParams>, mut pile: P, seed: u64) -> Self {
+    /// A plant with a given pile; `params` must be valid.
+    fn with_pile(params: Arc<PlantParams>, mut pile: AnyPile, seed: u64) -> Self {
         pile.reset(seed, params.machine.bucket.heaped_volume_m3, &Variation::default());
         let state = initial_state(&params, &params.initial, &pile, seed, &Variation::default());
         Plant { derived: Derived::new(&params), params, pile, state, rest: true }
@@ -110,12 +107,12 @@ impl<P: Pile> Plant<P> {
     }
 
     /// The pile.
-    pub fn pile(&self) -> &P {
+    pub fn pile(&self) -> &AnyPile {
         &self.pile
     }
 
     /// The pile, mutably (to advance or inspect a simulated pile between steps).
-    pub fn pile_mut(&mut self) -> &mut P {
+    pub fn pile_mut(&mut self) -> &mut AnyPile {
         // Whatever is done to the pile, the state no longer rests on it.
         self.state.resting = crate::rest::Resting::No;
         &mut self.pile

@@ -54,7 +54,7 @@ pub struct PlantParams {
     /// the fastest sensor's period, so no sample is lost (R520S and ST14: 4). Piles
     /// with bodies step every physics step, whatever this is: their fragments move
     /// whether or not the bucket touches them. Measured at 4 against 1, seeds 1-64 per
-    /// policy (`episode/examples/free_air.rs`): whole episodes 1.0-1.9x faster; every
+    /// policy (`docs/perf/2026-12-revision-evidence.md`): whole episodes 1.0-1.9x faster; every
     /// policy's mean td, Wd and Md within 1.2 % (halving `dt_s` moves them up to 1.1 %
     /// on the ST14, 2.3 % on the R520S); success equal on the ST14 and within one dig
     /// of 64 on the R520S but for Case 1 (47 against 50; at half `dt_s` 50). Over

@@ -37,7 +37,7 @@ struct Hydraulics {
     bucket: Solution,
 }
 
-impl<P: Pile> Plant<P> {
+impl Plant {
     /// Advances the plant under `cmd` by one physics step, or, when the bucket touches
     /// neither pile nor floor and `steps_left` allow, by one free-air step spanning
     /// `PlantParams::free_air_steps` of them; returns the physics steps it spanned.

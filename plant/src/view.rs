@@ -53,7 +53,7 @@ pub struct View {
     pub in_pile: bool,
 }
 
-impl<P: Pile> Plant<P> {
+impl Plant {
     /// The plant as a picture needs it now.
     pub fn view(&self) -> View {
         let m = &self.params.machine;

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::check;
-use crate::error::ParamError;
+use loader_gym_params::ParamError;
+use loader_gym_params::check;
 
 /// How `SphereWorld::step` steps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,7 +28,7 @@ pub struct SolverParams {
     /// Rolling resistance [-]: the moment resisting relative rotation is at most this
     /// times the contact's rolling radius times its normal force, so a sphere rolls
     /// down a slope once the slope's tangent exceeds it. Default 0.3: a heap of 0.26 m
-    /// spheres poured against a wall stands with a 22 degree face (`sphere_probe`).
+    /// spheres poured against a wall stands with a 22 degree face (docs/perf).
     /// A layer of spheres on a 40 degree face rolls down at 0.6 and holds at 0.9
     /// (tested): a coarse layer on the presets' 37-40 degree faces needs about 0.9,
     /// spheres standing in for blocky fragments that slide rather than roll.

@@ -5,8 +5,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::contact::{Contact, Grid, Other};
 use super::shapes::{Shape, ShapeId};
-use crate::check;
-use crate::error::ParamError;
+use loader_gym_params::ParamError;
+use loader_gym_params::check;
 
 /// One sphere's state and the inverses the solver needs (a frozen sphere's are 0).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,6 +1,6 @@
 //! Range checks used by every parameter struct's `validate`, producing errors that name the field.
 
-use crate::error::ParamError;
+use crate::ParamError;
 
 /// Checks `lo <= value <= hi` and finiteness; `field` is the dotted path.
 pub fn range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ParamError> {

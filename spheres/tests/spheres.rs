@@ -1,12 +1,12 @@
-//! Behaviour tests of the sphere contact solver (`pile::spheres`): statics, rest,
+//! Behaviour tests of the sphere contact solver (`loader-gym-spheres`): statics, rest,
 //! rolling resistance, friction measured on a box, the height field, determinism.
 
-use loader_gym_plant::pile::spheres::{HeightField, Shape, SolverParams, SphereWorld};
+use loader_gym_spheres::{HeightField, Shape, SolverParams, SphereWorld};
 use nalgebra::{Matrix3, Vector3};
 
 const ROCK: f64 = 2700.0;
 
-fn floor(world: &mut SphereWorld, friction: f64) -> loader_gym_plant::pile::spheres::ShapeId {
+fn floor(world: &mut SphereWorld, friction: f64) -> loader_gym_spheres::ShapeId {
     world.add_shape(Shape::HalfSpace { point: Vector3::zeros(), normal: Vector3::z(), friction }).unwrap()
 }
 
@@ -271,7 +271,7 @@ fn a_sphere_ignoring_the_floor_falls_through_it_and_one_touching_it_is_listed() 
     // Sphere 0 rests on the floor; 1 passed through it; 2 is still falling.
     assert_eq!(w.touching(f), vec![0]);
     assert_eq!(w.pressed_by(&[f]), vec![true, false, false]);
-    let e = w.set_ignores(0, loader_gym_plant::pile::spheres::ShapeId(5), true).unwrap_err();
+    let e = w.set_ignores(0, loader_gym_spheres::ShapeId(5), true).unwrap_err();
     assert!(e.to_string().contains("spheres[0].ignores"), "{e}");
 }
 
