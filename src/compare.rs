@@ -137,7 +137,12 @@ pub fn compare(c: CompareArgs) -> Result<()> {
         }
     }
     let ctx = Context {
-        subject: format!("{} on {}", params.machine.name, params.pile.name),
+        subject: format!(
+            "{} on {}, env revision {}",
+            params.machine.name,
+            params.pile.name,
+            loader_gym_server::gym::revision("--revision", c.revision)?.number
+        ),
         work_unit: work_unit(params.machine.sensors.force_scale),
     };
     let [a, b] = &sides;

@@ -151,7 +151,13 @@ fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
     let (ok, out, err) =
         loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "saturated", "--digs", "10", "--out", dir.to_str().unwrap()]);
     assert!(ok, "{err}");
-    assert!(out.contains("case2 against saturated on r520s on queens_limestone, 10 digs, seeds 1000000 to 1000009"), "{out}");
+    let revision = loader_gym_server::gym::LATEST_REVISION;
+    assert!(
+        out.contains(&format!(
+            "case2 against saturated on r520s on queens_limestone, env revision {revision}, 10 digs, seeds 1000000 to 1000009"
+        )),
+        "{out}"
+    );
     assert!(out.contains("| Md weighed, failures as 0 [kg] | 10 |"), "{out}");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
@@ -221,4 +227,33 @@ fn calibrate_against_the_sphere_layer_names_it_and_refuses_bad_layers() {
     assert!(md.contains("Multiscale pile as built (seed 1): 1019 rigid fragments"), "{md}");
     assert!(dir.join("st14_multiscale_spheres_x0.34_force.png").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn run_uses_the_latest_revision_unless_asked_and_an_unknown_one_is_refused() {
+    let run = |revision: &str| {
+        loader_gym(&[
+            "run",
+            "--machine",
+            "r520s",
+            "--pile",
+            "queens_limestone",
+            "--policy",
+            "case2",
+            "--episodes",
+            "3",
+            "--revision",
+            revision,
+        ])
+    };
+    let latest = loader_gym(&["run", "--machine", "r520s", "--pile", "queens_limestone", "--policy", "case2", "--episodes", "3"]);
+    assert!(latest.0, "{}", latest.2);
+    let named = run(&loader_gym_server::gym::LATEST_REVISION.to_string());
+    assert_eq!(latest.1, named.1, "no --revision is not the latest");
+    let first = run("1");
+    assert!(first.0 && first.1 != latest.1, "revision 1's plant (2 ms) digs otherwise: {}", first.1);
+    let (ok, _, err) = run("99");
+    assert!(!ok && err.contains("--revision = 99: allowed 0 (the latest"), "{err}");
+    let (ok, out, _) = loader_gym(&["revisions"]);
+    assert!(ok && out.starts_with("# Env revisions") && out.contains("## Revision 1\n"), "{out}");
 }

@@ -220,6 +220,12 @@ def test_no_revision_asked_is_the_latest_for_every_entry_point(address):
     revisions.append(sb3.spec_pb.revision)
     sb3.close()
     assert revisions == [loader_gym.REVISION] * 3
+    import inspect
+
+    assert inspect.signature(loader_gym.compare).parameters["env_id"].default == f"LoaderGym/ST14-Dig-v{loader_gym.REVISION}"
+    from loader_gym.ray import rllib
+
+    assert rllib.DEFAULT_ID == f"LoaderGym/ST14-Dig-v{loader_gym.REVISION}"
     conn = loader_gym.Connection(address)
     try:
         latest = loader_gym.evaluate(episodes=2, machine="r520s", pile="queens_limestone", policy="case2", connection=conn)
