@@ -11,10 +11,15 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use loader_gym_controllers::{Alc, DigMetrics, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch, run_episode};
+use loader_gym_plant::read_text_file;
 use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, protocol_json};
 use loader_gym_report::compare::{Context, DIGS_HEADER, Dig, Side, TracePoint, dig_line, markdown_table, read_sides, write_comparison};
 
 use crate::run::{plant_params, policy_params};
+
+/// The most a digs or traces CSV may hold [bytes]: 1 GiB, over 2,000 times the
+/// protocol's 100 digs with every trace.
+const CSV_FILE_LIMIT_BYTES: u64 = 1 << 30;
 
 /// Arguments of `compare`.
 #[derive(Debug, Args)]
@@ -156,9 +161,9 @@ pub fn compare(c: CompareArgs) -> Result<()> {
 /// The report from a digs CSV written elsewhere.
 pub fn compare_report(c: CompareReportArgs) -> Result<()> {
     let machine = loader_gym_plant::machine_preset(&c.machine).with_context(|| format!("--machine {}: allowed r520s, st14", c.machine))?;
-    let digs = std::fs::read_to_string(&c.digs).with_context(|| format!("reading {}", c.digs.display()))?;
+    let digs = read_text_file(&c.digs, CSV_FILE_LIMIT_BYTES).with_context(|| format!("reading {}", c.digs.display()))?;
     let traces = match &c.traces {
-        Some(p) => Some(std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?),
+        Some(p) => Some(read_text_file(p, CSV_FILE_LIMIT_BYTES).with_context(|| format!("reading {}", p.display()))?),
         None => None,
     };
     let (a, b) = read_sides(&c.digs.display().to_string(), &digs, traces.as_deref())?;

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use loader_gym_episode::default_threads;
+use loader_gym_plant::{CONFIG_FILE_LIMIT_BYTES, read_text_file};
 use loader_gym_report::{Study, study, write_report};
 
 /// What the command line sets over the study's own.
@@ -27,7 +28,7 @@ pub fn reproduce(
 ) -> Result<()> {
     let mut st = match &config {
         Some(f) => {
-            let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+            let text = read_text_file(f, CONFIG_FILE_LIMIT_BYTES).with_context(|| format!("reading {}", f.display()))?;
             toml::from_str::<Study>(&text).with_context(|| format!("parsing {}", f.display()))?
         }
         None => study(40),

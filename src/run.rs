@@ -9,7 +9,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use loader_gym_controllers::{Alc, AlcParams, DigMetrics, alc_preset, policies_for};
 use loader_gym_episode::{EpisodeOptions, Simulator, StudySetup, default_threads, run_batch};
-use loader_gym_plant::{MACHINE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset};
+use loader_gym_plant::{
+    CONFIG_FILE_LIMIT_BYTES, MACHINE_PRESETS, PlantConfig, PlantParams, load_plant_params, machine_preset, read_text_file,
+};
 use loader_gym_render::{Filming, Size, film_dig};
 use loader_gym_report::{CSV_HEADER, SUMMARY_HEADER, csv_row, summary_row};
 use loader_gym_server::gym::{apply_plant_knobs, revision as revision_of};
@@ -136,7 +138,7 @@ pub fn plant_params(file: Option<&PathBuf>, machine: &str, pile: &str, revision:
 /// A policy from a file or a preset, with parameters set by name.
 pub fn policy_params(file: Option<&PathBuf>, machine: &str, policy: &str, overrides: &[(String, f64)]) -> Result<AlcParams> {
     let mut p = if let Some(f) = file {
-        let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        let text = read_text_file(f, CONFIG_FILE_LIMIT_BYTES).with_context(|| format!("reading {}", f.display()))?;
         let p: AlcParams = toml::from_str(&text).with_context(|| format!("parsing {}", f.display()))?;
         p.validate("").with_context(|| format!("checking {}", f.display()))?;
         p

@@ -237,8 +237,11 @@ fn exposure(addr: SocketAddr, c: &ServeConfig, insecure: bool) -> Option<String>
 /// Serves until a shutdown signal.
 pub fn serve(a: ServeArgs) -> Result<()> {
     let file: Settings = match &a.config {
-        Some(f) => toml::from_str(&std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?)
-            .with_context(|| format!("parsing {}", f.display()))?,
+        Some(f) => toml::from_str(
+            &loader_gym_plant::read_text_file(f, loader_gym_plant::CONFIG_FILE_LIMIT_BYTES)
+                .with_context(|| format!("reading {}", f.display()))?,
+        )
+        .with_context(|| format!("parsing {}", f.display()))?,
         None => Settings::default(),
     };
     let s = merge!(a.flags, file; listen, max_envs, max_batch, max_message_bytes, idle_timeout_s, max_envs_per_client, memory_budget_mb,

@@ -45,6 +45,9 @@ fn a_preset_round_trips_through_a_file_and_a_bad_value_is_named() {
     let (ok, out, err) = loader_gym(&["check-config", file.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains("machine r520s"));
+    // An endless file is refused at the size limit, not read into memory.
+    let (ok, _, err) = loader_gym(&["check-config", "/dev/zero"]);
+    assert!(!ok && err.contains("/dev/zero: larger than 16777216 bytes"), "{err}");
     std::fs::write(&file, toml.replace("stroke_m = 0.59", "stroke_m = -1.0")).unwrap();
     let (ok, _, err) = loader_gym(&["check-config", file.to_str().unwrap()]);
     assert!(!ok);
@@ -185,6 +188,26 @@ fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("| success [%] | 10 |"), "{out}");
+    // A digs CSV with an infinite cell is refused at once, naming the line and column.
+    let text = std::fs::read_to_string(dir.join("digs.csv")).unwrap();
+    let row = text.lines().position(|l| l.starts_with("a,") && l.contains(",true,")).unwrap();
+    let bad: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == row {
+                l.split(',').enumerate().map(|(c, v)| if c == 5 { "inf" } else { v }).collect::<Vec<_>>().join(",")
+            } else {
+                l.into()
+            }
+        })
+        .collect();
+    std::fs::write(dir.join("bad.csv"), bad.join("\n") + "\n").unwrap();
+    let t0 = std::time::Instant::now();
+    let args = ["compare-report", "--subject", "R520S", "--machine", "r520s", "--out", again.to_str().unwrap(), "--digs"];
+    let (ok, _, err) = loader_gym(&[&args[..], &[dir.join("bad.csv").to_str().unwrap()]].concat());
+    assert!(!ok && err.contains(&format!("line {}: dig_time_s = \"inf\": allowed a finite number", row + 1)), "{err}");
+    assert!(t0.elapsed() < std::time::Duration::from_secs(5), "took {:?}", t0.elapsed());
     let (ok, out, _) = loader_gym(&["protocol"]);
     assert!(ok && out.contains("\"first_evaluation_seed\": 1000000"), "{out}");
     let _ = std::fs::remove_dir_all(dir);

@@ -164,7 +164,7 @@ fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fie
 
 /// Reads, resolves and validates a plant TOML file.
 pub fn load_plant_params(path: &std::path::Path) -> Result<PlantParams, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+    let text = crate::text_file::read_text_file(path, crate::text_file::CONFIG_FILE_LIMIT_BYTES)?;
     PlantConfig::from_toml_str(&text)?.into_params()
 }
 

@@ -15,6 +15,14 @@ pub enum ConfigError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// The file holds more than the limit allows.
+    #[error("{path}: larger than {limit} bytes; allowed at most {limit}")]
+    TooLarge {
+        /// File path.
+        path: String,
+        /// The limit [bytes].
+        limit: u64,
+    },
     /// The TOML did not parse or did not match the schema.
     #[error("invalid TOML: {0}")]
     Toml(#[from] toml::de::Error),

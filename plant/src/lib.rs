@@ -35,6 +35,7 @@ mod state;
 pub mod streams;
 mod substep;
 mod supply;
+mod text_file;
 mod truth;
 mod variation;
 mod view;
@@ -59,6 +60,7 @@ pub use plant_params::{InitialParams, PHYSICS_STEP_RANGE_S, PlantParams, default
 pub use rng::Rng;
 pub use sensors::{Readings, SensorParams};
 pub use supply::{PressureSolve, SupplyParams};
+pub use text_file::{CONFIG_FILE_LIMIT_BYTES, read_text_file};
 pub use truth::Truth;
 pub use variation::Variation;
 pub use view::View;

@@ -96,6 +96,18 @@ fn the_digs_csv_round_trips_and_a_bad_line_is_named() {
     let broken = csv.replacen(",true,", ",maybe,", 1);
     let e = read_sides("digs.csv", &broken, None).unwrap_err().to_string();
     assert!(e.starts_with("digs.csv line ") && e.contains("success = \"maybe\": allowed true, false"), "{e}");
+    // A number no dig measures is refused with its line and column, not run through
+    // the statistics (an infinite mean never ends a bootstrap).
+    for (cell, bad) in [("dig_time_s", "inf"), ("payload_weighed_kg", "NaN"), ("digging_s", "-inf")] {
+        let col = loader_gym_report::compare::DIGS_HEADER.split(',').position(|c| c == cell).unwrap();
+        let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+        let row = lines.iter().position(|l| l.starts_with("a,") && l.contains(",true,")).unwrap();
+        let mut f: Vec<String> = lines[row].split(',').map(str::to_string).collect();
+        f[col] = bad.to_string();
+        lines[row] = f.join(",");
+        let e = read_sides("digs.csv", &(lines.join("\n") + "\n"), None).unwrap_err().to_string();
+        assert_eq!(e, format!("digs.csv line {}: {cell} = {bad:?}: allowed a finite number", row + 1));
+    }
     let one_sided: String = csv.lines().filter(|l| !l.starts_with("b,")).map(|l| format!("{l}\n")).collect();
     let e = read_sides("digs.csv", &one_sided, None).unwrap_err().to_string();
     assert!(e.contains("same seeds"), "{e}");

@@ -161,8 +161,19 @@ fn num<T: std::str::FromStr>(file: &str, line: usize, name: &str, v: &str) -> Re
     v.trim().parse().map_err(|_| CsvError { file: file.into(), line, message: format!("{name} = {v:?}: not a number") })
 }
 
+/// A finite number: "inf" and "NaN" parse as floats but no dig measures them, and
+/// the statistics would run on them (a bootstrap over an infinite mean never ends).
+fn finite(file: &str, line: usize, name: &str, v: &str) -> Result<f64, CsvError> {
+    let x: f64 = num(file, line, name, v)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(CsvError { file: file.into(), line, message: format!("{name} = {v:?}: allowed a finite number") })
+    }
+}
+
 fn opt_num(file: &str, line: usize, name: &str, v: &str) -> Result<Option<f64>, CsvError> {
-    if v.trim().is_empty() { Ok(None) } else { num(file, line, name, v).map(Some) }
+    if v.trim().is_empty() { Ok(None) } else { finite(file, line, name, v).map(Some) }
 }
 
 /// Reads both sides from a digs CSV (and traces, when given); the sides must have
@@ -186,11 +197,11 @@ pub fn read_sides(digs_file: &str, digs: &str, traces: Option<&str>) -> Result<(
             success,
             outcome: f[4].to_string(),
             dig_time_s: opt_num(digs_file, line, "dig_time_s", f[5])?,
-            digging_s: num(digs_file, line, "digging_s", f[6])?,
+            digging_s: finite(digs_file, line, "digging_s", f[6])?,
             dig_work: opt_num(digs_file, line, "dig_work", f[7])?,
             payload_weighed_kg: opt_num(digs_file, line, "payload_weighed_kg", f[8])?,
-            payload_true_kg: num(digs_file, line, "payload_true_kg", f[9])?,
-            saturation_fraction: num(digs_file, line, "saturation_fraction", f[10])?,
+            payload_true_kg: finite(digs_file, line, "payload_true_kg", f[9])?,
+            saturation_fraction: finite(digs_file, line, "saturation_fraction", f[10])?,
         });
     }
     let seeds = |s: &Side| s.digs.iter().map(|d| d.seed).collect::<Vec<_>>();
@@ -205,9 +216,9 @@ pub fn read_sides(digs_file: &str, digs: &str, traces: Option<&str>) -> Result<(
         for (line, f) in fields("traces", text, TRACES_HEADER)? {
             let seed: u64 = num("traces", line, "seed", f[1])?;
             let point = TracePoint {
-                time_s: num("traces", line, "time_s", f[2])?,
-                bucket_command: num("traces", line, "bucket_command", f[3])?,
-                payload_true_kg: num("traces", line, "payload_true_kg", f[4])?,
+                time_s: finite("traces", line, "time_s", f[2])?,
+                bucket_command: finite("traces", line, "bucket_command", f[3])?,
+                payload_true_kg: finite("traces", line, "payload_true_kg", f[4])?,
             };
             let side = if f[0] == "a" { &mut a } else { &mut b };
             match side.traces.last_mut() {
