@@ -125,11 +125,15 @@ macro_rules! merge {
     };
 }
 
-/// A duration setting in (0, hi] seconds.
-fn secs(name: &str, v: Option<f64>, default: Duration, hi: f64) -> Result<Duration> {
+/// A duration setting in [lo, hi] seconds. The lower bounds are what the server can
+/// honour: a timer shorter than a scheduler tick, or keepalive pings more often than
+/// a second (which peers answer with GOAWAY), would be accepted and not kept.
+fn secs(name: &str, v: Option<f64>, default: Duration, (lo, hi): (f64, f64)) -> Result<Duration> {
     let Some(s) = v else { return Ok(default) };
-    if !(s.is_finite() && s > 0.0 && s <= hi) {
-        bail!("{name} = {s}: allowed (0, {hi}] seconds");
+    if !(s.is_finite() && s >= lo && s <= hi) {
+        // Scientific notation where plain would be hundreds of digits (1e-300).
+        let shown = if s != 0.0 && s.is_finite() && !(1e-3..1e9).contains(&s.abs()) { format!("{s:e}") } else { s.to_string() };
+        bail!("{name} = {shown}: allowed [{lo}, {hi}] seconds");
     }
     Ok(Duration::from_secs_f64(s))
 }
@@ -147,6 +151,16 @@ fn usize_count(name: &str, v: Option<usize>, default: usize, hi: u64) -> Result<
     count(name, v.map(|n| n as u64), default as u64, hi).map(|n| n as usize)
 }
 
+/// The largest message [bytes]: at least 64 KiB, so that a spec, an error or a
+/// one-env step always fits; at most 1 GiB.
+fn message_bytes(v: Option<usize>, default: usize) -> Result<usize> {
+    let n = v.unwrap_or(default);
+    if !(64 << 10..=1 << 30).contains(&n) {
+        bail!("max_message_bytes = {n}: allowed {} to {}", 64 << 10, 1u64 << 30);
+    }
+    Ok(n)
+}
+
 fn read(name: &str, p: &Path) -> Result<Vec<u8>> {
     std::fs::read(p).with_context(|| format!("{name} = {}: cannot read it", p.display()))
 }
@@ -158,8 +172,8 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
     let limits = Limits {
         max_envs: usize_count("max_envs", s.max_envs, d.max_envs, 1 << 20)?,
         max_batch: usize_count("max_batch", s.max_batch, d.max_batch, 1 << 16)?,
-        max_message_bytes: usize_count("max_message_bytes", s.max_message_bytes, d.max_message_bytes, 1 << 30)?,
-        idle_timeout: secs("idle_timeout_s", s.idle_timeout_s, d.idle_timeout, 86_400.0)?,
+        max_message_bytes: message_bytes(s.max_message_bytes, d.max_message_bytes)?,
+        idle_timeout: secs("idle_timeout_s", s.idle_timeout_s, d.idle_timeout, (1.0, 86_400.0))?,
         max_envs_per_client: usize_count("max_envs_per_client", s.max_envs_per_client, d.max_envs_per_client, 1 << 20)?,
         memory_budget_bytes: memory_mb << 20,
         max_evaluates: usize_count("max_evaluates", s.max_evaluates, d.max_evaluates, 1024)?,
@@ -171,12 +185,12 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
             d.max_streams_per_connection,
             1 << 16,
         )?,
-        handshake_timeout: secs("handshake_timeout_s", s.handshake_timeout_s, d.handshake_timeout, 600.0)?,
-        keepalive_interval: secs("keepalive_interval_s", s.keepalive_interval_s, d.keepalive_interval, 3600.0)?,
-        keepalive_timeout: secs("keepalive_timeout_s", s.keepalive_timeout_s, d.keepalive_timeout, 3600.0)?,
-        request_timeout: secs("request_timeout_s", s.request_timeout_s, d.request_timeout, 86_400.0)?,
-        orphan_grace: secs("orphan_grace_s", s.orphan_grace_s, d.orphan_grace, 86_400.0)?,
-        shutdown_grace: secs("shutdown_grace_s", s.shutdown_grace_s, d.shutdown_grace, 3600.0)?,
+        handshake_timeout: secs("handshake_timeout_s", s.handshake_timeout_s, d.handshake_timeout, (0.1, 600.0))?,
+        keepalive_interval: secs("keepalive_interval_s", s.keepalive_interval_s, d.keepalive_interval, (1.0, 3600.0))?,
+        keepalive_timeout: secs("keepalive_timeout_s", s.keepalive_timeout_s, d.keepalive_timeout, (1.0, 3600.0))?,
+        request_timeout: secs("request_timeout_s", s.request_timeout_s, d.request_timeout, (0.1, 86_400.0))?,
+        orphan_grace: secs("orphan_grace_s", s.orphan_grace_s, d.orphan_grace, (0.1, 86_400.0))?,
+        shutdown_grace: secs("shutdown_grace_s", s.shutdown_grace_s, d.shutdown_grace, (0.1, 3600.0))?,
     };
     if limits.max_batch > limits.max_envs {
         bail!("max_batch = {}: allowed 1 to max_envs ({})", limits.max_batch, limits.max_envs);
@@ -294,8 +308,23 @@ mod tests {
         let bad = |s: Settings| config_of(&s).unwrap_err().to_string();
         assert_eq!(
             bad(Settings { shutdown_grace_s: Some(-1.0), ..Default::default() }),
-            "shutdown_grace_s = -1: allowed (0, 3600] seconds"
+            "shutdown_grace_s = -1: allowed [0.1, 3600] seconds"
         );
+        // Values the server would accept and not honour.
+        for (s, want) in [
+            (
+                Settings { keepalive_interval_s: Some(1e-300), ..Default::default() },
+                "keepalive_interval_s = 1e-300: allowed [1, 3600] seconds",
+            ),
+            (
+                Settings { request_timeout_s: Some(1e-300), ..Default::default() },
+                "request_timeout_s = 1e-300: allowed [0.1, 86400] seconds",
+            ),
+            (Settings { handshake_timeout_s: Some(0.01), ..Default::default() }, "handshake_timeout_s = 0.01: allowed [0.1, 600] seconds"),
+            (Settings { max_message_bytes: Some(1), ..Default::default() }, "max_message_bytes = 1: allowed 65536 to 1073741824"),
+        ] {
+            assert_eq!(bad(s), want);
+        }
         assert_eq!(bad(Settings { max_envs_per_client: Some(0), ..Default::default() }), "max_envs_per_client = 0: allowed 1 to 1048576");
         assert!(bad(Settings { tls_cert: Some("c.pem".into()), ..Default::default() }).contains("both or neither"));
         assert!(bad(Settings { compute_threads: Some(0), ..Default::default() }).contains("compute_threads = 0"));
