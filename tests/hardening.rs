@@ -108,8 +108,22 @@ async fn evaluate_refuses_parameters_the_controller_would_panic_on() {
         include_traces: false,
         ..Default::default()
     };
-    let e = c.evaluate(r).await.unwrap_err();
+    let e = c.evaluate(r.clone()).await.unwrap_err();
     assert!(e.code() == Code::InvalidArgument && e.message().contains("integral_max"), "{}", e.message());
+    // Values without a physical sign: no target force, no gain, no entry force, no
+    // throttle (each dig would run to its timeout doing nothing). Case 3's law is
+    // proportional, so its gain must be positive; the PI's may be 0 beside an integral.
+    for (policy, param, v) in
+        [("case2", "target", 0.0), ("case2", "entry_force", -1.0), ("case2", "throttle", 0.0), ("case3", "kp", 0.0), ("case3", "kp", -1e-9)]
+    {
+        let bad =
+            pb::EvaluateRequest { machine: "st14".into(), policy: policy.into(), params: [(param.to_string(), v)].into(), ..r.clone() };
+        let bad = if policy == "case2" { pb::EvaluateRequest { machine: "r520s".into(), ..bad } } else { bad };
+        let e = c.evaluate(bad).await.unwrap_err();
+        let field = format!("params[{param:?}]");
+        assert!(e.code() == Code::InvalidArgument && e.message().starts_with(&format!("{field}: ")), "{policy} {param}: {}", e.message());
+        assert!(e.message().contains("allowed a finite number in (0, "), "{}", e.message());
+    }
 }
 
 /// Defect 4: undecodable bytes on a Session ended it with OK, left the next request

@@ -62,14 +62,16 @@ impl AdmittanceLaw {
         }
     }
 
-    /// Checks the gains; `prefix` is the dotted path. Gains are non-negative (a
-    /// negative gain reverses the sign rule that makes every case finish) and at most
-    /// 1 (m/s) per sensed-force unit; the target is any finite force up to 1e12 units.
+    /// Checks the gains; `prefix` is the dotted path. A proportional law's gain is
+    /// positive (zero never curls, a negative gain reverses the sign rule that makes
+    /// every case finish), the PI's gains non-negative, each at most 1 (m/s) per
+    /// sensed-force unit; the target is a positive force (the boom pushes on the
+    /// pile) up to 1e12 units.
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let p = |f: &str| check::path(prefix, f);
-        check::range(&p("target"), self.target(), -1e12, 1e12)?;
+        check::positive(&p("target"), self.target(), 1e12)?;
         match *self {
-            AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. } => check::range(&p("kp"), kp, 0.0, 1.0),
+            AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. } => check::positive(&p("kp"), kp, 1.0),
             AdmittanceLaw::Pi { kp, ki, integral_max, .. } => {
                 check::range(&p("kp"), kp, 0.0, 1.0)?;
                 check::range(&p("ki"), ki, 0.0, 1.0)?;

@@ -130,9 +130,11 @@ impl AlcParams {
         self.weigh_pose.validate(&p("weigh_pose"), boom_stroke, bucket_stroke)?;
         self.pose_control.validate(&p("pose_control"))?;
         check::positive(&p("pose_timeout_s"), self.pose_timeout_s, MAX_TIME_LIMIT_S)?;
-        check::range(&p("entry_force"), self.entry_force, -1e12, 1e12)?;
+        // Physical signs: the entry force is a push on the pile, and a machine at zero
+        // throttle never reaches it.
+        check::positive(&p("entry_force"), self.entry_force, 1e12)?;
         check::positive(&p("approach_timeout_s"), self.approach_timeout_s, MAX_TIME_LIMIT_S)?;
-        check::range(&p("throttle"), self.throttle, 0.0, 1.0)?;
+        check::positive(&p("throttle"), self.throttle, 1.0)?;
         check::range(&p("brake"), self.brake, 0.0, 1.0)?;
         check::range(&p("gear"), self.gear as f64, 1.0, gears as f64)?;
         check::positive(&p("breakout_extension_m"), self.breakout_extension_m, bucket_stroke)?;
