@@ -289,7 +289,7 @@ def test_bad_arguments_are_refused_naming_the_field(ray_job):
         # A trial with a parameter out of range errors with the server's message; the search goes on.
         results = tuner(lgr.trainable(episodes=2), {"kp": tune.grid_search([5.0, 2e-9])}, 1, max_failures=0).fit()
         assert results.num_errors == 1 and len(results) == 2
-        assert 'params["kp"]: "law.law.kp" = 5 is invalid: allowed a finite number in [0, 1]' in str(results.errors[0]), results.errors[0]
+        assert 'params["kp"]: "law.law.kp" = 5 is invalid: allowed a finite number in (0, 1]' in str(results.errors[0]), results.errors[0]
         assert max(r.metrics.get("score", 0.0) for r in results if r.error is None) > 0.5
 
 
