@@ -43,5 +43,6 @@ mod tests {
         assert!(matches!(read_text_file(&f, 5), Err(ConfigError::TooLarge { .. })));
         std::fs::write(&f, [0xff, 0xfe]).unwrap();
         assert!(read_text_file(&f, 100).unwrap_err().to_string().contains("not UTF-8"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

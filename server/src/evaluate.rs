@@ -50,9 +50,7 @@ pub fn plan(
     plant.initial.lip_to_toe_m = setup.lip_to_toe_m;
     let revision = crate::gym::revision("revision", r.revision)?;
     let overrides = r.overrides.clone().map(crate::gym::Overrides::from).unwrap_or_default();
-    if let Some(env_only) =
-        overrides.names().into_iter().find(|n| matches!(*n, "observation_scaling" | "payload_reward_as_captured" | "alc_pose_timeout_s"))
-    {
+    if let Some(env_only) = overrides.first_env_knob() {
         let field = format!("overrides.{env_only}");
         return Err(GymError::invalid(
             &field,

@@ -267,10 +267,7 @@ impl LoaderGym for Service {
             principal: caller_of(&r).principal.0,
             features: FEATURES.iter().map(|s| s.to_string()).collect(),
             latest_revision: crate::gym::LATEST_REVISION,
-            revisions: crate::gym::REVISIONS
-                .iter()
-                .map(|r| pb::RevisionInfo { number: r.number, changes: r.changes.split_whitespace().collect::<Vec<_>>().join(" ") })
-                .collect(),
+            revisions: crate::gym::REVISIONS.iter().map(|r| pb::RevisionInfo { number: r.number, changes: r.changes.into() }).collect(),
         }))
     }
 

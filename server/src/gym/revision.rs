@@ -163,6 +163,12 @@ impl Overrides {
         set.into_iter().filter(|(_, s)| *s).map(|(n, _)| n).collect()
     }
 
+    /// The first knob set that belongs to an env, not to the plant (what Evaluate,
+    /// which runs a policy preset, cannot take).
+    pub fn first_env_knob(&self) -> Option<&'static str> {
+        self.names().into_iter().find(|n| matches!(*n, "observation_scaling" | "payload_reward_as_captured" | "alc_pose_timeout_s"))
+    }
+
     /// `knobs` with these set over them; errors name `prefix.field` and the allowed
     /// values. The machine-dependent ranges (physics and free-air steps) are checked
     /// where the plant is known.
@@ -210,6 +216,8 @@ mod tests {
     fn numbers_run_from_one_without_gaps_and_zero_is_the_latest() {
         for (k, r) in REVISIONS.iter().enumerate() {
             assert_eq!(r.number as usize, k + 1);
+            // One line of single-spaced text (the docs and ServerInfo show it as is).
+            assert!(!r.changes.contains("  ") && !r.changes.contains('\n'), "revision {}: {:?}", r.number, r.changes);
         }
         assert_eq!(revision("revision", 0).unwrap().number, LATEST_REVISION);
         assert_eq!(revision("revision", 3).unwrap().number, 3);

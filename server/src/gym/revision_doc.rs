@@ -46,8 +46,7 @@ pub fn revisions_markdown() -> String {
     );
     out += &format!("The latest revision is {LATEST_REVISION}.\n");
     for r in REVISIONS.iter().rev() {
-        let changes = r.changes.split_whitespace().collect::<Vec<_>>().join(" ");
-        out += &format!("\n## Revision {}\n\n{changes}\n\n", r.number);
+        out += &format!("\n## Revision {}\n\n{}\n\n", r.number, r.changes);
         out += "| machine | pile model | observations | payload reward | ALC pose timeout | free-air steps | pressure search | physics step |\n";
         out += "|---|---|---|---|---|---|---|---|\n";
         for (m, p) in FAMILIES {
