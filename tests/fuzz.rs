@@ -89,9 +89,6 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
         observations: if r.chance(0.3) { vec!["time".into(), "boom_force".into()] } else { vec![] },
         ..Default::default()
     };
-    if r.chance(0.02) {
-        c.pile_model = "rocks".into();
-    }
     let hostile = r.pick(&[0, 0, 1, 1, 2, 4]);
     for _ in 0..hostile {
         match r.below(19) {
@@ -132,6 +129,12 @@ fn config(r: &mut Rng) -> pb::EnvConfig {
                 }
             }
         }
+    }
+    // The rock pile on the ST14 only: an R520S rock pile's first pour of a family is
+    // 25-30 s of honest work on these machines (#50), which the hang bound would read
+    // as a hang; the fuzz is after hostile values, not slow piles.
+    if r.chance(0.02) && c.machine == "st14" {
+        c.pile_model = "rocks".into();
     }
     c
 }
