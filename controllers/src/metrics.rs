@@ -111,10 +111,16 @@ pub struct DigMetrics {
     pub dig_work: Option<f64>,
     /// Work from entry to breakout or to the dig's failure [sensed units * m].
     pub digging_work: f64,
+    /// The physical actuator work over td, from the simulator's true forces and rod
+    /// velocities at every physics step [J], when the dig reached breakout.
+    pub dig_work_true_j: Option<f64>,
     /// Md, weighed [kg], when weighing finished.
     pub payload_weighed_kg: Option<f64>,
     /// True mass in the bucket at the end [kg].
     pub payload_true_kg: f64,
+    /// The bucket's contents at the end over what it holds at its pitch then [-]:
+    /// 1 when the geometry (or the cap), not the dig, set the payload.
+    pub fill_fraction: f64,
     /// Fraction of digging time the bucket valve command was saturated [-].
     pub saturation_fraction: f64,
     /// Peak sensed boom force while digging [sensed units].
@@ -188,6 +194,8 @@ pub struct Summary {
     pub dig_time_s: Stat,
     /// Wd over successful digs.
     pub dig_work: Stat,
+    /// The physical work over td, over successful digs [J].
+    pub dig_work_true_j: Stat,
     /// Md (weighed) over successful digs [kg].
     pub payload_weighed_kg: Stat,
     /// True payload over successful digs [kg].
@@ -205,6 +213,7 @@ impl Summary {
             success_rate: if digs.is_empty() { f64::NAN } else { ok.len() as f64 / digs.len() as f64 },
             dig_time_s: Stat::of(ok.iter().filter_map(|d| d.dig_time_s)),
             dig_work: Stat::of(ok.iter().filter_map(|d| d.dig_work)),
+            dig_work_true_j: Stat::of(ok.iter().filter_map(|d| d.dig_work_true_j)),
             payload_weighed_kg: Stat::of(ok.iter().filter_map(|d| d.payload_weighed_kg)),
             payload_true_kg: Stat::of(ok.iter().map(|d| d.payload_true_kg)),
             saturation_fraction: Stat::of(digs.iter().map(|d| d.saturation_fraction)),

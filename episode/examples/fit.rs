@@ -1,14 +1,16 @@
 //! The field study's R520S comparison (or any machine's policies) under parameter
 //! overrides, without rebuilding: pile fields as `pile.NAME=V`, machine fields as
 //! `machine.PATH=V` (dotted), policy fields as `policy.NAME=V` (any `AlcParams::with`
-//! name), variability multipliers as `var.SOURCE=V`. Prints each policy's success,
-//! failures, td, Wd and Md.
+//! name), variability multipliers as `var.SOURCE=V`; `profile=LEAN` gives the bucket
+//! its geometric profile (back lean LEAN m, the top plate from the rating). Prints
+//! each policy's success, failures, td, Wd sensed and true, Md, and the share of
+//! successful digs that ended with the bucket full to what it holds at its pitch.
 //! `cargo run --release -p loader-gym-episode --example fit -- r520s queens_limestone 40 saturated,case1,case2 pile.curl_factor=1.2`
 use std::sync::Arc;
 
 use loader_gym_controllers::*;
 use loader_gym_episode::*;
-use loader_gym_plant::{PlantParams, Variation, machine_preset, pile_preset};
+use loader_gym_plant::{BucketProfile, PlantParams, Variation, machine_preset, pile_preset};
 
 fn set(table: &mut toml::Table, path: &str, v: f64) {
     let mut keys: Vec<&str> = path.split('.').collect();
@@ -46,6 +48,11 @@ fn main() {
             m = t.try_into().unwrap();
         } else if let Some(f) = k.strip_prefix("policy.") {
             policy_sets.push((f.to_string(), v));
+        } else if k == "profile" {
+            let (b, floor) = (&m.bucket, m.bucket_floor_length());
+            m.bucket.profile = Some(
+                BucketProfile::rated(floor, b.opening_height_m, b.width_m, v, b.heaped_volume_m3).expect("no profile gives the rating"),
+            );
         } else if k == "per_seed" {
             per_seed = v > 0.0;
         } else if k == "trace_dt" {
@@ -125,15 +132,19 @@ fn main() {
             *fails.entry(d.outcome.to_string()).or_default() += 1;
         }
         let (u, _) = work_unit(m.sensors.force_scale);
+        let ok: Vec<&DigMetrics> = digs.iter().filter(|d| d.success()).collect();
+        let full = ok.iter().filter(|d| d.fill_fraction >= 0.99).count() as f64 / ok.len().max(1) as f64;
         println!(
-            "{name:10} ok {:3.0}% td {:6.2} ± {:5.2}  Wd {:6.2} ± {:5.2}  Md {:5.0} ± {:4.0}  sat {:3.0}%  {:?}",
+            "{name:10} ok {:3.0}% td {:6.2} ± {:5.2}  Wd {:6.2} ± {:5.2} (true {:6.2} kJ)  Md {:5.0} ± {:4.0}  full {:3.0}%  sat {:3.0}%  {:?}",
             100.0 * s.success_rate,
             s.dig_time_s.mean,
             s.dig_time_s.sd,
             s.dig_work.mean / u,
             s.dig_work.sd / u,
+            s.dig_work_true_j.mean / 1e3,
             s.payload_weighed_kg.mean,
             s.payload_weighed_kg.sd,
+            100.0 * full,
             100.0 * s.saturation_fraction.mean,
             fails
         );

@@ -5,7 +5,9 @@
 //! Entry is the first step in a digging phase; breakout the first step in the
 //! weighing pose after it. Work samples run from the entry reading to the end of the
 //! dig (the breakout reading closes Wd; a failed dig's last reading ends it), so a
-//! per-step increment is also there for rewards.
+//! per-step increment is also there for rewards. Beside the sensed Wd it keeps the
+//! physical work over the same span from the plant's truth (`Truth::actuator_work_j`,
+//! integrated every physics step), so a report can tell work from sensor noise.
 
 use loader_gym_controllers::{DigMetrics, Outcome, Phase, WorkSample, dig_work};
 use loader_gym_plant::Readings;
@@ -21,6 +23,9 @@ pub struct DigRecorder {
     peak: f64,
     last_sample: Option<WorkSample>,
     work: f64,
+    /// The plant's cumulative true actuator work at entry and at the last sample [J].
+    true_work_entry: Option<f64>,
+    true_work_last: f64,
 }
 
 impl Default for DigRecorder {
@@ -36,6 +41,8 @@ impl Default for DigRecorder {
             // The neutral element of a float sum (as `Iterator::sum` starts), so Wd is
             // the same sum whichever way it is added up.
             work: -0.0,
+            true_work_entry: None,
+            true_work_last: 0.0,
         }
     }
 }
@@ -50,12 +57,15 @@ fn sample(r: &Readings) -> WorkSample {
 }
 
 impl DigRecorder {
-    /// Records one control step: the readings the controller acted on, the phase it
+    /// Records one control step: the readings the controller acted on, the plant's
+    /// cumulative true actuator work then (`Truth::actuator_work_j`) [J], the phase it
     /// is in after acting, and whether its bucket command was saturated. Returns the
     /// work since the previous sample, when this step took a sample after another.
-    pub fn record(&mut self, phase: Phase, r: &Readings, saturated: bool) -> Option<f64> {
+    pub fn record(&mut self, phase: Phase, r: &Readings, true_work_j: f64, saturated: bool) -> Option<f64> {
         if phase.is_digging() {
             self.entry.get_or_insert(r.time_s);
+            self.true_work_entry.get_or_insert(true_work_j);
+            self.true_work_last = true_work_j;
             self.last_digging = Some(r.time_s);
             self.dig_steps += 1;
             self.saturated_steps += saturated as u32;
@@ -66,6 +76,7 @@ impl DigRecorder {
             if phase == Phase::WeighPose {
                 // The breakout sample closes the work integral.
                 self.breakout = Some(r.time_s);
+                self.true_work_last = true_work_j;
                 return self.sample(r);
             }
             if phase == Phase::Failed {
@@ -116,9 +127,11 @@ impl DigRecorder {
             dig_time_s: self.entry.zip(self.breakout).map(|(a, b)| b - a),
             digging_s: self.entry.zip(self.breakout.or(self.last_digging)).map_or(0.0, |(a, b)| b - a),
             dig_work: self.breakout.is_some().then_some(self.work),
+            dig_work_true_j: self.breakout.and(self.true_work_entry).map(|w0| self.true_work_last - w0),
             digging_work: if self.entry.is_some() { self.work + 0.0 } else { 0.0 },
             payload_weighed_kg,
             payload_true_kg,
+            fill_fraction: 0.0,
             saturation_fraction: if self.dig_steps > 0 { self.saturated_steps as f64 / self.dig_steps as f64 } else { 0.0 },
             peak_boom_force: if self.peak.is_finite() { self.peak } else { 0.0 },
             stuck_loops,

@@ -83,7 +83,8 @@ impl<P: Policy> Simulator<P> {
         let r = *self.plant.readings();
         let cmd = self.policy.act(&mut self.state, &r);
         let phase = self.policy.phase(&self.state);
-        self.work_increment = self.recorder.record(phase, &r, self.policy.saturated(&self.state));
+        let true_work = self.plant.truth().actuator_work_j;
+        self.work_increment = self.recorder.record(phase, &r, true_work, self.policy.saturated(&self.state));
         self.diagnosis.record(phase, self.plant.truth(), r.time_s);
         self.acted = Some(cmd);
         cmd
@@ -179,6 +180,8 @@ impl<P: Policy> Simulator<P> {
             self.plant.truth().payload_kg,
             self.policy.stuck_loops(&self.state),
         );
+        let t = self.plant.truth();
+        m.fill_fraction = if t.capacity_m3 > 0.0 { t.payload_m3 / t.capacity_m3 } else { 0.0 };
         m.cause = match outcome {
             Outcome::Failed(f) => Some(self.cause(f)),
             Outcome::TimeLimit => Some(Cause::Timeout),

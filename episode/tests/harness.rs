@@ -49,3 +49,24 @@ fn metrics_agree_with_the_trace() {
     let (w, t) = (e.metrics.payload_weighed_kg.unwrap(), e.metrics.payload_true_kg);
     assert!((w - t).abs() < 0.05 * t, "{w} vs {t}");
 }
+
+/// With the sensors' noise, bias and pressure ripple off, the study's Wd on 10 Hz
+/// samples is the physical work (`dig_work_true_j`, integrated every physics step)
+/// up to sampling; with the noise on, the sensed Wd grows by the noise's |delta d|.
+#[test]
+fn sensed_work_without_noise_is_the_physical_work() {
+    let mut m = loader_gym_plant::r520s();
+    let alc = Alc::new(alc_preset(&m, "case2").unwrap());
+    let opts = EpisodeOptions { control_period_s: 0.099, time_limit_s: 90.0, record_trace: false, randomisation: None };
+    let pile = pile_preset("queens_limestone").unwrap();
+    let noisy = run_episode(&Arc::new(PlantParams::new(m.clone(), pile.clone())), &alc, 4, &opts).metrics;
+    m.sensors.extension_noise_m = 0.0;
+    m.sensors.angle_noise_rad = 0.0;
+    m.sensors.pressure_noise_pa = 0.0;
+    m.sensors.extension_bias_sd_m = 0.0;
+    let clean = run_episode(&Arc::new(PlantParams::new(m, pile)), &alc, 4, &opts).metrics;
+    assert!(clean.success() && noisy.success(), "{clean:?} {noisy:?}");
+    let (sensed, truth) = (clean.dig_work.unwrap(), clean.dig_work_true_j.unwrap());
+    assert!(truth > 1e3 && (sensed - truth).abs() < 0.1 * truth, "sensed {sensed} J, true {truth} J");
+    assert!(noisy.dig_work.unwrap() > 1.2 * noisy.dig_work_true_j.unwrap(), "{noisy:?}");
+}

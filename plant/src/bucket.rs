@@ -1,7 +1,10 @@
-//! The bucket as a container: width, heaped capacity, and how much it holds at a pitch.
+//! The bucket as a container: width, heaped capacity, and how much it holds at a
+//! pitch: by a linear rule capped at `fill_factor_max`, or, with a `profile`, by its
+//! geometry and the material's angle of repose (`bucket_heap`).
 
 use serde::{Deserialize, Serialize};
 
+use crate::bucket_heap::BucketProfile;
 use crate::check;
 use crate::error::ParamError;
 
@@ -25,12 +28,18 @@ pub struct BucketParams {
     /// Where along the floor, from lip (0) to heel (1), the pile's reaction to
     /// penetration acts; it acts a third of the engaged height above the floor [-].
     pub pressure_centre_fraction: f64,
+    /// The cross-section beyond the floor: when set, what the bucket holds at a pitch
+    /// is the heap its geometry holds at the pile's angle of repose, and
+    /// `level_fraction`, `full_pitch_rad` and `fill_factor_max` are not used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<BucketProfile>,
 }
 
 impl BucketParams {
-    /// Volume the bucket holds at a pitch before material spills over the lip [m^3].
+    /// Volume the bucket holds at a pitch before material spills over the lip, by the
+    /// linear rule (without a `profile`) [m^3].
     #[inline]
-    pub fn capacity(&self, pitch: f64) -> f64 {
+    pub fn linear_capacity(&self, pitch: f64) -> f64 {
         let full = self.fill_factor_max;
         let frac = self.level_fraction + (full - self.level_fraction) * (pitch / self.full_pitch_rad);
         self.heaped_volume_m3 * frac.clamp(0.0, full)
@@ -45,5 +54,10 @@ impl BucketParams {
         check::positive(&check::path(prefix, "full_pitch_rad"), self.full_pitch_rad, 1.6)?;
         check::positive(&check::path(prefix, "opening_height_m"), self.opening_height_m, 5.0)?;
         check::range(&check::path(prefix, "pressure_centre_fraction"), self.pressure_centre_fraction, 0.0, 1.0)
+    }
+
+    /// Checks the profile against the floor it stands on (the linkage's lip to heel).
+    pub fn validate_profile(&self, prefix: &str, floor_length_m: f64) -> Result<(), ParamError> {
+        self.profile.map_or(Ok(()), |p| p.validate(&check::path(prefix, "profile"), floor_length_m))
     }
 }

@@ -10,6 +10,7 @@
 //! force of a machine whose `sensors.force_scale` is not 1 (the ST14's vehicle signal).
 
 mod bucket;
+mod bucket_heap;
 mod calibration;
 mod command;
 mod config;
@@ -44,6 +45,7 @@ mod weighing;
 pub use loader_gym_params::check;
 
 pub use bucket::BucketParams;
+pub use bucket_heap::BucketProfile;
 pub use calibration::{calibrate_weighing, static_boom_force};
 pub use command::{Command, Gear};
 pub use config::{PlantConfig, load_plant_params};

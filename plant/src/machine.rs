@@ -71,6 +71,11 @@ impl MachineParams {
         self.body.mass_kg + self.body.boom_mass_kg + self.body.bucket_mass_kg
     }
 
+    /// The bucket's floor, lip to heel [m].
+    pub fn bucket_floor_length(&self) -> f64 {
+        (nalgebra::Vector2::from(self.linkage.lip_m) - nalgebra::Vector2::from(self.linkage.heel_m)).norm()
+    }
+
     /// Checks every field; `prefix` is the dotted path (e.g. `machine`).
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let p = |f: &str| check::path(prefix, f);
@@ -84,6 +89,7 @@ impl MachineParams {
         self.bucket_cylinder.validate(&p("bucket_cylinder"))?;
         self.linkage.validate(&p("linkage"), self.boom_cylinder.stroke_m, self.bucket_cylinder.stroke_m)?;
         self.bucket.validate(&p("bucket"))?;
+        self.bucket.validate_profile(&p("bucket"), self.bucket_floor_length())?;
         self.boom_valve.validate(&p("boom_valve"))?;
         self.bucket_valve.validate(&p("bucket_valve"))?;
         self.supply.validate(&p("supply"))?;

@@ -78,6 +78,7 @@ pub fn r520s() -> MachineParams {
             // Estimate: the resultant of cutting, floor and back-wall pressure acts
             // about 40 % of the way back along the floor.
             pressure_centre_fraction: 0.4,
+            profile: None,
         },
         // Estimate: two 75 mm boom cylinders at 21 MPa lift about 185 kN, just above
         // the paper's largest fS in tuning (the Case 2 target, 178 kN).
@@ -162,6 +163,7 @@ pub fn r520s() -> MachineParams {
             // three episodes of ten.
             pressure_rate_alt_hz: 87.0,
             pressure_rate_alt_probability: 0.3,
+            extension_resolution_m: 0.0,
         },
         // Paper: Md = (Fh - 3.9e4) / 51.8 kg, in the weighing pose (pose: estimate).
         weighing: WeighingParams { offset: 3.9e4, slope_per_kg: 51.8, boom_extension_m: 0.313, bucket_extension_m: 0.26 },
@@ -216,6 +218,7 @@ pub fn st14() -> MachineParams {
             opening_height_m: 1.3,
             // Estimate, as for the R520S.
             pressure_centre_fraction: 0.4,
+            profile: None,
         },
         // Brief: two 220 mm bores at 25 MPa give about 1.9 MN. Rod: estimate.
         boom_cylinder: CylinderParams {
@@ -286,6 +289,7 @@ pub fn st14() -> MachineParams {
             extension_bias_sd_m: 0.002,
             pressure_rate_alt_hz: 0.0,
             pressure_rate_alt_probability: 0.0,
+            extension_resolution_m: 0.0,
         },
         // Found with `calibrate_weighing` (known masses 0 and 14 t) at the weighing
         // pose below (pose: estimate); a test checks them against the procedure.

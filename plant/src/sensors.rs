@@ -53,6 +53,20 @@ pub struct SensorParams {
     /// Probability that an episode samples pressures at `pressure_rate_alt_hz` [-].
     #[serde(default)]
     pub pressure_rate_alt_probability: f64,
+    /// Resolution of the extension readings, the logger's least significant bit over
+    /// the transducer's span: each reading is rounded to it [m] (0: not rounded).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub extension_resolution_m: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// `x` rounded to a multiple of `step` (unchanged for a step of 0).
+#[inline]
+fn quantised(x: f64, step: f64) -> f64 {
+    if step > 0.0 { (x / step).round() * step } else { x }
 }
 
 impl SensorParams {
@@ -67,6 +81,7 @@ impl SensorParams {
         check::range(&check::path(prefix, "speed_noise_mps"), self.speed_noise_mps, 0.0, 1.0)?;
         check::positive(&check::path(prefix, "force_scale"), self.force_scale, 1e3)?;
         check::range(&check::path(prefix, "extension_bias_sd_m"), self.extension_bias_sd_m, 0.0, 0.1)?;
+        check::range(&check::path(prefix, "extension_resolution_m"), self.extension_resolution_m, 0.0, 0.01)?;
         if self.pressure_rate_alt_hz != 0.0 {
             check::range(&check::path(prefix, "pressure_rate_alt_hz"), self.pressure_rate_alt_hz, 1.0, 1000.0)?;
         }
@@ -243,8 +258,8 @@ pub(crate) fn sample(
 pub(crate) fn read(m: &Instruments<'_>, pending: &mut Pending, r: &mut Readings) {
     let sp = m.sensors;
     if let Some((t, [boom, bucket, angle])) = pending.extension.take() {
-        r.boom_extension_m = boom.value();
-        r.bucket_extension_m = bucket.value();
+        r.boom_extension_m = quantised(boom.value(), sp.extension_resolution_m);
+        r.bucket_extension_m = quantised(bucket.value(), sp.extension_resolution_m);
         r.boom_angle_rad = angle.value();
         r.extension_time_s = t;
     }
@@ -320,6 +335,45 @@ mod tests {
         assert_ne!(every.2.boom_cap_pa, sol_free_cap(), "the pressures carry noise");
         assert_eq!(every.0.normal().to_bits(), once.0.normal().to_bits());
         assert_eq!(every.0.next_u64(), once.0.next_u64());
+    }
+
+    #[test]
+    fn extension_readings_are_rounded_to_the_resolution() {
+        let mut m = machine_preset("r520s").unwrap();
+        m.sensors.extension_resolution_m = 0.000_15;
+        let instruments = Instruments {
+            sensors: &m.sensors,
+            boom_cylinder: &m.boom_cylinder,
+            bucket_cylinder: &m.bucket_cylinder,
+            weighing: &m.weighing,
+            noise_scale: 1.0,
+            extension_bias: [0.0, 0.0],
+            pressure_rate_hz: m.sensors.pressure_rate_hz,
+        };
+        let (mut rng, mut clock, mut r, mut pending) = (Rng::new(5), SampleClock::default(), Readings::default(), Pending::default());
+        let sol = Solution::default();
+        let mut seen = std::collections::BTreeSet::new();
+        for step in 0..40 {
+            let x = Physical {
+                time_s: step as f64 * 0.1,
+                boom_extension_m: 0.1 + 1e-4 * step as f64,
+                bucket_extension_m: 0.2,
+                boom_angle_rad: 0.0,
+                boom: &sol,
+                bucket: &sol,
+                wheel_speed_mps: 0.0,
+                engine_speed_rad_s: 200.0,
+                gear: Gear::Neutral,
+            };
+            sample(&instruments, &x, &mut rng, &mut clock, &mut r, &mut pending);
+            read(&instruments, &mut pending, &mut r);
+            for v in [r.boom_extension_m, r.bucket_extension_m] {
+                let lsb = v / 0.000_15;
+                assert!((lsb - lsb.round()).abs() < 1e-6, "{v} is not a multiple of the resolution");
+            }
+            seen.insert((r.boom_extension_m / 0.000_15).round() as i64);
+        }
+        assert!(seen.len() > 10, "the readings follow the extension: {seen:?}");
     }
 
     /// The last sample's noiseless boom cap pressure.

@@ -4,6 +4,8 @@
 
 use nalgebra::Vector2;
 
+use crate::bucket::BucketParams;
+use crate::bucket_heap::{HeapTable, Section};
 use crate::command::Command;
 use crate::coupling::PileCoupling;
 use crate::error::EndReason;
@@ -37,21 +39,38 @@ pub(crate) struct Derived {
     pub curl_mobilisation: f64,
     /// Bucket floor, lip to heel [m].
     pub floor_length: f64,
+    /// What the bucket's geometry holds by pitch, when it has a profile.
+    pub heap: Option<HeapTable>,
 }
 
 impl Derived {
     pub fn new(p: &PlantParams) -> Self {
         let m = &p.machine;
+        let floor_length = m.bucket_floor_length();
         Derived {
+            heap: m.bucket.profile.map(|profile| {
+                let section = Section::new(floor_length, m.bucket.opening_height_m, &profile);
+                HeapTable::new(&section, m.bucket.width_m, p.pile.face_angle_rad)
+            }),
             linkage: m.linkage.cache(),
             lip_radius: m.linkage.lip_radius(),
             curl_mobilisation: p.pile.curl_mobilisation_m,
-            floor_length: (Vector2::from(m.linkage.lip_m) - Vector2::from(m.linkage.heel_m)).norm(),
+            floor_length,
             spool_fraction: [m.boom_valve.spool_step_fraction(p.dt_s), m.bucket_valve.spool_step_fraction(p.dt_s)],
             free_air_spool_fraction: {
                 let dt = p.dt_s * p.free_air_steps as f64;
                 [m.boom_valve.spool_step_fraction(dt), m.bucket_valve.spool_step_fraction(dt)]
             },
+        }
+    }
+
+    /// Volume the bucket holds at a pitch before material spills [m^3]: its
+    /// geometry's heap, or the linear rule.
+    #[inline]
+    pub fn capacity(&self, bucket: &BucketParams, pitch: f64) -> f64 {
+        match &self.heap {
+            Some(t) => t.at(pitch),
+            None => bucket.linear_capacity(pitch),
         }
     }
 }

@@ -82,12 +82,14 @@ impl Plant {
         let next = integrate(m, d, s, &drive, &hyd, dt);
         mobilise_curl(d, s, &pose, &next, coupling.curl_limit);
         let lip_next = s.point_to_pile(next.lip, &frame);
-        fill(&mut self.pile, m, d, s, lip_pile, lip_next, &pose, &next, dt);
+        let capacity = fill(&mut self.pile, m, d, s, lip_pile, lip_next, &pose, &next, dt);
         s.pose = next;
         s.time += dt;
         s.boom_sol = hyd.boom;
         s.bucket_sol = hyd.bucket;
-        s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, self.pile.settled());
+        let work = s.truth.actuator_work_j + actuator_power(&hyd) * dt;
+        let bucket = Contents { settled: self.pile.settled(), capacity_m3: capacity, actuator_work_j: work };
+        s.truth = truth(s, lip_next, &next, &hyd, &eng, &loads, &drive, curl_lip, &bucket);
         s.sample_sensors(m, engine_speed, cmd);
         s.ended = check_state(s);
         let moving = eng.in_pile
@@ -291,7 +293,8 @@ fn mobilise_curl(d: &Derived, s: &mut State, pose: &Pose, next: &Pose, limit: f6
     }
 }
 
-/// Bucket contents: capture from the pile, spill over capacity.
+/// Bucket contents: capture from the pile, spill over capacity; returns the capacity
+/// at the new pitch [m^3].
 #[allow(clippy::too_many_arguments)]
 fn fill<P: Pile>(
     pile: &mut P,
@@ -303,8 +306,9 @@ fn fill<P: Pile>(
     pose: &Pose,
     next: &Pose,
     dt: f64,
-) {
-    let room = m.bucket.capacity(next.bucket_pitch) - s.volume;
+) -> f64 {
+    let capacity = d.capacity(&m.bucket, next.bucket_pitch);
+    let room = capacity - s.volume;
     let sweep = Sweep {
         lip_from,
         lip_to,
@@ -317,13 +321,28 @@ fn fill<P: Pile>(
     let got = pile.capture(&sweep);
     s.volume += got.volume_m3;
     s.mass += got.mass_kg;
-    let capacity = m.bucket.capacity(next.bucket_pitch);
     // Only what the plant carries spills this way; simulated fragments fall out.
     if s.volume > capacity && !pile.simulates_contents() {
         let spill = (s.volume - capacity) * (dt / SPILL_TIME_S).min(1.0);
         s.mass -= spill * (s.mass - pile.simulated_contents_kg()) / s.volume;
         s.volume -= spill;
     }
+    capacity
+}
+
+/// The actuators' power in the study's Wd sense: force times the rod's speed,
+/// summed over boom and bucket [W].
+#[inline]
+fn actuator_power(hyd: &Hydraulics) -> f64 {
+    hyd.boom.force * hyd.boom.velocity.abs() + hyd.bucket.force * hyd.bucket.velocity.abs()
+}
+
+/// What the step's truth takes beside the state: the pile's settled state, what the
+/// bucket holds at its new pitch [m^3] and the actuator work so far [J].
+struct Contents {
+    settled: bool,
+    capacity_m3: f64,
+    actuator_work_j: f64,
 }
 
 /// Ground truth after the step.
@@ -338,7 +357,7 @@ fn truth(
     loads: &Loads,
     drive: &DriveStep,
     curl_lip: f64,
-    settled: bool,
+    c: &Contents,
 ) -> Truth {
     Truth {
         machine_x_m: s.x,
@@ -372,8 +391,10 @@ fn truth(
         penetration_m: eng.penetration_m,
         in_pile: eng.in_pile,
         oversize_contact: eng.oversize,
-        settled,
+        settled: c.settled,
         boom_deadband: s.boom_deadband,
         bucket_deadband: s.bucket_deadband,
+        actuator_work_j: c.actuator_work_j,
+        capacity_m3: c.capacity_m3,
     }
 }

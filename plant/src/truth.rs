@@ -36,6 +36,8 @@ pub struct Truth {
     pub payload_kg: f64,
     /// Bulk volume in the bucket [m^3].
     pub payload_m3: f64,
+    /// Bulk volume the bucket holds at its pitch before material spills [m^3].
+    pub capacity_m3: f64,
     /// Pile's horizontal reaction on the bucket (positive pushes back) [N].
     pub pile_force_n: f64,
     /// Pile's resistance to curl at the lip [N].
@@ -74,4 +76,8 @@ pub struct Truth {
     pub boom_deadband: f64,
     /// This episode's bucket valve deadband [-].
     pub bucket_deadband: f64,
+    /// Physical actuator work since reset, the study's Wd integrand on the true
+    /// forces and rod velocities at every physics step:
+    /// `sum (F_boom |v_boom| + F_bucket |v_bucket|) dt` [J].
+    pub actuator_work_j: f64,
 }

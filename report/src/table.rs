@@ -42,7 +42,7 @@ pub fn markdown(r: &ExperimentResult) -> String {
 }
 
 /// Header of `summary_row`'s one-line summaries (the command line's `run`).
-pub const SUMMARY_HEADER: &str = "| policy | success | td s | Wd (sensed units m) | Md weighed kg | true kg | valve saturated | failures |\n|---|---|---|---|---|---|---|---|";
+pub const SUMMARY_HEADER: &str = "| policy | success | td s | Wd (sensed units m) | true Wd kJ | Md weighed kg | true kg | valve saturated | failures |\n|---|---|---|---|---|---|---|---|---|";
 
 /// One line summarising a policy's digs: success rate, td, Wd, Md weighed and true
 /// (mean ± sd over successful digs), valve saturation, and the failures by outcome.
@@ -56,10 +56,11 @@ pub fn summary_row(label: &str, digs: &[DigMetrics], force_scale: f64) -> String
     }
     let failures: Vec<String> = failures.into_iter().map(|(k, v)| format!("{v} {k}")).collect();
     format!(
-        "| {label} | {:.0} % | {} | {} {unit_name} | {} | {} | {:.0} % | {} |",
+        "| {label} | {:.0} % | {} | {} {unit_name} | {} | {} | {} | {:.0} % | {} |",
         100.0 * s.success_rate,
         stat(s.dig_time_s, 1.0, 2),
         stat(s.dig_work, unit, 1),
+        stat(s.dig_work_true_j, 1e3, 1),
         stat(s.payload_weighed_kg, 1.0, 0),
         stat(s.payload_true_kg, 1.0, 0),
         100.0 * s.saturation_fraction.mean,
@@ -68,13 +69,13 @@ pub fn summary_row(label: &str, digs: &[DigMetrics], force_scale: f64) -> String
 }
 
 /// CSV header of per-dig rows.
-pub const CSV_HEADER: &str = "variant,seed,outcome,cause,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops";
+pub const CSV_HEADER: &str = "variant,seed,outcome,cause,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,peak_boom_force,stuck_loops,dig_work_true_j";
 
 /// One CSV row of a dig.
 pub fn csv_row(variant: &str, d: &DigMetrics) -> String {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     format!(
-        "{variant},{},{},{},{},{},{},{},{},{},{},{}",
+        "{variant},{},{},{},{},{},{},{},{},{},{},{},{}",
         d.seed,
         d.outcome,
         d.cause.map_or(String::new(), |c| c.to_string()),
@@ -85,7 +86,8 @@ pub fn csv_row(variant: &str, d: &DigMetrics) -> String {
         d.payload_true_kg,
         d.saturation_fraction,
         d.peak_boom_force,
-        d.stuck_loops
+        d.stuck_loops,
+        opt(d.dig_work_true_j)
     )
 }
 
