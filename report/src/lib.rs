@@ -15,7 +15,7 @@ mod table;
 pub use animation::{film_dig_of, filmed_variant};
 pub use calibrate::{Calibration, FILL_GRID, PolicyRun, RESISTANCE_GRID, calibrate, write_calibration};
 pub use field::{FIELD_R520S, FieldRow, SimRow, field_table};
-pub use findings::{Finding, findings, findings_markdown};
+pub use findings::{Finding, Verdict, findings, findings_markdown};
 pub use plots::plot_experiment;
 pub use report::{ReportError, write_report};
 pub use run::{ExperimentResult, StudyError, VariantResult, plant_params, run_study, validate};

@@ -100,7 +100,10 @@ fn the_report_sets_the_fields_r520s_table_beside_the_simulation_and_lists_the_fi
     assert!(md.contains(&format!("| {} ({}) |", sim.digs, sim.failed)));
     // Findings: each with a verdict, the R520S ones present (the ST14 ones need experiments this run lacks).
     assert!(md.contains("## The field study's findings"));
-    let listed = md.lines().filter(|l| l.starts_with("- **reproduced**") || l.starts_with("- **not yet**")).count();
+    let listed = ["- **reproduced**", "- **direction only**", "- **not yet**"]
+        .iter()
+        .map(|v| md.lines().filter(|l| l.starts_with(v)).count())
+        .sum::<usize>();
     let findings = loader_gym_report::findings(&run_study(&small(), 1, |_| {}).unwrap());
     assert_eq!(listed, findings.len());
     assert!(findings.iter().any(|f| f.claim.contains("PI ALC (Case 2) loads more")));
