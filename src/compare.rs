@@ -12,8 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use loader_gym_controllers::{Alc, DigMetrics, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch, run_episode};
 use loader_gym_plant::read_text_file;
-use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, protocol_json};
-use loader_gym_report::compare::{Context, DIGS_HEADER, Dig, Side, TracePoint, dig_line, markdown_table, read_sides, write_comparison};
+use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, PROTOCOL_VERSION, Protocol, protocol_json};
+use loader_gym_report::compare::{Context, Dig, Side, TracePoint, digs_format, markdown_table, read_sides, write_comparison};
 
 use crate::run::{plant_params, policy_params};
 
@@ -51,6 +51,22 @@ pub struct CompareArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// The evaluation protocol's version: 2 scores productivity over the cycle, 1
+    /// payload per second of dig (kept bit for bit).
+    #[arg(long, default_value_t = PROTOCOL_VERSION)]
+    protocol: u32,
+    /// Protocol v2's cycle overhead per attempt for a site's own cycle [s] (default:
+    /// the machine's, see `loader-gym protocol`).
+    #[arg(long)]
+    cycle_s: Option<f64>,
+}
+
+/// Arguments of `protocol`.
+#[derive(Debug, Args)]
+pub struct ProtocolArgs {
+    /// The version to print.
+    #[arg(long, default_value_t = PROTOCOL_VERSION)]
+    protocol: u32,
 }
 
 /// Arguments of `compare-report`.
@@ -65,12 +81,21 @@ pub struct CompareReportArgs {
     /// What was compared (an env id), for the heading.
     #[arg(long)]
     subject: String,
-    /// The machine (for Wd's unit).
+    /// The machine (for Wd's unit and its cycle).
     #[arg(long)]
     machine: String,
+    /// The pile (for the bucket's rated load; default: the machine's field-study pile).
+    #[arg(long)]
+    pile: Option<String>,
     /// Report folder.
     #[arg(long)]
     out: PathBuf,
+    /// The evaluation protocol's version (1 or 2).
+    #[arg(long, default_value_t = PROTOCOL_VERSION)]
+    protocol: u32,
+    /// Protocol v2's cycle overhead per attempt [s] (default: the machine's).
+    #[arg(long)]
+    cycle_s: Option<f64>,
 }
 
 /// A side from a preset name or a TOML file.
@@ -105,9 +130,12 @@ pub fn compare(c: CompareArgs) -> Result<()> {
     let first = c.seed.unwrap_or(FIRST_EVALUATION_SEED);
     let seeds: Vec<u64> = (0..digs).map(|i| first + i).collect();
     let threads = c.threads.unwrap_or_else(default_threads);
+    let protocol = Protocol::of(c.protocol, &params.machine, &params.pile, c.cycle_s).map_err(anyhow::Error::msg)?;
+    let v1 = protocol == Protocol::V1;
+    let (header, line) = digs_format(v1);
     std::fs::create_dir_all(&c.out).with_context(|| format!("creating {}", c.out.display()))?;
     let partial = c.out.join("digs.csv");
-    let mut csv = format!("{DIGS_HEADER}\n");
+    let mut csv = format!("{header}\n");
     let bar = ProgressBar::new(2 * digs);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} digs {msg}").expect("static template"));
     let mut sides = [Side { label: la.clone(), ..Default::default() }, Side { label: lb.clone(), ..Default::default() }];
@@ -127,7 +155,7 @@ pub fn compare(c: CompareArgs) -> Result<()> {
         }
         for (x, y) in done[0].iter().zip(&done[1]) {
             let (x, y) = (Dig::from(x), Dig::from(y));
-            csv += &format!("{}\n{}\n", dig_line("a", &la, &x), dig_line("b", &lb, &y));
+            csv += &format!("{}\n{}\n", line("a", &la, &x), line("b", &lb, &y));
             sides[0].digs.push(x);
             sides[1].digs.push(y);
         }
@@ -149,6 +177,7 @@ pub fn compare(c: CompareArgs) -> Result<()> {
             loader_gym_server::gym::revision("--revision", c.revision)?.number
         ),
         work_unit: work_unit(params.machine.sensors.force_scale),
+        protocol,
     };
     let [a, b] = &sides;
     let (_, rows) = write_comparison(&c.out, &ctx, a, b).map_err(anyhow::Error::msg)?;
@@ -166,15 +195,23 @@ pub fn compare_report(c: CompareReportArgs) -> Result<()> {
         Some(p) => Some(read_text_file(p, CSV_FILE_LIMIT_BYTES).with_context(|| format!("reading {}", p.display()))?),
         None => None,
     };
+    let setup = StudySetup::named(&c.machine).with_context(|| format!("--machine {}: allowed r520s, st14", c.machine))?;
+    let pile_name = c.pile.clone().unwrap_or_else(|| setup.pile.to_string());
+    let pile = loader_gym_plant::pile_preset(&pile_name)
+        .with_context(|| format!("--pile {pile_name}: allowed {}", loader_gym_plant::PILE_PRESETS.join(", ")))?;
+    let protocol = Protocol::of(c.protocol, &machine, &pile, c.cycle_s).map_err(anyhow::Error::msg)?;
     let (a, b) = read_sides(&c.digs.display().to_string(), &digs, traces.as_deref())?;
-    let ctx = Context { subject: c.subject, work_unit: work_unit(machine.sensors.force_scale) };
+    let ctx = Context { subject: c.subject, work_unit: work_unit(machine.sensors.force_scale), protocol };
     let (_, rows) = write_comparison(&c.out, &ctx, &a, &b).map_err(anyhow::Error::msg)?;
     println!("{}", markdown_table(&rows, &a.label, &b.label));
     Ok(())
 }
 
-/// Prints the evaluation protocol as JSON.
-pub fn protocol() -> Result<()> {
-    println!("{}", protocol_json());
+/// Prints an evaluation protocol as JSON.
+pub fn protocol(p: ProtocolArgs) -> Result<()> {
+    if !loader_gym_report::compare::protocol::PROTOCOL_VERSIONS.contains(&p.protocol) {
+        bail!("--protocol {}: allowed 1, 2", p.protocol);
+    }
+    println!("{}", protocol_json(p.protocol));
     Ok(())
 }

@@ -62,7 +62,7 @@ enum Cmd {
     /// The comparison report from a digs CSV another client wrote (the Python client's compare).
     CompareReport(compare::CompareReportArgs),
     /// Print the evaluation protocol (seeds, digs, statistics) as JSON.
-    Protocol,
+    Protocol(compare::ProtocolArgs),
     /// Print the env revisions (what each changed, every family's knobs) as Markdown.
     Revisions,
     /// Print a machine or pile preset as a full TOML table to edit and load with --plant.
@@ -122,7 +122,7 @@ fn main() -> Result<()> {
         Cmd::Run(args) => run::run(args),
         Cmd::Compare(args) => compare::compare(args),
         Cmd::CompareReport(args) => compare::compare_report(args),
-        Cmd::Protocol => compare::protocol(),
+        Cmd::Protocol(args) => compare::protocol(args),
         Cmd::Revisions => {
             print!("{}", loader_gym_server::gym::revisions_markdown());
             Ok(())

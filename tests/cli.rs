@@ -161,12 +161,16 @@ fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
         )),
         "{out}"
     );
-    assert!(out.contains("| Md weighed, failures as 0 [kg] | 10 |"), "{out}");
+    assert!(out.contains("| productivity: payload over dig time + 30 s cycle per attempt (+ 10 s per failure) [t/h] | 10 |"), "{out}");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
-        md.contains("Evaluation protocol v1: 10 digs on the protocol's first 10 evaluation seeds (a protocol v1 result takes all 100)"),
+        md.contains("Evaluation protocol v2: 10 digs on the protocol's first 10 evaluation seeds (a protocol v2 result takes all 100)"),
         "{md}"
     );
+    let (ok, _, err) = loader_gym(&["compare", "--a", "case3", "--b", "saturated", "--protocol", "3", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--protocol 3: allowed 1, 2"), "{err}");
+    let (ok, _, err) = loader_gym(&["compare", "--a", "case3", "--b", "saturated", "--cycle-s=-5", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--cycle-s -5: allowed 0 to 3600 s"), "{err}");
     let (ok, _, err) = loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "case2", "--out", dir.to_str().unwrap()]);
     assert!(!ok && err.contains("both labelled \"case2\""), "{err}");
     let (ok, _, err) = loader_gym(&["compare", "--machine", "r520s", "--a", "case2", "--b", "case9", "--out", dir.to_str().unwrap()]);
@@ -209,7 +213,40 @@ fn compare_writes_the_protocol_report_and_refuses_a_side_against_itself() {
     assert!(!ok && err.contains(&format!("line {}: dig_time_s = \"inf\": allowed a finite number", row + 1)), "{err}");
     assert!(t0.elapsed() < std::time::Duration::from_secs(5), "took {:?}", t0.elapsed());
     let (ok, out, _) = loader_gym(&["protocol"]);
-    assert!(ok && out.contains("\"first_evaluation_seed\": 1000000"), "{out}");
+    assert!(ok && out.contains("\"first_evaluation_seed\": 1000000") && out.contains("\"st14\": {\"overhead_s\": 120"), "{out}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Protocol v1 by name, bit for bit: the report, summary and digs CSV that the code
+/// before protocol v2 wrote from the same digs (`tests/golden/compare_v1`, written by
+/// that code's `compare --digs 12` and `compare-report`), and its protocol JSON.
+#[test]
+fn protocol_v1_reports_what_it_reported_bit_for_bit() {
+    let golden = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/compare_v1");
+    let dir = std::env::temp_dir().join(format!("loader-gym-compare-v1-{}", std::process::id()));
+    let g = |n: &str| golden.join(n).to_str().unwrap().to_string();
+    let (ok, _, err) = loader_gym(&[
+        "compare-report",
+        "--protocol",
+        "1",
+        "--digs",
+        &g("digs.csv"),
+        "--traces",
+        &g("traces.csv"),
+        "--subject",
+        "r520s golden",
+        "--machine",
+        "r520s",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    for name in ["report.md", "summary.json", "digs.csv", "traces.csv"] {
+        let (got, want) = (std::fs::read(dir.join(name)).unwrap(), std::fs::read(golden.join(name)).unwrap());
+        assert!(got == want, "{name} differs from protocol v1's:\n{}", String::from_utf8_lossy(&got));
+    }
+    let (ok, out, _) = loader_gym(&["protocol", "--protocol", "1"]);
+    assert!(ok && out == std::fs::read_to_string(golden.join("protocol.json")).unwrap(), "{out}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

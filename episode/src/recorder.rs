@@ -10,7 +10,7 @@
 //! integrated every physics step), so a report can tell work from sensor noise.
 
 use loader_gym_controllers::{DigMetrics, Outcome, Phase, WorkSample, dig_work};
-use loader_gym_plant::Readings;
+use loader_gym_plant::{Readings, Truth};
 
 /// The dig so far.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,6 +26,8 @@ pub struct DigRecorder {
     /// The plant's cumulative true actuator work at entry and at the last sample [J].
     true_work_entry: Option<f64>,
     true_work_last: f64,
+    /// Digging steps with the tyres slipping.
+    slipping_steps: u32,
 }
 
 impl Default for DigRecorder {
@@ -43,6 +45,7 @@ impl Default for DigRecorder {
             work: -0.0,
             true_work_entry: None,
             true_work_last: 0.0,
+            slipping_steps: 0,
         }
     }
 }
@@ -58,11 +61,13 @@ fn sample(r: &Readings) -> WorkSample {
 
 impl DigRecorder {
     /// Records one control step: the readings the controller acted on, the plant's
-    /// cumulative true actuator work then (`Truth::actuator_work_j`) [J], the phase it
-    /// is in after acting, and whether its bucket command was saturated. Returns the
-    /// work since the previous sample, when this step took a sample after another.
-    pub fn record(&mut self, phase: Phase, r: &Readings, true_work_j: f64, saturated: bool) -> Option<f64> {
+    /// truth then (its cumulative actuator work and wheel slip), the phase it is in
+    /// after acting, and whether its bucket command was saturated. Returns the work
+    /// since the previous sample, when this step took a sample after another.
+    pub fn record(&mut self, phase: Phase, r: &Readings, truth: &Truth, saturated: bool) -> Option<f64> {
+        let true_work_j = truth.actuator_work_j;
         if phase.is_digging() {
+            self.slipping_steps += truth.wheel_slip as u32;
             self.entry.get_or_insert(r.time_s);
             self.true_work_entry.get_or_insert(true_work_j);
             self.true_work_last = true_work_j;
@@ -133,6 +138,7 @@ impl DigRecorder {
             payload_true_kg,
             fill_fraction: 0.0,
             saturation_fraction: if self.dig_steps > 0 { self.saturated_steps as f64 / self.dig_steps as f64 } else { 0.0 },
+            wheel_slip_fraction: if self.dig_steps > 0 { self.slipping_steps as f64 / self.dig_steps as f64 } else { 0.0 },
             peak_boom_force: if self.peak.is_finite() { self.peak } else { 0.0 },
             stuck_loops,
             cause: None,

@@ -83,8 +83,7 @@ impl<P: Policy> Simulator<P> {
         let r = *self.plant.readings();
         let cmd = self.policy.act(&mut self.state, &r);
         let phase = self.policy.phase(&self.state);
-        let true_work = self.plant.truth().actuator_work_j;
-        self.work_increment = self.recorder.record(phase, &r, true_work, self.policy.saturated(&self.state));
+        self.work_increment = self.recorder.record(phase, &r, self.plant.truth(), self.policy.saturated(&self.state));
         self.diagnosis.record(phase, self.plant.truth(), r.time_s);
         self.acted = Some(cmd);
         cmd

@@ -1,17 +1,23 @@
-//! The comparison: the ALC against itself shows no difference, saturated digging on
-//! the R520S is found lighter than Case 2 at 95 %, the same seeds give the same
-//! report byte for byte, and the digs CSV round-trips (with errors naming the line).
+//! The comparison: the ALC against itself shows no difference under either protocol,
+//! saturated digging on the R520S is found lighter than Case 2 at 95 % and, under
+//! protocol v2, less productive over the cycle, the same seeds give the same report
+//! byte for byte, and the digs CSV round-trips (with errors naming the line), in
+//! either protocol's columns.
 
 use std::sync::Arc;
 
 use loader_gym_controllers::{Alc, alc_preset, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch, run_episode};
 use loader_gym_plant::{PileModel, PlantParams};
-use loader_gym_report::compare::protocol::evaluation_seeds;
+use loader_gym_report::compare::protocol::{Protocol, evaluation_seeds};
 use loader_gym_report::compare::{Context, Dig, Side, TracePoint, compare, digs_csv, read_sides, write_comparison};
 
 fn r520s() -> Arc<PlantParams> {
     Arc::new(StudySetup::named("r520s").unwrap().plant_params(PileModel::Reduced))
+}
+
+fn v2(p: &PlantParams) -> Protocol {
+    Protocol::of(2, &p.machine, &p.pile, None).unwrap()
 }
 
 fn side(params: &Arc<PlantParams>, policy: &str, seeds: &[u64]) -> Side {
@@ -32,9 +38,11 @@ fn the_alc_against_itself_differs_in_nothing() {
     let seeds = evaluation_seeds(40);
     let a = side(&p, "case2", &seeds);
     let b = Side { label: "case2 again".into(), ..side(&p, "case2", &seeds) };
-    for row in compare(&a, &b, work_unit(1.0)) {
-        assert!(row.diff.lo <= 0.0 && 0.0 <= row.diff.hi, "{}: {:?}", row.key, row.diff);
-        assert_eq!(row.verdict("case2", "case2 again"), "no difference at 95 %", "{}", row.key);
+    for protocol in [Protocol::V1, v2(&p)] {
+        for row in compare(&a, &b, work_unit(1.0), &protocol) {
+            assert!(row.diff.lo <= 0.0 && 0.0 <= row.diff.hi, "{}: {:?}", row.key, row.diff);
+            assert_eq!(row.verdict("case2", "case2 again"), "no difference at 95 %", "{}", row.key);
+        }
     }
 }
 
@@ -43,7 +51,7 @@ fn saturated_digging_is_found_lighter_than_case2_at_95_percent() {
     let p = r520s();
     let seeds = evaluation_seeds(40);
     let (case2, saturated) = (side(&p, "case2", &seeds), side(&p, "saturated", &seeds));
-    let rows = compare(&saturated, &case2, work_unit(1.0));
+    let rows = compare(&saturated, &case2, work_unit(1.0), &Protocol::V1);
     let get = |k: &str| rows.iter().find(|r| r.key == k).unwrap();
     let payload = get("payload_all");
     assert!(payload.diff.hi < 0.0, "saturated minus case2: {:?}", payload.diff);
@@ -58,10 +66,37 @@ fn saturated_digging_is_found_lighter_than_case2_at_95_percent() {
 }
 
 #[test]
+fn over_the_cycle_case2_is_more_productive_than_saturated_digging() {
+    // The field's verdict, which protocol v1's payload per second of dig reverses.
+    let p = r520s();
+    let seeds = evaluation_seeds(40);
+    let (case2, saturated) = (side(&p, "case2", &seeds), side(&p, "saturated", &seeds));
+    let rows = compare(&case2, &saturated, work_unit(1.0), &v2(&p));
+    let get = |k: &str| rows.iter().find(|r| r.key == k).unwrap();
+    let productivity = get("productivity");
+    assert_eq!(rows[0].key, "productivity", "the headline comes first");
+    assert!(productivity.diff.lo > 0.0, "case2 minus saturated [t/h]: {:?}", productivity.diff);
+    assert_eq!(productivity.verdict("case2", "saturated"), "case2 better (higher)");
+    assert!(productivity.name.contains("30 s cycle"), "{}", productivity.name);
+    let v1 = compare(&case2, &saturated, work_unit(1.0), &Protocol::V1);
+    let score = v1.iter().find(|r| r.key == "score").unwrap();
+    assert_eq!(score.verdict("case2", "saturated"), "saturated better (higher)", "v1 ranks fast light digging first");
+    // Success: score intervals, each side's holding its rate.
+    let s = get("success");
+    assert!(s.a.lo <= s.a.value && s.a.value <= s.a.hi && s.a.hi <= 100.0, "{:?}", s.a);
+    // The spread and the fill factor, where the field judged the PI: tighter, fuller.
+    assert_eq!(get("payload_cv").verdict("case2", "saturated"), "case2 better (lower)");
+    let fill = get("fill_factor");
+    assert!(fill.a.value > fill.b.value && fill.a.value > 0.8 && fill.a.value < 1.3, "{:?}", fill.a);
+    // The simulator's physical work and wheel slip are reported.
+    assert!(get("work_per_tonne_true").a.value.is_finite() && get("wheel_slip").a.value.is_finite());
+}
+
+#[test]
 fn the_same_seeds_write_the_same_report_byte_for_byte() {
     let p = r520s();
     let seeds = evaluation_seeds(12);
-    let ctx = Context { subject: "R520S".into(), work_unit: work_unit(1.0) };
+    let ctx = Context { subject: "R520S".into(), work_unit: work_unit(1.0), protocol: v2(&p) };
     let base = std::env::temp_dir().join(format!("loader-gym-compare-{}", std::process::id()));
     let mut folders = Vec::new();
     for run in 0..2 {
@@ -89,10 +124,14 @@ fn the_digs_csv_round_trips_and_a_bad_line_is_named() {
     let p = r520s();
     let seeds = evaluation_seeds(6);
     let (a, b) = (side(&p, "case2", &seeds), side(&p, "saturated", &seeds));
-    let csv = digs_csv(&a, &b);
+    let csv = digs_csv(&a, &b, false);
     let (ra, rb) = read_sides("digs.csv", &csv, None).unwrap();
     assert_eq!(ra.digs, a.digs);
     assert_eq!(rb.digs, b.digs);
+    // Protocol v1's columns read back without what they lack.
+    let (ra, _) = read_sides("digs.csv", &digs_csv(&a, &b, true), None).unwrap();
+    assert!(ra.digs.iter().all(|d| d.dig_work_true_j.is_none() && d.wheel_slip_fraction.is_none()));
+    assert_eq!(ra.digs[0].payload_true_kg, a.digs[0].payload_true_kg);
     let broken = csv.replacen(",true,", ",maybe,", 1);
     let e = read_sides("digs.csv", &broken, None).unwrap_err().to_string();
     assert!(e.starts_with("digs.csv line ") && e.contains("success = \"maybe\": allowed true, false"), "{e}");

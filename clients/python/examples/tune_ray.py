@@ -1,7 +1,7 @@
 """Tunes the ST14 Case 3 ALC's target force and admittance gain with Ray Tune and
 Optuna's TPE sampler (through Tune's OptunaSearch) over Evaluate, each trial on its
 node's loader-gym server (`loader_gym.ray`): 10 seeded digs per trial, the
-evaluation protocol's score (t/s) maximised, a failed trial retried twice. Prints
+evaluation protocol's score (productivity, t/h) maximised, a failed trial retried twice. Prints
 the preset's score, the best trial and where the trials ran.
 
 Needs `pip install './clients/python[ray]' optuna`.
@@ -42,8 +42,8 @@ def main():
         results = tuner.fit()
         best = results.get_best_result()
         m, c = best.metrics, best.config
-        print(f"preset (target 10 MN, kA 1e-3 (m/s)/MN): score {preset:.3f} t/s")
-        print(f"best of {len(results)} trials: score {m['score']:.3f} t/s at target {c['target'] / 1e6:.2f} MN, kA {c['kp'] * 1e6:.5f} (m/s)/MN; td {m['td']:.2f} s, Md {m['Md'] / 1000:.2f} t, success {m['success']:.0%}")
+        print(f"preset (target 10 MN, kA 1e-3 (m/s)/MN): score {preset:.1f} t/h")
+        print(f"best of {len(results)} trials: score {m['score']:.1f} t/h at target {c['target'] / 1e6:.2f} MN, kA {c['kp'] * 1e6:.5f} (m/s)/MN; td {m['td']:.2f} s, Md {m['Md'] / 1000:.2f} t, success {m['success']:.0%}")
         where = collections.Counter(results.get_dataframe()["server"])
         print(f"trials per server: {dict(where)}; servers: {[(s['node_id'][:8], s['address']) for s in servers.info()]}")
     ray.shutdown()

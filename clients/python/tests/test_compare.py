@@ -18,12 +18,17 @@ def full_curl(obs):
 
 def test_the_protocol_comes_from_the_binary():
     p = loader_gym.protocol()
-    assert p["version"] == 1 and p["first_evaluation_seed"] == 1_000_000 and p["evaluation_digs"] == 100
+    assert p["version"] == 2 and p["first_evaluation_seed"] == 1_000_000 and p["evaluation_digs"] == 100
+    assert p["score"] == "productivity_t_per_h" and p["cycles"]["r520s"] == {"overhead_s": 30.0, "reapproach_s": 10.0}
+    v1 = loader_gym.protocol(1)
+    assert v1["version"] == 1 and "cycles" not in v1
+    with pytest.raises(ValueError, match="version = 3: allowed 1, 2"):
+        loader_gym.protocol(3)
 
 
 def test_the_alc_against_itself_differs_in_nothing(address, tmp_path):
     s = loader_gym.compare(lambda obs, info: info["baseline_action"], "LoaderGym/R520S-Dig-v2", digs=15, out=tmp_path, label="ALC copy", address=address, progress=False)
-    assert s["protocol"] == 1 and s["digs"][0]["seed"] == 1_000_000 and len(s["digs"]) == 30
+    assert s["protocol"] == 2 and s["digs"][0]["seed"] == 1_000_000 and len(s["digs"]) == 30
     for key, m in s["metrics"].items():
         assert m["diff"]["lo"] is None or m["diff"]["lo"] <= 0 <= m["diff"]["hi"], (key, m)
         assert m["verdict"] == "no difference at 95 %", (key, m)
@@ -31,12 +36,19 @@ def test_the_alc_against_itself_differs_in_nothing(address, tmp_path):
 
 def test_saturated_digging_is_found_lighter_than_case2(address, tmp_path):
     s = loader_gym.compare(full_curl, "LoaderGym/R520S-Dig-v2", digs=20, out=tmp_path, label="full curl", address=address, progress=False)
-    payload = s["metrics"]["payload_all"]
-    assert payload["diff"]["hi"] < 0, payload
-    assert payload["verdict"] == "ALC better (higher)"
+    # Protocol v2: less productive over the R520S's 30 s cycle, the field's verdict.
+    productivity = s["metrics"]["productivity"]
+    assert productivity["diff"]["hi"] < 0 and productivity["verdict"] == "ALC better (higher)", productivity
+    assert s["metrics"]["payload_weighed"]["verdict"] == "ALC better (higher)"
     assert s["metrics"]["dig_time"]["verdict"] == "full curl better (lower)"
+    # What the env does not report is unknown, not zero.
+    assert s["metrics"]["wheel_slip"]["a"]["value"] is None
     report = pathlib.Path(s["report"]).read_text()
-    assert "full curl against ALC" in report and "| Md weighed, failures as 0 [kg] | 20 |" in report
+    assert "full curl against ALC" in report and "| productivity: payload over dig time + 30 s cycle per attempt (+ 10 s per failure) [t/h] | 20 |" in report
+    # Protocol v1 by name: payload per second of dig ranks the full curl first.
+    v1 = loader_gym.compare(full_curl, "LoaderGym/R520S-Dig-v2", digs=20, out=tmp_path / "v1", label="full curl", address=address, progress=False, protocol_version=1)
+    assert v1["protocol"] == 1 and v1["metrics"]["score"]["verdict"] == "full curl better (higher)", v1["metrics"]["score"]
+    assert "| Md weighed, failures as 0 [kg] | 20 |" in pathlib.Path(v1["report"]).read_text()
     for f in ("digs.csv", "traces.csv", "summary.json", "paired.png", "histograms.png", "traces.png"):
         assert (tmp_path / f).stat().st_size > 0, f
 

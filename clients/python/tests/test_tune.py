@@ -4,6 +4,7 @@ import numpy as np
 import optuna
 import pytest
 
+import loader_gym
 from loader_gym import LoaderGymError, evaluate, score
 
 
@@ -35,8 +36,20 @@ def test_evaluate_reports_the_time_in_the_dig_and_the_protocols_score(server):
     # A successful dig's time in the dig is its td (entry to breakout).
     np.testing.assert_allclose(r["digging_s"][ok], r["dig_time_s"][ok])
     assert (r["digging_s"] > 1.0).all()
-    expected = r["payload_weighed_kg"][ok].sum() / 1000.0 / r["digging_s"].sum()
-    assert score(r) == expected and 0.5 < expected < 5.0
+    # Protocol v2: productivity over the ST14's 120 s cycle per attempt, a failure
+    # charged its 20 s re-approach besides.
+    assert r["machine"] == "st14" and loader_gym.protocol()["cycles"]["st14"] == {"overhead_s": 120.0, "reapproach_s": 20.0}
+    time = r["digging_s"].sum() + 120.0 * len(ok) + 20.0 * (~ok).sum()
+    expected = r["payload_weighed_kg"][ok].sum() / 1000.0 / time * 3600.0
+    assert score(r) == pytest.approx(expected, rel=1e-12) and 100.0 < expected < 600.0
+    # A site's own cycle, and protocol v1 (payload per second of dig) by name.
+    assert score(r, cycle_s=60.0) > score(r)
+    v1 = r["payload_weighed_kg"][ok].sum() / 1000.0 / r["digging_s"].sum()
+    assert score(r, protocol=1) == v1 and 0.5 < v1 < 5.0
+    with pytest.raises(ValueError, match="protocol = 3: allowed 1, 2"):
+        score(r, protocol=3)
+    with pytest.raises(ValueError, match="cycle_s = -1.0: allowed 0 to 3600 s"):
+        score(r, cycle_s=-1.0)
     # A failed dig counts its time and no payload.
     failed = dict(r, success=np.array([False, *ok[1:]]))
     assert score(failed) < score(r)

@@ -26,6 +26,10 @@ pub struct Dig {
     pub payload_true_kg: f64,
     /// Fraction of the dig the bucket command was at a stop [-].
     pub saturation_fraction: f64,
+    /// The physical actuator work over td [J], where the simulator reported it.
+    pub dig_work_true_j: Option<f64>,
+    /// Fraction of the dig the tyres slipped [-], where the simulator reported it.
+    pub wheel_slip_fraction: Option<f64>,
 }
 
 impl From<&DigMetrics> for Dig {
@@ -40,6 +44,8 @@ impl From<&DigMetrics> for Dig {
             payload_weighed_kg: d.payload_weighed_kg,
             payload_true_kg: d.payload_true_kg,
             saturation_fraction: d.saturation_fraction,
+            dig_work_true_j: d.dig_work_true_j,
+            wheel_slip_fraction: Some(d.wheel_slip_fraction),
         }
     }
 }
@@ -86,8 +92,12 @@ impl Side {
     }
 }
 
-/// The per-dig CSV's header.
-pub const DIGS_HEADER: &str =
+/// The per-dig CSV's header: protocol v1's columns, then the physical work over td
+/// and the wheel slip (empty where unknown).
+pub const DIGS_HEADER: &str = "side,label,seed,success,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,dig_work_true_j,wheel_slip_fraction";
+
+/// The per-dig CSV's header under protocol v1 (read, and written by `--protocol v1`).
+pub const DIGS_HEADER_V1: &str =
     "side,label,seed,success,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction";
 
 /// The traces CSV's header.
@@ -101,8 +111,13 @@ fn clean(s: &str) -> String {
     s.replace([',', '\n', '\r'], ";")
 }
 
-/// One CSV line of a dig ("a" or "b" side).
+/// One CSV line of a dig ("a" or "b" side), under `DIGS_HEADER`.
 pub fn dig_line(side: &str, label: &str, d: &Dig) -> String {
+    format!("{},{},{}", dig_line_v1(side, label, d), opt(d.dig_work_true_j), opt(d.wheel_slip_fraction))
+}
+
+/// One CSV line of a dig under `DIGS_HEADER_V1`.
+pub fn dig_line_v1(side: &str, label: &str, d: &Dig) -> String {
     format!(
         "{side},{},{},{},{},{},{},{},{},{},{}",
         clean(label),
@@ -118,11 +133,21 @@ pub fn dig_line(side: &str, label: &str, d: &Dig) -> String {
     )
 }
 
-/// Both sides' digs as CSV, interleaved by seed (a then b).
-pub fn digs_csv(a: &Side, b: &Side) -> String {
-    let mut out = format!("{DIGS_HEADER}\n");
+/// A function writing one dig's CSV line.
+pub type DigLine = fn(&str, &str, &Dig) -> String;
+
+/// The digs CSV's header and line function: protocol v1's columns (`v1`), or all.
+pub fn digs_format(v1: bool) -> (&'static str, DigLine) {
+    if v1 { (DIGS_HEADER_V1, dig_line_v1) } else { (DIGS_HEADER, dig_line) }
+}
+
+/// Both sides' digs as CSV, interleaved by seed (a then b); `v1`: protocol v1's
+/// columns only.
+pub fn digs_csv(a: &Side, b: &Side, v1: bool) -> String {
+    let (header, line) = digs_format(v1);
+    let mut out = format!("{header}\n");
     for (x, y) in a.digs.iter().zip(&b.digs) {
-        out += &format!("{}\n{}\n", dig_line("a", &a.label, x), dig_line("b", &b.label, y));
+        out += &format!("{}\n{}\n", line("a", &a.label, x), line("b", &b.label, y));
     }
     out
 }
@@ -139,14 +164,16 @@ pub struct CsvError {
     pub message: String,
 }
 
-fn fields<'a>(file: &str, text: &'a str, header: &str) -> Result<Vec<(usize, Vec<&'a str>)>, CsvError> {
+fn fields<'a>(file: &str, text: &'a str, headers: &[&str]) -> Result<Vec<(usize, Vec<&'a str>)>, CsvError> {
     let mut lines = text.lines().enumerate();
     let err = |line: usize, message: String| CsvError { file: file.to_string(), line, message };
-    match lines.next() {
-        Some((_, h)) if h.trim() == header => {}
-        Some((_, h)) => return Err(err(1, format!("header {h:?}: expected {header:?}"))),
+    let header = match lines.next() {
+        Some((_, h)) => match headers.iter().find(|x| h.trim() == **x) {
+            Some(x) => *x,
+            None => return Err(err(1, format!("header {h:?}: expected {:?}", headers.join("\" or \"")))),
+        },
         None => return Err(err(1, "empty file".into())),
-    }
+    };
     let n = header.split(',').count();
     lines
         .filter(|(_, l)| !l.trim().is_empty())
@@ -180,7 +207,7 @@ fn opt_num(file: &str, line: usize, name: &str, v: &str) -> Result<Option<f64>, 
 /// the same seeds in the same order.
 pub fn read_sides(digs_file: &str, digs: &str, traces: Option<&str>) -> Result<(Side, Side), CsvError> {
     let (mut a, mut b) = (Side::default(), Side::default());
-    for (line, f) in fields(digs_file, digs, DIGS_HEADER)? {
+    for (line, f) in fields(digs_file, digs, &[DIGS_HEADER, DIGS_HEADER_V1])? {
         let side = match f[0] {
             "a" => &mut a,
             "b" => &mut b,
@@ -202,6 +229,8 @@ pub fn read_sides(digs_file: &str, digs: &str, traces: Option<&str>) -> Result<(
             payload_weighed_kg: opt_num(digs_file, line, "payload_weighed_kg", f[8])?,
             payload_true_kg: finite(digs_file, line, "payload_true_kg", f[9])?,
             saturation_fraction: finite(digs_file, line, "saturation_fraction", f[10])?,
+            dig_work_true_j: f.get(11).map_or(Ok(None), |v| opt_num(digs_file, line, "dig_work_true_j", v))?,
+            wheel_slip_fraction: f.get(12).map_or(Ok(None), |v| opt_num(digs_file, line, "wheel_slip_fraction", v))?,
         });
     }
     let seeds = |s: &Side| s.digs.iter().map(|d| d.seed).collect::<Vec<_>>();
@@ -213,7 +242,7 @@ pub fn read_sides(digs_file: &str, digs: &str, traces: Option<&str>) -> Result<(
         });
     }
     if let Some(text) = traces {
-        for (line, f) in fields("traces", text, TRACES_HEADER)? {
+        for (line, f) in fields("traces", text, &[TRACES_HEADER])? {
             let seed: u64 = num("traces", line, "seed", f[1])?;
             let point = TracePoint {
                 time_s: finite("traces", line, "time_s", f[2])?,

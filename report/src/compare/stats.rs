@@ -1,11 +1,14 @@
-//! The comparison's statistics: per metric, each side's mean and the paired
-//! difference (a - b) with 95 % percentile-bootstrap intervals over seeds, and which
-//! side is better at that confidence. Resampling is seeded, so the same digs give
-//! the same intervals to the bit.
+//! The comparison's statistics: per metric, each side's value and the paired
+//! difference (a - b) with 95 % intervals over seeds, and which side is better at
+//! that confidence: percentile-bootstrap intervals, and for success rates under
+//! protocol v2 Wilson score intervals with Newcombe's paired interval for the
+//! difference (`proportion`). Resampling is seeded, so the same digs give the same
+//! intervals to the bit. The metrics are the protocol's (`protocol`).
 
 use loader_gym_plant::Rng;
 
-use super::protocol::{BOOTSTRAP_RESAMPLES, CONFIDENCE, RESAMPLING_SEED};
+use super::proportion::{newcombe_paired, wilson};
+use super::protocol::{BOOTSTRAP_RESAMPLES, CONFIDENCE, Protocol, RESAMPLING_SEED};
 use super::rows::{Dig, Side};
 
 /// Which way a metric is better.
@@ -66,6 +69,9 @@ impl MetricRow {
     }
 }
 
+/// A side's value over some digs.
+type Value = Box<dyn Fn(&[&Dig]) -> f64>;
+
 /// A metric over pairs of digs: the per-side value of a set of pairs (a mean, or a
 /// ratio of sums), as a function of the pairs' indices.
 struct Metric {
@@ -75,7 +81,21 @@ struct Metric {
     /// Keep pair i?
     keep: fn(&Dig, &Dig) -> bool,
     /// A side's value over the kept pairs' digs.
-    value: fn(&[&Dig]) -> f64,
+    value: Value,
+    /// A proportion of successes, with score intervals rather than the bootstrap's.
+    proportion: bool,
+}
+
+impl Metric {
+    fn new(
+        key: &'static str,
+        name: impl Into<String>,
+        better: Better,
+        keep: fn(&Dig, &Dig) -> bool,
+        value: impl Fn(&[&Dig]) -> f64 + 'static,
+    ) -> Self {
+        Metric { key, name: name.into(), better, keep, value: Box::new(value), proportion: false }
+    }
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> f64 {
@@ -91,70 +111,117 @@ fn all(_: &Dig, _: &Dig) -> bool {
     true
 }
 
-fn metrics(work_unit: (f64, &'static str)) -> Vec<Metric> {
-    let unit = work_unit.1;
+fn weighed(x: &Dig) -> f64 {
+    if x.success { x.payload_weighed_kg.unwrap_or(0.0) } else { 0.0 }
+}
+
+/// Protocol v1's metrics, in its order (each metric's resampling stream is its index).
+fn metrics_v1(unit: &'static str) -> Vec<Metric> {
     vec![
-        Metric {
-            key: "success",
-            name: "success [%]".into(),
-            better: Better::Higher,
-            keep: all,
-            value: |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success)))),
-        },
-        Metric {
-            key: "payload_all",
-            name: "Md weighed, failures as 0 [kg]".into(),
-            better: Better::Higher,
-            keep: all,
-            value: |d| mean(d.iter().map(|x| if x.success { x.payload_weighed_kg.unwrap_or(0.0) } else { 0.0 })),
-        },
-        Metric {
-            key: "score",
-            name: "score: payload per dig time, failures counted [t/s]".into(),
-            better: Better::Higher,
-            keep: all,
-            value: |d| {
-                let pay: f64 = d.iter().map(|x| if x.success { x.payload_weighed_kg.unwrap_or(0.0) } else { 0.0 }).sum();
-                let time: f64 = d.iter().map(|x| x.digging_s).sum();
-                if time > 0.0 { pay / 1000.0 / time } else { f64::NAN }
-            },
-        },
-        Metric {
-            key: "dig_time",
-            name: "td, both succeeded [s]".into(),
-            better: Better::Lower,
-            keep: both,
-            value: |d| mean(d.iter().filter_map(|x| x.dig_time_s)),
-        },
-        Metric {
-            key: "dig_work",
-            name: format!("Wd, both succeeded [{unit}]"),
-            better: Better::Lower,
-            keep: both,
-            value: |d| mean(d.iter().filter_map(|x| x.dig_work)),
-        },
-        Metric {
-            key: "payload_weighed",
-            name: "Md weighed, both succeeded [kg]".into(),
-            better: Better::Higher,
-            keep: both,
-            value: |d| mean(d.iter().filter_map(|x| x.payload_weighed_kg)),
-        },
-        Metric {
-            key: "payload_true",
-            name: "Md true, both succeeded [kg]".into(),
-            better: Better::Higher,
-            keep: both,
-            value: |d| mean(d.iter().map(|x| x.payload_true_kg)),
-        },
-        Metric {
-            key: "saturation",
-            name: "bucket valve saturated [% of dig]".into(),
-            better: Better::Neither,
-            keep: all,
-            value: |d| 100.0 * mean(d.iter().map(|x| x.saturation_fraction)),
-        },
+        Metric::new("success", "success [%]", Better::Higher, all, |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success))))),
+        Metric::new("payload_all", "Md weighed, failures as 0 [kg]", Better::Higher, all, |d| mean(d.iter().map(|x| weighed(x)))),
+        Metric::new("score", "score: payload per dig time, failures counted [t/s]", Better::Higher, all, |d| {
+            let pay: f64 = d.iter().map(|x| weighed(x)).sum();
+            let time: f64 = d.iter().map(|x| x.digging_s).sum();
+            if time > 0.0 { pay / 1000.0 / time } else { f64::NAN }
+        }),
+        Metric::new("dig_time", "td, both succeeded [s]", Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_time_s))),
+        Metric::new("dig_work", format!("Wd, both succeeded [{unit}]"), Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_work))),
+        Metric::new("payload_weighed", "Md weighed, both succeeded [kg]", Better::Higher, both, |d| {
+            mean(d.iter().filter_map(|x| x.payload_weighed_kg))
+        }),
+        Metric::new("payload_true", "Md true, both succeeded [kg]", Better::Higher, both, |d| mean(d.iter().map(|x| x.payload_true_kg))),
+        Metric::new("saturation", "bucket valve saturated [% of dig]", Better::Neither, all, |d| {
+            100.0 * mean(d.iter().map(|x| x.saturation_fraction))
+        }),
     ]
+}
+
+/// The weighed payloads of the successful digs among `d` [kg].
+fn loads(d: &[&Dig]) -> Vec<f64> {
+    d.iter().filter(|x| x.success).map(|x| weighed(x)).collect()
+}
+
+fn sd(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+/// A ratio of sums over the successful digs, NaN when any lacks the numerator.
+fn per_tonne(d: &[&Dig], work: fn(&Dig) -> Option<f64>, scale: f64) -> f64 {
+    let ok: Vec<&&Dig> = d.iter().filter(|x| x.success).collect();
+    let w: Option<f64> = ok.iter().map(|x| work(x)).sum();
+    let t: f64 = ok.iter().map(|x| weighed(x)).sum::<f64>() / 1000.0;
+    match w {
+        Some(w) if t > 0.0 => w / scale / t,
+        _ => f64::NAN,
+    }
+}
+
+/// Protocol v2's metrics: productivity first, then what a mine schedules by.
+fn metrics_v2(unit: (f64, &'static str), cycle: super::protocol::Cycle, rated_kg: f64) -> Vec<Metric> {
+    let (overhead, reapproach) = (cycle.overhead_s, cycle.reapproach_s);
+    let mut success =
+        Metric::new("success", "success [%]", Better::Higher, all, |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success)))));
+    success.proportion = true;
+    let work_name = unit.1;
+    vec![
+        Metric::new(
+            "productivity",
+            format!("productivity: payload over dig time + {overhead:.0} s cycle per attempt (+ {reapproach:.0} s per failure) [t/h]"),
+            Better::Higher,
+            all,
+            move |d| {
+                let pay: f64 = d.iter().map(|x| weighed(x)).sum();
+                let time: f64 = d.iter().map(|x| x.digging_s + overhead + if x.success { 0.0 } else { reapproach }).sum();
+                if time > 0.0 { pay / 1000.0 / time * 3600.0 } else { f64::NAN }
+            },
+        ),
+        success,
+        Metric::new(
+            "fill_factor",
+            format!("fill factor: Md over the rated {rated_kg:.0} kg, successes [-]"),
+            Better::Higher,
+            all,
+            move |d| mean(loads(d).into_iter().map(|m| m / rated_kg)),
+        ),
+        Metric::new("payload_sd", "Md sd, successes [kg]", Better::Lower, all, |d| sd(&loads(d))),
+        Metric::new("payload_cv", "Md coefficient of variation, successes [%]", Better::Lower, all, |d| {
+            let v = loads(d);
+            100.0 * sd(&v) / mean(v.iter().copied())
+        }),
+        Metric::new("work_per_tonne", format!("Wd per tonne, successes [{work_name}/t]"), Better::Lower, all, move |d| {
+            per_tonne(d, |x| x.dig_work, 1.0)
+        }),
+        Metric::new("work_per_tonne_true", "physical work per tonne, successes [kJ/t]", Better::Lower, all, move |d| {
+            per_tonne(d, |x| x.dig_work_true_j, 1e3)
+        }),
+        Metric::new("wheel_slip", "wheel slip [% of dig]", Better::Lower, all, |d| {
+            let v: Option<Vec<f64>> = d.iter().map(|x| x.wheel_slip_fraction).collect();
+            v.map_or(f64::NAN, |v| 100.0 * mean(v.into_iter()))
+        }),
+        Metric::new("dig_time", "td, both succeeded [s]", Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_time_s))),
+        Metric::new("dig_work", format!("Wd, both succeeded [{work_name}]"), Better::Lower, both, |d| {
+            mean(d.iter().filter_map(|x| x.dig_work))
+        }),
+        Metric::new("payload_weighed", "Md weighed, both succeeded [kg]", Better::Higher, both, |d| {
+            mean(d.iter().filter_map(|x| x.payload_weighed_kg))
+        }),
+        Metric::new("payload_true", "Md true, both succeeded [kg]", Better::Higher, both, |d| mean(d.iter().map(|x| x.payload_true_kg))),
+        Metric::new("saturation", "bucket valve saturated [% of dig]", Better::Neither, all, |d| {
+            100.0 * mean(d.iter().map(|x| x.saturation_fraction))
+        }),
+    ]
+}
+
+fn metrics(work_unit: (f64, &'static str), protocol: &Protocol) -> Vec<Metric> {
+    match *protocol {
+        Protocol::V1 => metrics_v1(work_unit.1),
+        Protocol::V2 { cycle, rated_payload_kg } => metrics_v2(work_unit, cycle, rated_payload_kg),
+    }
 }
 
 fn interval(mut v: Vec<f64>) -> (f64, f64) {
@@ -168,19 +235,38 @@ fn interval(mut v: Vec<f64>) -> (f64, f64) {
     (q(tail), q(1.0 - tail))
 }
 
-/// Compares `a` with `b` (same seeds, in order) on every metric. `work_unit` scales
-/// Wd into the machine's unit (kJ, or MJ of vehicle units).
-pub fn compare(a: &Side, b: &Side, work_unit: (f64, &'static str)) -> Vec<MetricRow> {
+/// Compares `a` with `b` (same seeds, in order) on every metric of `protocol`.
+/// `work_unit` scales Wd into the machine's unit (kJ, or MJ of vehicle units).
+pub fn compare(a: &Side, b: &Side, work_unit: (f64, &'static str), protocol: &Protocol) -> Vec<MetricRow> {
     let scaled =
         |s: &Side| -> Vec<Dig> { s.digs.iter().map(|d| Dig { dig_work: d.dig_work.map(|w| w / work_unit.0), ..d.clone() }).collect() };
     let (da, db) = (scaled(a), scaled(b));
-    metrics(work_unit)
+    metrics(work_unit, protocol)
         .into_iter()
         .enumerate()
         .map(|(k, m)| {
             let pairs: Vec<usize> = (0..da.len()).filter(|&i| (m.keep)(&da[i], &db[i])).collect();
             let value = |side: &[Dig], idx: &[usize]| (m.value)(&idx.iter().map(|&i| &side[i]).collect::<Vec<_>>());
             let (va, vb) = (value(&da, &pairs), value(&db, &pairs));
+            if m.proportion {
+                let ok = |d: &[Dig]| pairs.iter().map(|&i| d[i].success).collect::<Vec<bool>>();
+                let (sa, sb) = (ok(&da), ok(&db));
+                let pct = |(lo, hi): (f64, f64)| (100.0 * lo, 100.0 * hi);
+                let side = |s: &[bool], v: f64| {
+                    let (lo, hi) = pct(wilson(s.iter().filter(|&&x| x).count(), s.len()));
+                    Estimate { value: v, lo, hi }
+                };
+                let (lo, hi) = pct(newcombe_paired(&sa, &sb));
+                return MetricRow {
+                    key: m.key,
+                    name: m.name,
+                    better: m.better,
+                    n: pairs.len(),
+                    a: side(&sa, va),
+                    b: side(&sb, vb),
+                    diff: Estimate { value: va - vb, lo, hi },
+                };
+            }
             // One resampling stream per metric, so adding a metric changes no other.
             let mut rng = Rng::stream(RESAMPLING_SEED, k as u64);
             let mut ra = Vec::with_capacity(BOOTSTRAP_RESAMPLES);

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::figures::plot_comparison;
-use super::protocol::{BOOTSTRAP_RESAMPLES, EVALUATION_DIGS, PROTOCOL_VERSION, evaluation_seeds};
+use super::protocol::{BOOTSTRAP_RESAMPLES, EVALUATION_DIGS, Protocol, evaluation_seeds};
 use super::rows::{Side, TRACES_HEADER, digs_csv};
 use super::stats::{MetricRow, compare, outcomes};
 
@@ -18,6 +18,8 @@ pub struct Context {
     pub subject: String,
     /// Wd's scale and unit (kJ; MJ of vehicle units).
     pub work_unit: (f64, &'static str),
+    /// The protocol the comparison runs under.
+    pub protocol: Protocol,
 }
 
 /// Which seeds a side was dug on, as the protocol sees them.
@@ -48,9 +50,9 @@ fn num(v: f64, digits: usize) -> String {
 
 fn digits(key: &str) -> usize {
     match key {
-        "score" => 3,
-        "dig_time" | "dig_work" => 2,
-        "success" | "saturation" => 1,
+        "score" | "fill_factor" => 3,
+        "dig_time" | "dig_work" | "work_per_tonne" => 2,
+        "success" | "saturation" | "productivity" | "payload_cv" | "wheel_slip" | "work_per_tonne_true" => 1,
         _ => 0,
     }
 }
@@ -112,7 +114,8 @@ fn summary_json(ctx: &Context, a: &Side, b: &Side, rows: &[MetricRow]) -> String
         format!("{{{}}}", o.join(", "))
     };
     format!(
-        "{{\n  \"protocol\": {PROTOCOL_VERSION},\n  \"protocol_seeds\": {},\n  \"subject\": {},\n  \"a\": {},\n  \"b\": {},\n  \"digs\": {},\n  \"seeds\": [{}, {}],\n  \"outcomes\": {{\"a\": {}, \"b\": {}}},\n  \"metrics\": {{\n{}\n  }}\n}}\n",
+        "{{\n  \"protocol\": {},\n  \"protocol_seeds\": {},\n  \"subject\": {},\n  \"a\": {},\n  \"b\": {},\n  \"digs\": {},\n  \"seeds\": [{}, {}],\n  \"outcomes\": {{\"a\": {}, \"b\": {}}},\n  \"metrics\": {{\n{}\n  }}\n}}\n",
+        ctx.protocol.version(),
         seeds_of(a) == Seeds::Protocol,
         json_str(&ctx.subject),
         json_str(&a.label),
@@ -133,8 +136,9 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
 /// Writes the report folder into `out`; returns the Markdown report and the table.
 pub fn write_comparison(out: &Path, ctx: &Context, a: &Side, b: &Side) -> Result<(String, Vec<MetricRow>), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    let rows = compare(a, b, ctx.work_unit);
-    write(&out.join("digs.csv"), &digs_csv(a, b))?;
+    let rows = compare(a, b, ctx.work_unit, &ctx.protocol);
+    write(&out.join("digs.csv"), &digs_csv(a, b, ctx.protocol == Protocol::V1))?;
+    let version = ctx.protocol.version();
     let mut traces = format!("{TRACES_HEADER}\n");
     for (side, s) in [("a", a), ("b", b)] {
         for (seed, t) in &s.traces {
@@ -148,15 +152,27 @@ pub fn write_comparison(out: &Path, ctx: &Context, a: &Side, b: &Side) -> Result
     let seeds = match seeds_of(a) {
         Seeds::Protocol => "the protocol's evaluation seeds".to_string(),
         Seeds::Prefix(n) => {
-            format!("the protocol's first {n} evaluation seeds (a protocol v{PROTOCOL_VERSION} result takes all {EVALUATION_DIGS})")
+            format!("the protocol's first {n} evaluation seeds (a protocol v{version} result takes all {EVALUATION_DIGS})")
         }
         Seeds::Other => "seeds chosen by the caller, not the protocol's".to_string(),
     };
+    let score = match ctx.protocol {
+        Protocol::V1 => "Score: weighed payload over all digs (a failure loads 0) per second of dig time (entry to breakout or to \
+                         the failure) over all digs."
+            .to_string(),
+        Protocol::V2 { cycle, rated_payload_kg } => format!(
+            "Score: productivity, weighed payload over all attempts (a failure loads 0) per hour of their time, each attempt \
+             charged its time in the dig (entry to breakout or to the failure) and the machine's cycle overhead of {:.0} s, a \
+             failed one a re-approach of {:.0} s besides (`--cycle-s` for a site's own). Success: Wilson score intervals, the \
+             difference by Newcombe's paired interval. Fill factor over the bucket's rated {rated_payload_kg:.0} kg (heaped \
+             capacity at the pile's bulk density).",
+            cycle.overhead_s, cycle.reapproach_s
+        ),
+    };
     let mut md = format!(
-        "# {} against {}: {}\n\nEvaluation protocol v{PROTOCOL_VERSION}: {} digs on {seeds} ({first} to {last}), each seed \
+        "# {} against {}: {}\n\nEvaluation protocol v{version}: {} digs on {seeds} ({first} to {last}), each seed \
          dug by both sides (common random numbers). Intervals: 95 % percentile bootstrap over seeds, {BOOTSTRAP_RESAMPLES} \
-         resamples; differences paired by seed; td, Wd and Md over the seeds where both succeeded. Score: weighed payload over \
-         all digs (a failure loads 0) per second of dig time (entry to breakout or to the failure) over all digs.\n\n",
+         resamples; differences paired by seed; td, Wd and Md over the seeds where both succeeded. {score}\n\n",
         a.label,
         b.label,
         ctx.subject,

@@ -288,7 +288,7 @@ impl Env {
             None
         } else if let Some((detector, recorder)) = &mut self.watch {
             let r = *self.sim.readings();
-            recorder.record(detector.observe(&r), &r, self.sim.truth().actuator_work_j, false)
+            recorder.record(detector.observe(&r), &r, self.sim.truth(), false)
         } else {
             self.sim.act();
             self.sim.work_increment()

@@ -22,7 +22,7 @@ import numpy as np
 
 from .connection import REVISION, LoaderGymError, find_binary
 
-DIGS_HEADER = "side,label,seed,success,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction"
+DIGS_HEADER = "side,label,seed,success,outcome,dig_time_s,digging_s,dig_work,payload_weighed_kg,payload_true_kg,saturation_fraction,dig_work_true_j,wheel_slip_fraction"
 TRACES_HEADER = "side,seed,time_s,bucket_command,payload_true_kg"
 
 
@@ -30,10 +30,13 @@ class ComparisonError(RuntimeError):
     """The agent failed a dig: it raised, or returned an action that is no action."""
 
 
-def protocol() -> dict:
-    """The evaluation protocol (version, evaluation seeds, digs, statistics), as the
-    server's binary defines it."""
-    out = subprocess.run([find_binary(), "protocol"], capture_output=True, text=True, check=True)
+def protocol(version: int = 2) -> dict:
+    """The evaluation protocol `version` (2, the default: productivity over each
+    machine's cycle, under "cycles"; 1: payload per second of dig) as the server's
+    binary defines it: evaluation seeds, digs, statistics."""
+    if version not in (1, 2):
+        raise ValueError(f"version = {version!r}: allowed 1, 2")
+    out = subprocess.run([find_binary(), "protocol", "--protocol", str(version)], capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 
 
@@ -115,12 +118,14 @@ class _Dig:
         r = self.row
         return ",".join(
             [side, _clean(label), str(r["seed"]), "true" if r["success"] else "false", _clean(r["outcome"]), _num(r["dig_time_s"]), _num(r["digging_s"]),
-             _num(r["dig_work"]), _num(r["payload_weighed_kg"]), _num(r["payload_true_kg"]), _num(r["saturation_fraction"])]
+             _num(r["dig_work"]), _num(r["payload_weighed_kg"]), _num(r["payload_true_kg"]), _num(r["saturation_fraction"]),
+             # The env does not report the physical work or the wheel slip: unknown.
+             "", ""]
         )
 
 
 def compare(agent, env_id: str = f"LoaderGym/ST14-Dig-v{REVISION}", *, digs: int | None = None, seeds=None, out="reports/compare", label: str = "agent",
-            address: str | None = None, progress: bool = True, **env_kwargs) -> dict:
+            address: str | None = None, progress: bool = True, protocol_version: int = 2, cycle_s: float | None = None, **env_kwargs) -> dict:
     """Runs `agent` and the ALC on the same seeds of `env_id` and writes the report
     folder `out` (report.md, digs.csv, traces.csv, summary.json, figures).
 
@@ -131,11 +136,16 @@ def compare(agent, env_id: str = f"LoaderGym/ST14-Dig-v{REVISION}", *, digs: int
     summary (the metrics with each side's estimate, the paired difference and their
     95 % intervals, and the verdicts) with the per-dig rows under "digs" and the
     report's path under "report". Raises ComparisonError naming the dig and the step
-    when the agent raises or returns an action that is no action."""
+    when the agent raises or returns an action that is no action.
+
+    `protocol_version`: 2 (the default) scores productivity over the machine's cycle
+    (`cycle_s` for a site's own overhead per attempt), 1 payload per second of dig."""
     act_agent = _policy(agent)
     spec = gym.spec(env_id)
     machine = spec.kwargs.get("machine", "st14")
-    p = protocol()
+    if protocol_version == 1 and cycle_s is not None:
+        raise ValueError("cycle_s: protocol 1 charges no cycle; allowed with protocol_version=2")
+    p = protocol(protocol_version)
     if seeds is None:
         n = p["evaluation_digs"] if digs is None else int(digs)
         if n < 1:
@@ -172,7 +182,10 @@ def compare(agent, env_id: str = f"LoaderGym/ST14-Dig-v{REVISION}", *, digs: int
         for side in ("a", "b"):
             for seed, trace in traces[side]:
                 f.writelines(f"{side},{seed},{t!r},{c!r},{m!r}\n" for t, c, m in trace)
-    cmd = [find_binary(), "compare-report", "--digs", str(out / "digs.csv"), "--traces", str(out / "traces.csv"), "--subject", env_id, "--machine", machine, "--out", str(out)]
+    cmd = [find_binary(), "compare-report", "--digs", str(out / "digs.csv"), "--traces", str(out / "traces.csv"), "--subject", env_id, "--machine", machine, "--out", str(out),
+           "--protocol", str(protocol_version)]
+    if cycle_s is not None:
+        cmd.append(f"--cycle-s={float(cycle_s)!r}")
     run = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "RUST_BACKTRACE": "0"})
     if run.returncode != 0:
         raise RuntimeError(f"loader-gym compare-report failed: {run.stderr.strip()}")

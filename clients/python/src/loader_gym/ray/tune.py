@@ -1,5 +1,6 @@
 """Ray Tune over Evaluate: a trainable that digs a trial's parameters on its node's
-server and reports the dig-efficiency metrics and the evaluation protocol's score.
+server and reports the dig-efficiency metrics and the evaluation protocol's score
+(v2: productivity over the machine's cycle, t/h).
 
 The trial's config holds the policy's parameter overrides (target, kp, ki,
 integral_max, brake, throttle, entry_force, breakout_extension_m); the machine,
@@ -25,8 +26,8 @@ METRICS = ("score", "td", "Wd", "Md", "success", "digs")
 
 
 def summary(result: dict) -> dict:
-    """An `evaluate` result as Tune metrics: `score` (the protocol's: weighed payload
-    of the successful digs per second in the dig, failures counted) [t/s]; td, Wd, Md
+    """An `evaluate` result as Tune metrics: `score` (the protocol's, v2:
+    productivity over the machine's cycle, failures charged their time) [t/h]; td, Wd, Md
     as means over the successful digs (NaN if none) [s, the work unit, kg]; success
     as a fraction; the number of digs."""
     ok = result["success"]
@@ -66,7 +67,7 @@ def trainable(*, machine: str = "st14", pile: str = "drift165_granite", policy: 
             for row in digs(dict(config), connection=conn, machine=machine, pile=pile, policy=policy, seed=seed, episodes=episodes):
                 rows.append(row)
                 if len(rows) % every == 0 or len(rows) == episodes:
-                    tune.report({**summary(arrays(rows)), **where})
+                    tune.report({**summary(arrays(rows, machine)), **where})
 
     evaluate_trial.__name__ = f"loader_gym_{machine}_{policy}"
     return evaluate_trial
