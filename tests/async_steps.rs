@@ -189,6 +189,8 @@ async fn some_envs_and_packed_arrays_carry_the_same_values() {
             &plain_info.reward_payload,
             &plain_info.reward_failure,
             &plain_info.time_s,
+            &plain_info.dig_work_true_j,
+            &plain_info.wheel_slip_fraction,
         ];
         let want: Vec<u8> = columns.into_iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
         assert_eq!(p.info_f64, want);
@@ -201,7 +203,7 @@ async fn some_envs_and_packed_arrays_carry_the_same_values() {
         };
         assert_eq!(info(&packed.info).encode_to_vec(), rest(plain_info).encode_to_vec());
         if let Some(f) = &plain.final_info {
-            assert_eq!(p.final_info_f64.len(), 8 * 9 * f.time_s.len());
+            assert_eq!(p.final_info_f64.len(), 8 * 11 * f.time_s.len());
         }
     }
     // A step of some envs moves only those, in the order asked.

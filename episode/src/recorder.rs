@@ -117,6 +117,17 @@ impl DigRecorder {
         self.work
     }
 
+    /// The physical work over td [J], once the dig reached breakout.
+    pub fn true_work(&self) -> Option<f64> {
+        self.breakout.and(self.true_work_entry).map(|w0| self.true_work_last - w0)
+    }
+
+    /// Fraction of the digging steps so far with the tyres slipping [-], once the
+    /// dig has started.
+    pub fn wheel_slip_fraction(&self) -> Option<f64> {
+        (self.dig_steps > 0).then(|| self.slipping_steps as f64 / self.dig_steps as f64)
+    }
+
     /// The dig's metrics, with what only the end of the episode knows.
     pub fn metrics(
         &self,
@@ -132,13 +143,13 @@ impl DigRecorder {
             dig_time_s: self.entry.zip(self.breakout).map(|(a, b)| b - a),
             digging_s: self.entry.zip(self.breakout.or(self.last_digging)).map_or(0.0, |(a, b)| b - a),
             dig_work: self.breakout.is_some().then_some(self.work),
-            dig_work_true_j: self.breakout.and(self.true_work_entry).map(|w0| self.true_work_last - w0),
+            dig_work_true_j: self.true_work(),
             digging_work: if self.entry.is_some() { self.work + 0.0 } else { 0.0 },
             payload_weighed_kg,
             payload_true_kg,
             fill_fraction: 0.0,
             saturation_fraction: if self.dig_steps > 0 { self.saturated_steps as f64 / self.dig_steps as f64 } else { 0.0 },
-            wheel_slip_fraction: if self.dig_steps > 0 { self.slipping_steps as f64 / self.dig_steps as f64 } else { 0.0 },
+            wheel_slip_fraction: self.wheel_slip_fraction().unwrap_or(0.0),
             peak_boom_force: if self.peak.is_finite() { self.peak } else { 0.0 },
             stuck_loops,
             cause: None,

@@ -178,6 +178,8 @@ pub fn batch_info(infos: &[StepInfo]) -> pb::BatchInfo {
         reward_failure: col(&|i| i.reward_failure),
         time_s: col(&|i| i.time_s),
         episode: infos.iter().map(|i| i.episode).collect(),
+        dig_work_true_j: col(&|i| i.dig_work_true_j.unwrap_or(nan)),
+        wheel_slip_fraction: col(&|i| i.wheel_slip_fraction.unwrap_or(nan)),
     }
 }
 
@@ -239,6 +241,8 @@ pub fn episode(m: &DigMetrics, trace: &[TraceRow]) -> pb::EvaluateEpisode {
         payload_true_kg: m.payload_true_kg,
         saturation_fraction: m.saturation_fraction,
         digging_s: m.digging_s,
+        dig_work_true_j: m.dig_work_true_j,
+        wheel_slip_fraction: m.wheel_slip_fraction,
         trace: trace
             .iter()
             .flat_map(|r| {
@@ -325,6 +329,8 @@ mod tests {
             ("reward_failure", info.reward_failure.len()),
             ("time_s", info.time_s.len()),
             ("episode", info.episode.len()),
+            ("dig_work_true_j", info.dig_work_true_j.len()),
+            ("wheel_slip_fraction", info.wheel_slip_fraction.len()),
         ];
         for (name, len) in lens {
             assert_eq!(len, n, "{what}.{name}");

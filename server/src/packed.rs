@@ -34,6 +34,8 @@ fn info_f64(info: &mut Option<pb::BatchInfo>) -> Vec<u8> {
         &mut i.reward_payload,
         &mut i.reward_failure,
         &mut i.time_s,
+        &mut i.dig_work_true_j,
+        &mut i.wheel_slip_fraction,
     ];
     let mut out = Vec::with_capacity(8 * columns.iter().map(|c| c.len()).sum::<usize>());
     for c in columns {
@@ -137,6 +139,8 @@ mod tests {
             reward_payload: vec![0.5, 0.25],
             reward_failure: vec![0.0, -1.0],
             time_s: vec![10.0, 20.0],
+            dig_work_true_j: vec![f64::NAN, 9e3],
+            wheel_slip_fraction: vec![f64::NAN, 0.25],
             phase: vec![1, 2],
             episode: vec![3, 4],
             ..Default::default()
@@ -153,6 +157,8 @@ mod tests {
             &info.reward_payload,
             &info.reward_failure,
             &info.time_s,
+            &info.dig_work_true_j,
+            &info.wheel_slip_fraction,
         ]
         .into_iter()
         .flatten()

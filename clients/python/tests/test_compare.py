@@ -41,8 +41,9 @@ def test_saturated_digging_is_found_lighter_than_case2(address, tmp_path):
     assert productivity["diff"]["hi"] < 0 and productivity["verdict"] == "ALC better (higher)", productivity
     assert s["metrics"]["payload_weighed"]["verdict"] == "ALC better (higher)"
     assert s["metrics"]["dig_time"]["verdict"] == "full curl better (lower)"
-    # What the env does not report is unknown, not zero.
-    assert s["metrics"]["wheel_slip"]["a"]["value"] is None
+    # The env reports the simulator's physical work and wheel slip at an episode's end.
+    assert s["metrics"]["wheel_slip"]["a"]["value"] is not None
+    assert 1.0 < s["metrics"]["work_per_tonne_true"]["b"]["value"] < 100.0, s["metrics"]["work_per_tonne_true"]
     report = pathlib.Path(s["report"]).read_text()
     assert "full curl against ALC" in report and "| productivity: payload over dig time + 30 s cycle per attempt (+ 10 s per failure) [t/h] | 20 |" in report
     # Protocol v1 by name: payload per second of dig ranks the full curl first.

@@ -14,6 +14,8 @@ def test_evaluate_returns_dig_efficiency_arrays(server):
     assert r["success"].all() and (r["payload_weighed_kg"] > 10_000).all()
     again = evaluate({"target": 11e6}, episodes=6, connection=server)
     np.testing.assert_array_equal(r["dig_time_s"], again["dig_time_s"])
+    # The simulator's physical work over td and the wheel slip, beside the sensed.
+    assert (r["dig_work_true_j"] > 1e4).all() and ((0.0 <= r["wheel_slip_fraction"]) & (r["wheel_slip_fraction"] <= 1.0)).all()
 
 
 def test_a_short_optuna_study_improves_on_its_first_trial(server):

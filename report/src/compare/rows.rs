@@ -28,7 +28,8 @@ pub struct Dig {
     pub saturation_fraction: f64,
     /// The physical actuator work over td [J], where the simulator reported it.
     pub dig_work_true_j: Option<f64>,
-    /// Fraction of the dig the tyres slipped [-], where the simulator reported it.
+    /// Fraction of the dig the tyres slipped [-], where the simulator reported it and
+    /// the dig entered the pile.
     pub wheel_slip_fraction: Option<f64>,
 }
 
@@ -45,7 +46,7 @@ impl From<&DigMetrics> for Dig {
             payload_true_kg: d.payload_true_kg,
             saturation_fraction: d.saturation_fraction,
             dig_work_true_j: d.dig_work_true_j,
-            wheel_slip_fraction: Some(d.wheel_slip_fraction),
+            wheel_slip_fraction: (d.digging_s > 0.0).then_some(d.wheel_slip_fraction),
         }
     }
 }

@@ -199,9 +199,8 @@ fn metrics_v2(unit: (f64, &'static str), cycle: super::protocol::Cycle, rated_kg
         Metric::new("work_per_tonne_true", "physical work per tonne, successes [kJ/t]", Better::Lower, all, move |d| {
             per_tonne(d, |x| x.dig_work_true_j, 1e3)
         }),
-        Metric::new("wheel_slip", "wheel slip [% of dig]", Better::Lower, all, |d| {
-            let v: Option<Vec<f64>> = d.iter().map(|x| x.wheel_slip_fraction).collect();
-            v.map_or(f64::NAN, |v| 100.0 * mean(v.into_iter()))
+        Metric::new("wheel_slip", "wheel slip, digs that entered [% of dig]", Better::Lower, all, |d| {
+            100.0 * mean(d.iter().filter_map(|x| x.wheel_slip_fraction))
         }),
         Metric::new("dig_time", "td, both succeeded [s]", Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_time_s))),
         Metric::new("dig_work", format!("Wd, both succeeded [{work_name}]"), Better::Lower, both, |d| {

@@ -338,8 +338,8 @@ impl GymConfig {
     /// with a margin for the protobuf framing.
     pub fn response_bytes(&self, n: usize) -> usize {
         // Per env: observations and baseline action (float32), reward (float32),
-        // two flags, phase, episode, ten doubles of info and a failure string.
-        let per_env = 4 * (self.observations.len() + self.action_len() + 1) + 2 + 8 + 10 * 8 + 96;
+        // two flags, phase, episode, twelve doubles of info and a failure string.
+        let per_env = 4 * (self.observations.len() + self.action_len() + 1) + 2 + 8 + 12 * 8 + 96;
         let factor = if self.autoreset == AutoresetMode::SameStep { 2 } else { 1 };
         factor * n * per_env + 1024
     }

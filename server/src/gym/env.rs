@@ -257,6 +257,8 @@ impl Env {
             reward_failure: r_failure,
             time_s: self.sim.time(),
             episode: self.episode,
+            dig_work_true_j: if ended { dig.true_work() } else { None },
+            wheel_slip_fraction: if ended { dig.wheel_slip_fraction() } else { None },
         }
     }
 

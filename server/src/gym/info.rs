@@ -44,6 +44,12 @@ pub struct StepInfo {
     pub reward_failure: f64,
     /// Simulated time [s].
     pub time_s: f64,
+    /// The physical actuator work over td at the end of an episode that reached
+    /// breakout [J].
+    pub dig_work_true_j: Option<f64>,
+    /// Fraction of the dig the tyres slipped, at the end of an episode that entered
+    /// the pile [-].
+    pub wheel_slip_fraction: Option<f64>,
     /// Episode counter of this env.
     pub episode: u32,
 }

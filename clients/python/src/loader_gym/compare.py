@@ -112,6 +112,8 @@ class _Dig:
             "payload_weighed_kg": info["payload_weighed_kg"] if success else None,
             "payload_true_kg": info["payload_true_kg"],
             "saturation_fraction": saturated / dig_steps if dig_steps else 0.0,
+            "dig_work_true_j": info.get("dig_work_true_j"),
+            "wheel_slip_fraction": info.get("wheel_slip_fraction"),
         }
 
     def line(self, side: str, label: str) -> str:
@@ -119,8 +121,7 @@ class _Dig:
         return ",".join(
             [side, _clean(label), str(r["seed"]), "true" if r["success"] else "false", _clean(r["outcome"]), _num(r["dig_time_s"]), _num(r["digging_s"]),
              _num(r["dig_work"]), _num(r["payload_weighed_kg"]), _num(r["payload_true_kg"]), _num(r["saturation_fraction"]),
-             # The env does not report the physical work or the wheel slip: unknown.
-             "", ""]
+             _num(r["dig_work_true_j"]), _num(r["wheel_slip_fraction"])]
         )
 
 

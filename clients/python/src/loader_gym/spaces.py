@@ -71,9 +71,9 @@ def _opt(x: float):
 
 
 #: The info's float64 columns, in BatchInfo's (and `PackedArrays.info_f64`'s) order.
-F64_COLUMNS = ("dig_time_s", "dig_work", "payload_weighed_kg", "payload_true_kg", "reward_time", "reward_work", "reward_payload", "reward_failure", "time_s")
-#: Those unset (NaN) until an episode reaches breakout.
-_OPTIONAL = ("dig_time_s", "dig_work", "payload_weighed_kg")
+F64_COLUMNS = ("dig_time_s", "dig_work", "payload_weighed_kg", "payload_true_kg", "reward_time", "reward_work", "reward_payload", "reward_failure", "time_s", "dig_work_true_j", "wheel_slip_fraction")
+#: Those unset (NaN, None in the info) until an episode ends having got that far.
+_OPTIONAL = ("dig_time_s", "dig_work", "payload_weighed_kg", "dig_work_true_j", "wheel_slip_fraction")
 
 
 def f64_columns(info: pb.BatchInfo, n: int, packed: bytes = b"") -> dict:
@@ -134,9 +134,11 @@ def info_dicts(info: pb.BatchInfo, n: int, action_len: int, columns: dict | None
             "reward_payload": rp,
             "reward_failure": rf,
             "time_s": ts,
+            "dig_work_true_j": wt,
+            "wheel_slip_fraction": ws,
             "episode_index": ep,
         }
-        for ph, fa, td, wd, mw, mt, rt, rw, rp, rf, ts, ba, ep in rows
+        for ph, fa, td, wd, mw, mt, rt, rw, rp, rf, ts, wt, ws, ba, ep in rows
     ]
 
 
