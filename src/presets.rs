@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use loader_gym_episode::StudySetup;
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig, load_plant_params, machine_preset, pile_preset};
 
 use crate::run::policy_params;
@@ -14,7 +15,9 @@ pub fn preset(name: &str) -> Result<()> {
     let cfg = if let Some(m) = machine_preset(name) {
         PlantConfig { machine_params: Some(m), pile: Some(PILE_PRESETS[0].into()), ..Default::default() }
     } else if let Some(p) = pile_preset(name) {
-        PlantConfig { machine: Some(MACHINE_PRESETS[0].into()), pile_params: Some(p), ..Default::default() }
+        // The machine the study dug this pile with.
+        let machine = StudySetup::of_pile(name).map_or(MACHINE_PRESETS[0], |s| s.machine);
+        PlantConfig { machine: Some(machine.into()), pile_params: Some(p), ..Default::default() }
     } else {
         bail!("unknown preset `{name}`: allowed machines {} and piles {}", MACHINE_PRESETS.join(", "), PILE_PRESETS.join(", "));
     };

@@ -22,9 +22,9 @@ pub struct RunArgs {
     /// Machine preset (r520s, st14); ignored with --plant.
     #[arg(long, default_value = "st14")]
     machine: String,
-    /// Pile preset; ignored with --plant.
-    #[arg(long, default_value = "drift165_granite")]
-    pile: String,
+    /// Pile preset (default: the machine's field-study pile); ignored with --plant.
+    #[arg(long)]
+    pile: Option<String>,
     /// A plant TOML file (see `loader-gym preset`) instead of --machine and --pile.
     #[arg(long)]
     plant: Option<PathBuf>,
@@ -32,9 +32,10 @@ pub struct RunArgs {
     /// search) the digs use; 0 for the latest. Ignored with --plant.
     #[arg(long, default_value_t = 0)]
     revision: u32,
-    /// Built-in policy: case1, case2, case3, saturated, operator.
-    #[arg(long, default_value = "case3")]
-    policy: String,
+    /// Built-in policy: case1, case2 (R520S), case3 (ST14), saturated, operator
+    /// (default: the machine's field-study ALC, case2 on the R520S, case3 on the ST14).
+    #[arg(long)]
+    policy: Option<String>,
     /// A policy TOML file (an AlcParams table, see `loader-gym policy-preset`) instead of --policy.
     #[arg(long)]
     policy_file: Option<PathBuf>,
@@ -67,9 +68,16 @@ pub struct RunArgs {
 
 /// Runs the digs and prints their summary.
 pub fn run(a: RunArgs) -> Result<()> {
-    let params = plant_params(a.plant.as_ref(), &a.machine, &a.pile, a.revision)?;
+    let study = StudySetup::named(&a.machine);
+    let pile = a.pile.clone().or(study.map(|s| s.pile.to_string())).unwrap_or_default();
+    let params = plant_params(a.plant.as_ref(), &a.machine, &pile, a.revision)?;
     let overrides = a.params.iter().map(|kv| parse_param(kv)).collect::<Result<Vec<_>>>()?;
-    let alc = policy_params(a.policy_file.as_ref(), &params.machine.name, &a.policy, &overrides)?;
+    let policy = match (&a.policy, StudySetup::of(&params.machine)) {
+        (Some(p), _) => p.clone(),
+        (None, Some(s)) => s.alc.to_string(),
+        (None, None) => bail!("--policy: machine {} has no field-study ALC; give one", params.machine.name),
+    };
+    let alc = policy_params(a.policy_file.as_ref(), &params.machine.name, &policy, &overrides)?;
     alc.validate_for("policy", &params.machine)?;
     let setup = StudySetup::of(&params.machine);
     let time_limit_s = setup.map_or(120.0, |s| s.episode_time_limit_s);
@@ -79,11 +87,11 @@ pub fn run(a: RunArgs) -> Result<()> {
     let digs: Vec<DigMetrics> = run_batch(&params, &Alc::new(alc.clone()), &seeds, threads, &opts).into_iter().map(|e| e.metrics).collect();
     println!("{} on {}, {} digs\n", params.machine.name, params.pile.name, a.episodes);
     println!("{SUMMARY_HEADER}");
-    println!("{}", summary_row(&a.policy, &digs, params.machine.sensors.force_scale));
+    println!("{}", summary_row(&policy, &digs, params.machine.sensors.force_scale));
     if let Some(path) = a.csv {
         let mut out = format!("{CSV_HEADER}\n");
         for d in &digs {
-            out += &csv_row(&a.policy, d);
+            out += &csv_row(&policy, d);
             out.push('\n');
         }
         std::fs::write(&path, out).with_context(|| format!("writing {}", path.display()))?;

@@ -55,6 +55,26 @@ fn a_preset_round_trips_through_a_file_and_a_bad_value_is_named() {
 }
 
 #[test]
+fn run_digs_each_machine_with_its_own_study_policy_and_pile_by_default() {
+    // The R520S with no --policy or --pile: Case 2 on the Queen's limestone pile (the
+    // ST14's case3 and drift granite are no R520S defaults).
+    let (ok, out, err) = loader_gym(&["run", "--machine", "r520s", "--episodes", "2"]);
+    assert!(ok, "{err}");
+    assert!(out.starts_with("r520s on queens_limestone, 2 digs") && out.contains("| case2 | "), "{out}");
+    let (ok, out, err) = loader_gym(&["run", "--episodes", "1"]);
+    assert!(ok && out.starts_with("st14 on drift165_granite") && out.contains("| case3 | "), "{out}{err}");
+}
+
+#[test]
+fn a_pile_preset_names_the_machine_the_study_dug_it_with() {
+    for (pile, machine) in [("queens_limestone", "r520s"), ("drift165_granite", "st14"), ("drift159_limestone", "st14")] {
+        let (ok, toml, err) = loader_gym(&["preset", pile]);
+        assert!(ok, "{err}");
+        assert!(toml.contains(&format!("machine = \"{machine}\"")), "{pile}: {toml}");
+    }
+}
+
+#[test]
 fn unknown_names_list_what_is_allowed() {
     let (ok, _, err) = loader_gym(&["run", "--machine", "st14", "--policy", "case2", "--episodes", "1"]);
     assert!(!ok);

@@ -22,6 +22,8 @@ pub struct StudySetup {
     pub episode_time_limit_s: f64,
     /// Policies the reduced pile is calibrated with against the rock pile.
     pub calibration_policies: &'static [&'static str],
+    /// The other piles the study dug with this machine (pile preset names).
+    pub other_piles: &'static [&'static str],
 }
 
 /// The study's setups: the Kubota R520S on the Queen's limestone pile (Cases 1 and
@@ -34,6 +36,7 @@ pub const STUDY_SETUPS: [StudySetup; 2] = [
         lip_to_toe_m: 1.5,
         episode_time_limit_s: 120.0,
         calibration_policies: &["case2", "saturated"],
+        other_piles: &[],
     },
     StudySetup {
         machine: "st14",
@@ -42,6 +45,8 @@ pub const STUDY_SETUPS: [StudySetup; 2] = [
         lip_to_toe_m: 1.5,
         episode_time_limit_s: 120.0,
         calibration_policies: &["case3", "saturated"],
+        // The study tuned the ST14's ALC on Drift 159.
+        other_piles: &["drift159_limestone"],
     },
 ];
 
@@ -49,6 +54,11 @@ impl StudySetup {
     /// The setup of a machine preset by name.
     pub fn named(machine: &str) -> Option<&'static StudySetup> {
         STUDY_SETUPS.iter().find(|s| s.machine == machine)
+    }
+
+    /// The setup of the machine the study dug a pile preset with.
+    pub fn of_pile(pile: &str) -> Option<&'static StudySetup> {
+        STUDY_SETUPS.iter().find(|s| s.pile == pile || s.other_piles.contains(&pile))
     }
 
     /// The setup of a machine (by its name; a machine edited from a preset keeps it).

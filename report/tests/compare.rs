@@ -93,6 +93,37 @@ fn over_the_cycle_case2_is_more_productive_than_saturated_digging() {
 }
 
 #[test]
+fn a_metric_with_no_pairs_says_so_rather_than_no_difference() {
+    // Side a never succeeds: td, Wd and Md (over seeds where both succeeded) have no
+    // pairs; success still compares.
+    let dig = |seed, success| Dig {
+        seed,
+        success,
+        outcome: if success { "success".into() } else { "entry force never reached".into() },
+        dig_time_s: success.then_some(5.0 + seed as f64 % 3.0),
+        digging_s: if success { 5.0 + seed as f64 % 3.0 } else { 0.0 },
+        dig_work: success.then_some(2e4),
+        payload_weighed_kg: success.then_some(800.0 + seed as f64 % 7.0),
+        payload_true_kg: if success { 810.0 } else { 0.0 },
+        saturation_fraction: 0.0,
+        dig_work_true_j: success.then_some(1e4),
+        wheel_slip_fraction: success.then_some(0.0),
+    };
+    let seeds = evaluation_seeds(12);
+    let a = Side { label: "never".into(), digs: seeds.iter().map(|&s| dig(s, false)).collect(), traces: vec![] };
+    let b = Side { label: "always".into(), digs: seeds.iter().map(|&s| dig(s, true)).collect(), traces: vec![] };
+    let p = r520s();
+    let rows = compare(&a, &b, work_unit(1.0), &v2(&p));
+    let get = |k: &str| rows.iter().find(|r| r.key == k).unwrap();
+    for k in ["dig_time", "dig_work", "payload_weighed"] {
+        assert_eq!(get(k).n, 0);
+        assert_eq!(get(k).verdict("never", "always"), "no pairs", "{k}");
+    }
+    assert_eq!(get("success").verdict("never", "always"), "always better (higher)");
+    assert_eq!(get("productivity").verdict("never", "always"), "always better (higher)");
+}
+
+#[test]
 fn the_same_seeds_write_the_same_report_byte_for_byte() {
     let p = r520s();
     let seeds = evaluation_seeds(12);

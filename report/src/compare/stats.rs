@@ -53,10 +53,15 @@ pub struct MetricRow {
 }
 
 impl MetricRow {
-    /// "a better", "b better", "a higher", "b higher" or "no difference" at 95 %.
+    /// "a better", "b better", "a higher", "b higher" or "no difference" at 95 %;
+    /// "no pairs" when no seed has both sides' values (td, Wd and Md need both to
+    /// have succeeded).
     pub fn verdict(&self, a: &str, b: &str) -> String {
         let (hi, lo) = (self.diff.lo > 0.0, self.diff.hi < 0.0);
-        if self.n == 0 || !(hi || lo) {
+        if self.n == 0 {
+            return "no pairs".into();
+        }
+        if !(hi || lo) {
             return "no difference at 95 %".into();
         }
         let higher = if hi { a } else { b };
