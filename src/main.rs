@@ -104,8 +104,9 @@ enum Cmd {
         /// Digs per policy (seeds 1..=N).
         #[arg(long, default_value_t = 6)]
         episodes: u64,
-        /// Report folder.
-        #[arg(long, default_value = "docs/calibration")]
+        /// Report folder (the committed reports are in docs/calibration; writing there
+        /// replaces them, so say so with --out docs/calibration).
+        #[arg(long, default_value = "reports/calibration")]
         out: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long)]

@@ -66,6 +66,14 @@ fn run_digs_each_machine_with_its_own_study_policy_and_pile_by_default() {
 }
 
 #[test]
+fn calibrate_writes_beside_the_committed_reports_unless_told_otherwise() {
+    // docs/calibration holds the committed reports; a default run must not replace them.
+    let (ok, out, err) = loader_gym(&["calibrate", "--help"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("[default: reports/calibration]") && !out.contains("[default: docs/calibration]"), "{out}");
+}
+
+#[test]
 fn a_pile_preset_names_the_machine_the_study_dug_it_with() {
     for (pile, machine) in [("queens_limestone", "r520s"), ("drift165_granite", "st14"), ("drift159_limestone", "st14")] {
         let (ok, toml, err) = loader_gym(&["preset", pile]);
