@@ -12,7 +12,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use loader_gym_controllers::{Alc, DigMetrics, work_unit};
 use loader_gym_episode::{EpisodeOptions, StudySetup, default_threads, run_batch, run_episode};
 use loader_gym_plant::read_text_file;
-use loader_gym_report::compare::protocol::{EVALUATION_DIGS, FIRST_EVALUATION_SEED, PROTOCOL_VERSION, Protocol, protocol_json};
+use loader_gym_report::compare::protocol::{
+    EVALUATION_DIGS, FIRST_EVALUATION_SEED, PROTOCOL_VERSION, PROTOCOL_VERSIONS, Protocol, protocol_json, unknown_version,
+};
 use loader_gym_report::compare::{Context, Dig, Side, TracePoint, digs_format, markdown_table, read_sides, write_comparison};
 
 use crate::run::{plant_params, policy_params};
@@ -209,8 +211,8 @@ pub fn compare_report(c: CompareReportArgs) -> Result<()> {
 
 /// Prints an evaluation protocol as JSON.
 pub fn protocol(p: ProtocolArgs) -> Result<()> {
-    if !loader_gym_report::compare::protocol::PROTOCOL_VERSIONS.contains(&p.protocol) {
-        bail!("--protocol {}: allowed 1, 2", p.protocol);
+    if !PROTOCOL_VERSIONS.contains(&p.protocol) {
+        bail!(unknown_version(p.protocol));
     }
     println!("{}", protocol_json(p.protocol));
     Ok(())

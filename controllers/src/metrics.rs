@@ -123,8 +123,8 @@ pub struct DigMetrics {
     pub fill_fraction: f64,
     /// Fraction of digging time the bucket valve command was saturated [-].
     pub saturation_fraction: f64,
-    /// Fraction of digging time the tyres slipped [-].
-    pub wheel_slip_fraction: f64,
+    /// Fraction of digging time the tyres slipped [-], when the dig started.
+    pub wheel_slip_fraction: Option<f64>,
     /// Peak sensed boom force while digging [sensed units].
     pub peak_boom_force: f64,
     /// Stuck-handling loops used.

@@ -128,15 +128,9 @@ impl DigRecorder {
         (self.dig_steps > 0).then(|| self.slipping_steps as f64 / self.dig_steps as f64)
     }
 
-    /// The dig's metrics, with what only the end of the episode knows.
-    pub fn metrics(
-        &self,
-        seed: u64,
-        outcome: Outcome,
-        payload_weighed_kg: Option<f64>,
-        payload_true_kg: f64,
-        stuck_loops: u32,
-    ) -> DigMetrics {
+    /// The dig's metrics, with what only the end of the episode knows (the plant's
+    /// truth gives the true payload and how full the bucket is).
+    pub fn metrics(&self, seed: u64, outcome: Outcome, payload_weighed_kg: Option<f64>, truth: &Truth, stuck_loops: u32) -> DigMetrics {
         DigMetrics {
             seed,
             outcome,
@@ -146,10 +140,10 @@ impl DigRecorder {
             dig_work_true_j: self.true_work(),
             digging_work: if self.entry.is_some() { self.work + 0.0 } else { 0.0 },
             payload_weighed_kg,
-            payload_true_kg,
-            fill_fraction: 0.0,
+            payload_true_kg: truth.payload_kg,
+            fill_fraction: if truth.capacity_m3 > 0.0 { truth.payload_m3 / truth.capacity_m3 } else { 0.0 },
             saturation_fraction: if self.dig_steps > 0 { self.saturated_steps as f64 / self.dig_steps as f64 } else { 0.0 },
-            wheel_slip_fraction: self.wheel_slip_fraction().unwrap_or(0.0),
+            wheel_slip_fraction: self.wheel_slip_fraction(),
             peak_boom_force: if self.peak.is_finite() { self.peak } else { 0.0 },
             stuck_loops,
             cause: None,

@@ -176,11 +176,9 @@ impl<P: Policy> Simulator<P> {
             self.seed,
             outcome,
             self.policy.weighed_payload(&self.state),
-            self.plant.truth().payload_kg,
+            self.plant.truth(),
             self.policy.stuck_loops(&self.state),
         );
-        let t = self.plant.truth();
-        m.fill_fraction = if t.capacity_m3 > 0.0 { t.payload_m3 / t.capacity_m3 } else { 0.0 };
         m.cause = match outcome {
             Outcome::Failed(f) => Some(self.cause(f)),
             Outcome::TimeLimit => Some(Cause::Timeout),

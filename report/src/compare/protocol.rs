@@ -73,19 +73,20 @@ impl Protocol {
             1 if cycle_s.is_some() => Err("--cycle-s: protocol v1 charges no cycle; allowed with --protocol 2".into()),
             1 => Ok(Protocol::V1),
             2 => {
-                let mut cycle = Cycle::of_machine(&machine.name).unwrap_or(Cycle { overhead_s: 0.0, reapproach_s: 0.0 });
-                if let Some(c) = cycle_s {
-                    if !(c.is_finite() && (0.0..=3600.0).contains(&c)) {
+                let cycle = match (Cycle::of_machine(&machine.name), cycle_s) {
+                    (_, Some(c)) if !(c.is_finite() && (0.0..=3600.0).contains(&c)) => {
                         return Err(format!("--cycle-s {c}: allowed 0 to 3600 s"));
                     }
-                    cycle.overhead_s = c;
-                } else if Cycle::of_machine(&machine.name).is_none() {
-                    return Err(format!("--cycle-s: machine {} has no protocol cycle; give its cycle overhead in s", machine.name));
-                }
+                    (own, Some(c)) => Cycle { overhead_s: c, reapproach_s: own.map_or(0.0, |o| o.reapproach_s) },
+                    (Some(own), None) => own,
+                    (None, None) => {
+                        return Err(format!("--cycle-s: machine {} has no protocol cycle; give its cycle overhead in s", machine.name));
+                    }
+                };
                 let rated_payload_kg = machine.bucket.heaped_volume_m3 * pile.nominal_bulk_density();
                 Ok(Protocol::V2 { cycle, rated_payload_kg })
             }
-            v => Err(format!("--protocol {v}: allowed {}", PROTOCOL_VERSIONS.map(|v| v.to_string()).join(", "))),
+            v => Err(unknown_version(v)),
         }
     }
 
@@ -119,6 +120,11 @@ pub const CONFIDENCE: f64 = 0.95;
 /// The protocol's evaluation seeds, or the first `digs` of them.
 pub fn evaluation_seeds(digs: u64) -> Vec<u64> {
     (0..digs).map(|i| FIRST_EVALUATION_SEED + i).collect()
+}
+
+/// The error for a version no protocol has, naming `--protocol` and the versions.
+pub fn unknown_version(v: u32) -> String {
+    format!("--protocol {v}: allowed {}", PROTOCOL_VERSIONS.map(|v| v.to_string()).join(", "))
 }
 
 /// A protocol version as JSON, for clients in other languages (`loader-gym

@@ -46,7 +46,7 @@ impl From<&DigMetrics> for Dig {
             payload_true_kg: d.payload_true_kg,
             saturation_fraction: d.saturation_fraction,
             dig_work_true_j: d.dig_work_true_j,
-            wheel_slip_fraction: (d.digging_s > 0.0).then_some(d.wheel_slip_fraction),
+            wheel_slip_fraction: d.wheel_slip_fraction,
         }
     }
 }

@@ -120,16 +120,14 @@ fn weighed(x: &Dig) -> f64 {
     if x.success { x.payload_weighed_kg.unwrap_or(0.0) } else { 0.0 }
 }
 
-/// Protocol v1's metrics, in its order (each metric's resampling stream is its index).
-fn metrics_v1(unit: &'static str) -> Vec<Metric> {
+fn success() -> Metric {
+    Metric::new("success", "success [%]", Better::Higher, all, |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success)))))
+}
+
+/// Both protocols' last metrics: the triple over the seeds where both succeeded, the
+/// true payload, and the valve saturation.
+fn triple(unit: &'static str) -> Vec<Metric> {
     vec![
-        Metric::new("success", "success [%]", Better::Higher, all, |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success))))),
-        Metric::new("payload_all", "Md weighed, failures as 0 [kg]", Better::Higher, all, |d| mean(d.iter().map(|x| weighed(x)))),
-        Metric::new("score", "score: payload per dig time, failures counted [t/s]", Better::Higher, all, |d| {
-            let pay: f64 = d.iter().map(|x| weighed(x)).sum();
-            let time: f64 = d.iter().map(|x| x.digging_s).sum();
-            if time > 0.0 { pay / 1000.0 / time } else { f64::NAN }
-        }),
         Metric::new("dig_time", "td, both succeeded [s]", Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_time_s))),
         Metric::new("dig_work", format!("Wd, both succeeded [{unit}]"), Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_work))),
         Metric::new("payload_weighed", "Md weighed, both succeeded [kg]", Better::Higher, both, |d| {
@@ -140,6 +138,21 @@ fn metrics_v1(unit: &'static str) -> Vec<Metric> {
             100.0 * mean(d.iter().map(|x| x.saturation_fraction))
         }),
     ]
+}
+
+/// Protocol v1's metrics, in its order (each metric's resampling stream is its index).
+fn metrics_v1(unit: &'static str) -> Vec<Metric> {
+    let mut m = vec![
+        success(),
+        Metric::new("payload_all", "Md weighed, failures as 0 [kg]", Better::Higher, all, |d| mean(d.iter().map(|x| weighed(x)))),
+        Metric::new("score", "score: payload per dig time, failures counted [t/s]", Better::Higher, all, |d| {
+            let pay: f64 = d.iter().map(|x| weighed(x)).sum();
+            let time: f64 = d.iter().map(|x| x.digging_s).sum();
+            if time > 0.0 { pay / 1000.0 / time } else { f64::NAN }
+        }),
+    ];
+    m.extend(triple(unit));
+    m
 }
 
 /// The weighed payloads of the successful digs among `d` [kg].
@@ -167,13 +180,9 @@ fn per_tonne(d: &[&Dig], work: fn(&Dig) -> Option<f64>, scale: f64) -> f64 {
 }
 
 /// Protocol v2's metrics: productivity first, then what a mine schedules by.
-fn metrics_v2(unit: (f64, &'static str), cycle: super::protocol::Cycle, rated_kg: f64) -> Vec<Metric> {
+fn metrics_v2(unit: &'static str, cycle: super::protocol::Cycle, rated_kg: f64) -> Vec<Metric> {
     let (overhead, reapproach) = (cycle.overhead_s, cycle.reapproach_s);
-    let mut success =
-        Metric::new("success", "success [%]", Better::Higher, all, |d| 100.0 * mean(d.iter().map(|x| f64::from(u8::from(x.success)))));
-    success.proportion = true;
-    let work_name = unit.1;
-    vec![
+    let mut m = vec![
         Metric::new(
             "productivity",
             format!("productivity: payload over dig time + {overhead:.0} s cycle per attempt (+ {reapproach:.0} s per failure) [t/h]"),
@@ -185,7 +194,7 @@ fn metrics_v2(unit: (f64, &'static str), cycle: super::protocol::Cycle, rated_kg
                 if time > 0.0 { pay / 1000.0 / time * 3600.0 } else { f64::NAN }
             },
         ),
-        success,
+        Metric { proportion: true, ..success() },
         Metric::new(
             "fill_factor",
             format!("fill factor: Md over the rated {rated_kg:.0} kg, successes [-]"),
@@ -198,33 +207,24 @@ fn metrics_v2(unit: (f64, &'static str), cycle: super::protocol::Cycle, rated_kg
             let v = loads(d);
             100.0 * sd(&v) / mean(v.iter().copied())
         }),
-        Metric::new("work_per_tonne", format!("Wd per tonne, successes [{work_name}/t]"), Better::Lower, all, move |d| {
+        Metric::new("work_per_tonne", format!("Wd per tonne, successes [{unit}/t]"), Better::Lower, all, |d| {
             per_tonne(d, |x| x.dig_work, 1.0)
         }),
-        Metric::new("work_per_tonne_true", "physical work per tonne, successes [kJ/t]", Better::Lower, all, move |d| {
+        Metric::new("work_per_tonne_true", "physical work per tonne, successes [kJ/t]", Better::Lower, all, |d| {
             per_tonne(d, |x| x.dig_work_true_j, 1e3)
         }),
         Metric::new("wheel_slip", "wheel slip, digs that entered [% of dig]", Better::Lower, all, |d| {
             100.0 * mean(d.iter().filter_map(|x| x.wheel_slip_fraction))
         }),
-        Metric::new("dig_time", "td, both succeeded [s]", Better::Lower, both, |d| mean(d.iter().filter_map(|x| x.dig_time_s))),
-        Metric::new("dig_work", format!("Wd, both succeeded [{work_name}]"), Better::Lower, both, |d| {
-            mean(d.iter().filter_map(|x| x.dig_work))
-        }),
-        Metric::new("payload_weighed", "Md weighed, both succeeded [kg]", Better::Higher, both, |d| {
-            mean(d.iter().filter_map(|x| x.payload_weighed_kg))
-        }),
-        Metric::new("payload_true", "Md true, both succeeded [kg]", Better::Higher, both, |d| mean(d.iter().map(|x| x.payload_true_kg))),
-        Metric::new("saturation", "bucket valve saturated [% of dig]", Better::Neither, all, |d| {
-            100.0 * mean(d.iter().map(|x| x.saturation_fraction))
-        }),
-    ]
+    ];
+    m.extend(triple(unit));
+    m
 }
 
 fn metrics(work_unit: (f64, &'static str), protocol: &Protocol) -> Vec<Metric> {
     match *protocol {
         Protocol::V1 => metrics_v1(work_unit.1),
-        Protocol::V2 { cycle, rated_payload_kg } => metrics_v2(work_unit, cycle, rated_payload_kg),
+        Protocol::V2 { cycle, rated_payload_kg } => metrics_v2(work_unit.1, cycle, rated_payload_kg),
     }
 }
 

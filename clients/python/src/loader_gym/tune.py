@@ -91,7 +91,7 @@ def arrays(rows, machine: str | None = None) -> dict:
         "saturation_fraction": np.array([r.saturation_fraction for r in rows], dtype=np.float64),
         "digging_s": np.array([r.digging_s for r in rows], dtype=np.float64),
         "dig_work_true_j": np.array([opt(r, "dig_work_true_j") for r in rows], dtype=np.float64),
-        "wheel_slip_fraction": np.array([r.wheel_slip_fraction for r in rows], dtype=np.float64),
+        "wheel_slip_fraction": np.array([opt(r, "wheel_slip_fraction") for r in rows], dtype=np.float64),
     }
 
 
