@@ -37,13 +37,15 @@ def _start_cluster():
 
 @pytest.fixture(scope="module")
 def cluster():
-    # Ray gives a starting node 30 s to register (its own constant); on a busy
-    # 2-core CI machine a node once missed it ("The current node timed out during
-    # startup") and every test here errored. A second start is Ray's, not ours.
+    # Ray gives a starting node 30 s to register and its GCS server a while to write
+    # its port file (its own constants); on a busy 2-core CI machine each was once
+    # missed ("The current node timed out during startup", "Timed out waiting for
+    # file .../gcs_server_port_...") and every test here errored. A second start is
+    # Ray's, not ours.
     try:
         c = _start_cluster()
     except Exception as e:  # noqa: BLE001
-        if "timed out during startup" not in str(e):
+        if "timed out during startup" not in str(e) and "Timed out waiting for file" not in str(e):
             raise
         c = _start_cluster()
     yield c
