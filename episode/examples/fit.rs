@@ -2,7 +2,8 @@
 //! overrides, without rebuilding: pile fields as `pile.NAME=V`, machine fields as
 //! `machine.PATH=V` (dotted), policy fields as `policy.NAME=V` (any `AlcParams::with`
 //! name), variability multipliers as `var.SOURCE=V`; `profile=LEAN` gives the bucket
-//! its geometric profile (back lean LEAN m, the top plate from the rating). Prints
+//! its geometric profile (back lean LEAN m, the top plate from the rating); `jam=S`
+//! fragment jams every S m of lip path (then `pile.jam.NAME=V`). Prints
 //! each policy's success, failures, td, Wd sensed and true, Md, and the share of
 //! successful digs that ended with the bucket full to what it holds at its pitch.
 //! `cargo run --release -p loader-gym-episode --example fit -- r520s queens_limestone 40 saturated,case1,case2 pile.curl_factor=1.2`
@@ -10,7 +11,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::*;
 use loader_gym_episode::*;
-use loader_gym_plant::{BucketProfile, PlantParams, Variation, machine_preset, pile_preset};
+use loader_gym_plant::{BucketProfile, JamParams, PlantParams, Variation, machine_preset, pile_preset};
 
 fn set(table: &mut toml::Table, path: &str, v: f64) {
     let mut keys: Vec<&str> = path.split('.').collect();
@@ -53,6 +54,9 @@ fn main() {
             m.bucket.profile = Some(
                 BucketProfile::rated(floor, b.opening_height_m, b.width_m, v, b.heaped_volume_m3).expect("no profile gives the rating"),
             );
+        } else if k == "jam" {
+            pile.jam =
+                Some(JamParams { spacing_m: v, point_load_index_pa: 4e6, strength_log_sd: 0.5, creep_time_s: 4.0, release_sizes: 1.0 });
         } else if k == "per_seed" {
             per_seed = v > 0.0;
         } else if k == "trace_dt" {
@@ -89,14 +93,17 @@ fn main() {
                 if sim.time() >= next && sim.phase() != Phase::EntryPose {
                     next += trace_dt;
                     println!(
-                        "{:5.2} {:10} fS {:7.0} pen {:6.0} x {:5.2} z {:5.2} ext {:.3} cmd {:5.2} {:?} br {:.1} kg {:4.0} flr {:5.0} lift {}",
+                        "{:5.2} {:10} fS {:7.0} pen {:6.0} x {:5.2} z {:5.2} h {:4.2} ext {:.3} fB {:6.0} curl {:6.0} cmd {:5.2} {:?} br {:.1} kg {:4.0} flr {:5.0} lift {}",
                         sim.time(),
                         format!("{:?}", sim.phase()),
                         r.boom_force,
                         t.pile_force_n,
                         t.lip_x_m,
                         t.lip_z_m,
+                        t.depth_m,
                         r.bucket_extension_m,
+                        t.bucket_force_n,
+                        t.curl_force_n,
                         cmd.bucket,
                         cmd.gear,
                         cmd.brake,

@@ -56,7 +56,9 @@ pub use hydraulic_valve::ValveParams;
 pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
-pub use pile::{AnyPile, Disc, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile, pile_preset};
+pub use pile::{
+    AnyPile, Disc, JamParams, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile, pile_preset,
+};
 pub use plant::Plant;
 pub use plant_params::{InitialParams, PHYSICS_STEP_RANGE_S, PlantParams, default_dt, physics_step_allowed};
 pub use rng::Rng;

@@ -45,3 +45,5 @@ pub const OPERATOR: u64 = 0x0BE7;
 pub const MULTISCALE_BUILD: u64 = 0x3C5B;
 /// A multiscale pile's per-episode draws (family, fragment densities, jitter).
 pub const MULTISCALE_PILE: u64 = 0x3C5C;
+/// The reduced pile's fragment jams: where the lip meets them and how strong they are.
+pub const JAMS: u64 = 0x5012;

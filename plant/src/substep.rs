@@ -317,6 +317,7 @@ fn fill<P: Pile>(
         width_m: m.bucket.width_m,
         opening_height_m: m.bucket.opening_height_m,
         room_m3: room,
+        dt_s: dt,
     };
     let got = pile.capture(&sweep);
     s.volume += got.volume_m3;

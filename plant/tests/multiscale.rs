@@ -163,6 +163,7 @@ fn boulder_concentrates(solver: CoarseSolver, scale: f64) {
             width_m: shape.width_m,
             opening_height_m: shape.height_m,
             room_m3: 0.0,
+            dt_s: 0.002,
         });
         let eng = pile.engagement(Vector2::new(x(i + 1), z), shape.width_m);
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
@@ -233,6 +234,7 @@ fn a_sphere_layer_bucket_driven_far_from_the_pile_touches_nothing() {
             width_m: shape.width_m,
             opening_height_m: shape.height_m,
             room_m3: 0.0,
+            dt_s: 0.002,
         });
         let eng = pile.engagement(Vector2::new(-1.0, 0.5), shape.width_m);
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };

@@ -32,6 +32,8 @@ pub struct Sweep {
     pub opening_height_m: f64,
     /// Room left in the bucket [m^3].
     pub room_m3: f64,
+    /// Length of the step [s].
+    pub dt_s: f64,
 }
 
 /// A pile the plant can dig. Frame: x along the ground from the pile's toe into the

@@ -6,6 +6,7 @@
 
 mod engagement;
 mod interface;
+mod jam;
 mod model;
 pub mod multiscale;
 mod params;
@@ -15,6 +16,7 @@ pub mod rocks;
 
 pub use engagement::{Coupling, Engagement, ResistanceLaws, Wrench};
 pub use interface::{Capture, Disc, Pile, Sweep};
+pub use jam::{JamParams, Jams};
 pub use loader_gym_spheres as spheres;
 pub use model::{AnyPile, PileModel};
 pub use multiscale::{CoarseSolver, MultiscaleParams, MultiscalePile};

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::JamParams;
 use crate::check;
 use crate::error::ParamError;
 
@@ -135,6 +136,9 @@ pub struct PileParams {
     /// machine springs back off the pile when its thrust goes [Pa].
     #[serde(default = "default_elastic_modulus")]
     pub elastic_modulus_pa: f64,
+    /// Fragments that jam the curl (none without).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jam: Option<JamParams>,
     /// The floor.
     pub floor: FloorParams,
 }
@@ -177,6 +181,9 @@ impl PileParams {
         check::positive(&p("spill_bearing_pa"), self.spill_bearing_pa, 1e8)?;
         check::range(&p("elastic_modulus_pa"), self.elastic_modulus_pa, 1e5, 1e10)?;
         check::range(&p("curl_confinement"), self.curl_confinement, 0.0, 5.0)?;
+        if let Some(j) = &self.jam {
+            j.validate(&p("jam"))?;
+        }
         let f = |n: &str| check::path(&p("floor"), n);
         check::range(&f("tyre_friction_peak"), self.floor.tyre_friction_peak, 0.05, 1.5)?;
         check::range(&f("tyre_friction_slide"), self.floor.tyre_friction_slide, 0.05, 1.5)?;

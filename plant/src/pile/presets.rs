@@ -102,6 +102,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 0.4,
             spill_bearing_pa: 3e5,
             elastic_modulus_pa: 5e6,
+            jam: None,
             floor: asphalt(),
         }),
         // Size and density spread: paper. Mean density: textbook compact limestone
@@ -149,6 +150,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 1.0,
             spill_bearing_pa: 1e5,
             elastic_modulus_pa: 1e7,
+            jam: None,
             floor: mine_floor(),
         }),
         // Size and density spread: paper (over 200 t of imported blasted granite).
@@ -195,6 +197,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 1.0,
             spill_bearing_pa: 1e5,
             elastic_modulus_pa: 1e7,
+            jam: None,
             floor: mine_floor(),
         }),
         _ => None,

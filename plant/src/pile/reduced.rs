@@ -8,13 +8,14 @@
 //! lognormal cohesion/stiffness factor, settled or disturbed packing, a fluctuation
 //! along the lip's path with one fragment size as its correlation length, and up to
 //! eight oversize fragments (mean + 2.5..4 sd in size) that concentrate force where
-//! the lip meets them and add their solid mass when they are scooped up.
+//! the lip meets them and add their solid mass when they are scooped up; with
+//! `PileParams::jam`, fragments that jam the curl (`jam.rs`).
 
 use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use super::{Capture, Coupling, Engagement, FloorParams, Pile, PileParams, ResistanceLaws, Sweep};
+use super::{Capture, Coupling, Engagement, FloorParams, Jams, Pile, PileParams, ResistanceLaws, Sweep};
 use crate::rng::Rng;
 use crate::streams;
 use crate::variation::Variation;
@@ -47,6 +48,7 @@ pub struct ReducedPile {
     oversize: [Oversize; MAX_OVERSIZE],
     oversize_count: usize,
     path_m: f64,
+    jams: Jams,
 }
 
 impl ReducedPile {
@@ -65,6 +67,7 @@ impl ReducedPile {
             oversize: [Oversize::default(); MAX_OVERSIZE],
             oversize_count: 0,
             path_m: 0.0,
+            jams: Jams::new(Rng::new(0)),
         };
         pile.reset(seed, sample_volume_m3, &Variation::default());
         pile
@@ -130,6 +133,7 @@ impl ReducedPile {
         // FEE shape: weight term in h^2, cohesion term in h.
         let base = k * width_m * h * (self.bulk_density * G * h + 2.0 * p.cohesion_pa);
         let pen = p.penetration_factor * base;
+        let jam = p.jam.as_ref().map_or(0.0, |j| self.jams.resistance_n(j));
         let curl = p.curl_factor * base;
         Engagement {
             in_pile: true,
@@ -140,7 +144,7 @@ impl ReducedPile {
             coupling: Coupling::Laws(ResistanceLaws {
                 penetration_resistance_n: pen,
                 penetration_damping: pen / p.rate_reference_mps,
-                curl_resistance_n: curl,
+                curl_resistance_n: curl + jam,
                 curl_damping: curl / p.rate_reference_mps,
             }),
         }
@@ -192,6 +196,9 @@ impl Pile for ReducedPile {
             *o = Oversize { centre: Vector2::new(x, z), radius: 0.5 * size, captured: false };
         }
         self.path_m = 0.0;
+        if let Some(j) = &p.jam {
+            self.jams.reset(Rng::stream(seed, streams::JAMS), j);
+        }
     }
 
     #[inline]
@@ -207,9 +214,15 @@ impl Pile for ReducedPile {
         let face_x = lip.y.max(0.0) / self.face_slope;
         let moved = sweep.lip_to - sweep.lip_from;
         if depth <= 0.0 || lip.x <= face_x {
+            if let Some(j) = &self.params.jam {
+                self.jams.leave(j, self.path_m);
+            }
             return Capture::default();
         }
         self.path_m += moved.norm() + sweep.curl_arc_m;
+        if let Some(j) = &self.params.jam {
+            self.jams.advance(j, self.path_m, sweep.curl_arc_m, sweep.dt_s, self.fragment_size);
+        }
         if sweep.room_m3 <= 0.0 {
             return Capture::default();
         }

@@ -346,6 +346,7 @@ mod tests {
                     width_m: shape.width_m,
                     opening_height_m: shape.height_m,
                     room_m3: 10.0,
+                    dt_s: dt,
                 });
                 (x(i + 1), pile.engagement(Vector2::new(x(i + 1), height_m), shape.width_m).oversize)
             })
