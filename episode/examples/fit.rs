@@ -3,7 +3,7 @@
 //! `machine.PATH=V` (dotted), policy fields as `policy.NAME=V` (any `AlcParams::with`
 //! name), variability multipliers as `var.SOURCE=V`; `profile=LEAN` gives the bucket
 //! its geometric profile (back lean LEAN m, the top plate from the rating); `jam=S`
-//! fragment jams every S m of lip path (then `pile.jam.NAME=V`). Prints
+//! the pile preset's fragment jams at S times their spacing (then `pile.jam.NAME=V`). Prints
 //! each policy's success, failures, td, Wd sensed and true, Md, and the share of
 //! successful digs that ended with the bucket full to what it holds at its pitch.
 //! `cargo run --release -p loader-gym-episode --example fit -- r520s queens_limestone 40 saturated,case1,case2 pile.curl_factor=1.2`
@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::*;
 use loader_gym_episode::*;
-use loader_gym_plant::{BucketProfile, JamParams, PlantParams, Variation, machine_preset, pile_preset};
+use loader_gym_plant::{BucketProfile, JamParams, PlantParams, Variation, jam_preset, machine_preset, pile_preset};
 
 fn set(table: &mut toml::Table, path: &str, v: f64) {
     let mut keys: Vec<&str> = path.split('.').collect();
@@ -20,7 +20,8 @@ fn set(table: &mut toml::Table, path: &str, v: f64) {
     for k in keys {
         t = t.get_mut(k).and_then(|x| x.as_table_mut()).unwrap_or_else(|| panic!("no table {k} in {path}"));
     }
-    let slot = t.get_mut(last).unwrap_or_else(|| panic!("no field {path}"));
+    // Fields left out when at their default (serde's skip_serializing_if) are floats.
+    let slot = t.entry(last).or_insert(toml::Value::Float(0.0));
     *slot = if slot.is_integer() { toml::Value::Integer(v as i64) } else { toml::Value::Float(v) };
 }
 

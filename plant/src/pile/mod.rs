@@ -21,6 +21,6 @@ pub use loader_gym_spheres as spheres;
 pub use model::{AnyPile, PileModel};
 pub use multiscale::{CoarseSolver, MultiscaleParams, MultiscalePile};
 pub use params::{FloorParams, PileParams};
-pub use presets::{PILE_PRESETS, pile_preset};
+pub use presets::{PILE_PRESETS, jam_preset, pile_preset};
 pub use reduced::ReducedPile;
 pub use rocks::{RockParams, RockPile};

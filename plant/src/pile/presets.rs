@@ -5,7 +5,7 @@
 //! stalls at a plausible penetration and the ALC's reported force levels appear (see
 //! the parameter notes below).
 
-use super::{FloorParams, PileParams};
+use super::{FloorParams, JamParams, PileParams};
 
 /// Names of the pile presets, in the order the brief lists them.
 pub const PILE_PRESETS: [&str; 3] = ["queens_limestone", "drift159_limestone", "drift165_granite"];
@@ -202,4 +202,27 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
         }),
         _ => None,
     }
+}
+
+/// The fragment jams of a pile preset (`PileParams::jam`), for the causal dig that
+/// no published revision uses yet; `None` for an unknown name. Estimates: the
+/// point-load index from ISRM (1985)'s typical ranges (limestone 1-8 MPa: 4 MPa;
+/// granite 5-15 MPa: 8 MPa); one jam per 16 mean fragment sizes of lip path; a
+/// strength spread of log sd 0.5 (fragment shape, contact, how many share the
+/// chain); static fatigue over 4 s (rock held near its strength fails in seconds);
+/// cleared after one fragment size of curl.
+pub fn jam_preset(name: &str) -> Option<JamParams> {
+    let (fragment_m, index_pa) = match name {
+        "queens_limestone" => (0.063, 4e6),
+        "drift159_limestone" => (0.20, 4e6),
+        "drift165_granite" => (0.48, 8e6),
+        _ => return None,
+    };
+    Some(JamParams {
+        spacing_m: 16.0 * fragment_m,
+        point_load_index_pa: index_pa,
+        strength_log_sd: 0.5,
+        creep_time_s: 4.0,
+        release_sizes: 1.0,
+    })
 }
