@@ -56,8 +56,8 @@ fn main() {
                 BucketProfile::rated(floor, b.opening_height_m, b.width_m, v, b.heaped_volume_m3).expect("no profile gives the rating"),
             );
         } else if k == "jam" {
-            pile.jam =
-                Some(JamParams { spacing_m: v, point_load_index_pa: 4e6, strength_log_sd: 0.5, creep_time_s: 4.0, release_sizes: 1.0 });
+            let preset = jam_preset(&pile.name).expect("a pile preset's jams");
+            pile.jam = Some(JamParams { spacing_m: v * preset.spacing_m, ..preset });
         } else if k == "per_seed" {
             per_seed = v > 0.0;
         } else if k == "trace_dt" {
