@@ -3,7 +3,8 @@
 //! `machine.PATH=V` (dotted), policy fields as `policy.NAME=V` (any `AlcParams::with`
 //! name), variability multipliers as `var.SOURCE=V`; `profile=LEAN` gives the bucket
 //! its geometric profile (back lean LEAN m, the top plate from the rating); `jam=S`
-//! the pile preset's fragment jams at S times their spacing (then `pile.jam.NAME=V`). Prints
+//! the pile preset's fragment jams at S times their spacing (then `pile.jam.NAME=V`); `intake=1` the
+//! flux through the moving opening. Prints
 //! each policy's success, failures, td, Wd sensed and true, Md, and the share of
 //! successful digs that ended with the bucket full to what it holds at its pitch.
 //! `cargo run --release -p loader-gym-episode --example fit -- r520s queens_limestone 40 saturated,case1,case2 pile.curl_factor=1.2`
@@ -11,7 +12,7 @@ use std::sync::Arc;
 
 use loader_gym_controllers::*;
 use loader_gym_episode::*;
-use loader_gym_plant::{BucketProfile, JamParams, PlantParams, Variation, jam_preset, machine_preset, pile_preset};
+use loader_gym_plant::{BucketProfile, Intake, JamParams, PlantParams, Variation, jam_preset, machine_preset, pile_preset};
 
 fn set(table: &mut toml::Table, path: &str, v: f64) {
     let mut keys: Vec<&str> = path.split('.').collect();
@@ -55,6 +56,8 @@ fn main() {
             m.bucket.profile = Some(
                 BucketProfile::rated(floor, b.opening_height_m, b.width_m, v, b.heaped_volume_m3).expect("no profile gives the rating"),
             );
+        } else if k == "intake" {
+            pile.intake = if v > 0.0 { Intake::Sweep } else { Intake::LipArc };
         } else if k == "jam" {
             let preset = jam_preset(&pile.name).expect("a pile preset's jams");
             pile.jam = Some(JamParams { spacing_m: v * preset.spacing_m, ..preset });

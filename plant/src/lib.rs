@@ -57,8 +57,8 @@ pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
 pub use pile::{
-    AnyPile, Disc, JamParams, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile, jam_preset,
-    pile_preset,
+    AnyPile, Disc, Intake, JamParams, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile,
+    jam_preset, pile_preset,
 };
 pub use plant::Plant;
 pub use plant_params::{InitialParams, PHYSICS_STEP_RANGE_S, PlantParams, default_dt, physics_step_allowed};

@@ -313,6 +313,7 @@ fn fill<P: Pile>(
         lip_from,
         lip_to,
         floor_dir: next.floor_dir,
+        floor_dir_from: pose.floor_dir,
         curl_arc_m: (next.curl_angle - pose.curl_angle).max(0.0) * d.lip_radius,
         width_m: m.bucket.width_m,
         opening_height_m: m.bucket.opening_height_m,

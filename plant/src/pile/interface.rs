@@ -24,6 +24,8 @@ pub struct Sweep {
     pub lip_to: Vector2<f64>,
     /// Unit vector along the bucket floor towards the lip at the end of the step.
     pub floor_dir: Vector2<f64>,
+    /// The same at the start of the step.
+    pub floor_dir_from: Vector2<f64>,
     /// Arc length the lip travelled by curling back during the step (>= 0) [m].
     pub curl_arc_m: f64,
     /// Cutting width [m].

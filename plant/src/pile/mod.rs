@@ -5,6 +5,7 @@
 //! sphere layer steps on the `loader-gym-spheres` solver, re-exported as `spheres`.
 
 mod engagement;
+mod intake;
 mod interface;
 mod jam;
 mod model;
@@ -15,6 +16,7 @@ mod reduced;
 pub mod rocks;
 
 pub use engagement::{Coupling, Engagement, ResistanceLaws, Wrench};
+pub use intake::Intake;
 pub use interface::{Capture, Disc, Pile, Sweep};
 pub use jam::{JamParams, Jams};
 pub use loader_gym_spheres as spheres;

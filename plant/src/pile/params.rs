@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::JamParams;
+use super::{Intake, JamParams};
 use crate::check;
 use crate::error::ParamError;
 
@@ -136,6 +136,9 @@ pub struct PileParams {
     /// machine springs back off the pile when its thrust goes [Pa].
     #[serde(default = "default_elastic_modulus")]
     pub elastic_modulus_pa: f64,
+    /// How material crosses the bucket's opening (`intake.rs`).
+    #[serde(default, skip_serializing_if = "Intake::is_lip_arc")]
+    pub intake: Intake,
     /// Fragments that jam the curl (none without).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jam: Option<JamParams>,

@@ -5,7 +5,7 @@
 //! stalls at a plausible penetration and the ALC's reported force levels appear (see
 //! the parameter notes below).
 
-use super::{FloorParams, JamParams, PileParams};
+use super::{FloorParams, Intake, JamParams, PileParams};
 
 /// Names of the pile presets, in the order the brief lists them.
 pub const PILE_PRESETS: [&str; 3] = ["queens_limestone", "drift159_limestone", "drift165_granite"];
@@ -102,6 +102,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 0.4,
             spill_bearing_pa: 3e5,
             elastic_modulus_pa: 5e6,
+            intake: Intake::LipArc,
             jam: None,
             floor: asphalt(),
         }),
@@ -150,6 +151,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 1.0,
             spill_bearing_pa: 1e5,
             elastic_modulus_pa: 1e7,
+            intake: Intake::LipArc,
             jam: None,
             floor: mine_floor(),
         }),
@@ -197,6 +199,7 @@ pub fn pile_preset(name: &str) -> Option<PileParams> {
             spill_length_m: 1.0,
             spill_bearing_pa: 1e5,
             elastic_modulus_pa: 1e7,
+            intake: Intake::LipArc,
             jam: None,
             floor: mine_floor(),
         }),

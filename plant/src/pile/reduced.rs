@@ -229,8 +229,7 @@ impl Pile for ReducedPile {
         // Material above the lip, up to the opening, enters as the lip advances along
         // the bucket floor or sweeps upward by curling.
         let h_cap = depth.min(sweep.opening_height_m);
-        let advance = moved.dot(&sweep.floor_dir).max(0.0) + sweep.curl_arc_m;
-        let volume = (self.params.fill_efficiency * sweep.width_m * h_cap * advance).min(sweep.room_m3);
+        let volume = self.params.intake.volume_m3(sweep, h_cap, self.params.fill_efficiency).min(sweep.room_m3);
         let mut mass = volume * self.bulk_density;
         // Oversize fragments in the captured band that fit the opening are scooped up.
         for o in &mut self.oversize[..self.oversize_count] {

@@ -342,6 +342,7 @@ mod tests {
                     lip_from: Vector2::new(x(i), height_m),
                     lip_to: Vector2::new(x(i + 1), height_m),
                     floor_dir: Vector2::new(1.0, 0.0),
+                    floor_dir_from: Vector2::new(1.0, 0.0),
                     curl_arc_m: 0.0,
                     width_m: shape.width_m,
                     opening_height_m: shape.height_m,
