@@ -66,6 +66,8 @@ impl<P: Policy> Simulator<P> {
     /// Starts an episode from `seed` at `initial`, with the pile varied for it.
     pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &Variation) {
         self.plant.reset_varied(seed, initial, variation);
+        // The policy's own draws (the operator's) under the plant's math.
+        let _math = self.plant.params().math.select();
         self.state = self.policy.reset(seed);
         self.seed = seed;
         self.acted = None;
@@ -81,6 +83,7 @@ impl<P: Policy> Simulator<P> {
             return cmd;
         }
         let r = *self.plant.readings();
+        let _math = self.plant.params().math.select();
         let cmd = self.policy.act(&mut self.state, &r);
         let phase = self.policy.phase(&self.state);
         self.work_increment = self.recorder.record(phase, &r, self.plant.truth(), self.policy.saturated(&self.state));

@@ -17,6 +17,7 @@
 //! level; `BucketProfile::rated` finds the top plate's length that gives the
 //! machine's rated heaped capacity, so the geometry and the spec sheet agree.
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
@@ -58,7 +59,7 @@ impl Section {
 
     /// The corners at `pitch` (turned about the lip).
     fn turned(&self, pitch: f64) -> [[f64; 2]; 4] {
-        let (s, c) = pitch.sin_cos();
+        let (s, c) = math::sin_cos(pitch);
         self.points.map(|[x, z]| [c * x - s * z, s * x + c * z])
     }
 
@@ -112,7 +113,7 @@ impl Section {
     /// The SAE J742 heaped volume over `width_m`: the opening level, a 2:1 heap [m^3].
     pub fn sae_heaped(&self, width_m: f64) -> f64 {
         let [lip, front] = [self.points[0], self.points[3]];
-        self.held(width_m, -(front[1] - lip[1]).atan2(front[0] - lip[0]) + std::f64::consts::PI, SAE_SLOPE)
+        self.held(width_m, -math::atan2(front[1] - lip[1], front[0] - lip[0]) + std::f64::consts::PI, SAE_SLOPE)
     }
 }
 
@@ -150,7 +151,7 @@ pub(crate) struct HeapTable {
 impl HeapTable {
     /// The table of a section over `width_m` with the heap at `repose_rad`.
     pub fn new(section: &Section, width_m: f64, repose_rad: f64) -> Self {
-        let slope = repose_rad.tan();
+        let slope = math::tan(repose_rad);
         let mut values = [0.0; TABLE_LEN];
         for (i, v) in values.iter_mut().enumerate() {
             *v = section.held(width_m, TABLE_FROM_RAD + i as f64 * TABLE_STEP_RAD, slope);

@@ -11,6 +11,7 @@
 //! a wedge, thickest at the toe, exponentially distributed in thickness between
 //! episodes. The rock pile has its own floor in its world, so it gets a flat ground.
 
+use crate::math;
 use crate::pile::{FloorParams, PileParams};
 use crate::rng::Rng;
 use crate::streams;
@@ -73,10 +74,10 @@ impl Ground {
             *h = sd * profile.normal();
         }
         let log_sd = floor.stiffness_log_sd * variation.floor;
-        let stiffness = floor.stiffness_n_per_m * (log_sd * profile.normal() - 0.5 * log_sd * log_sd).exp();
+        let stiffness = floor.stiffness_n_per_m * math::exp(log_sd * profile.normal() - 0.5 * log_sd * log_sd);
         let toe_x = pile.toe_sd_m * variation.face * Rng::stream(seed, streams::TOE_POSITION).normal();
         // Exponential thickness: -ln(U) with U in (0, 1].
-        let spill_m = pile.spill_mean_m * variation.spillage * -(1.0 - Rng::stream(seed, streams::SPILLAGE).uniform()).ln();
+        let spill_m = pile.spill_mean_m * variation.spillage * -math::ln(1.0 - Rng::stream(seed, streams::SPILLAGE).uniform());
         // The profile spans the path from well behind the start to beyond the pile's front.
         let spacing = floor.roughness_length_m;
         Ground {

@@ -6,6 +6,7 @@
 //! hobby-grade servos whose deadband varies from day to day (up to about 0.5 in the
 //! field study), so each episode draws its own deadband around the nominal value.
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
@@ -46,7 +47,7 @@ impl ValveParams {
     /// Fraction of the gap to the command the spool covers in one step of `dt`
     /// (exact discretisation of the first-order lag).
     pub fn spool_step_fraction(&self, dt: f64) -> f64 {
-        if self.spool_time_constant_s <= 0.0 { 1.0 } else { 1.0 - (-dt / self.spool_time_constant_s).exp() }
+        if self.spool_time_constant_s <= 0.0 { 1.0 } else { 1.0 - math::exp(-dt / self.spool_time_constant_s) }
     }
 }
 

@@ -25,6 +25,7 @@ mod linkage;
 mod loads;
 mod machine;
 mod machine_presets;
+mod math;
 pub mod pile;
 mod plant;
 mod plant_params;
@@ -56,6 +57,7 @@ pub use hydraulic_valve::ValveParams;
 pub use linkage::{LinkageCache, LinkageParams, Pose, TriangleParams};
 pub use machine::{BodyParams, MachineParams};
 pub use machine_presets::{MACHINE_PRESETS, machine_preset, r520s, st14};
+pub use math::{MathLib, MathScope};
 pub use pile::{
     AnyPile, Disc, Intake, JamParams, MultiscaleParams, MultiscalePile, PILE_PRESETS, PileModel, PileParams, RockParams, RockPile,
     jam_preset, pile_preset,

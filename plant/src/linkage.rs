@@ -11,6 +11,7 @@
 //! its equivalent single triangle, which keeps the moment arm's order of magnitude and
 //! sign but not its exact variation over the stroke (documented simplification).
 
+use crate::math;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +35,7 @@ pub struct TriangleParams {
 impl TriangleParams {
     fn length(&self, angle: f64) -> f64 {
         let g = angle + self.gamma_offset_rad;
-        (self.a_m * self.a_m + self.b_m * self.b_m - 2.0 * self.a_m * self.b_m * g.cos()).sqrt()
+        (self.a_m * self.a_m + self.b_m * self.b_m - 2.0 * self.a_m * self.b_m * math::cos(g)).sqrt()
     }
 
     /// Cylinder length when retracted [m].
@@ -46,7 +47,7 @@ impl TriangleParams {
     pub fn angle(&self, extension: f64) -> f64 {
         let l = self.retracted_length() + extension;
         let c = (self.a_m * self.a_m + self.b_m * self.b_m - l * l) / (2.0 * self.a_m * self.b_m);
-        c.clamp(-1.0, 1.0).acos() - self.gamma_offset_rad
+        math::acos(c.clamp(-1.0, 1.0)) - self.gamma_offset_rad
     }
 
     /// Cylinder extension for a joint angle [m].
@@ -63,13 +64,13 @@ impl TriangleParams {
         let c = ((self.a_m * self.a_m + self.b_m * self.b_m - length * length) / (2.0 * self.a_m * self.b_m)).clamp(-1.0, 1.0);
         let s = (1.0 - c * c).sqrt();
         let dir = Vector2::new(c * offset_dir.x + s * offset_dir.y, s * offset_dir.x - c * offset_dir.y);
-        (c.acos() - self.gamma_offset_rad, dir, self.a_m * self.b_m * s / length)
+        (math::acos(c) - self.gamma_offset_rad, dir, self.a_m * self.b_m * s / length)
     }
 
     /// Moment arm dl/dq at a joint angle [m/rad]: joint torque = cylinder force * arm.
     pub fn arm(&self, angle: f64) -> f64 {
         let g = angle + self.gamma_offset_rad;
-        self.a_m * self.b_m * g.sin() / self.length(angle)
+        self.a_m * self.b_m * math::sin(g) / self.length(angle)
     }
 
     fn validate(&self, prefix: &str, stroke: f64) -> Result<(), ParamError> {
@@ -189,7 +190,7 @@ impl LinkageParams {
 
     /// Constants for `pose_with`, computed once.
     pub fn cache(&self) -> LinkageCache {
-        let dir = |a: f64| Vector2::new(a.cos(), a.sin());
+        let dir = |a: f64| Vector2::new(math::cos(a), math::sin(a));
         LinkageCache {
             retracted: [self.boom_triangle.retracted_length(), self.bucket_triangle.retracted_length()],
             boom_offset: dir(self.boom_triangle.gamma_offset_rad),
@@ -211,7 +212,7 @@ impl LinkageParams {
 
     /// The pose at the given joint angles [rad].
     pub fn pose_from_angles(&self, boom_angle: f64, curl_angle: f64) -> Pose {
-        let dir = |a: f64| Vector2::new(a.cos(), a.sin());
+        let dir = |a: f64| Vector2::new(math::cos(a), math::sin(a));
         let pitch = boom_angle + curl_angle + self.bucket_pitch_offset_rad;
         let arms = [self.boom_triangle.arm(boom_angle), self.bucket_triangle.arm(curl_angle)];
         self.pose_from_dirs([boom_angle, curl_angle], dir(boom_angle), dir(pitch), arms)
@@ -259,7 +260,7 @@ impl LinkageParams {
 
     /// Distance from the bucket pivot to the lip [m].
     pub fn lip_radius(&self) -> f64 {
-        self.lip_m[0].hypot(self.lip_m[1])
+        math::hypot(self.lip_m[0], self.lip_m[1])
     }
 
     /// Checks the geometry against the cylinders' strokes.

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::check;
 use crate::error::ParamError;
 use crate::machine::MachineParams;
+use crate::math::MathLib;
 use crate::pile::rocks::BucketShape;
 use crate::pile::{MultiscaleParams, PileModel, PileParams, RockParams};
 use crate::supply::PressureSolve;
@@ -66,6 +67,10 @@ pub struct PlantParams {
     /// Newton's method from the last step's pressure. Both to under 1 Pa.
     #[serde(default)]
     pub pressure_solve: PressureSolve,
+    /// Whose transcendental functions the plant uses (`math.rs`): the platform's
+    /// (the default, every published revision) or the portable `libm`'s.
+    #[serde(default, skip_serializing_if = "MathLib::is_platform")]
+    pub math: MathLib,
 }
 
 fn one_step() -> usize {
@@ -93,6 +98,7 @@ impl PlantParams {
             multiscale: MultiscaleParams::default(),
             free_air_steps: 1,
             pressure_solve: PressureSolve::Bracketed,
+            math: MathLib::Platform,
         }
     }
 

@@ -4,6 +4,8 @@
 //! nothing but this file: the same seed gives the same pile and sensor noise on every
 //! platform and every release of every dependency.
 
+use crate::math;
+
 /// xoshiro256++ (Blackman & Vigna, 2019): fast, 256-bit state, passes BigCrush.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Rng {
@@ -49,7 +51,7 @@ impl Normal {
 /// The radius and the angle's (sine, cosine) of the Box-Muller transform.
 #[inline]
 fn box_muller(u1: f64, u2: f64) -> (f64, (f64, f64)) {
-    ((-2.0 * u1.ln()).sqrt(), (std::f64::consts::TAU * u2).sin_cos())
+    ((-2.0 * math::ln(u1)).sqrt(), math::sin_cos(std::f64::consts::TAU * u2))
 }
 
 fn splitmix64(x: &mut u64) -> u64 {
@@ -139,7 +141,7 @@ impl Rng {
 
     /// Poisson-distributed count with mean `lambda` (Knuth's method; `lambda` is small here).
     pub fn poisson(&mut self, lambda: f64) -> u32 {
-        let limit = (-lambda).exp();
+        let limit = math::exp(-lambda);
         let mut k = 0;
         let mut p = self.uniform();
         while p > limit && k < 1000 {

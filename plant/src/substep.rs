@@ -7,6 +7,7 @@
 //! valves' openings unchanged) advances only time, the valves and the sensors, and
 //! checks the state's health.
 
+use crate::math;
 use nalgebra::Vector2;
 
 use crate::command::Command;
@@ -289,7 +290,7 @@ fn mobilise_curl(d: &Derived, s: &mut State, pose: &Pose, next: &Pose, limit: f6
     let arc = (next.curl_angle - pose.curl_angle) * d.lip_radius;
     if arc != 0.0 && limit > 0.0 {
         let target = limit * arc.signum();
-        s.curl_mobilised = target + (s.curl_mobilised - target) * (-arc.abs() / d.curl_mobilisation).exp();
+        s.curl_mobilised = target + (s.curl_mobilised - target) * math::exp(-arc.abs() / d.curl_mobilisation);
     }
 }
 

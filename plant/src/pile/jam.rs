@@ -7,6 +7,7 @@
 //! curls on once the jam is weaker than the cylinder; curling a few fragment sizes
 //! past the site clears it. Jams only block the curl: the thrust is not resisted.
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
@@ -36,7 +37,7 @@ pub struct JamParams {
 impl JamParams {
     /// The point-load strength of a fragment of size `d` [N].
     pub fn fragment_strength_n(&self, d: f64) -> f64 {
-        self.point_load_index_pa * (d / REFERENCE_DIAMETER_M).powf(-0.45) * d * d
+        self.point_load_index_pa * math::powf(d / REFERENCE_DIAMETER_M, -0.45) * d * d
     }
 
     /// Checks every field; `prefix` is the dotted path (e.g. `pile.jam`).
@@ -78,13 +79,13 @@ impl Jams {
     }
 
     fn gap(&mut self, p: &JamParams) -> f64 {
-        -p.spacing_m * (1.0 - self.rng.uniform()).ln()
+        -p.spacing_m * math::ln(1.0 - self.rng.uniform())
     }
 
     /// The jam's resistance to curl at the lip now [N] (0 without one).
     #[inline]
     pub fn resistance_n(&self, p: &JamParams) -> f64 {
-        if self.strength_n > 0.0 { self.strength_n * (-self.age_s / p.creep_time_s).exp() } else { 0.0 }
+        if self.strength_n > 0.0 { self.strength_n * math::exp(-self.age_s / p.creep_time_s) } else { 0.0 }
     }
 
     /// Advances over one step in the material: the lip's path reached `path_m`, it
@@ -99,7 +100,7 @@ impl Jams {
             }
         } else if path_m >= self.next_site_m {
             let sd = p.strength_log_sd;
-            self.strength_n = p.fragment_strength_n(fragment_m) * (sd * self.rng.normal() - 0.5 * sd * sd).exp();
+            self.strength_n = p.fragment_strength_n(fragment_m) * math::exp(sd * self.rng.normal() - 0.5 * sd * sd);
             self.age_s = 0.0;
             self.curled_m = 0.0;
         }

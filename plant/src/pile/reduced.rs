@@ -11,6 +11,7 @@
 //! the lip meets them and add their solid mass when they are scooped up; with
 //! `PileParams::jam`, fragments that jam the curl (`jam.rs`).
 
+use crate::math;
 use std::sync::Arc;
 
 use nalgebra::Vector2;
@@ -55,7 +56,7 @@ impl ReducedPile {
     /// A pile for these parameters, drawn from `seed`.
     pub fn new(params: Arc<PileParams>, seed: u64, sample_volume_m3: f64) -> Self {
         let mut pile = ReducedPile {
-            face_slope: params.face_angle_rad.tan(),
+            face_slope: math::tan(params.face_angle_rad),
             fluctuation_sd: params.fluctuation_log_sd,
             params,
             rock_density: 0.0,
@@ -96,7 +97,7 @@ impl ReducedPile {
         let i = (i as usize) % NOISE_NODES;
         let n = self.noise[i] * (1.0 - frac) + self.noise[(i + 1) % NOISE_NODES] * frac;
         let sd = self.fluctuation_sd;
-        (sd * n - 0.5 * sd * sd).exp()
+        math::exp(sd * n - 0.5 * sd * sd)
     }
 
     #[inline]
@@ -177,7 +178,7 @@ impl Pile for ReducedPile {
         let packing = if self.settled { 1.0 } else { p.unsettled_density_factor };
         self.bulk_density = self.rock_density * (1.0 - p.porosity) * packing;
         let log_sd = h * p.cohesion_log_sd;
-        let cohesion = (log_sd * rng.normal() - 0.5 * log_sd * log_sd).exp();
+        let cohesion = math::exp(log_sd * rng.normal() - 0.5 * log_sd * log_sd);
         self.factor = variation.resistance_scale * cohesion * if self.settled { p.settled_factor } else { 1.0 };
         for v in &mut self.noise {
             *v = rng.normal();
@@ -185,7 +186,7 @@ impl Pile for ReducedPile {
         self.fluctuation_sd = h * p.fluctuation_log_sd;
         // This episode's face, from its own stream.
         let face = p.face_angle_rad + variation.face * p.face_angle_sd_rad * Rng::stream(seed, streams::FACE_ANGLE).normal();
-        self.face_slope = face.clamp(0.1, 1.2).tan();
+        self.face_slope = math::tan(face.clamp(0.1, 1.2));
         // Oversize fragments hide inside the part of the pile a bucket reaches.
         self.oversize_count = (rng.poisson(h * p.oversize_mean_count) as usize).min(MAX_OVERSIZE);
         let toe_to_top = p.height_m / self.face_slope;

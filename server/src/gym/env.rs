@@ -136,6 +136,8 @@ impl Env {
         // Domain randomisation, each from its own stream of the episode seed.
         let (initial, variation) = cfg.randomisation.draw(seed, &cfg.plant.initial);
         self.sim.reset_varied(seed, &initial, &variation);
+        // A baseline's own draws (the operator's) under the plant's math.
+        let _math = cfg.plant.math.select();
         self.baseline_state = self.baseline.reset(seed);
         self.watch = match cfg.task {
             Task::Dig => None,
