@@ -7,6 +7,7 @@
 //! dt_s = 0.002                     # optional (default: see `default_dt`)
 //! free_air_steps = 4               # optional (default 1: see `PlantParams::free_air_steps`)
 //! pressure_solve = "newton"        # optional: "bracketed" (default) or "newton" (`PressureSolve`)
+//! math = "portable"                # optional: "platform" (default) or "portable" (`MathLib`)
 //! pile_model = "rocks"             # optional: "reduced" (default), "rocks" or "multiscale"
 //! [rocks]                          # optional: how the rock pile is built (`RockParams`)
 //! families = 1
@@ -24,6 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ConfigError, ParamError};
 use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
+use crate::math::MathLib;
 use crate::pile::{PILE_PRESETS, PileModel, PileParams, pile_preset};
 use crate::plant_params::{InitialParams, PlantParams};
 use crate::supply::PressureSolve;
@@ -48,6 +50,8 @@ pub struct PlantConfig {
     pub free_air_steps: Option<usize>,
     /// How the supply finds its pressure: "bracketed" (default) or "newton".
     pub pressure_solve: Option<String>,
+    /// Whose transcendental functions: "platform" (default) or "portable".
+    pub math: Option<String>,
     /// Pile model: "reduced" (default), "rocks" (rigid fragments in rapier3d) or
     /// "multiscale" (a continuum with rigid fragments).
     pub pile_model: Option<String>,
@@ -105,6 +109,9 @@ impl PlantConfig {
         }
         if let Some(name) = self.pressure_solve.as_deref() {
             params.pressure_solve = by_name("pressure_solve", name, PressureSolve::from_name, &PressureSolve::NAMES)?;
+        }
+        if let Some(name) = self.math.as_deref() {
+            params.math = by_name("math", name, MathLib::from_name, &MathLib::NAMES)?;
         }
         if let Some(name) = self.pile_model.as_deref() {
             params.pile_model = by_name("pile_model", name, PileModel::from_name, &PileModel::NAMES)?;
@@ -232,6 +239,10 @@ mod tests {
         let err =
             PlantConfig::from_toml_str(&format!("{base}pressure_solve = \"secant\"\n")).unwrap().into_params().unwrap_err().to_string();
         assert!(err.contains("pressure_solve") && err.contains("\"secant\"") && err.contains("bracketed, newton"), "{err}");
+        let p = PlantConfig::from_toml_str(&format!("{base}math = \"portable\"\n")).unwrap().into_params().unwrap();
+        assert_eq!(p.math, MathLib::Portable);
+        let err = PlantConfig::from_toml_str(&format!("{base}math = \"fast\"\n")).unwrap().into_params().unwrap_err().to_string();
+        assert!(err.contains("math") && err.contains("\"fast\"") && err.contains("platform, portable"), "{err}");
     }
 
     #[test]

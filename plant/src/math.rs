@@ -30,6 +30,18 @@ impl MathLib {
         *self == MathLib::Platform
     }
 
+    /// Names in plant TOMLs, in variant order.
+    pub const NAMES: [&'static str; 2] = ["platform", "portable"];
+
+    /// The choice a name gives, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "platform" => Some(MathLib::Platform),
+            "portable" => Some(MathLib::Portable),
+            _ => None,
+        }
+    }
+
     /// Makes this the thread's choice until the returned scope drops.
     #[inline]
     pub fn select(self) -> MathScope {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 mod common;
 use common::{body_params, displacements};
 use loader_gym_plant::pile::{CoarseSolver, Coupling, Pile, Sweep};
-use loader_gym_plant::{Command, Gear, MultiscalePile, PileModel, Plant, PlantParams};
+use loader_gym_plant::{Command, Gear, JamParams, MultiscalePile, PileModel, PileParams, Plant, PlantParams};
 use nalgebra::Vector2;
 
 const PILES: [(&str, &str); 2] = [("st14", "drift165_granite"), ("r520s", "queens_limestone")];
@@ -242,4 +242,53 @@ fn a_sphere_layer_bucket_driven_far_from_the_pile_touches_nothing() {
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
         assert_eq!(w.force.norm(), 0.0, "lip at {lip:?}: {w:?}");
     }
+}
+
+/// The continuum's laws are the reduced pile's, jams included: ploughing the same
+/// path, a pile with jams resists the curl by a fragment's strength more once the
+/// lip reaches the first site, and exactly as much before.
+#[test]
+fn the_continuum_jams_the_curl_as_the_reduced_pile_does() {
+    let p = params("r520s", "queens_limestone", CoarseSolver::Spheres);
+    let shape = p.rock_bucket();
+    // A jam every 5 cm that neither weakens nor clears: the first site holds on.
+    let jam = JamParams { spacing_m: 0.05, point_load_index_pa: 4e6, strength_log_sd: 0.0, creep_time_s: 600.0, release_sizes: 10.0 };
+    let curl = |jam: Option<JamParams>| {
+        let pile_params = PileParams { jam, ..p.pile.clone() };
+        let mut pile = MultiscalePile::new(
+            Arc::new(pile_params),
+            Arc::new(p.rocks.clone()),
+            Arc::new(p.multiscale.clone()),
+            shape,
+            p.rocks.physics_dt_s,
+            1,
+            p.machine.bucket.heaped_volume_m3,
+        );
+        let dt = 0.002;
+        (0..1000)
+            .map(|i| {
+                let x = |k: usize| -0.5 + 0.5 * dt * k as f64;
+                pile.capture(&Sweep {
+                    lip_from: Vector2::new(x(i), 0.1),
+                    lip_to: Vector2::new(x(i + 1), 0.1),
+                    floor_dir: Vector2::new(1.0, 0.0),
+                    floor_dir_from: Vector2::new(1.0, 0.0),
+                    curl_arc_m: 0.0,
+                    width_m: shape.width_m,
+                    opening_height_m: shape.height_m,
+                    room_m3: 0.0,
+                    dt_s: dt,
+                });
+                match pile.engagement(Vector2::new(x(i + 1), 0.1), shape.width_m).coupling {
+                    Coupling::Combined(l, _) => l.curl_resistance_n,
+                    _ => panic!("the multiscale pile couples laws and a measured reaction"),
+                }
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (with, without) = (curl(Some(jam)), curl(None));
+    let first = with.iter().zip(&without).position(|(a, b)| a != b).expect("the lip met a jam");
+    assert!(without[..first].iter().any(|r| *r > 0.0), "the lip was in the material before the jam");
+    let strength = jam.fragment_strength_n(0.3 * p.pile.fragment_size_m);
+    assert!(with.iter().zip(&without).skip(first).all(|(a, b)| a - b > strength), "a jam adds at least a small fragment's strength");
 }

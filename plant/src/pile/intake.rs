@@ -32,24 +32,28 @@ impl Intake {
         *self == Intake::LipArc
     }
 
-    /// Volume that crosses the opening's lowest `h` metres over the step and stays,
-    /// `efficiency` of it [m^3] (the published rule's arithmetic, to the bit).
+    /// How far the opening's lowest `h` metres moved into the material over the step,
+    /// on average over them [m].
     #[inline]
-    pub fn volume_m3(self, sweep: &Sweep, h: f64, efficiency: f64) -> f64 {
+    pub fn advance_m(self, sweep: &Sweep, h: f64) -> f64 {
         let moved = sweep.lip_to - sweep.lip_from;
         match self {
-            Intake::LipArc => {
-                let advance = moved.dot(&sweep.floor_dir).max(0.0) + sweep.curl_arc_m;
-                efficiency * sweep.width_m * h * advance
-            }
+            Intake::LipArc => moved.dot(&sweep.floor_dir).max(0.0) + sweep.curl_arc_m,
             Intake::Sweep => {
                 let n = sweep.floor_dir;
                 let across = |f: Vector2<f64>| Vector2::new(-f.y, f.x);
                 let at_lip = moved.dot(&n);
                 let at_top = (moved + h * (across(sweep.floor_dir) - across(sweep.floor_dir_from))).dot(&n);
-                efficiency * sweep.width_m * h * positive_mean(at_lip, at_top)
+                positive_mean(at_lip, at_top)
             }
         }
+    }
+
+    /// Volume that crosses the opening's lowest `h` metres over the step and stays,
+    /// `efficiency` of it [m^3] (the published rule's arithmetic, to the bit).
+    #[inline]
+    pub fn volume_m3(self, sweep: &Sweep, h: f64, efficiency: f64) -> f64 {
+        efficiency * sweep.width_m * h * self.advance_m(sweep, h)
     }
 }
 

@@ -151,10 +151,17 @@ impl ReducedPile {
         }
     }
 
-    /// Advances the distance the lip has travelled through the material, along which
-    /// the resistance fluctuates [m].
-    pub(crate) fn advance_path(&mut self, distance_m: f64) {
-        self.path_m += distance_m;
+    /// The lip's step `sweep` through the material (`inside`) or outside it: the path
+    /// along which the resistance fluctuates and the jams sit, and the jams.
+    pub(crate) fn advance(&mut self, sweep: &Sweep, inside: bool) {
+        if inside {
+            self.path_m += (sweep.lip_to - sweep.lip_from).norm() + sweep.curl_arc_m;
+            if let Some(j) = &self.params.jam {
+                self.jams.advance(j, self.path_m, sweep.curl_arc_m, sweep.dt_s, self.fragment_size);
+            }
+        } else if let Some(j) = &self.params.jam {
+            self.jams.leave(j, self.path_m);
+        }
     }
 }
 
@@ -213,17 +220,11 @@ impl Pile for ReducedPile {
         let lip = sweep.lip_to;
         let depth = self.surface(lip.x) - lip.y;
         let face_x = lip.y.max(0.0) / self.face_slope;
-        let moved = sweep.lip_to - sweep.lip_from;
         if depth <= 0.0 || lip.x <= face_x {
-            if let Some(j) = &self.params.jam {
-                self.jams.leave(j, self.path_m);
-            }
+            self.advance(sweep, false);
             return Capture::default();
         }
-        self.path_m += moved.norm() + sweep.curl_arc_m;
-        if let Some(j) = &self.params.jam {
-            self.jams.advance(j, self.path_m, sweep.curl_arc_m, sweep.dt_s, self.fragment_size);
-        }
+        self.advance(sweep, true);
         if sweep.room_m3 <= 0.0 {
             return Capture::default();
         }

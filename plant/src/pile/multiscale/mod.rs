@@ -231,10 +231,9 @@ impl MultiscalePile {
         let (lip, dir) = (sweep.lip_to, sweep.floor_dir);
         let heel = lip - dir * self.shape.floor_length_m;
         let half = 0.5 * self.shape.width_m;
-        // The opening sweeps through the material ahead of the lip as the lip advances
-        // along the floor and as it curls up.
-        let moved = sweep.lip_to - sweep.lip_from;
-        let advance = moved.dot(&dir).max(0.0) + sweep.curl_arc_m;
+        // The opening sweeps through the material ahead of the lip by the pile's intake
+        // rule (`intake.rs`), as the reduced pile's does.
+        let advance = self.laws.params().intake.advance_m(sweep, sweep.opening_height_m);
         let fraction = advance / self.continuum.cell_m();
         let taken = self.continuum.scoop(lip.x, lip.y, sweep.opening_height_m, half, fraction, sweep.room_m3);
         let (lo, hi) = (lip.x.min(heel.x) - RELAX_REACH_M, lip.x.max(heel.x) + RELAX_REACH_M);
@@ -327,9 +326,7 @@ impl Pile for MultiscalePile {
             self.placed = true;
         }
         let (depth, penetration) = self.cut(sweep.lip_to, sweep.width_m);
-        if depth > 0.0 && penetration > 0.0 {
-            self.laws.advance_path((sweep.lip_to - sweep.lip_from).norm() + sweep.curl_arc_m);
-        }
+        self.laws.advance(sweep, depth > 0.0 && penetration > 0.0);
         let taken = self.dig_continuum(sweep);
         self.continuum_in_m3 += taken;
         let before = self.held;
