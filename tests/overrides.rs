@@ -46,6 +46,7 @@ async fn revisions_and_overrides_are_checked_by_field_and_the_spec_says_what_an_
         (o(|o| o.pressure_solve = Some("secant".into())), "pressure_solve", "= \"secant\": allowed bracketed, newton"),
         (o(|o| o.observation_scaling = Some("minmax".into())), "observation_scaling", "= \"minmax\": allowed raw, scaled"),
         (o(|o| o.alc_pose_timeout_s = Some(0.5)), "alc_pose_timeout_s", "= 0.5: allowed [1, 600]"),
+        (o(|o| o.alc_dig_timeout_s = Some(601.0)), "alc_dig_timeout_s", "= 601: allowed [1, 600]"),
         (o(|o| o.free_air_steps = Some(3)), "free_air_steps", "= 3: allowed [0, 2] (0 for 1)"),
         (o(|o| o.physics_step_s = Some(0.02)), "physics_step_s", "= 0.02: allowed 0 (the machine's default, 0.002 s) or [0.0005, 0.005]"),
     ] {
@@ -84,6 +85,11 @@ async fn an_override_reaches_the_plant_and_one_equal_to_the_revisions_value_chan
     assert_ne!((&latest.0, latest.2.to_bits()), (&bracketed.0, bracketed.2.to_bits()), "the pressure search's override changed no bit");
     let fine = baseline_dig(&mut c, r520s(0, RevisionOverrides { physics_step_s: Some(0.002), ..none() }), 3).await;
     assert_ne!(latest.0, fine.0, "the physics step's override changed no bit");
+    // The ALC's dig timeout: the preset's own 40 s changes no bit; 1 s gives up.
+    let own = baseline_dig(&mut c, r520s(0, RevisionOverrides { alc_dig_timeout_s: Some(40.0), ..none() }), 3).await;
+    assert_eq!(latest, own, "the R520S Case 2 preset's own dig timeout changed the dig");
+    let short = baseline_dig(&mut c, r520s(0, RevisionOverrides { alc_dig_timeout_s: Some(1.0), ..none() }), 3).await;
+    assert!(short.1.contains("dig timed out"), "a 1 s dig timeout: {:?} {} kg", short.1, short.2);
     for (what, d) in [("latest", &latest), ("bracketed", &bracketed), ("2 ms", &fine)] {
         assert!(d.1.is_empty() && d.2 > 100.0, "{what}: the ALC's dig failed or weighed nothing: {:?} {} kg", d.1, d.2);
     }
@@ -128,6 +134,12 @@ async fn evaluate_runs_the_latest_revisions_plant_unless_asked_and_refuses_env_k
     };
     let e = c.evaluate(env_knob).await.unwrap_err();
     assert_invalid(&e, "overrides.alc_pose_timeout_s: an env knob; allowed here only free_air_steps, pressure_solve, physics_step_s");
+    let dig_knob = pb::EvaluateRequest {
+        overrides: Some(RevisionOverrides { alc_dig_timeout_s: Some(90.0), ..Default::default() }),
+        ..r520s_case2_evaluation()
+    };
+    let e = c.evaluate(dig_knob).await.unwrap_err();
+    assert_invalid(&e, "overrides.alc_dig_timeout_s: an env knob; allowed here only free_air_steps, pressure_solve, physics_step_s");
     let e = c.evaluate(pb::EvaluateRequest { revision: 99, ..r520s_case2_evaluation() }).await.unwrap_err();
     assert_eq!(bad_request_field(&e), "revision");
 }

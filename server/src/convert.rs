@@ -98,6 +98,7 @@ impl From<pb::RevisionOverrides> for Overrides {
             observation_scaling: o.observation_scaling,
             payload_reward_as_captured: o.payload_reward_as_captured,
             alc_pose_timeout_s: o.alc_pose_timeout_s,
+            alc_dig_timeout_s: o.alc_dig_timeout_s,
             free_air_steps: o.free_air_steps,
             pressure_solve: o.pressure_solve,
             physics_step_s: o.physics_step_s,

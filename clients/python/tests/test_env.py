@@ -241,6 +241,16 @@ def test_overrides_are_keywords_checked_by_field_and_named_in_the_spec(address):
     env = LoaderGymEnv("r520s", address=address, pressure_solve="bracketed")
     assert (env.spec_pb.revision, list(env.spec_pb.overrides)) == (loader_gym.REVISION, ["pressure_solve"])
     env.close()
+    # The ALC's dig timeout: following the baseline with 1 s to dig, the dig times out.
+    env = LoaderGymEnv("r520s", address=address, alc_dig_timeout_s=1.0)
+    assert list(env.spec_pb.overrides) == ["alc_dig_timeout_s"]
+    _, info = env.reset(seed=3)
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.asarray(info["baseline_action"], dtype=np.float32))
+        done = terminated or truncated
+    assert "dig timed out" in info["failure"], info["failure"]
+    env.close()
     for make in (LoaderGymEnv, lambda *a, **kw: loader_gym.LoaderGymVectorEnv(2, *a, **kw)):
         with pytest.raises(LoaderGymError, match='config.overrides.pressure_solve = "secant": allowed bracketed, newton'):
             make("r520s", address=address, pressure_solve="secant")
@@ -248,6 +258,8 @@ def test_overrides_are_keywords_checked_by_field_and_named_in_the_spec(address):
             make("r520s", address=address, physics_step_s=0.05)
         with pytest.raises(LoaderGymError, match=r"config.overrides.free_air_steps = 4: allowed \[0, 2\]"):
             make("r520s", address=address, free_air_steps=4)
+        with pytest.raises(LoaderGymError, match=r"config.overrides.alc_dig_timeout_s = 0.5: allowed \[1, 600\]"):
+            make("r520s", address=address, alc_dig_timeout_s=0.5)
         with pytest.raises(LoaderGymError, match=r"config.revision = 99: allowed 0 \(the latest"):
             make("st14", address=address, revision=99)
     # Evaluate runs a policy preset: the env's knobs are refused before any call.

@@ -14,7 +14,7 @@ use crate::pb::{AutoresetMode, EnvConfig, RevisionOverrides};
 /// String settings, as the `EnvConfig` field of the same name.
 const STRINGS: [&str; 7] = ["machine", "pile", "task", "pile_model", "observation_scaling", "baseline_policy", "pressure_solve"];
 /// Number settings [SI units, as the field].
-const NUMBERS: [&str; 4] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s", "physics_step_s"];
+const NUMBERS: [&str; 5] = ["control_period_s", "episode_time_limit_s", "alc_pose_timeout_s", "alc_dig_timeout_s", "physics_step_s"];
 /// Whole-number settings.
 const COUNTS: [&str; 2] = ["revision", "free_air_steps"];
 /// Bool settings.
@@ -45,6 +45,7 @@ pub fn world_config(settings: &HashMap<String, Tensor>) -> Result<EnvConfig, Str
             "control_period_s" => c.control_period_s = number_setting(&what, t)?,
             "episode_time_limit_s" => c.episode_time_limit_s = number_setting(&what, t)?,
             "alc_pose_timeout_s" => o.alc_pose_timeout_s = Some(number_setting(&what, t)?),
+            "alc_dig_timeout_s" => o.alc_dig_timeout_s = Some(number_setting(&what, t)?),
             "physics_step_s" => o.physics_step_s = Some(number_setting(&what, t)?),
             "revision" => c.revision = count_setting(&what, t)?,
             "free_air_steps" => o.free_air_steps = Some(count_setting(&what, t)?),

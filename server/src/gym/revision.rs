@@ -21,6 +21,9 @@ pub struct Knobs {
     pub payload_reward_as_captured: bool,
     /// The env's ALC's time to reach a pose (driver and baseline) [s].
     pub alc_pose_timeout_s: f64,
+    /// The env's ALC's time for a dig, entry to breakout (driver and baseline) [s];
+    /// None for each policy preset's own.
+    pub alc_dig_timeout_s: Option<f64>,
     /// Physics steps integrated as one while nothing touches the bucket (1: every step).
     pub free_air_steps: u32,
     /// How the supply finds its pressure.
@@ -64,6 +67,7 @@ const R1: Knobs = Knobs {
     scaled_observations: false,
     payload_reward_as_captured: false,
     alc_pose_timeout_s: 15.0,
+    alc_dig_timeout_s: None,
     free_air_steps: 1,
     pressure_solve: PressureSolve::Bracketed,
     physics_step_s: None,
@@ -141,6 +145,8 @@ pub struct Overrides {
     pub payload_reward_as_captured: Option<bool>,
     /// The ALC's pose timeout [s], 1 to 600.
     pub alc_pose_timeout_s: Option<f64>,
+    /// The ALC's dig timeout [s], 1 to 600.
+    pub alc_dig_timeout_s: Option<f64>,
     /// Free-air steps, 0 or 1 for every step, up to the machine's limit.
     pub free_air_steps: Option<u32>,
     /// "bracketed" or "newton".
@@ -156,6 +162,7 @@ impl Overrides {
             ("observation_scaling", self.observation_scaling.is_some()),
             ("payload_reward_as_captured", self.payload_reward_as_captured.is_some()),
             ("alc_pose_timeout_s", self.alc_pose_timeout_s.is_some()),
+            ("alc_dig_timeout_s", self.alc_dig_timeout_s.is_some()),
             ("free_air_steps", self.free_air_steps.is_some()),
             ("pressure_solve", self.pressure_solve.is_some()),
             ("physics_step_s", self.physics_step_s.is_some()),
@@ -166,7 +173,9 @@ impl Overrides {
     /// The first knob set that belongs to an env, not to the plant (what Evaluate,
     /// which runs a policy preset, cannot take).
     pub fn first_env_knob(&self) -> Option<&'static str> {
-        self.names().into_iter().find(|n| matches!(*n, "observation_scaling" | "payload_reward_as_captured" | "alc_pose_timeout_s"))
+        self.names()
+            .into_iter()
+            .find(|n| matches!(*n, "observation_scaling" | "payload_reward_as_captured" | "alc_pose_timeout_s" | "alc_dig_timeout_s"))
     }
 
     /// `knobs` with these set over them; errors name `prefix.field` and the allowed
@@ -192,6 +201,13 @@ impl Overrides {
                 return Err(GymError::invalid(&f, format!("{f} = {t}: allowed [1, 600]")));
             }
             knobs.alc_pose_timeout_s = t;
+        }
+        if let Some(t) = self.alc_dig_timeout_s {
+            let f = format!("{prefix}.alc_dig_timeout_s");
+            if !(t.is_finite() && (1.0..=600.0).contains(&t)) {
+                return Err(GymError::invalid(&f, format!("{f} = {t}: allowed [1, 600]")));
+            }
+            knobs.alc_dig_timeout_s = Some(t);
         }
         if let Some(n) = self.free_air_steps {
             knobs.free_air_steps = n.max(1);
@@ -244,5 +260,13 @@ mod tests {
         assert_eq!(bad.field(), Some("config.overrides.observation_scaling"));
         let bad = Overrides { alc_pose_timeout_s: Some(f64::NAN), ..Default::default() }.apply("o", R5).unwrap_err();
         assert!(bad.to_string().contains("o.alc_pose_timeout_s = NaN: allowed [1, 600]"), "{bad}");
+        let dig = Overrides { alc_dig_timeout_s: Some(90.0), ..Default::default() };
+        assert_eq!((dig.names(), dig.first_env_knob()), (vec!["alc_dig_timeout_s"], Some("alc_dig_timeout_s")));
+        assert_eq!(dig.apply("o", R5).unwrap().alc_dig_timeout_s, Some(90.0));
+        for t in [0.5, 601.0, f64::INFINITY] {
+            let bad = Overrides { alc_dig_timeout_s: Some(t), ..Default::default() }.apply("o", R5).unwrap_err();
+            assert_eq!(bad.field(), Some("o.alc_dig_timeout_s"));
+            assert!(bad.to_string().contains(&format!("o.alc_dig_timeout_s = {t}: allowed [1, 600]")), "{bad}");
+        }
     }
 }

@@ -17,12 +17,13 @@ const FAMILIES: [(&str, PileModel); 6] = [
 
 fn row(machine: &str, pile: PileModel, k: &Knobs) -> String {
     let dt = k.physics_step_s.map_or("machine's own".to_string(), |dt| format!("{} ms", dt * 1e3));
+    let dig = k.alc_dig_timeout_s.map_or("policy's own".to_string(), |t| format!("{t} s"));
     let solve = match k.pressure_solve {
         PressureSolve::Bracketed => "bracketed",
         PressureSolve::Newton => "newton",
     };
     format!(
-        "| {machine} | {} | {} | {} | {} s | {} | {solve} | {dt} |",
+        "| {machine} | {} | {} | {} | {} s | {dig} | {} | {solve} | {dt} |",
         pile.name(),
         if k.scaled_observations { "scaled" } else { "raw" },
         if k.payload_reward_as_captured { "as captured" } else { "at the end" },
@@ -47,8 +48,8 @@ pub fn revisions_markdown() -> String {
     out += &format!("The latest revision is {LATEST_REVISION}.\n");
     for r in REVISIONS.iter().rev() {
         out += &format!("\n## Revision {}\n\n{}\n\n", r.number, r.changes);
-        out += "| machine | pile model | observations | payload reward | ALC pose timeout | free-air steps | pressure search | physics step |\n";
-        out += "|---|---|---|---|---|---|---|---|\n";
+        out += "| machine | pile model | observations | payload reward | ALC pose timeout | ALC dig timeout | free-air steps | pressure search | physics step |\n";
+        out += "|---|---|---|---|---|---|---|---|---|\n";
         for (m, p) in FAMILIES {
             out += &row(m, p, &r.knobs_for(m, p));
             out.push('\n');
