@@ -17,11 +17,11 @@
 //! level; `BucketProfile::rated` finds the top plate's length that gives the
 //! machine's rated heaped capacity, so the geometry and the spec sheet agree.
 
-use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+use crate::math;
 
 /// Slices per section [-]: 1 mm on the R520S's 0.7 m, 3 mm on the ST14's 1.9 m.
 const SLICES: usize = 600;

@@ -6,11 +6,11 @@
 //! hobby-grade servos whose deadband varies from day to day (up to about 0.5 in the
 //! field study), so each episode draws its own deadband around the nominal value.
 
-use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+use crate::math;
 
 /// Parameters of one valve section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -11,12 +11,12 @@
 //! its equivalent single triangle, which keeps the moment arm's order of magnitude and
 //! sign but not its exact variation over the stroke (documented simplification).
 
-use crate::math;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+use crate::math;
 
 /// A cylinder acting across a joint through a triangle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -45,7 +45,7 @@ impl MathLib {
     /// Makes this the thread's choice until the returned scope drops.
     #[inline]
     pub fn select(self) -> MathScope {
-        select(self)
+        MathScope(PORTABLE.with(|p| p.replace(self == MathLib::Portable)))
     }
 }
 
@@ -56,12 +56,6 @@ thread_local! {
 /// The thread's choice while it lives; the one before is restored when it drops.
 #[must_use = "the choice ends when the scope drops"]
 pub struct MathScope(bool);
-
-/// Makes `lib` the thread's choice until the returned guard drops.
-#[inline]
-pub(crate) fn select(lib: MathLib) -> MathScope {
-    MathScope(PORTABLE.with(|p| p.replace(lib == MathLib::Portable)))
-}
 
 impl Drop for MathScope {
     #[inline]
@@ -136,10 +130,10 @@ mod tests {
     fn the_choice_holds_while_selected_and_is_restored_after() {
         assert!(!portable());
         {
-            let _p = select(MathLib::Portable);
+            let _p = MathLib::Portable.select();
             assert!(portable());
             {
-                let _q = select(MathLib::Platform);
+                let _q = MathLib::Platform.select();
                 assert!(!portable());
             }
             assert!(portable());
@@ -152,7 +146,7 @@ mod tests {
         let xs = [-3.7, -0.5, 1e-9, 0.3, 1.0, 2.5, 40.0];
         for x in xs {
             let platform = exp(x);
-            let _p = select(MathLib::Portable);
+            let _p = MathLib::Portable.select();
             assert_eq!(exp(x).to_bits(), libm::exp(x).to_bits());
             assert!((exp(x) - platform).abs() <= 2.0 * f64::EPSILON * platform.abs());
             assert_eq!(sin_cos(x), (libm::sin(x), libm::cos(x)));

@@ -5,7 +5,6 @@
 //! never change; reset rebuilds the state (`state.rs`) from them and a seed, so it is
 //! cheap and deterministic.
 
-use crate::math;
 use std::sync::Arc;
 
 use crate::command::Command;
@@ -39,7 +38,7 @@ impl Plant {
     /// Like `new`, sharing parameters already validated elsewhere or not yet.
     pub fn from_shared(params: Arc<PlantParams>, seed: u64) -> Result<Self, ParamError> {
         params.validate()?;
-        let _math = math::select(params.math);
+        let _math = params.math.select();
         let pile_params = Arc::new(params.pile.clone());
         let pile = match params.pile_model {
             PileModel::Reduced => AnyPile::Reduced(ReducedPile::new(pile_params, seed, params.machine.bucket.heaped_volume_m3)),
@@ -84,7 +83,7 @@ impl Plant {
 
     /// Like `reset_with`, with the pile's parameters scaled for this episode.
     pub fn reset_varied(&mut self, seed: u64, initial: &InitialParams, variation: &Variation) {
-        let _math = math::select(self.params.math);
+        let _math = self.params.math.select();
         self.pile.reset(seed, self.params.machine.bucket.heaped_volume_m3, variation);
         self.state = initial_state(&self.params, initial, &self.pile, seed, variation);
     }
@@ -169,7 +168,7 @@ impl Plant {
                 allowed: "a finite number in (0, 60]".into(),
             }));
         }
-        let _math = math::select(self.params.math);
+        let _math = self.params.math.select();
         let wanted = duration_s + self.state.time_debt;
         let n = (wanted / self.params.dt_s).round().max(0.0) as u64;
         self.state.time_debt = wanted - n as f64 * self.params.dt_s;

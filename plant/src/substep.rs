@@ -7,7 +7,6 @@
 //! valves' openings unchanged) advances only time, the valves and the sensors, and
 //! checks the state's health.
 
-use crate::math;
 use nalgebra::Vector2;
 
 use crate::command::Command;
@@ -19,6 +18,7 @@ use crate::hydraulic_valve::{advance_spool, opening, servo_output};
 use crate::linkage::Pose;
 use crate::loads::{Loads, cylinder_loads};
 use crate::machine::MachineParams;
+use crate::math;
 use crate::pile::{Engagement, FloorParams, Pile, Sweep};
 use crate::plant::Plant;
 use crate::plant_params::PlantParams;

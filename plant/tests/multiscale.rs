@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 mod common;
 use common::{body_params, displacements};
+use loader_gym_plant::pile::rocks::BucketShape;
 use loader_gym_plant::pile::{CoarseSolver, Coupling, Pile, Sweep};
 use loader_gym_plant::{Command, Gear, JamParams, MultiscalePile, PileModel, PileParams, Plant, PlantParams};
 use nalgebra::Vector2;
@@ -24,6 +25,22 @@ fn piles() -> Vec<(CoarseSolver, f64, &'static str, &'static str)> {
     let mut v: Vec<_> = SOLVERS.into_iter().flat_map(|s| PILES.map(|(m, p)| (s, 1.0, m, p))).collect();
     v.push((CoarseSolver::Spheres, 0.34, "st14", "drift165_granite"));
     v
+}
+
+/// A level bucket moved from `from` to `to` over `dt_s` with no room in it, so only
+/// the pile's reaction is at stake.
+fn level(from: Vector2<f64>, to: Vector2<f64>, shape: &BucketShape, dt_s: f64) -> Sweep {
+    Sweep {
+        lip_from: from,
+        lip_to: to,
+        floor_dir: Vector2::new(1.0, 0.0),
+        floor_dir_from: Vector2::new(1.0, 0.0),
+        curl_arc_m: 0.0,
+        width_m: shape.width_m,
+        opening_height_m: shape.height_m,
+        room_m3: 0.0,
+        dt_s,
+    }
 }
 
 fn params(machine: &str, pile: &str, solver: CoarseSolver) -> PlantParams {
@@ -155,17 +172,7 @@ fn boulder_concentrates(solver: CoarseSolver, scale: f64) {
     let mut trace = Vec::new();
     for i in 0..steps {
         let x = |k: usize| -2.0 + 0.5 * dt * k as f64;
-        pile.capture(&Sweep {
-            lip_from: Vector2::new(x(i), z),
-            lip_to: Vector2::new(x(i + 1), z),
-            floor_dir: Vector2::new(1.0, 0.0),
-            floor_dir_from: Vector2::new(1.0, 0.0),
-            curl_arc_m: 0.0,
-            width_m: shape.width_m,
-            opening_height_m: shape.height_m,
-            room_m3: 0.0,
-            dt_s: 0.002,
-        });
+        pile.capture(&level(Vector2::new(x(i), z), Vector2::new(x(i + 1), z), &shape, 0.002));
         let eng = pile.engagement(Vector2::new(x(i + 1), z), shape.width_m);
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
         trace.push((x(i + 1), eng.oversize, w.force.norm()));
@@ -227,17 +234,7 @@ fn a_sphere_layer_bucket_driven_far_from_the_pile_touches_nothing() {
     // A machine reversed 20 km away (and a lip the hydraulics could never give):
     // the plates wait parked, nothing is touched, nothing fails.
     for lip in [Vector2::new(-20_000.0, 1.0), Vector2::new(f64::NAN, 1.0), Vector2::new(-1.0, 0.5)] {
-        pile.capture(&Sweep {
-            lip_from: lip,
-            lip_to: lip,
-            floor_dir: Vector2::new(1.0, 0.0),
-            floor_dir_from: Vector2::new(1.0, 0.0),
-            curl_arc_m: 0.0,
-            width_m: shape.width_m,
-            opening_height_m: shape.height_m,
-            room_m3: 0.0,
-            dt_s: 0.002,
-        });
+        pile.capture(&level(lip, lip, &shape, 0.002));
         let eng = pile.engagement(Vector2::new(-1.0, 0.5), shape.width_m);
         let Coupling::Combined(_, w) = eng.coupling else { panic!("the multiscale pile couples laws and a measured reaction") };
         assert_eq!(w.force.norm(), 0.0, "lip at {lip:?}: {w:?}");
@@ -268,17 +265,7 @@ fn the_continuum_jams_the_curl_as_the_reduced_pile_does() {
         (0..1000)
             .map(|i| {
                 let x = |k: usize| -0.5 + 0.5 * dt * k as f64;
-                pile.capture(&Sweep {
-                    lip_from: Vector2::new(x(i), 0.1),
-                    lip_to: Vector2::new(x(i + 1), 0.1),
-                    floor_dir: Vector2::new(1.0, 0.0),
-                    floor_dir_from: Vector2::new(1.0, 0.0),
-                    curl_arc_m: 0.0,
-                    width_m: shape.width_m,
-                    opening_height_m: shape.height_m,
-                    room_m3: 0.0,
-                    dt_s: dt,
-                });
+                pile.capture(&level(Vector2::new(x(i), 0.1), Vector2::new(x(i + 1), 0.1), &shape, dt));
                 match pile.engagement(Vector2::new(x(i + 1), 0.1), shape.width_m).coupling {
                     Coupling::Combined(l, _) => l.curl_resistance_n,
                     _ => panic!("the multiscale pile couples laws and a measured reaction"),

@@ -43,7 +43,7 @@ impl Intake {
                 let n = sweep.floor_dir;
                 let across = |f: Vector2<f64>| Vector2::new(-f.y, f.x);
                 let at_lip = moved.dot(&n);
-                let at_top = (moved + h * (across(sweep.floor_dir) - across(sweep.floor_dir_from))).dot(&n);
+                let at_top = (moved + h * (across(n) - across(sweep.floor_dir_from))).dot(&n);
                 positive_mean(at_lip, at_top)
             }
         }

@@ -7,11 +7,11 @@
 //! curls on once the jam is weaker than the cylinder; curling a few fragment sizes
 //! past the site clears it. Jams only block the curl: the thrust is not resisted.
 
-use crate::math;
 use serde::{Deserialize, Serialize};
 
 use crate::check;
 use crate::error::ParamError;
+use crate::math;
 use crate::rng::Rng;
 
 /// Diameter of the point-load test's reference core [m] (ISRM 1985).
@@ -54,7 +54,7 @@ impl JamParams {
 
 /// One episode's jams: where the next site is and the one holding the lip, if any.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Jams {
+pub(crate) struct Jams {
     rng: Rng,
     /// Path length at which the lip meets the next site [m].
     next_site_m: f64,
@@ -95,8 +95,7 @@ impl Jams {
             self.age_s += dt_s;
             self.curled_m += curl_m;
             if self.curled_m > p.release_sizes * fragment_m {
-                self.strength_n = 0.0;
-                self.next_site_m = path_m + self.gap(p);
+                self.clear(p, path_m);
             }
         } else if path_m >= self.next_site_m {
             let sd = p.strength_log_sd;
@@ -109,13 +108,19 @@ impl Jams {
     /// The lip left the material: a jam holding it falls away.
     pub fn leave(&mut self, p: &JamParams, path_m: f64) {
         if self.strength_n > 0.0 {
-            self.strength_n = 0.0;
-            self.next_site_m = path_m + self.gap(p);
+            self.clear(p, path_m);
         }
     }
 
+    /// The jam gives way at path `path_m`; the next site lies a gap on.
+    fn clear(&mut self, p: &JamParams, path_m: f64) {
+        self.strength_n = 0.0;
+        self.next_site_m = path_m + self.gap(p);
+    }
+
     /// True while a jam holds the lip.
-    pub fn holding(&self) -> bool {
+    #[cfg(test)]
+    fn holding(&self) -> bool {
         self.strength_n > 0.0
     }
 }

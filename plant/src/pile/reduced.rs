@@ -11,12 +11,12 @@
 //! the lip meets them and add their solid mass when they are scooped up; with
 //! `PileParams::jam`, fragments that jam the curl (`jam.rs`).
 
-use crate::math;
 use std::sync::Arc;
 
 use nalgebra::Vector2;
 
 use super::{Capture, Coupling, Engagement, FloorParams, Jams, Pile, PileParams, ResistanceLaws, Sweep};
+use crate::math;
 use crate::rng::Rng;
 use crate::streams;
 use crate::variation::Variation;
@@ -228,8 +228,8 @@ impl Pile for ReducedPile {
         if sweep.room_m3 <= 0.0 {
             return Capture::default();
         }
-        // Material above the lip, up to the opening, enters as the lip advances along
-        // the bucket floor or sweeps upward by curling.
+        // Material above the lip, up to the opening, enters by the pile's intake rule
+        // (`intake.rs`) as the lip advances and curls.
         let h_cap = depth.min(sweep.opening_height_m);
         let volume = self.params.intake.volume_m3(sweep, h_cap, self.params.fill_efficiency).min(sweep.room_m3);
         let mut mass = volume * self.bulk_density;

@@ -222,12 +222,15 @@ impl GymConfig {
         let knobs = i.overrides.apply("config.overrides", revision.knobs_for(&i.machine, plant.pile_model))?;
         apply_plant_knobs(&mut plant, "config.overrides", &knobs)?;
         let m = plant.machine.clone();
-        let pose_timeout_s = knobs.alc_pose_timeout_s;
+        // The revision's timeouts for the env's ALC, driver and baseline alike.
+        let timeouts = |p: &mut AlcParams| {
+            p.pose_timeout_s = knobs.alc_pose_timeout_s;
+            if let Some(t) = knobs.alc_dig_timeout_s {
+                p.dig_timeout_s = t;
+            }
+        };
         let mut driver = alc_preset(&m, setup.alc).expect("the study's ALC preset exists for its machine");
-        driver.pose_timeout_s = pose_timeout_s;
-        if let Some(t) = knobs.alc_dig_timeout_s {
-            driver.dig_timeout_s = t;
-        }
+        timeouts(&mut driver);
         let baseline_name = if i.baseline_policy.is_empty() { setup.alc.to_string() } else { i.baseline_policy.clone() };
         let mut baseline = alc_preset(&m, &baseline_name).ok_or_else(|| {
             invalid(
@@ -235,10 +238,7 @@ impl GymConfig {
                 format!("config.baseline_policy = {}: allowed {}", echo(&baseline_name), policies_for(&m).join(", ")),
             )
         })?;
-        baseline.pose_timeout_s = pose_timeout_s;
-        if let Some(t) = knobs.alc_dig_timeout_s {
-            baseline.dig_timeout_s = t;
-        }
+        timeouts(&mut baseline);
         let control_period_s = if i.control_period_s == 0.0 { driver.control_period_s } else { i.control_period_s };
         in_range("control_period_s", control_period_s, plant.dt_s, 1.0)?;
         let time_limit_s = if i.episode_time_limit_s == 0.0 { setup.episode_time_limit_s } else { i.episode_time_limit_s };

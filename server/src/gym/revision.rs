@@ -196,18 +196,10 @@ impl Overrides {
             knobs.payload_reward_as_captured = b;
         }
         if let Some(t) = self.alc_pose_timeout_s {
-            let f = format!("{prefix}.alc_pose_timeout_s");
-            if !(t.is_finite() && (1.0..=600.0).contains(&t)) {
-                return Err(GymError::invalid(&f, format!("{f} = {t}: allowed [1, 600]")));
-            }
-            knobs.alc_pose_timeout_s = t;
+            knobs.alc_pose_timeout_s = timeout(prefix, "alc_pose_timeout_s", t)?;
         }
         if let Some(t) = self.alc_dig_timeout_s {
-            let f = format!("{prefix}.alc_dig_timeout_s");
-            if !(t.is_finite() && (1.0..=600.0).contains(&t)) {
-                return Err(GymError::invalid(&f, format!("{f} = {t}: allowed [1, 600]")));
-            }
-            knobs.alc_dig_timeout_s = Some(t);
+            knobs.alc_dig_timeout_s = Some(timeout(prefix, "alc_dig_timeout_s", t)?);
         }
         if let Some(n) = self.free_air_steps {
             knobs.free_air_steps = n.max(1);
@@ -222,6 +214,15 @@ impl Overrides {
         }
         Ok(knobs)
     }
+}
+
+/// An ALC timeout `t` set as `prefix.name`, checked to lie in [1, 600] s.
+fn timeout(prefix: &str, name: &str, t: f64) -> Result<f64, GymError> {
+    let f = format!("{prefix}.{name}");
+    if !(t.is_finite() && (1.0..=600.0).contains(&t)) {
+        return Err(GymError::invalid(&f, format!("{f} = {t}: allowed [1, 600]")));
+    }
+    Ok(t)
 }
 
 #[cfg(test)]
