@@ -243,4 +243,8 @@ impl Policy for Alc {
     fn stuck_loops(&self, s: &AlcState) -> u32 {
         s.stuck_loops
     }
+
+    fn dig_demand(&self, s: &AlcState) -> f64 {
+        s.law.demand
+    }
 }

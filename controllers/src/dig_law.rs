@@ -34,6 +34,10 @@ pub struct DigLawState {
     pub admittance: AdmittanceState,
     /// The operator on this dig (operator law only).
     pub operator: Option<OperatorState>,
+    /// What the law last asked of the bucket, as a share of full valve [-]: the
+    /// admittance law's velocity over its valve's full scale (zero when its error is
+    /// driven to zero), 1 for saturated digging, the operator's valve command.
+    pub demand: f64,
 }
 
 impl DigLawState {
@@ -43,7 +47,7 @@ impl DigLawState {
             DigLaw::Operator(p) => Some(OperatorState::new(p, seed)),
             _ => None,
         };
-        DigLawState { admittance: AdmittanceState::default(), operator }
+        DigLawState { admittance: AdmittanceState::default(), operator, demand: 0.0 }
     }
 
     /// Where this dig's breakout is, from the ALC's breakout extension [m]: the
@@ -68,14 +72,23 @@ impl DigLaw {
 
     /// Bucket valve command for sensed boom force `fs`, `dt` after the previous
     /// call and `since_entry` seconds into the dig.
+    /// Records the law's demand in `state.demand`.
     pub fn command(&self, state: &mut DigLawState, fs: f64, dt: f64, since_entry: f64) -> f64 {
-        match self {
-            DigLaw::Admittance { law, valve } => valve.command(law.velocity(&mut state.admittance, fs, dt)),
-            DigLaw::Saturated => 1.0,
-            DigLaw::Operator(p) => match &mut state.operator {
-                Some(o) => o.command(p, since_entry),
-                None => OperatorState::new(p, 0).command(p, since_entry),
-            },
-        }
+        let (command, demand) = match self {
+            DigLaw::Admittance { law, valve } => {
+                let v = law.velocity(&mut state.admittance, fs, dt);
+                (valve.command(v), v / valve.full_scale_velocity_mps)
+            }
+            DigLaw::Saturated => (1.0, 1.0),
+            DigLaw::Operator(p) => {
+                let u = match &mut state.operator {
+                    Some(o) => o.command(p, since_entry),
+                    None => OperatorState::new(p, 0).command(p, since_entry),
+                };
+                (u, u)
+            }
+        };
+        state.demand = demand;
+        command
     }
 }

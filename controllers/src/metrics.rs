@@ -58,9 +58,12 @@ pub enum Cause {
     ReliefStall,
     /// The bucket stalled against an oversize fragment.
     Oversize,
-    /// The dig law drove its valve command to where the bucket cannot move (the
-    /// admittance error near zero).
+    /// The dig law asked for no curl (its demand under a tenth of full scale most of
+    /// the last seconds): the admittance error driven to zero.
     LawStall,
+    /// The bucket stood still while the law asked it to curl, below every relief and
+    /// clear of oversize: held by the pile against what the valve's opening passes.
+    Held,
     /// The dig outlasted its time limit.
     Timeout,
     /// The boom could not lift the load to the weighing pose.
@@ -78,6 +81,7 @@ impl std::fmt::Display for Cause {
             Cause::ReliefStall => "stalled at the relief",
             Cause::Oversize => "oversize fragment",
             Cause::LawStall => "admittance error driven to zero",
+            Cause::Held => "held below the relief under the law's demand",
             Cause::Timeout => "timeout",
             Cause::LiftCapacity => "lift capacity",
             Cause::PlantEnded => "plant ended",

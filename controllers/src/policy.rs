@@ -94,4 +94,9 @@ pub trait Policy: Send + Sync {
     fn stuck_loops(&self, _state: &Self::State) -> u32 {
         0
     }
+    /// What the dig law last asked of the bucket, as a share of full valve [-]
+    /// (`DigLawState::demand`); 1 for a policy without a dig law.
+    fn dig_demand(&self, _state: &Self::State) -> f64 {
+        1.0
+    }
 }

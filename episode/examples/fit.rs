@@ -5,7 +5,7 @@
 //! its geometric profile (back lean LEAN m, the top plate from the rating); `jam=S`
 //! the pile preset's fragment jams at S times their spacing (then `pile.jam.NAME=V`); `intake=1` the
 //! flux through the moving opening. Prints
-//! each policy's success, failures, td, Wd sensed and true, Md, and the share of
+//! each policy's success, failures by mechanism, td, Wd sensed and true, Md, and the share of
 //! successful digs that ended with the bucket full to what it holds at its pitch.
 //! `cargo run --release -p loader-gym-episode --example fit -- r520s queens_limestone 40 saturated,case1,case2 pile.curl_factor=1.2`
 use std::sync::Arc;
@@ -140,7 +140,7 @@ fn main() {
         let s = Summary::of(&digs);
         let mut fails = std::collections::BTreeMap::<String, usize>::new();
         for d in digs.iter().filter(|d| !d.success()) {
-            *fails.entry(d.outcome.to_string()).or_default() += 1;
+            *fails.entry(d.cause.map_or(d.outcome.to_string(), |c| c.to_string())).or_default() += 1;
         }
         let (u, _) = work_unit(m.sensors.force_scale);
         let ok: Vec<&DigMetrics> = digs.iter().filter(|d| d.success()).collect();

@@ -87,7 +87,7 @@ impl<P: Policy> Simulator<P> {
         let cmd = self.policy.act(&mut self.state, &r);
         let phase = self.policy.phase(&self.state);
         self.work_increment = self.recorder.record(phase, &r, self.plant.truth(), self.policy.saturated(&self.state));
-        self.diagnosis.record(phase, self.plant.truth(), r.time_s);
+        self.diagnosis.record(phase, self.plant.truth(), self.policy.dig_demand(&self.state), r.time_s);
         self.acted = Some(cmd);
         cmd
     }
@@ -169,7 +169,7 @@ impl<P: Policy> Simulator<P> {
 
     /// The physical mechanism of `failure`, now.
     pub fn cause(&self, failure: Failure) -> Cause {
-        self.diagnosis.cause(failure, self.plant.time(), self.policy.stuck_loops(&self.state))
+        self.diagnosis.cause(failure, self.plant.time())
     }
 
     /// The dig's metrics with `outcome`, the policy's weighed payload and the true

@@ -123,7 +123,7 @@ fn r520s_case1_gain_sweep_goes_from_saturated_to_unsaturated() {
 }
 
 #[test]
-fn st14_lower_targets_dig_longer_and_the_lowest_stall() {
+fn st14_lower_targets_dig_longer_and_the_lowest_runs_out_of_time() {
     let by_target: Vec<Vec<DigMetrics>> =
         [11e6, 10e6, 9e6].iter().map(|&t| digs("st14", "drift165_granite", 20, |p| set_target(p, t), "case3")).collect();
     let s: Vec<Summary> = by_target.iter().map(|d| Summary::of(d)).collect();
@@ -133,11 +133,23 @@ fn st14_lower_targets_dig_longer_and_the_lowest_stall() {
     assert!(sat[0] > sat[1] && sat[1] >= sat[2], "saturation falls with the target: {sat:?}");
     assert!(s[0].success_rate >= 0.8, "{:?}", s[0]);
     assert!(s[2].success_rate <= 0.5, "the lowest target should fail often: {:?}", s[2]);
-    let stalls = by_target[2].iter().filter(|m| m.cause == Some(Cause::LawStall)).count();
-    assert!(
-        stalls * 2 > by_target[2].len() - (s[2].success_rate * 20.0).round() as usize,
-        "the lowest target fails by the law's stall: {stalls}"
-    );
+    // Not the field's stall (error driven to zero): the lowest target's digs are slow,
+    // still curling when the 20 s dig timeout ends them, and given 90 s they finish
+    // (#46 item 5: a timeout decides these outcomes on this plant).
+    let failed = by_target[2].iter().filter(|m| !m.success()).count();
+    let timeouts = by_target[2].iter().filter(|m| m.cause == Some(Cause::Timeout)).count();
+    assert!(timeouts * 2 > failed, "the lowest target's failures are timeouts: {timeouts} of {failed}");
+    let long = Summary::of(&digs(
+        "st14",
+        "drift165_granite",
+        20,
+        |p| {
+            set_target(p, 9e6);
+            p.dig_timeout_s = 90.0;
+        },
+        "case3",
+    ));
+    assert!(long.success_rate >= 0.8, "given 90 s the lowest target's digs finish: {:?}", long.success_rate);
 }
 
 #[test]

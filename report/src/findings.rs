@@ -258,6 +258,7 @@ fn st14_target(r: &[ExperimentResult]) -> Option<Finding> {
     // A stall is the admittance error driven to zero, not a timeout.
     let law_stalls = lowest.iter().filter(|d| d.cause == Some(Cause::LawStall)).count();
     let timeouts = lowest.iter().filter(|d| d.cause == Some(Cause::Timeout) || d.outcome == Outcome::TimeLimit).count();
+    let held = lowest.iter().filter(|d| d.cause == Some(Cause::Held)).count();
     let longer = td.windows(2).take(s.len() - 2).all(|w| w[0] < w[1]);
     let less_sat = sat.windows(2).all(|w| w[0] >= w[1]);
     finding(
@@ -265,7 +266,7 @@ fn st14_target(r: &[ExperimentResult]) -> Option<Finding> {
         "field: no magnitudes given; at the lowest target at least half the digs fail by the error driven to zero, not by a timeout",
         (longer && less_sat, law_stalls * 2 >= lowest.len()),
         format!(
-            "{}; lowest target: {law_stalls} of {} stalled with the error near zero, {timeouts} timed out",
+            "{}; lowest target: {law_stalls} of {} stalled with the error near zero, {held} held below the relief under the law's demand, {timeouts} timed out",
             s.iter()
                 .map(|(l, s)| format!(
                     "{l}: td {:.1} s, {:.0} % saturated, {:.0} % ok",
