@@ -32,7 +32,7 @@ pub struct CompareArgs {
     /// Pile preset (default: the machine's field-study pile).
     #[arg(long)]
     pile: Option<String>,
-    /// Side a: a built-in policy (case1, case2, case3, saturated, operator) or a policy TOML file.
+    /// Side a: a built-in policy (case1, case2, case3, saturated, operator, expert) or a policy TOML file.
     #[arg(long)]
     a: String,
     /// Side b: a built-in policy or a policy TOML file.

@@ -32,7 +32,7 @@ pub struct RunArgs {
     /// search) the digs use; 0 for the latest. Ignored with --plant.
     #[arg(long, default_value_t = 0)]
     revision: u32,
-    /// Built-in policy: case1, case2 (R520S), case3 (ST14), saturated, operator
+    /// Built-in policy: case1, case2 (R520S), case3 (ST14), saturated, operator, expert
     /// (default: the machine's field-study ALC, case2 on the R520S, case3 on the ST14).
     #[arg(long)]
     policy: Option<String>,

@@ -160,8 +160,8 @@ impl Policy for Alc {
                     self.fail(s, Failure::DigTimeout, t);
                     return held;
                 }
-                s.bucket_command = p.law.command(&mut s.law, r.boom_force, dt, t - entry);
-                let cmd = Command { bucket: s.bucket_command, ..drive };
+                s.bucket_command = p.law.command(&mut s.law, r, dt, t - entry);
+                let cmd = Command { bucket: s.bucket_command, boom: s.law.boom, ..drive };
                 // Progress: with the stuck loops used up, no progress at all is a stall.
                 if r.bucket_extension_m > s.progress_ref.1 + 0.01 {
                     s.progress_ref = (t, r.bucket_extension_m);

@@ -6,6 +6,7 @@ use loader_gym_plant::{MachineParams, SupplyParams};
 use crate::admittance::AdmittanceLaw;
 use crate::alc_params::{AlcParams, Pose, StuckParams};
 use crate::dig_law::DigLaw;
+use crate::expert::ExpertParams;
 use crate::operator::OperatorParams;
 use crate::pose_control::PoseControl;
 use crate::valve_map::ValveMap;
@@ -18,13 +19,13 @@ use crate::valve_map::ValveMap;
 pub const ENTRY_LIP_M: f64 = 0.02;
 
 /// Names of the built-in policies.
-pub const POLICY_PRESETS: [&str; 5] = ["case1", "case2", "case3", "saturated", "operator"];
+pub const POLICY_PRESETS: [&str; 6] = ["case1", "case2", "case3", "saturated", "operator", "expert"];
 
 /// The built-in policies that exist for a machine: the paper ran Cases 1 and 2 on
 /// the R520S (gains in N) and Case 3 on the ST14 (gains in its vehicle units); the
 /// baselines run on both.
 pub fn policies_for(machine: &MachineParams) -> &'static [&'static str] {
-    if is_surface(machine) { &["case1", "case2", "saturated", "operator"] } else { &["case3", "saturated", "operator"] }
+    if is_surface(machine) { &["case1", "case2", "saturated", "operator", "expert"] } else { &["case3", "saturated", "operator", "expert"] }
 }
 
 /// The one place the presets tell the study's two machine families apart, by their
@@ -110,7 +111,7 @@ fn base(machine: &MachineParams, law: DigLaw) -> AlcParams {
 }
 
 /// A policy preset for a machine, one of `policies_for(machine)`: `case1`, `case2`
-/// (R520S), `case3` (ST14), `saturated`, `operator`.
+/// (R520S), `case3` (ST14), `saturated`, `operator`, `expert`.
 pub fn alc_preset(machine: &MachineParams, name: &str) -> Option<AlcParams> {
     if !policies_for(machine).contains(&name) {
         return None;
@@ -139,12 +140,37 @@ pub fn alc_preset(machine: &MachineParams, name: &str) -> Option<AlcParams> {
             breakout_offset_m: -0.04,
             breakout_sd_m: 0.06,
         }),
+        // Estimates (see `expert`): the operator's rhythm and timing as above; the
+        // duty 40 % at the boom force of a dig going well (the R520S's field peak of
+        // about 100 kN at 50 % brake; the ST14's median peak of 8.6 MN at its force
+        // scale), 10 % with none felt; a 0.5 s lift at 60 % boom valve after 1 s
+        // stopped; a full bucket judged to about a tenth of the last curl.
+        "expert" => DigLaw::Expert(ExpertParams {
+            period_s: 1.5,
+            open_fraction: 0.4,
+            min_open_fraction: 0.1,
+            open_command: 1.0,
+            feel_force: if is_surface(machine) { 100e3 } else { 8.5e6 },
+            feel_lag_s: 0.3,
+            reaction_s: 0.5,
+            run_variation: 0.3,
+            cycle_jitter: 0.15,
+            stop_speed_mps: 0.05,
+            stop_time_s: 1.0,
+            lift_command: 0.6,
+            lift_s: 0.5,
+            breakout_sd_m: if is_surface(machine) { 0.02 } else { 0.04 },
+        }),
         _ => return None,
     };
     let mut p = base(machine, law);
-    if name == "operator" {
+    if name == "operator" || name == "expert" {
         // A person keeps digging past the ALC's give-up time. Estimate.
         p.dig_timeout_s = 60.0;
+    }
+    if name == "expert" {
+        // A person does not shift to neutral and back: they lift (the law's own).
+        p.stuck.max_loops = 0;
     }
     Some(p)
 }

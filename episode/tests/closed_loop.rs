@@ -220,3 +220,14 @@ fn a_low_entry_that_strikes_the_floor_never_triggers_the_controller() {
         assert!(failed * 2 > varied.len(), "{machine}: {failed} of {} failed at entry", varied.len());
     }
 }
+
+#[test]
+fn the_expert_operator_pumps_by_feel_and_finishes_most_digs_on_both_machines() {
+    for (machine, pile) in [("r520s", "queens_limestone"), ("st14", "drift165_granite")] {
+        let s = Summary::of(&digs(machine, pile, 20, |_| {}, "expert"));
+        assert!(s.success_rate >= 2.0 / 3.0, "{machine}: {:?}", s.success_rate);
+        // Bang-bang pumping at a duty set by the force felt: neither always open nor shut.
+        let sat = s.saturation_fraction.mean;
+        assert!(sat > 0.2 && sat < 0.7, "{machine}: valve fully open {:.0} % of the dig", 100.0 * sat);
+    }
+}

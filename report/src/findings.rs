@@ -83,7 +83,7 @@ type Check = fn(&[ExperimentResult]) -> Option<Finding>;
 
 /// Every finding the run's experiments can speak to.
 pub fn findings(results: &[ExperimentResult]) -> Vec<Finding> {
-    let checks: [Check; 15] = [
+    let checks: [Check; 16] = [
         every_policy_fails,
         entry_failures_are_floor_or_spill,
         saturated_spreads,
@@ -98,6 +98,7 @@ pub fn findings(results: &[ExperimentResult]) -> Vec<Finding> {
         st14_target,
         st14_gain,
         st14_operator,
+        st14_expert,
         st14_rock,
     ];
     checks.iter().filter_map(|c| c(results)).collect()
@@ -303,6 +304,22 @@ fn st14_operator(r: &[ExperimentResult]) -> Option<Finding> {
         (direction, om.mean <= 0.95 * am.mean && om.sd >= 1.5 * am.sd),
         format!(
             "operator td {:.1} s, Md {:.0} +- {:.0} kg; ALC td {:.1} s, Md {:.0} +- {:.0} kg",
+            op.dig_time_s.mean, om.mean, om.sd, alc.dig_time_s.mean, am.mean, am.sd
+        ),
+    )
+}
+
+fn st14_expert(r: &[ExperimentResult]) -> Option<Finding> {
+    let op = Summary::of(digs(r, "st14_operator", "expert")?);
+    let alc = Summary::of(digs(r, "st14_operator", "ALC case3")?);
+    let (om, am) = (op.payload_weighed_kg, alc.payload_weighed_kg);
+    let direction = op.dig_time_s.mean > alc.dig_time_s.mean && om.mean < am.mean && om.sd > am.sd;
+    finding(
+        "ST14: the skilled operator was slower, lighter and more variable than the ALC (the expert of the literature: pumps by feel, lifts for traction, breaks out by judgement, no offset from the ALC)",
+        "field: the operator's payload clearly lower and more spread; read as at least 5 % lighter with an sd at least 1.5x the ALC's",
+        (direction, om.mean <= 0.95 * am.mean && om.sd >= 1.5 * am.sd),
+        format!(
+            "expert td {:.1} s, Md {:.0} +- {:.0} kg; ALC td {:.1} s, Md {:.0} +- {:.0} kg",
             op.dig_time_s.mean, om.mean, om.sd, alc.dig_time_s.mean, am.mean, am.sd
         ),
     )

@@ -164,9 +164,13 @@ pub fn study(episodes: u64) -> Study {
             ),
             exp(
                 "st14_operator",
-                "ST14, Drift 165 granite: tuned ALC vs the operator model",
+                "ST14, Drift 165 granite: tuned ALC vs the operator models",
                 "st14",
-                vec![variant("operator", g, preset(&s, "operator")), variant("ALC case3", g, preset(&s, "case3"))],
+                vec![
+                    variant("operator", g, preset(&s, "operator")),
+                    variant("expert", g, preset(&s, "expert")),
+                    variant("ALC case3", g, preset(&s, "case3")),
+                ],
             ),
             exp(
                 "st14_rock",
