@@ -13,11 +13,11 @@ use crate::run::policy_params;
 /// accepts (the other half named by a preset).
 pub fn preset(name: &str) -> Result<()> {
     let cfg = if let Some(m) = machine_preset(name) {
-        PlantConfig { machine_params: Some(m), pile: Some(PILE_PRESETS[0].into()), ..Default::default() }
+        PlantConfig { machine_params: Some(toml::Table::try_from(&m)?), pile: Some(PILE_PRESETS[0].into()), ..Default::default() }
     } else if let Some(p) = pile_preset(name) {
         // The machine the study dug this pile with.
         let machine = StudySetup::of_pile(name).map_or(MACHINE_PRESETS[0], |s| s.machine);
-        PlantConfig { machine: Some(machine.into()), pile_params: Some(p), ..Default::default() }
+        PlantConfig { machine: Some(machine.into()), pile_params: Some(toml::Table::try_from(&p)?), ..Default::default() }
     } else {
         bail!("unknown preset `{name}`: allowed machines {} and piles {}", MACHINE_PRESETS.join(", "), PILE_PRESETS.join(", "));
     };

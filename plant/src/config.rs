@@ -18,15 +18,17 @@
 //! boom_extension_m = 0.2
 //! bucket_extension_m = 0.2
 //! ```
+//! A preset name with a `[machine_params]` or `[pile_params]` table beside it takes
+//! the table's fields over the preset's, nested tables field by field (`[pile_params]
+//! settled_probability = 0.9`, `[pile_params.floor] roughness_sd_m = 0.01`).
 //! `loader-gym preset NAME` prints a preset as a full table to start from.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ConfigError, ParamError};
-use crate::machine::MachineParams;
 use crate::machine_presets::{MACHINE_PRESETS, machine_preset};
 use crate::math::MathLib;
-use crate::pile::{PILE_PRESETS, PileModel, PileParams, pile_preset};
+use crate::pile::{PILE_PRESETS, PileModel, pile_preset};
 use crate::plant_params::{InitialParams, PlantParams};
 use crate::supply::PressureSolve;
 
@@ -36,12 +38,14 @@ use crate::supply::PressureSolve;
 pub struct PlantConfig {
     /// Machine preset name.
     pub machine: Option<String>,
-    /// Full machine parameters (instead of a preset).
-    pub machine_params: Option<MachineParams>,
+    /// Machine parameters: a full table instead of a preset, or, beside a preset
+    /// name, the fields that replace the preset's.
+    pub machine_params: Option<toml::Table>,
     /// Pile preset name.
     pub pile: Option<String>,
-    /// Full pile parameters (instead of a preset).
-    pub pile_params: Option<PileParams>,
+    /// Pile parameters: a full table instead of a preset, or, beside a preset name,
+    /// the fields that replace the preset's.
+    pub pile_params: Option<toml::Table>,
     /// Start of each episode; defaults from `PlantParams::new`.
     pub initial: Option<InitialParams>,
     /// Physics step [s]; default `default_dt` of the machine.
@@ -62,26 +66,34 @@ pub struct PlantConfig {
     pub multiscale: Option<toml::Table>,
 }
 
-fn one_of<T>(
+fn one_of<T: Serialize + serde::de::DeserializeOwned>(
     kind: &'static str,
     name: Option<&str>,
-    params: Option<T>,
+    params: Option<toml::Table>,
     lookup: fn(&str) -> Option<T>,
     allowed: &[&str],
 ) -> Result<T, ConfigError> {
+    let table = format!("{kind}_params");
     match (name, params) {
-        (Some(_), Some(_)) => Err(ParamError {
-            field: kind.to_string(),
-            value: "both a preset name and a parameter table".into(),
-            allowed: format!("either `{kind} = \"NAME\"` or a `[{kind}_params]` table"),
+        (Some(n), fields) => {
+            let preset = lookup(n).ok_or_else(|| ConfigError::UnknownPreset { kind, name: n.to_string(), allowed: allowed.join(", ") })?;
+            match fields {
+                Some(f) => overlay(&table, &preset, f),
+                None => Ok(preset),
+            }
         }
-        .into()),
-        (None, Some(p)) => Ok(p),
-        (Some(n), None) => lookup(n).ok_or_else(|| ConfigError::UnknownPreset { kind, name: n.to_string(), allowed: allowed.join(", ") }),
+        (None, Some(p)) => toml::Value::Table(p).try_into().map_err(|e: toml::de::Error| {
+            ParamError {
+                field: table.clone(),
+                value: e.message().trim().to_string(),
+                allowed: format!("a full table (`loader-gym preset NAME` prints one), or `{kind} = \"NAME\"` beside the fields to change"),
+            }
+            .into()
+        }),
         (None, None) => Err(ParamError {
             field: kind.to_string(),
             value: "missing".into(),
-            allowed: format!("a preset name ({}) or a `[{kind}_params]` table", allowed.join(", ")),
+            allowed: format!("a preset name ({}) or a `[{table}]` table", allowed.join(", ")),
         }
         .into()),
     }
@@ -132,29 +144,16 @@ fn by_name<T>(field: &str, name: &str, from_name: fn(&str) -> Option<T>, names: 
     from_name(name).ok_or_else(|| ParamError { field: field.into(), value: format!("{name:?}"), allowed: names.join(", ") })
 }
 
-/// `base` with the fields of `fields` replaced; an unknown field or a value of the
-/// wrong type is an error naming `<table>.<field>`.
+/// `base` with the fields of `fields` replaced, nested tables field by field; an
+/// unknown field or a value of the wrong type is an error naming `<table>.<field>`.
 fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fields: toml::Table) -> Result<T, ConfigError> {
     let base_table = toml::Table::try_from(base).expect("parameters serialise to a table");
     let mut table = base_table.clone();
     let keys: Vec<String> = fields.keys().cloned().collect();
-    for (key, value) in fields {
-        let Some(slot) = table.get_mut(&key) else {
-            let allowed: Vec<&str> = table.keys().map(String::as_str).collect();
-            return Err(ParamError { field: format!("{name}.{key}"), value: "unknown field".into(), allowed: allowed.join(", ") }.into());
-        };
-        let expected = slot.type_str();
-        if value.type_str() != expected && !(expected == "float" && value.is_integer()) {
-            return Err(ParamError { field: format!("{name}.{key}"), value: value.to_string(), allowed: format!("a {expected}") }.into());
-        }
-        *slot = match value {
-            toml::Value::Integer(i) if expected == "float" => toml::Value::Float(i as f64),
-            v => v,
-        };
-    }
+    merge(name, &mut table, fields)?;
     table.clone().try_into().map_err(|e: toml::de::Error| {
-        // A value of the right type the field still refuses (an unknown variant):
-        // name the first field that alone fails.
+        // A value of the right type the field still refuses (an unknown variant, an
+        // optional table given in part): name the first field that alone fails.
         let key = keys.iter().find(|k| {
             let mut one = base_table.clone();
             one.insert((*k).clone(), table[k.as_str()].clone());
@@ -169,6 +168,34 @@ fn overlay<T: Serialize + serde::de::DeserializeOwned>(name: &str, base: &T, fie
     })
 }
 
+/// Writes `fields` into `table`: a table into a table field by field, any other value
+/// in place of one of the same type. A field `table` does not hold (an optional one
+/// left out when unset, or an unknown one) goes in as it is: the type's
+/// deserialiser then accepts it or names what it expected.
+fn merge(path: &str, table: &mut toml::Table, fields: toml::Table) -> Result<(), ConfigError> {
+    for (key, value) in fields {
+        let here = format!("{path}.{key}");
+        let Some(slot) = table.get_mut(&key) else {
+            table.insert(key, value);
+            continue;
+        };
+        let expected = slot.type_str();
+        match (slot, value) {
+            (toml::Value::Table(inner), toml::Value::Table(v)) => merge(&here, inner, v)?,
+            (slot, value) => {
+                if value.type_str() != expected && !(expected == "float" && value.is_integer()) {
+                    return Err(ParamError { field: here, value: value.to_string(), allowed: format!("a {expected}") }.into());
+                }
+                *slot = match value {
+                    toml::Value::Integer(i) if expected == "float" => toml::Value::Float(i as f64),
+                    v => v,
+                };
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads, resolves and validates a plant TOML file.
 pub fn load_plant_params(path: &std::path::Path) -> Result<PlantParams, ConfigError> {
     let text = crate::text_file::read_text_file(path, crate::text_file::CONFIG_FILE_LIMIT_BYTES)?;
@@ -178,7 +205,8 @@ pub fn load_plant_params(path: &std::path::Path) -> Result<PlantParams, ConfigEr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pile::RockParams;
+    use crate::machine::MachineParams;
+    use crate::pile::{PileParams, RockParams};
 
     #[test]
     fn presets_by_name_resolve() {
@@ -188,13 +216,49 @@ mod tests {
 
     #[test]
     fn a_full_table_round_trips_and_a_bad_value_names_its_field() {
-        let mut cfg = PlantConfig { machine_params: machine_preset("r520s"), pile: Some("queens_limestone".into()), ..Default::default() };
+        let mut m = machine_preset("r520s").unwrap();
+        let table = |m: &MachineParams| Some(toml::Table::try_from(m).unwrap());
+        let cfg = PlantConfig { machine_params: table(&m), pile: Some("queens_limestone".into()), ..Default::default() };
         let text = toml::to_string(&cfg).unwrap();
         let back = PlantConfig::from_toml_str(&text).unwrap();
         assert_eq!(back, cfg);
-        cfg.machine_params.as_mut().unwrap().boom_cylinder.bore_m = -0.1;
+        assert_eq!(back.into_params().unwrap().machine, m);
+        m.boom_cylinder.bore_m = -0.1;
+        let cfg = PlantConfig { machine_params: table(&m), pile: Some("queens_limestone".into()), ..Default::default() };
         let err = cfg.into_params().unwrap_err().to_string();
         assert!(err.contains("machine.boom_cylinder.bore_m") && err.contains("(0, 1]"), "{err}");
+    }
+
+    #[test]
+    fn a_preset_name_beside_a_table_takes_the_tables_fields_and_keeps_the_rest() {
+        let base = "machine = \"r520s\"\npile = \"queens_limestone\"\n";
+        let preset = pile_preset("queens_limestone").unwrap();
+        let text = format!("{base}[pile_params]\nsettled_probability = 0.9\n[pile_params.floor]\nroughness_sd_m = 0.01\n");
+        let p = PlantConfig::from_toml_str(&text).unwrap().into_params().unwrap();
+        assert_eq!(p.pile.settled_probability, 0.9);
+        assert_eq!(p.pile.floor.roughness_sd_m, 0.01);
+        assert_eq!(p.pile.floor.tyre_friction_peak, preset.floor.tyre_friction_peak);
+        assert_eq!(PileParams { settled_probability: 0.9, floor: p.pile.floor.clone(), ..preset.clone() }, p.pile);
+        // An optional field the preset leaves unset, a nested machine field.
+        let text = format!("{base}[pile_params]\nintake = \"sweep\"\n[machine_params.boom_cylinder]\nbore_m = 0.09\n");
+        let p = PlantConfig::from_toml_str(&text).unwrap().into_params().unwrap();
+        assert_eq!(p.pile.intake, crate::pile::Intake::Sweep);
+        assert_eq!(p.machine.boom_cylinder.bore_m, 0.09);
+        // Unknown fields, wrong types and bad values name their field.
+        let bad = |extra: &str| PlantConfig::from_toml_str(&format!("{base}{extra}")).unwrap().into_params().unwrap_err().to_string();
+        let err = bad("[pile_params]\nsettled_probabilty = 0.9\n");
+        assert!(err.contains("pile_params.settled_probabilty") && err.contains("settled_probability"), "{err}");
+        let err = bad("[pile_params.floor]\nroughness_sd_m = \"rough\"\n");
+        assert!(err.contains("pile_params.floor.roughness_sd_m") && err.contains("a float"), "{err}");
+        let err = bad("[pile_params]\nsettled_probability = 1.5\n");
+        assert!(err.contains("pile.settled_probability") && err.contains("[0, 1]"), "{err}");
+        // A table alone must be whole, and says how to give only some fields.
+        let err = PlantConfig::from_toml_str("machine = \"r520s\"\n[pile_params]\nsettled_probability = 0.9\n")
+            .unwrap()
+            .into_params()
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("pile_params") && err.contains("missing field") && err.contains("pile = \"NAME\""), "{err}");
     }
 
     #[test]
