@@ -50,8 +50,8 @@ pub struct CompareArgs {
     /// Report folder.
     #[arg(long, default_value = "reports/compare")]
     out: PathBuf,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     threads: Option<usize>,
     /// The evaluation protocol's version: 2 scores productivity over the cycle, 1
     /// payload per second of dig (kept bit for bit).

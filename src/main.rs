@@ -44,8 +44,8 @@ enum Cmd {
         /// Print the study as TOML and exit.
         #[arg(long)]
         print_config: bool,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (default: all cores).
+        #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
         threads: Option<usize>,
         /// The plant's physics step [s], 0.0005 to 0.005 (overrides the config file's;
         /// default each machine's own: R520S 0.002, ST14 0.005).
@@ -101,15 +101,15 @@ enum Cmd {
         /// The multiscale pile's fragments as a factor on the field's sizes (default 1).
         #[arg(long)]
         body_size_scale: Option<f64>,
-        /// Digs per policy (seeds 1..=N).
-        #[arg(long, default_value_t = 6)]
+        /// Digs per policy (seeds 1..=N), 1 to 10,000.
+        #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(1..=10_000))]
         episodes: u64,
         /// Report folder (the committed reports are in docs/calibration; writing there
         /// replaces them, so say so with --out docs/calibration).
         #[arg(long, default_value = "reports/calibration")]
         out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
+        /// Worker threads, 1 to 1024 (default: all cores).
+        #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
         threads: Option<usize>,
     },
 }

@@ -43,14 +43,14 @@ pub struct RunArgs {
     /// as law.law.kp or stuck.max_loops, or an unambiguous tail of one such as kp.
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
-    /// Digs.
-    #[arg(long, default_value_t = 20)]
+    /// Digs, 1 to 1,000,000.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     episodes: u64,
     /// First seed; dig i uses seed + i.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     threads: Option<usize>,
     /// Write per-dig metrics as CSV here.
     #[arg(long)]

@@ -345,3 +345,18 @@ fn run_uses_the_latest_revision_unless_asked_and_an_unknown_one_is_refused() {
     let (ok, out, _) = loader_gym(&["revisions"]);
     assert!(ok && out.starts_with("# Env revisions") && out.contains("## Revision 1\n"), "{out}");
 }
+
+#[test]
+fn counts_of_zero_are_refused_naming_the_flag_and_its_range() {
+    for (args, flag, range) in [
+        (&["run", "--episodes", "0"][..], "--episodes", "1..=1000000"),
+        (&["run", "--threads", "0", "--episodes", "1"][..], "--threads", "1..=1024"),
+        (&["reproduce", "--threads", "0"][..], "--threads", "1..=1024"),
+        (&["calibrate", "--episodes", "0"][..], "--episodes", "1..=10000"),
+        (&["compare", "--a", "case3", "--b", "saturated", "--threads", "0"][..], "--threads", "1..=1024"),
+    ] {
+        let (ok, _, err) = loader_gym(args);
+        assert!(!ok, "{args:?} must fail");
+        assert!(err.contains(flag) && err.contains(range), "{args:?}: {err}");
+    }
+}

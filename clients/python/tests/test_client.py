@@ -218,3 +218,27 @@ def test_v2_ids_observe_scaled_values_and_v1_raw(address):
     assert early > 1.0, "v2 pays for captured material during the dig"
     v1.close()
     v2.close()
+
+
+def test_pip_install_puts_the_command_on_the_path_and_python_m_runs_it(tmp_path):
+    # The console script beside this venv's python, and `python -m loader_gym`, both
+    # run the packaged binary with their arguments and its exit code.
+    env = {k: v for k, v in tagged_env(uuid.uuid4().hex).items() if k != "LOADER_GYM_BIN"}
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + "/usr/bin:/bin"
+    script = os.path.join(os.path.dirname(sys.executable), "loader-gym")
+    assert os.path.isfile(script), "pip installs a loader-gym command into the venv"
+    for cmd in ([script], [sys.executable, "-m", "loader_gym"]):
+        out = subprocess.run([*cmd, "--help"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0, out.stderr
+        assert "reproduce" in out.stdout and "serve" in out.stdout, out.stdout
+        out = subprocess.run([*cmd, "revisions"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0 and "R520S" in out.stdout, out.stderr
+        out = subprocess.run([*cmd, "run", "--episodes", "0"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+        assert out.returncode != 0 and "episodes" in out.stderr, (out.returncode, out.stderr)
+
+
+def test_the_command_pointed_at_itself_says_so_instead_of_looping(tmp_path):
+    script = os.path.join(os.path.dirname(sys.executable), "loader-gym")
+    env = dict(tagged_env(uuid.uuid4().hex), LOADER_GYM_BIN=script)
+    out = subprocess.run([script, "--help"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and "is a script" in out.stderr, (out.returncode, out.stderr)

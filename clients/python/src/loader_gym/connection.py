@@ -76,6 +76,21 @@ def packaged_binary() -> pathlib.Path:
     return pathlib.Path(__file__).resolve().parent / "bin" / "loader-gym"
 
 
+def _native_on_path():
+    """The first `loader-gym` on the PATH that is the binary, not a script (the
+    package's own console script is one: it would only come back here)."""
+    for d in os.environ.get("PATH", "").split(os.pathsep):
+        candidate = shutil.which("loader-gym", path=d) if d else None
+        if candidate:
+            try:
+                with open(candidate, "rb") as f:
+                    if f.read(2) != b"#!":
+                        return candidate
+            except OSError:
+                continue
+    return None
+
+
 def find_binary() -> str:
     """The `loader-gym` binary: $LOADER_GYM_BIN, the one built into this package,
     the PATH, or a cargo target directory above the working directory or this file."""
@@ -87,7 +102,7 @@ def find_binary() -> str:
     packaged = packaged_binary()
     if packaged.is_file() and os.access(packaged, os.X_OK):
         return str(packaged)
-    on_path = shutil.which("loader-gym")
+    on_path = _native_on_path()
     if on_path:
         return on_path
     for base in [pathlib.Path.cwd(), *pathlib.Path.cwd().parents, pathlib.Path(__file__).resolve().parent, *pathlib.Path(__file__).resolve().parents]:
