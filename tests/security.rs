@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use common::{Bearer, channel, client, eventually, server_info, st14, start, token_client};
+use common::{Bearer, TokenClient, channel, client, eventually, server_info, st14, start, token_client};
 use loader_gym_server::pb::loader_gym_client::LoaderGymClient;
 use loader_gym_server::pb::{self, AutoresetMode};
 use loader_gym_server::{Limits, ServeConfig, TlsFiles, Tokens};
@@ -66,6 +66,30 @@ async fn tokens_name_principals_that_alone_reach_their_handles_within_their_quot
     bob.create_envs(create_req(4)).await.unwrap();
     alice.close(pb::CloseRequest { handle: h }).await.unwrap();
     alice.create_envs(create_req(2)).await.unwrap();
+}
+
+/// #51 item 12: every principal saw the whole server's load and other principals'
+/// envs, handles, sessions and memory in `GetServerInfo`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_principal_sees_its_own_load_and_the_servers_capacity_only() {
+    let s = start(ServeConfig { tokens: Some(tokens()), ..Default::default() }).await;
+    let (mut alice, mut bob) = (token_client(&s, ALICE).await, token_client(&s, BOB).await);
+    let info = |mut c: TokenClient| async move { c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner() };
+    alice.create_envs(create_req(2)).await.unwrap();
+    alice.create_envs(create_req(1)).await.unwrap();
+    bob.create_envs(create_req(1)).await.unwrap();
+    let (_tx, rx) = tokio::sync::mpsc::channel::<pb::SessionRequest>(1);
+    let _session = bob.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+    let eval = pb::EvaluateRequest { machine: "st14".into(), policy: "case3".into(), seed: 1, episodes: 10_000, ..Default::default() };
+    let _evaluate = bob.evaluate(eval).await.unwrap().into_inner();
+    let (a, b) = (info(alice.clone()).await, info(bob.clone()).await);
+    assert_eq!((a.live_envs, a.live_handles, a.sessions, a.running_evaluates), (3, 2, 0, 0), "alice's own");
+    assert_eq!((b.live_envs, b.live_handles, b.sessions, b.running_evaluates), (1, 1, 1, 1), "bob's own");
+    assert!(a.memory_used_bytes > b.memory_used_bytes && b.memory_used_bytes > 0, "{} {}", a.memory_used_bytes, b.memory_used_bytes);
+    // Capacity is the server's; the count of connections (not anyone's) is not shown.
+    assert_eq!((a.max_envs, a.memory_budget_bytes), (b.max_envs, b.memory_budget_bytes));
+    assert_eq!((a.connections, b.connections), (0, 0));
+    assert!(a.max_connections > 0);
 }
 
 struct Pki {

@@ -18,6 +18,7 @@ use crate::convert::{episode, policy_with_overrides};
 use crate::gym::{GymError, echo};
 use crate::limits::Limits;
 use crate::pb;
+use crate::principal::Principal;
 use crate::state::ServerState;
 
 /// The plant, policy and options an Evaluate request asks for.
@@ -74,11 +75,13 @@ pub async fn start(
     state: &Arc<ServerState>,
     limits: &Limits,
     r: pb::EvaluateRequest,
+    principal: Principal,
 ) -> Result<ReceiverStream<Result<pb::EvaluateEpisode, Status>>, Status> {
     let (params, policy, opts) = plan(&r)?;
     // Admission: concurrent Evaluates and their episodes in all.
     let running = state.evaluates.fetch_add(1, Ordering::SeqCst);
-    let guard = EvaluateGuard { state: state.clone(), episodes: r.episodes as u64 };
+    state.count_stream(&principal, false, 1);
+    let guard = EvaluateGuard { state: state.clone(), episodes: r.episodes as u64, principal };
     let booked = state.evaluate_episodes.fetch_add(r.episodes as u64, Ordering::SeqCst);
     if running >= limits.max_evaluates {
         return Err(Status::resource_exhausted(format!(
@@ -144,11 +147,13 @@ fn stream_chunks(
 struct EvaluateGuard {
     state: Arc<ServerState>,
     episodes: u64,
+    principal: Principal,
 }
 
 impl Drop for EvaluateGuard {
     fn drop(&mut self) {
         self.state.evaluates.fetch_sub(1, Ordering::SeqCst);
+        self.state.count_stream(&self.principal, false, -1);
         self.state.evaluate_episodes.fetch_sub(self.episodes, Ordering::SeqCst);
     }
 }

@@ -119,6 +119,13 @@ impl Registry {
         Load { envs: g.envs(), handles: g.handles.len(), bytes: g.bytes() }
     }
 
+    /// Live counts of what `owner` holds now.
+    pub fn load_of(&self, owner: &Principal) -> Load {
+        let g = self.lock();
+        let mine = g.handles.values().filter(|e| &e.owner == owner);
+        Load { envs: g.envs_of(owner), handles: mine.clone().count(), bytes: mine.map(|e| e.bytes).sum() }
+    }
+
     /// Holds `envs` envs of `bytes_per_env` each for `owner`, or says which limit
     /// refuses them.
     pub fn reserve(&self, owner: &Principal, envs: usize, bytes_per_env: u64) -> Result<Reservation<'_>, GymError> {

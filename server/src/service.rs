@@ -9,7 +9,6 @@
 
 use std::pin::Pin;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
 
 use loader_gym_controllers::POLICY_PRESETS;
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS};
@@ -239,7 +238,11 @@ type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send>>;
 impl LoaderGym for Service {
     async fn get_server_info(&self, r: Request<pb::GetServerInfoRequest>) -> Result<Response<pb::ServerInfo>, Status> {
         let l = self.registry.limits();
-        let load = self.registry.load();
+        // A principal sees its own load and the server's capacity, never another's
+        // work (without tokens every caller is the one anonymous principal).
+        let principal = caller_of(&r).principal;
+        let load = self.registry.load_of(&principal);
+        let streams = self.state.streams_of(&principal);
         Ok(Response::new(pb::ServerInfo {
             server_version: env!("CARGO_PKG_VERSION").into(),
             protocol_version: PROTOCOL_VERSION,
@@ -258,13 +261,15 @@ impl LoaderGym for Service {
             memory_used_bytes: load.bytes,
             live_envs: load.envs as u32,
             live_handles: load.handles as u32,
-            sessions: self.state.sessions.load(Ordering::SeqCst) as u32,
-            running_evaluates: self.state.evaluates.load(Ordering::SeqCst) as u32,
+            sessions: streams.sessions as u32,
+            running_evaluates: streams.evaluates as u32,
             draining: self.state.draining(),
-            connections: self.state.connections() as u32,
+            // Connections are counted before any token is read: only a server
+            // without tokens (one principal) says how many are open.
+            connections: if self.state.requires_token { 0 } else { self.state.connections() as u32 },
             max_connections: l.max_connections as u32,
             requires_token: self.state.requires_token,
-            principal: caller_of(&r).principal.0,
+            principal: principal.0,
             features: FEATURES.iter().map(|s| s.to_string()).collect(),
             latest_revision: crate::gym::LATEST_REVISION,
             revisions: crate::gym::REVISIONS.iter().map(|r| pb::RevisionInfo { number: r.number, changes: r.changes.into() }).collect(),
@@ -305,7 +310,8 @@ impl LoaderGym for Service {
 
     async fn evaluate(&self, r: Request<pb::EvaluateRequest>) -> Result<Response<Self::EvaluateStream>, Status> {
         self.admit()?;
-        let stream = crate::evaluate::start(&self.state, self.registry.limits(), r.into_inner()).await?;
+        let principal = caller_of(&r).principal;
+        let stream = crate::evaluate::start(&self.state, self.registry.limits(), r.into_inner(), principal).await?;
         Ok(Response::new(Box::pin(stream)))
     }
 
@@ -315,8 +321,9 @@ impl LoaderGym for Service {
         self.admit()?;
         let caller = caller_of(&r);
         let grace = self.registry.limits().shutdown_grace;
+        let principal = caller.principal.clone();
         let handler = SessionHandler { svc: self.clone(), caller, owned: Vec::new(), steps: AsyncSteps::default() };
-        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), self.state.clone(), grace))))
+        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), self.state.clone(), grace, principal))))
     }
 }
 

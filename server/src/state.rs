@@ -1,15 +1,27 @@
 //! What the server shares between calls: the drain signal, the live counts of
-//! Sessions and Evaluates, the compute slots; and `compute`, which runs env work
+//! Sessions and Evaluates (in all and by principal), the compute slots; and
+//! `compute`, which runs env work
 //! inline when light, else on the blocking pool within the slots, at the compute
 //! threads' niceness, a panic becoming INTERNAL.
 
+use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use tokio::sync::{Semaphore, watch};
 
 use crate::gym::GymError;
+use crate::principal::Principal;
+
+/// A principal's open Sessions (dm_env_rpc streams included) and running Evaluates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Streams {
+    /// Sessions open.
+    pub sessions: usize,
+    /// Evaluates running.
+    pub evaluates: usize,
+}
 
 /// What the server shares between calls: the drain signal and the live counts.
 pub struct ServerState {
@@ -17,6 +29,7 @@ pub struct ServerState {
     pub(crate) sessions: AtomicUsize,
     pub(crate) evaluates: AtomicUsize,
     pub(crate) evaluate_episodes: AtomicU64,
+    streams_by: Mutex<HashMap<Principal, Streams>>,
     pub(crate) compute: Arc<Semaphore>,
     pub(crate) compute_slots: usize,
     pub(crate) compute_nice: i32,
@@ -33,6 +46,7 @@ impl ServerState {
             sessions: AtomicUsize::new(0),
             evaluates: AtomicUsize::new(0),
             evaluate_episodes: AtomicU64::new(0),
+            streams_by: Mutex::new(HashMap::new()),
             compute: Arc::new(Semaphore::new(compute_slots)),
             compute_slots,
             compute_nice: 0,
@@ -66,6 +80,23 @@ impl ServerState {
     /// Sessions and Evaluates open now.
     pub fn streams_open(&self) -> usize {
         self.sessions.load(Ordering::SeqCst) + self.evaluates.load(Ordering::SeqCst)
+    }
+
+    /// Counts a stream of `principal` opening (`by` 1) or ending (`by` -1): a Session
+    /// when `session`, else an Evaluate.
+    pub(crate) fn count_stream(&self, principal: &Principal, session: bool, by: isize) {
+        let mut g = self.streams_by.lock().unwrap_or_else(|p| p.into_inner());
+        let s = g.entry(principal.clone()).or_default();
+        let n = if session { &mut s.sessions } else { &mut s.evaluates };
+        *n = n.saturating_add_signed(by);
+        if *s == Streams::default() {
+            g.remove(principal);
+        }
+    }
+
+    /// The Sessions and Evaluates `principal` has open now.
+    pub fn streams_of(&self, principal: &Principal) -> Streams {
+        self.streams_by.lock().unwrap_or_else(|p| p.into_inner()).get(principal).copied().unwrap_or_default()
     }
 
     /// Whether the server is shutting down.

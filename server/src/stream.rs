@@ -23,6 +23,7 @@ use tokio::time::Instant;
 use tokio_stream::{Stream, StreamExt};
 use tonic::{Status, Streaming};
 
+use crate::principal::Principal;
 use crate::state::ServerState;
 
 /// What a stream does with each request, and at its end.
@@ -40,10 +41,17 @@ pub trait StreamHandler: Send + 'static {
 }
 
 /// The responses of `handler` to `inbound`, as the call's response stream.
-pub fn serve<H: StreamHandler>(handler: H, inbound: Streaming<H::Req>, state: Arc<ServerState>, grace: Duration) -> Served<H> {
+pub fn serve<H: StreamHandler>(
+    handler: H,
+    inbound: Streaming<H::Req>,
+    state: Arc<ServerState>,
+    grace: Duration,
+    principal: Principal,
+) -> Served<H> {
     state.sessions.fetch_add(1, Ordering::SeqCst);
+    state.count_stream(&principal, true, 1);
     let draining = state.draining.clone();
-    let live = Live { handler: Some(handler), inbound, state, draining, grace, deadline: None, done: false };
+    let live = Live { handler: Some(handler), inbound, state, draining, grace, deadline: None, done: false, principal };
     Served { next: Some(Box::pin(next(live))) }
 }
 
@@ -58,6 +66,7 @@ struct Live<H: StreamHandler> {
     /// When a shutdown ends the stream, once it has begun.
     deadline: Option<Instant>,
     done: bool,
+    principal: Principal,
 }
 
 impl<H: StreamHandler> Drop for Live<H> {
@@ -66,6 +75,7 @@ impl<H: StreamHandler> Drop for Live<H> {
             h.end();
         }
         self.state.sessions.fetch_sub(1, Ordering::SeqCst);
+        self.state.count_stream(&self.principal, true, -1);
     }
 }
 

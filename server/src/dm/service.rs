@@ -261,8 +261,9 @@ impl pb::environment_server::Environment for DmEnvRpc {
     async fn process(&self, r: Request<Streaming<pb::EnvironmentRequest>>) -> Result<Response<Self::ProcessStream>, Status> {
         self.svc.admit()?;
         let caller = caller_of(&r);
+        let principal = caller.principal.clone();
         let handler = Process { svc: self.svc.clone(), caller, worlds: HashMap::new(), pending_seeds: HashMap::new(), joined: None };
         let (state, grace) = self.svc.stream_context();
-        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), state, grace))))
+        Ok(Response::new(Box::pin(crate::stream::serve(handler, r.into_inner(), state, grace, principal))))
     }
 }
