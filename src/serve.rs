@@ -267,7 +267,8 @@ pub fn serve(a: ServeArgs) -> Result<()> {
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
         .init();
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(io_threads_of(&s)?).enable_all().build()?;
-    rt.block_on(async move {
+    let grace = config.limits.shutdown_grace;
+    let served = rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind(&addr).await.with_context(|| format!("listening on {addr}"))?;
         let bound = listener.local_addr()?;
         if let Some(why) = exposure(bound, &config, s.insecure) {
@@ -282,10 +283,28 @@ pub fn serve(a: ServeArgs) -> Result<()> {
                 _ = shutdown_signal() => {},
                 _ = crate::lifeline::ended(parent_pid, with_stdin) => {},
             }
+            stop_by(grace + EXIT_AFTER_GRACE);
         };
         loader_gym_server::run(listener, shutdown, config).await?;
         anyhow::Ok(())
-    })
+    });
+    // Env work still running on the blocking pool (a rock pile being built) is not
+    // waited for: the streams it served have ended.
+    rt.shutdown_timeout(Duration::from_millis(200));
+    served
+}
+
+/// How long after the shutdown grace the process exits whatever is still running [s].
+const EXIT_AFTER_GRACE: Duration = Duration::from_secs(4);
+
+/// Ends the process `after` from now unless it has ended by then: a reset or a step
+/// computing on an answering thread cannot hold a shutdown past its bound.
+fn stop_by(after: Duration) {
+    std::thread::spawn(move || {
+        std::thread::sleep(after);
+        tracing::warn!(after_s = after.as_secs_f64(), "work still running after the shutdown grace; exiting");
+        std::process::exit(0);
+    });
 }
 
 #[cfg(test)]

@@ -331,3 +331,46 @@ async fn sigterm_with_streams_open_ends_them_and_exits() {
     assert!(exited, "the server did not exit after SIGTERM: {err}");
     assert!(child.0.try_wait().unwrap().unwrap().success(), "{err}");
 }
+
+/// #51 item 6: with a Session building rock piles the process was alive 600 s after
+/// SIGTERM (grace 3 s). Now it exits within the grace and 5 s, whatever runs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_during_a_rock_pile_build_exits_within_the_grace_and_five_seconds() {
+    let mut child = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_loader-gym"))
+            .args(["serve", "--listen", "127.0.0.1:0", "--shutdown-grace-s", "1"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut line = String::new();
+    BufReader::new(child.0.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let addr = format!("http://{}", line.trim().strip_prefix("listening on ").expect("the address line"));
+    let mut c = LoaderGymClient::new(channel(&addr).await);
+    let (tx, rx) = tokio::sync::mpsc::channel(4);
+    let _session = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
+    // Two R520S rock piles: tens of seconds of building on the compute pool.
+    let rocks = pb::EnvConfig { machine: "r520s".into(), pile_model: "rocks".into(), ..Default::default() };
+    tx.send(pb::SessionRequest {
+        request: Some(pb::session_request::Request::Create(pb::CreateEnvsRequest { config: Some(rocks), num_envs: 2 })),
+    })
+    .await
+    .unwrap();
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    assert!(child.0.try_wait().unwrap().is_none());
+    let sent = std::time::Instant::now();
+    assert!(Command::new("kill").args(["-TERM", &child.0.id().to_string()]).status().unwrap().success());
+    let exited = eventually(Duration::from_secs(30), || {
+        let done = child.0.try_wait().unwrap().is_some();
+        async move { done }
+    })
+    .await;
+    let took = sent.elapsed();
+    let mut err = String::new();
+    if exited {
+        let _ = child.0.stderr.take().unwrap().read_to_string(&mut err);
+    }
+    assert!(exited && took <= Duration::from_secs(6), "exit {:.1} s after SIGTERM (grace 1 s): {err}", took.as_secs_f64());
+    drop(tx);
+}
