@@ -49,6 +49,9 @@ pub struct Settings {
     /// Open client connections [default 256].
     #[arg(long)]
     max_connections: Option<usize>,
+    /// Open client connections from one IP address, at most max_connections [default 128].
+    #[arg(long)]
+    max_connections_per_peer: Option<usize>,
     /// Concurrent calls per connection [default 64].
     #[arg(long)]
     max_streams_per_connection: Option<u32>,
@@ -179,6 +182,12 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
         max_evaluates: usize_count("max_evaluates", s.max_evaluates, d.max_evaluates, 1024)?,
         max_evaluate_episodes: count("max_evaluate_episodes", s.max_evaluate_episodes, d.max_evaluate_episodes, 1 << 32)?,
         max_connections: usize_count("max_connections", s.max_connections, d.max_connections, 1 << 16)?,
+        max_connections_per_peer: usize_count(
+            "max_connections_per_peer",
+            s.max_connections_per_peer,
+            d.max_connections_per_peer.min(s.max_connections.unwrap_or(d.max_connections)),
+            1 << 16,
+        )?,
         max_streams_per_connection: count(
             "max_streams_per_connection",
             s.max_streams_per_connection,
@@ -192,6 +201,9 @@ fn config_of(s: &Settings) -> Result<(String, ServeConfig)> {
         orphan_grace: secs("orphan_grace_s", s.orphan_grace_s, d.orphan_grace, (0.1, 86_400.0))?,
         shutdown_grace: secs("shutdown_grace_s", s.shutdown_grace_s, d.shutdown_grace, (0.1, 3600.0))?,
     };
+    if limits.max_connections_per_peer > limits.max_connections {
+        bail!("max_connections_per_peer = {}: allowed 1 to max_connections ({})", limits.max_connections_per_peer, limits.max_connections);
+    }
     if limits.max_batch > limits.max_envs {
         bail!("max_batch = {}: allowed 1 to max_envs ({})", limits.max_batch, limits.max_envs);
     }
@@ -259,7 +271,7 @@ pub fn serve(a: ServeArgs) -> Result<()> {
         None => Settings::default(),
     };
     let s = merge!(a.flags, file; listen, max_envs, max_batch, max_message_bytes, idle_timeout_s, max_envs_per_client, memory_budget_mb,
-        max_evaluates, max_evaluate_episodes, max_connections, max_streams_per_connection, handshake_timeout_s, keepalive_interval_s,
+        max_evaluates, max_evaluate_episodes, max_connections, max_connections_per_peer, max_streams_per_connection, handshake_timeout_s, keepalive_interval_s,
         keepalive_timeout_s, request_timeout_s, orphan_grace_s, shutdown_grace_s, compute_threads, io_threads, compute_nice, token_file, tls_cert, tls_key, tls_client_ca);
     let (addr, config) = config_of(&s)?;
     tracing_subscriber::fmt()
@@ -329,6 +341,12 @@ mod tests {
             bad(Settings { shutdown_grace_s: Some(-1.0), ..Default::default() }),
             "shutdown_grace_s = -1: allowed [0.1, 3600] seconds"
         );
+        assert_eq!(
+            bad(Settings { max_connections: Some(8), max_connections_per_peer: Some(9), ..Default::default() }),
+            "max_connections_per_peer = 9: allowed 1 to max_connections (8)"
+        );
+        let (_, c) = config_of(&Settings { max_connections: Some(8), ..Default::default() }).unwrap();
+        assert_eq!(c.limits.max_connections_per_peer, 8, "the default share is 128, within the cap");
         // Values the server would accept and not honour.
         for (s, want) in [
             (

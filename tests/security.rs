@@ -273,6 +273,29 @@ async fn silent_and_surplus_connections_are_closed() {
     let _ = server_info(&mut c).await;
 }
 
+/// #51 item 5: one peer could take every connection (the cap was global only).
+#[tokio::test]
+async fn one_address_cannot_take_every_connection() {
+    let s = start(Limits { max_connections: 6, max_connections_per_peer: 2, ..Limits::default() }).await;
+    let addr: std::net::SocketAddr = s.addr.trim_start_matches("http://").parse().unwrap();
+    let from = |ip: &str| {
+        let ip: std::net::IpAddr = ip.parse().unwrap();
+        async move {
+            let sock = tokio::net::TcpSocket::new_v4().unwrap();
+            sock.bind(std::net::SocketAddr::new(ip, 0)).unwrap();
+            sock.connect(addr).await.unwrap()
+        }
+    };
+    let held = vec![from("127.0.0.1").await, from("127.0.0.1").await];
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    assert!(closed_within(from("127.0.0.1").await, Duration::from_secs(5)).await, "a third connection from one address was kept");
+    // Another address still gets in (the global cap has room).
+    assert!(!closed_within(from("127.0.0.2").await, Duration::from_millis(500)).await, "another address was refused");
+    drop(held);
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    assert!(!closed_within(from("127.0.0.1").await, Duration::from_millis(500)).await, "its slots come back when it closes");
+}
+
 /// Kills the child on drop, so a failed test leaves no server behind.
 struct Reaped(Child);
 

@@ -1,13 +1,16 @@
-//! Accepted connections, counted and watched: at most `max_connections` open (more
-//! are closed on accept), a handshake deadline (a connection that has not sent the
+//! Accepted connections, counted and watched: at most `max_connections` open and
+//! `max_connections_per_peer` from one IP address (more are closed on accept), a
+//! handshake deadline (a connection that has not sent the
 //! HTTP/2 preface and first frame header in time is closed), and a notice when one
 //! closes, so the handles it used start their orphan grace.
 
+use std::collections::HashMap;
 use std::future::Future;
 use std::io;
+use std::net::IpAddr;
 use std::pin::Pin;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
 use std::time::Duration;
 
@@ -32,12 +35,30 @@ pub struct Tracked {
     read: usize,
     deadline: Option<Pin<Box<Sleep>>>,
     open: Arc<AtomicUsize>,
+    peers: Peers,
     registry: Arc<Registry>,
+}
+
+/// Open connections by peer address.
+type Peers = Arc<Mutex<HashMap<IpAddr, usize>>>;
+
+fn lock(peers: &Peers) -> std::sync::MutexGuard<'_, HashMap<IpAddr, usize>> {
+    // One insert or decrement per change: a poisoned map is still consistent.
+    peers.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 impl Drop for Tracked {
     fn drop(&mut self) {
         self.open.fetch_sub(1, Ordering::SeqCst);
+        if let Some(peer) = self.info.remote_addr {
+            let mut g = lock(&self.peers);
+            if let Some(n) = g.get_mut(&peer.ip()) {
+                *n -= 1;
+                if *n == 0 {
+                    g.remove(&peer.ip());
+                }
+            }
+        }
         if let Some(peer) = self.info.remote_addr {
             self.registry.connection_closed(&ConnId(peer.to_string()));
         }
@@ -95,6 +116,8 @@ pub struct Acceptor {
     pub open: Arc<AtomicUsize>,
     /// At most this many open.
     pub max_connections: usize,
+    /// At most this many open from one IP address.
+    pub max_connections_per_peer: usize,
     /// The handshake deadline.
     pub handshake_timeout: Duration,
     /// Told when a connection closes.
@@ -105,6 +128,7 @@ impl Acceptor {
     /// Accepts on `listener` until the returned stream is dropped.
     pub fn incoming(self, listener: TcpListener) -> ReceiverStream<io::Result<Tracked>> {
         let (tx, rx) = mpsc::channel(16);
+        let peers: Peers = Arc::default();
         tokio::spawn(async move {
             loop {
                 let accepted = tokio::select! {
@@ -125,6 +149,16 @@ impl Acceptor {
                     drop(stream);
                     continue;
                 }
+                {
+                    let mut g = lock(&peers);
+                    let from_peer = g.entry(peer.ip()).or_default();
+                    if *from_peer >= self.max_connections_per_peer {
+                        tracing::warn!(%peer, max = self.max_connections_per_peer, "connection refused: too many open from this address");
+                        drop(stream);
+                        continue;
+                    }
+                    *from_peer += 1;
+                }
                 self.open.fetch_add(1, Ordering::SeqCst);
                 // `Server::tcp_nodelay` applies only to listeners tonic binds itself;
                 // without it small responses wait ~40 ms for delayed ACKs.
@@ -136,6 +170,7 @@ impl Acceptor {
                     read: 0,
                     deadline: Some(Box::pin(tokio::time::sleep(self.handshake_timeout))),
                     open: self.open.clone(),
+                    peers: peers.clone(),
                     registry: self.registry.clone(),
                 };
                 if tx.send(Ok(t)).await.is_err() {

@@ -25,6 +25,9 @@ pub struct Limits {
     pub max_evaluate_episodes: u64,
     /// Open connections at once; more are closed on accept.
     pub max_connections: usize,
+    /// Open connections from one IP address at once, within `max_connections`; more
+    /// from it are closed on accept, so one peer cannot take every slot.
+    pub max_connections_per_peer: usize,
     /// Concurrent streams (calls) per connection.
     pub max_streams_per_connection: u32,
     /// A new connection must send its first bytes within this.
@@ -54,6 +57,7 @@ impl Default for Limits {
             max_evaluates: 4,
             max_evaluate_episodes: 1_000_000,
             max_connections: 256,
+            max_connections_per_peer: 128,
             max_streams_per_connection: 64,
             handshake_timeout: Duration::from_secs(10),
             keepalive_interval: Duration::from_secs(10),

@@ -143,9 +143,14 @@ pub async fn run(
         }
         builder = builder.tls_config(t)?;
     }
-    let incoming =
-        Acceptor { open, max_connections: limits.max_connections, handshake_timeout: limits.handshake_timeout, registry: registry.clone() }
-            .incoming(listener);
+    let incoming = Acceptor {
+        open,
+        max_connections: limits.max_connections,
+        max_connections_per_peer: limits.max_connections_per_peer,
+        handshake_timeout: limits.handshake_timeout,
+        registry: registry.clone(),
+    }
+    .incoming(listener);
 
     // The drain: refuse new work, wait for Sessions and Evaluates to end (they end
     // themselves by the grace), then let tonic close the connections.
