@@ -94,6 +94,7 @@ async fn a_principal_sees_its_own_load_and_the_servers_capacity_only() {
 
 struct Pki {
     ca: String,
+    ca_der: Vec<u8>,
     server: (String, String),
     client: (String, String),
 }
@@ -110,7 +111,7 @@ fn pki() -> Pki {
         let cert = CertificateParams::new(vec![name.to_string()]).unwrap().signed_by(&key, &issuer).unwrap();
         (cert.pem(), key.serialize_pem())
     };
-    Pki { ca: ca.pem(), server: leaf("localhost"), client: leaf("client.loader-gym") }
+    Pki { ca: ca.pem(), ca_der: ca.der().to_vec(), server: leaf("localhost"), client: leaf("client.loader-gym") }
 }
 
 async fn tls_channel(
@@ -124,6 +125,49 @@ async fn tls_channel(
     }
     let addr = s.addr.replace("http://", "https://");
     Endpoint::from_shared(addr).unwrap().tls_config(tls)?.connect().await
+}
+
+/// #51 item 4: 256 sockets that finished the TLS handshake and sent nothing were all
+/// open at 300 s (the deadline counted the handshake's bytes as the preface).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_tls_connection_that_makes_no_call_is_closed_at_the_handshake_deadline() {
+    use tokio_rustls::rustls::{self, pki_types::CertificateDer, pki_types::ServerName};
+    let p = pki();
+    let tls = TlsFiles { cert_pem: p.server.0.clone().into(), key_pem: p.server.1.clone().into(), client_ca_pem: None };
+    let limits = Limits { handshake_timeout: Duration::from_millis(500), ..Limits::default() };
+    let s = start(ServeConfig { tls: Some(tls), limits, ..Default::default() }).await;
+    let mut roots = rustls::RootCertStore::empty();
+    roots.add(CertificateDer::from(p.ca_der.clone())).unwrap();
+    // ring, as the server's tonic uses (`tls-ring`); rustls deprecates it only for
+    // lacking post-quantum key exchange, which this handshake does not need.
+    #[allow(deprecated)]
+    let provider = Arc::new(rustls::crypto::ring::default_provider());
+    let config = rustls::ClientConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_root_certificates(roots)
+        .with_no_client_auth();
+    let connector = tokio_rustls::TlsConnector::from(Arc::new(config));
+    let tcp = TcpStream::connect(s.addr.trim_start_matches("http://")).await.unwrap();
+    let mut silent = connector.connect(ServerName::try_from("localhost").unwrap(), tcp).await.expect("the TLS handshake completes");
+    let mut b = [0u8; 256];
+    let closed = tokio::time::timeout(Duration::from_secs(5), async {
+        loop {
+            match silent.read(&mut b).await {
+                Ok(0) | Err(_) => return,
+                Ok(_) => continue,
+            }
+        }
+    })
+    .await
+    .is_ok();
+    assert!(closed, "a TLS connection that made no call is still open");
+    // A client that calls keeps its connection past the deadline and goes on calling.
+    let mut c = LoaderGymClient::new(tls_channel(&s, &p.ca, None).await.unwrap());
+    c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    let info = c.get_server_info(pb::GetServerInfoRequest {}).await.unwrap().into_inner();
+    assert_eq!(info.connections, 1, "the silent connection is gone, the calling one open");
 }
 
 #[tokio::test]

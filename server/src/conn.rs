@@ -1,15 +1,16 @@
 //! Accepted connections, counted and watched: at most `max_connections` open and
 //! `max_connections_per_peer` from one IP address (more are closed on accept), a
-//! handshake deadline (a connection that has not sent the
-//! HTTP/2 preface and first frame header in time is closed), and a notice when one
-//! closes, so the handles it used start their orphan grace.
+//! handshake deadline (a plaintext connection that has not sent the HTTP/2 preface
+//! and first frame header in time is closed; a TLS one, whose bytes say nothing of
+//! what they carry, by its first call, which the gate reports in `FirstCalls`), and
+//! a notice when one closes, so the handles it used start their orphan grace.
 
 use std::collections::HashMap;
 use std::future::Future;
 use std::io;
-use std::net::IpAddr;
+use std::net::{IpAddr, SocketAddr};
 use std::pin::Pin;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
 use std::time::Duration;
@@ -36,7 +37,39 @@ pub struct Tracked {
     deadline: Option<Pin<Box<Sleep>>>,
     open: Arc<AtomicUsize>,
     peers: Peers,
+    /// Set by the connection's first call (TLS connections only).
+    first_call: Option<Arc<AtomicBool>>,
+    first_calls: FirstCalls,
     registry: Arc<Registry>,
+}
+
+/// TLS connections that have not made a call yet, by peer: the gate marks each one's
+/// first call, which ends its handshake deadline.
+#[derive(Clone, Default)]
+pub struct FirstCalls(Arc<Mutex<HashMap<SocketAddr, Arc<AtomicBool>>>>);
+
+impl FirstCalls {
+    fn map(&self) -> std::sync::MutexGuard<'_, HashMap<SocketAddr, Arc<AtomicBool>>> {
+        // One insert or remove per change: a poisoned map is still consistent.
+        self.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn register(&self, peer: SocketAddr) -> Arc<AtomicBool> {
+        let flag = Arc::new(AtomicBool::new(false));
+        self.map().insert(peer, flag.clone());
+        flag
+    }
+
+    fn forget(&self, peer: &SocketAddr) {
+        self.map().remove(peer);
+    }
+
+    /// A call arrived on the connection from `peer`.
+    pub fn arrived(&self, peer: SocketAddr) {
+        if let Some(flag) = self.map().remove(&peer) {
+            flag.store(true, Ordering::SeqCst);
+        }
+    }
 }
 
 /// Open connections by peer address.
@@ -51,6 +84,7 @@ impl Drop for Tracked {
     fn drop(&mut self) {
         self.open.fetch_sub(1, Ordering::SeqCst);
         if let Some(peer) = self.info.remote_addr {
+            self.first_calls.forget(&peer);
             let mut g = lock(&self.peers);
             if let Some(n) = g.get_mut(&peer.ip()) {
                 *n -= 1;
@@ -75,6 +109,10 @@ impl Connected for Tracked {
 impl AsyncRead for Tracked {
     fn poll_read(mut self: Pin<&mut Self>, cx: &mut Context<'_>, buf: &mut ReadBuf<'_>) -> Poll<io::Result<()>> {
         let me = &mut *self;
+        if me.first_call.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
+            me.deadline = None;
+            me.first_call = None;
+        }
         if let Some(d) = me.deadline.as_mut()
             && d.as_mut().poll(cx).is_ready()
         {
@@ -84,7 +122,7 @@ impl AsyncRead for Tracked {
         let r = Pin::new(&mut me.stream).poll_read(cx, buf);
         if r.is_ready() {
             me.read += buf.filled().len() - before;
-            if me.read >= HANDSHAKE_BYTES {
+            if me.first_call.is_none() && me.read >= HANDSHAKE_BYTES {
                 me.deadline = None;
             }
         }
@@ -120,6 +158,10 @@ pub struct Acceptor {
     pub max_connections_per_peer: usize,
     /// The handshake deadline.
     pub handshake_timeout: Duration,
+    /// Whether connections speak TLS (the deadline then runs to the first call).
+    pub tls: bool,
+    /// Where the gate reports first calls.
+    pub first_calls: FirstCalls,
     /// Told when a connection closes.
     pub registry: Arc<Registry>,
 }
@@ -171,6 +213,8 @@ impl Acceptor {
                     deadline: Some(Box::pin(tokio::time::sleep(self.handshake_timeout))),
                     open: self.open.clone(),
                     peers: peers.clone(),
+                    first_call: self.tls.then(|| self.first_calls.register(peer)),
+                    first_calls: self.first_calls.clone(),
                     registry: self.registry.clone(),
                 };
                 if tx.send(Ok(t)).await.is_err() {

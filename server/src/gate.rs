@@ -1,5 +1,6 @@
 //! The gate every call passes: bearer-token authentication (when the server has
-//! tokens) that names the call's principal, and the status a size limit answers.
+//! tokens) that names the call's principal, the status a size limit answers, and
+//! the notice of a TLS connection's first call (`FirstCalls`).
 //!
 //! Health checks pass without a token (they say only whether the server serves).
 //! tonic answers a message over the size limit with OUT_OF_RANGE; gRPC's status
@@ -16,6 +17,7 @@ use http_body::{Body as HttpBody, Frame};
 use tonic::body::Body;
 use tonic::{Code, Status};
 
+use crate::conn::FirstCalls;
 use crate::principal::Principal;
 use crate::tokens::Tokens;
 
@@ -26,19 +28,21 @@ const OPEN_PREFIX: &str = "/grpc.health.v1.Health/";
 #[derive(Clone)]
 pub struct Gate {
     tokens: Option<Arc<Tokens>>,
+    first_calls: FirstCalls,
 }
 
 impl Gate {
-    /// A gate that admits calls carrying one of `tokens`, or everyone when `None`.
-    pub fn new(tokens: Option<Tokens>) -> Self {
-        Gate { tokens: tokens.map(Arc::new) }
+    /// A gate that admits calls carrying one of `tokens`, or everyone when `None`,
+    /// and reports each connection's first call to `first_calls`.
+    pub fn new(tokens: Option<Tokens>, first_calls: FirstCalls) -> Self {
+        Gate { tokens: tokens.map(Arc::new), first_calls }
     }
 }
 
 impl<S> tower::Layer<S> for Gate {
     type Service = GateService<S>;
     fn layer(&self, inner: S) -> Self::Service {
-        GateService { inner, tokens: self.tokens.clone() }
+        GateService { inner, tokens: self.tokens.clone(), first_calls: self.first_calls.clone() }
     }
 }
 
@@ -47,6 +51,16 @@ impl<S> tower::Layer<S> for Gate {
 pub struct GateService<S> {
     inner: S,
     tokens: Option<Arc<Tokens>>,
+    first_calls: FirstCalls,
+}
+
+/// The peer a request came from, over plaintext or TLS.
+fn peer_of<B>(req: &http::Request<B>) -> Option<std::net::SocketAddr> {
+    use tonic::transport::server::{TcpConnectInfo, TlsConnectInfo};
+    let x = req.extensions();
+    x.get::<TlsConnectInfo<TcpConnectInfo>>()
+        .and_then(|t| t.get_ref().remote_addr)
+        .or_else(|| x.get::<TcpConnectInfo>().and_then(|t| t.remote_addr))
 }
 
 /// The principal a request acts as, or the status that refuses it.
@@ -87,6 +101,9 @@ where
     }
 
     fn call(&mut self, mut req: http::Request<B>) -> Self::Future {
+        if let Some(peer) = peer_of(&req) {
+            self.first_calls.arrived(peer);
+        }
         if !req.uri().path().starts_with(OPEN_PREFIX) {
             match authenticate(&self.tokens, &req) {
                 Ok(p) => {

@@ -15,7 +15,7 @@ use tokio::net::TcpListener;
 use tokio::sync::watch;
 use tonic::transport::{Certificate, Identity, ServerTlsConfig};
 
-use crate::conn::Acceptor;
+use crate::conn::{Acceptor, FirstCalls};
 use crate::dm::DmEnvRpc;
 use crate::dm::pb::environment_server::EnvironmentServer;
 use crate::gate::Gate;
@@ -98,6 +98,7 @@ pub async fn run(
     let slots = if config.compute_slots == 0 { std::thread::available_parallelism().map_or(2, |n| n.get()) } else { config.compute_slots };
     let state = Arc::new(ServerState::new(drain_rx, slots).with_tokens(config.tokens.is_some()).with_compute_nice(config.compute_nice));
     let open = Arc::new(AtomicUsize::new(0));
+    let first_calls = FirstCalls::default();
     state.set_connections(open.clone());
 
     let reaper = {
@@ -148,6 +149,8 @@ pub async fn run(
         max_connections: limits.max_connections,
         max_connections_per_peer: limits.max_connections_per_peer,
         handshake_timeout: limits.handshake_timeout,
+        tls: config.tls.is_some(),
+        first_calls: first_calls.clone(),
         registry: registry.clone(),
     }
     .incoming(listener);
@@ -172,7 +175,7 @@ pub async fn run(
         }
     };
     let serve = builder
-        .layer(Gate::new(config.tokens.clone()))
+        .layer(Gate::new(config.tokens.clone(), first_calls))
         .add_service(health)
         .add_service(reflection)
         .add_service(service)
