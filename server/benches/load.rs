@@ -7,7 +7,9 @@
 //! cores; each loaded round lasts as long as the 32 resets). The server, the load and
 //! the bystander each have their own runtime. `LOADER_GYM_BENCH_NICE=0` runs the
 //! compute threads at the async workers' priority, for comparison;
-//! `LOADER_GYM_BENCH_ROUNDS` sets the rounds.
+//! `LOADER_GYM_BENCH_ROUNDS` sets the rounds. `LOADER_GYM_BENCH_LOAD=render` makes
+//! the load four clients each rendering 2048 x 2048 frames of their own env in a
+//! loop instead (#51 item 7).
 
 use std::time::{Duration, Instant};
 
@@ -74,12 +76,32 @@ fn main() {
         config.clone(),
     ));
 
-    // The load client: 32 rock-pile envs, created once.
+    let render_load = std::env::var("LOADER_GYM_BENCH_LOAD").is_ok_and(|v| v == "render");
+    // The load client: 32 rock-pile envs, created once (the render load: a reduced
+    // env it does not use).
     // Its own runtime, on its own thread, that keeps the client's channel driven.
     let load_rt = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
+    // The render load: four clients, each with an env of its own to draw.
+    let renderers: Vec<(LoaderGymClient<Channel>, String)> = if render_load {
+        (0..4)
+            .map(|_| {
+                load_rt.block_on(async {
+                    // A 2048 x 2048 frame is 12.6 MB, over tonic's default 4 MiB.
+                    let mut c = connect(&addr).await.max_decoding_message_size(64 << 20);
+                    let cfg = EnvConfig { machine: "st14".into(), ..Default::default() };
+                    let h = c.create_envs(pb::CreateEnvsRequest { config: Some(cfg), num_envs: 1 }).await.unwrap().into_inner().handle;
+                    c.reset(pb::ResetRequest { handle: h.clone(), seed: Some(1), mask: vec![], ..Default::default() }).await.unwrap();
+                    (c, h)
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let (heavy, rocks) = load_rt.block_on(async {
         let mut c = connect(&addr).await;
-        let cfg = EnvConfig { machine: "st14".into(), pile_model: "rocks".into(), ..Default::default() };
+        let pile_model = if render_load { "reduced" } else { "rocks" };
+        let cfg = EnvConfig { machine: "st14".into(), pile_model: pile_model.into(), ..Default::default() };
         let h = c.create_envs(pb::CreateEnvsRequest { config: Some(cfg), num_envs: 32 }).await.unwrap().into_inner().handle;
         (c, h)
     });
@@ -113,7 +135,12 @@ fn main() {
 
     println!("host load average before the run: {}; compute threads at nice {}", uptime.trim(), config.compute_nice);
     println!(
-        "bystander latency [us], {CALLS} calls of each kind per round; loaded = another client resetting 32 rock-pile envs and running a 10,000-episode Evaluate"
+        "bystander latency [us], {CALLS} calls of each kind per round; loaded = {}",
+        if render_load {
+            "four clients rendering 2048 x 2048 frames in a loop"
+        } else {
+            "another client resetting 32 rock-pile envs and running a 10,000-episode Evaluate"
+        }
     );
     println!("| round | load | GetServerInfo p50 | GetServerInfo p99 | Step p50 | Step p99 | rock reset still running at the end |");
     println!("|---|---|---|---|---|---|---|");
@@ -128,6 +155,37 @@ fn main() {
         let (stop_tx, mut stop_rx) = tokio::sync::oneshot::channel::<()>();
         let rocks_h = rocks.clone();
         let mut c = heavy.clone();
+        if render_load {
+            let load = load_rt.spawn({
+                let renderers = renderers.clone();
+                async move {
+                    let mut tasks = Vec::new();
+                    for (mut c, h) in renderers {
+                        tasks.push(tokio::spawn(async move {
+                            loop {
+                                let r = pb::RenderRequest { handle: h.clone(), env_index: 0, width: 2048, height: 2048 };
+                                c.render(r).await.unwrap();
+                            }
+                        }));
+                    }
+                    started_tx.send(()).unwrap();
+                    let _ = stop_rx.await;
+                    for t in tasks {
+                        t.abort();
+                    }
+                    (0usize, false)
+                }
+            });
+            started_rx.recv().unwrap();
+            std::thread::sleep(Duration::from_millis(200));
+            let loaded = measure();
+            let _ = stop_tx.send(());
+            let _ = load_rt.block_on(load).unwrap();
+            println!("| {round} | loaded | {:.0} | {:.0} | {:.0} | {:.0} | |", loaded[0], loaded[1], loaded[2], loaded[3]);
+            ratios.push(std::array::from_fn(|k| loaded[k] / idle[k]));
+            idle_rows.push(idle);
+            continue;
+        }
         let load = load_rt.spawn(async move {
             let mut c2 = c.clone();
             let eval = pb::EvaluateRequest {

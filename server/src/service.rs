@@ -61,6 +61,17 @@ pub struct Service {
     state: Arc<ServerState>,
 }
 
+/// Pixels a frame may have to be drawn on an answering thread: the default 480 x
+/// 240, about 0.3 ms (`render/benches/frame.rs`: 0.30 ms at 480 x 240, 1.1 ms at
+/// 960 x 480, so about 10 ms at 2048 x 2048).
+const INLINE_RENDER_PIXELS: usize = 480 * 240;
+
+/// Whether a frame of `pixels` goes to the compute pool: beyond the inline size, or
+/// of a rock pile (its thousand fragments take a millisecond or two).
+fn render_is_heavy(pixels: usize, rocks: bool) -> bool {
+    rocks || pixels > INLINE_RENDER_PIXELS
+}
+
 /// The caller of a request: its principal (set by authentication) and connection.
 pub fn caller_of<T>(r: &Request<T>) -> Caller {
     let principal = r.extensions().get::<Principal>().cloned().unwrap_or_else(Principal::anonymous);
@@ -172,8 +183,8 @@ impl Service {
         self.admit()?;
         let size = crate::convert::render_size(r.width, r.height, self.registry.limits().max_message_bytes)?;
         let index = r.env_index as usize;
-        // A rock pile's thousand fragments take a millisecond or two to draw.
-        let heavy = |b: &EnvBatch| b.config().rocks();
+        let pixels = size.width * size.height;
+        let heavy = move |b: &EnvBatch| render_is_heavy(pixels, b.config().rocks());
         self.with_batch(&r.handle, caller, heavy, move |b| {
             let frame = loader_gym_render::draw(&b.view(index)?, size);
             Ok(pb::RenderResponse { width: size.width as u32, height: size.height as u32, rgb: frame.rgb() })
@@ -367,6 +378,15 @@ mod tests {
 
     fn config() -> pb::EnvConfig {
         pb::EnvConfig { machine: "st14".into(), ..Default::default() }
+    }
+
+    #[test]
+    fn frames_past_the_default_size_or_of_a_rock_pile_are_drawn_off_the_answering_threads() {
+        assert!(!render_is_heavy(480 * 240, false));
+        assert!(!render_is_heavy(64 * 64, false));
+        assert!(render_is_heavy(480 * 241, false));
+        assert!(render_is_heavy(2048 * 2048, false));
+        assert!(render_is_heavy(64 * 64, true));
     }
 
     #[tokio::test]
