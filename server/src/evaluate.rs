@@ -1,11 +1,15 @@
 //! Evaluate: a built-in policy on many seeds, server-side. The request is checked
 //! up front (machine, pile, policy, every parameter by the controllers' own
-//! validation), admitted by cost, then run in chunks on the compute pool, streaming
-//! as it goes and stopping when the client goes away or the server drains.
+//! validation), admitted by cost, then run in small chunks on the compute pool, each
+//! under a slot of its own (so batch work waits at most a chunk behind it), streaming
+//! as it goes and stopping when the client goes away, stops reading for the idle
+//! timeout, or the server drains.
 
+use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
+use std::time::Duration;
 
 use loader_gym_controllers::{Alc, alc_preset, policies_for};
 use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch};
@@ -96,48 +100,90 @@ pub async fn start(
         )));
     }
     let (tx, rx) = mpsc::channel(256);
-    let threads = state.compute_slots;
-    let nice = state.compute_nice;
-    let draining = state.draining.clone();
-    let permit = state.compute.clone().acquire_owned().await.map_err(|_| Status::unavailable("the server is shutting down"))?;
-    tokio::task::spawn_blocking(move || {
-        let (_guard, _permit) = (guard, permit);
-        crate::priority::lower_this_thread(nice);
-        let alc = Alc::new(policy);
-        let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
-        stream_chunks(&tx, &seeds, threads * 8, &draining, |chunk| {
-            run_batch(&params, &alc, chunk, threads, &opts).iter().map(|e| episode(&e.metrics, &e.trace)).collect()
-        });
+    let work = Chunks {
+        state: state.clone(),
+        in_flight: state.compute_slots,
+        chunk: EPISODES_PER_CHUNK,
+        stall: limits.idle_timeout,
+        nice: state.compute_nice,
+        draining: state.draining.clone(),
+    };
+    let alc = Alc::new(policy);
+    let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
+    tokio::spawn(async move {
+        let _guard = guard;
+        let run = move |chunk: &[u64]| run_batch(&params, &alc, chunk, 1, &opts).iter().map(|e| episode(&e.metrics, &e.trace)).collect();
+        work.stream(tx, seeds, Arc::new(run)).await;
     });
     Ok(ReceiverStream::new(rx))
 }
 
-/// An Evaluate's work: its seeds in chunks of `chunk`, each chunk's episodes streamed
-/// in seed order while the next runs. Between chunks it stops if the client went
-/// away, or the server drains (then with UNAVAILABLE); a panic in `run` ends the
-/// stream with INTERNAL, never with OK and episodes missing.
-fn stream_chunks(
-    tx: &mpsc::Sender<Result<pb::EvaluateEpisode, Status>>,
-    seeds: &[u64],
+/// Episodes one compute slot runs before it is handed back [-]: a few tens of
+/// milliseconds of reduced-pile digs, so that batch work queued for a slot waits no
+/// longer than that behind an Evaluate.
+const EPISODES_PER_CHUNK: usize = 4;
+
+/// How an Evaluate's seeds are run: in chunks, each on the compute pool under a slot
+/// of its own taken from the same queue as every other env work, within the slots
+/// Evaluates may hold (`ServerState::background_slot`: all but one while other env
+/// work is about), at most `in_flight` at once, their episodes streamed in seed order.
+struct Chunks {
+    state: Arc<ServerState>,
+    in_flight: usize,
     chunk: usize,
-    draining: &watch::Receiver<bool>,
-    mut run: impl FnMut(&[u64]) -> Vec<pb::EvaluateEpisode>,
-) {
-    for part in seeds.chunks(chunk.max(1)) {
-        if tx.is_closed() {
-            return;
-        }
-        if *draining.borrow() {
-            let _ = tx.blocking_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
-            return;
-        }
-        let Ok(episodes) = catch_unwind(AssertUnwindSafe(|| run(part))) else {
-            let _ = tx.blocking_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
-            return;
-        };
-        for e in episodes {
-            if tx.blocking_send(Ok(e)).is_err() {
-                return; // The client went away.
+    /// A client that reads nothing for this long has its Evaluate cancelled.
+    stall: Duration,
+    nice: i32,
+    draining: watch::Receiver<bool>,
+}
+
+impl Chunks {
+    /// Runs `seeds` through `run` and streams the episodes to `tx`. Between chunks it
+    /// stops if the client went away, or the server drains (then with UNAVAILABLE);
+    /// a panic in `run` ends the stream with INTERNAL, never with OK and episodes
+    /// missing. No slot is held while a chunk's episodes wait for the client to
+    /// read; after `stall` of waiting the Evaluate is cancelled.
+    async fn stream<F>(self, tx: mpsc::Sender<Result<pb::EvaluateEpisode, Status>>, seeds: Vec<u64>, run: Arc<F>)
+    where
+        F: Fn(&[u64]) -> Vec<pb::EvaluateEpisode> + Send + Sync + 'static,
+    {
+        let mut parts = seeds.chunks(self.chunk.max(1)).map(<[u64]>::to_vec);
+        let mut running: VecDeque<tokio::task::JoinHandle<Option<Vec<pb::EvaluateEpisode>>>> = VecDeque::new();
+        loop {
+            while running.len() < self.in_flight.max(1) {
+                if tx.is_closed() {
+                    return;
+                }
+                if *self.draining.borrow() {
+                    let _ = tx.try_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
+                    return;
+                }
+                let Some(part) = parts.next() else { break };
+                let Some(permit) = self.state.background_slot().await else {
+                    let _ = tx.try_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
+                    return;
+                };
+                let (run, nice) = (run.clone(), self.nice);
+                running.push_back(tokio::task::spawn_blocking(move || {
+                    let _permit = permit;
+                    crate::priority::lower_this_thread(nice);
+                    catch_unwind(AssertUnwindSafe(|| run(&part))).ok()
+                }));
+            }
+            let Some(front) = running.pop_front() else { return };
+            let Ok(Some(episodes)) = front.await else {
+                let _ = tx.try_send(Err(Status::internal("an evaluation worker failed internally; the remaining episodes were not run")));
+                return;
+            };
+            for e in episodes {
+                match tokio::time::timeout(self.stall, tx.send(Ok(e))).await {
+                    Ok(Ok(())) => {}
+                    Ok(Err(_)) => return, // The client went away.
+                    Err(_) => {
+                        tracing::warn!(stall_s = self.stall.as_secs_f64(), "Evaluate cancelled: its client read nothing");
+                        return;
+                    }
+                }
             }
         }
     }
@@ -162,33 +208,77 @@ impl Drop for EvaluateGuard {
 mod tests {
     use super::*;
 
+    fn chunks(slots: usize, stall: Duration) -> (Chunks, Arc<ServerState>, watch::Sender<bool>) {
+        let (dtx, drx) = watch::channel(false);
+        let state = Arc::new(ServerState::new(drx.clone(), slots));
+        (Chunks { state: state.clone(), in_flight: slots, chunk: 4, stall, nice: 0, draining: drx }, state, dtx)
+    }
+
+    fn seeds_of(part: &[u64]) -> Vec<pb::EvaluateEpisode> {
+        part.iter().map(|&seed| pb::EvaluateEpisode { seed, ..Default::default() }).collect()
+    }
+
+    async fn collect(panic_at: Option<u64>, drain: bool) -> Vec<Result<u64, tonic::Code>> {
+        let (work, _, dtx) = chunks(1, Duration::from_secs(10));
+        let (tx, mut rx) = mpsc::channel(64);
+        let run = move |part: &[u64]| {
+            if panic_at.is_some_and(|p| part.contains(&p)) {
+                panic!("injected");
+            }
+            if drain {
+                let _ = dtx.send(true);
+            }
+            seeds_of(part)
+        };
+        tokio::spawn(work.stream(tx, (0..12).collect(), Arc::new(run)));
+        let mut out = Vec::new();
+        while let Some(x) = rx.recv().await {
+            out.push(x.map(|e| e.seed).map_err(|s| s.code()));
+        }
+        out
+    }
+
     #[tokio::test]
     async fn a_panicking_evaluate_worker_ends_the_stream_with_internal_and_a_drain_with_unavailable() {
-        let collect = |panic_at: Option<u64>, drain: bool| {
-            let (tx, mut rx) = mpsc::channel(64);
-            let (dtx, drx) = watch::channel(false);
-            std::thread::spawn(move || {
-                stream_chunks(&tx, &(0..12).collect::<Vec<u64>>(), 4, &drx, |part| {
-                    if panic_at.is_some_and(|p| part.contains(&p)) {
-                        panic!("injected");
-                    }
-                    if drain {
-                        let _ = dtx.send(true);
-                    }
-                    part.iter().map(|&seed| pb::EvaluateEpisode { seed, ..Default::default() }).collect()
-                })
-            });
-            let mut out = Vec::new();
-            while let Some(x) = rx.blocking_recv() {
-                out.push(x.map(|e| e.seed).map_err(|s| s.code()));
-            }
-            out
+        assert_eq!(collect(None, false).await, (0..12).map(Ok).collect::<Vec<_>>());
+        assert_eq!(collect(Some(5), false).await, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Internal)]);
+        assert_eq!(collect(None, true).await, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Unavailable)]);
+    }
+
+    #[tokio::test]
+    async fn an_unread_evaluate_holds_no_slot_and_is_cancelled_after_its_stall_limit() {
+        let (work, state, _dtx) = chunks(2, Duration::from_millis(300));
+        let (tx, rx) = mpsc::channel(2);
+        let ran = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let counted = ran.clone();
+        let run = move |part: &[u64]| {
+            counted.fetch_add(part.len(), Ordering::SeqCst);
+            seeds_of(part)
         };
-        let all = tokio::task::spawn_blocking(move || collect(None, false)).await.unwrap();
-        assert_eq!(all, (0..12).map(Ok).collect::<Vec<_>>());
-        let broken = tokio::task::spawn_blocking(move || collect(Some(5), false)).await.unwrap();
-        assert_eq!(broken, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Internal)]);
-        let drained = tokio::task::spawn_blocking(move || collect(None, true)).await.unwrap();
-        assert_eq!(drained, vec![Ok(0), Ok(1), Ok(2), Ok(3), Err(tonic::Code::Unavailable)]);
+        let task = tokio::spawn(work.stream(tx, (0..1000).collect(), Arc::new(run)));
+        // The client reads nothing: the channel fills, the chunks in flight finish.
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        assert_eq!(state.compute.available_permits(), 2, "a stalled Evaluate holds a compute slot");
+        let before = ran.load(Ordering::SeqCst);
+        assert!(before <= 16, "it ran on while nobody read: {before} episodes");
+        tokio::time::timeout(Duration::from_secs(5), task).await.expect("the stalled Evaluate was not cancelled").unwrap();
+        assert_eq!(ran.load(Ordering::SeqCst), before, "no more work after the stall");
+        drop(rx);
+    }
+
+    #[tokio::test]
+    async fn chunks_take_their_slots_from_the_same_queue_as_other_work() {
+        // One slot, held by other work: the Evaluate waits for it, then streams.
+        let (work, state, _dtx) = chunks(1, Duration::from_secs(10));
+        let held = state.compute.clone().acquire_owned().await.unwrap();
+        let (tx, mut rx) = mpsc::channel(64);
+        tokio::spawn(work.stream(tx, (0..8).collect(), Arc::new(seeds_of)));
+        assert!(tokio::time::timeout(Duration::from_millis(100), rx.recv()).await.is_err(), "ran without a slot");
+        drop(held);
+        let mut got = Vec::new();
+        while let Some(Ok(e)) = rx.recv().await {
+            got.push(e.seed);
+        }
+        assert_eq!(got, (0..8).collect::<Vec<_>>());
     }
 }

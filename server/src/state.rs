@@ -8,8 +8,9 @@ use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
-use tokio::sync::{Semaphore, watch};
+use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
 use crate::gym::GymError;
 use crate::principal::Principal;
@@ -30,6 +31,11 @@ pub struct ServerState {
     pub(crate) evaluates: AtomicUsize,
     pub(crate) evaluate_episodes: AtomicU64,
     streams_by: Mutex<HashMap<Principal, Streams>>,
+    /// Evaluate chunks computing now.
+    background: AtomicUsize,
+    /// When env work other than an Evaluate's last asked for a slot [ms since `started`].
+    last_interactive_ms: AtomicU64,
+    started: Instant,
     pub(crate) compute: Arc<Semaphore>,
     pub(crate) compute_slots: usize,
     pub(crate) compute_nice: i32,
@@ -47,6 +53,9 @@ impl ServerState {
             evaluates: AtomicUsize::new(0),
             evaluate_episodes: AtomicU64::new(0),
             streams_by: Mutex::new(HashMap::new()),
+            background: AtomicUsize::new(0),
+            last_interactive_ms: AtomicU64::new(0),
+            started: Instant::now(),
             compute: Arc::new(Semaphore::new(compute_slots)),
             compute_slots,
             compute_nice: 0,
@@ -99,9 +108,57 @@ impl ServerState {
         self.streams_by.lock().unwrap_or_else(|p| p.into_inner()).get(principal).copied().unwrap_or_default()
     }
 
+    /// Notes that env work other than an Evaluate's asks for a slot now.
+    fn interactive_now(&self) {
+        self.last_interactive_ms.store(self.started.elapsed().as_millis() as u64 + 1, Ordering::SeqCst);
+    }
+
+    /// Compute slots Evaluate chunks may hold in all now: every slot while no other
+    /// env work has asked for one in the last `INTERACTIVE_WINDOW`, else all but one
+    /// (at least one), so batch work always finds a slot free of Evaluates.
+    fn background_cap(&self) -> usize {
+        let last = self.last_interactive_ms.load(Ordering::SeqCst);
+        let recent = last > 0 && self.started.elapsed().as_millis() as u64 + 1 - last < INTERACTIVE_WINDOW.as_millis() as u64;
+        if recent { self.compute_slots.saturating_sub(1).max(1) } else { self.compute_slots }
+    }
+
+    /// A compute slot for one Evaluate chunk, within `background_cap`; released with
+    /// the returned guard.
+    pub(crate) async fn background_slot(self: &Arc<Self>) -> Option<BackgroundSlot> {
+        loop {
+            let running = self.background.load(Ordering::SeqCst);
+            if running < self.background_cap()
+                && self.background.compare_exchange(running, running + 1, Ordering::SeqCst, Ordering::SeqCst).is_ok()
+            {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+        // Counted from here on (the guard gives the count back if the wait is dropped).
+        let mut held = BackgroundSlot { state: self.clone(), _permit: None };
+        held._permit = Some(self.compute.clone().acquire_owned().await.ok()?);
+        Some(held)
+    }
+
     /// Whether the server is shutting down.
     pub fn draining(&self) -> bool {
         *self.draining.borrow()
+    }
+}
+
+/// How recently other env work must have asked for a slot for Evaluates to leave
+/// one free.
+const INTERACTIVE_WINDOW: Duration = Duration::from_millis(250);
+
+/// An Evaluate chunk's compute slot, counted among the background ones.
+pub(crate) struct BackgroundSlot {
+    state: Arc<ServerState>,
+    _permit: Option<OwnedSemaphorePermit>,
+}
+
+impl Drop for BackgroundSlot {
+    fn drop(&mut self) {
+        self.state.background.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -118,6 +175,7 @@ pub async fn compute<T: Send + 'static>(
     if !heavy {
         return guarded(Box::new(f));
     }
+    state.interactive_now();
     let permit = state.compute.clone().acquire_owned().await.map_err(|_| GymError::Unavailable("the server is shutting down".into()))?;
     let nice = state.compute_nice;
     tokio::task::spawn_blocking(move || {
@@ -127,4 +185,28 @@ pub async fn compute<T: Send + 'static>(
     })
     .await
     .unwrap_or_else(|e| Err(GymError::Internal(format!("env work failed internally: {e}"))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn evaluates_leave_a_slot_free_while_other_env_work_is_about() {
+        let (_tx, rx) = watch::channel(false);
+        let state = Arc::new(ServerState::new(rx, 2));
+        assert_eq!(state.background_cap(), 2, "alone, Evaluates may use every slot");
+        let a = state.background_slot().await.unwrap();
+        let _b = state.background_slot().await.unwrap();
+        assert_eq!(state.compute.available_permits(), 0);
+        drop(a);
+        state.interactive_now();
+        assert_eq!(state.background_cap(), 1);
+        // With one chunk running and batch work about, a second must wait.
+        assert!(tokio::time::timeout(Duration::from_millis(100), state.background_slot()).await.is_err());
+        assert_eq!(state.compute.available_permits(), 1, "the free slot is the batch work's");
+        tokio::time::sleep(INTERACTIVE_WINDOW + Duration::from_millis(50)).await;
+        assert_eq!(state.background_cap(), 2, "once the batch work is gone, every slot again");
+        assert!(tokio::time::timeout(Duration::from_millis(100), state.background_slot()).await.is_ok());
+    }
 }
