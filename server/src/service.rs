@@ -144,7 +144,7 @@ impl Service {
 
     pub(crate) async fn reset(&self, r: pb::ResetRequest, caller: &Caller) -> Result<pb::ResetResponse, GymError> {
         self.admit()?;
-        let heavy = |b: &EnvBatch| b.config().rocks() || b.resets_on_pool();
+        let heavy = |b: &EnvBatch| b.reset_is_heavy();
         self.with_batch(&r.handle, caller, heavy, move |b| {
             let (observations, infos) = b.reset(r.seed, &r.mask)?;
             let resp = pb::ResetResponse { observations, info: Some(crate::convert::batch_info(&infos)), packed: None };
@@ -175,7 +175,7 @@ impl Service {
         then: impl FnOnce(BatchStep) -> Result<T, GymError> + Send + 'static,
     ) -> Result<T, GymError> {
         let stepped = ids.len();
-        let heavy = move |b: &EnvBatch| b.config().rocks() || b.steps_on_pool(if stepped == 0 { b.len() } else { stepped });
+        let heavy = move |b: &EnvBatch| b.step_is_heavy(if stepped == 0 { b.len() } else { stepped });
         self.with_batch(handle, caller, heavy, move |b| then(b.step_envs(&ids, &actions)?)).await
     }
 

@@ -37,6 +37,14 @@ const PARALLEL_STEP_FROM: usize = 32;
 /// Batches at least this large reset their envs on the step pool's threads.
 const PARALLEL_RESET_FROM: usize = 8;
 
+/// Physics steps a call may integrate on an answering thread, over all its envs:
+/// about 4 ms of the reduced plant (0.2 us a step: the R520S's ALC at 19,000x real
+/// time on 4 ms steps). The default configs' steps of up to 31 envs (50 physics
+/// steps each) and dig resets of one R520S env (bounded by the ALC's 30 s pose and
+/// 20 s approach timeouts, 12,500 steps) stay inline; a legal but expensive config
+/// (a 1 s control period on 0.5 ms steps, a 600 s pose timeout) goes to the pool.
+const INLINE_PHYSICS_STEPS: f64 = 20_000.0;
+
 /// The envs `env_ids` names among `n` (all, in order, when empty), checked: each in
 /// range and at most once.
 pub fn select_envs(n: usize, env_ids: &[u32]) -> Result<Vec<usize>, GymError> {
@@ -204,6 +212,18 @@ impl EnvBatch {
         self.slots.len() >= self.parallel_from(PARALLEL_RESET_FROM)
     }
 
+    /// Whether a step of `envs` envs is too costly for an answering thread: on the
+    /// step pool, on a pile with bodies, or past `INLINE_PHYSICS_STEPS` by its config.
+    pub fn step_is_heavy(&self, envs: usize) -> bool {
+        self.cfg.rocks() || self.steps_on_pool(envs) || envs as f64 * self.cfg.physics_steps_per_step() > INLINE_PHYSICS_STEPS
+    }
+
+    /// Whether a reset of this batch is too costly for an answering thread, by the
+    /// same rule with the most physics a reset can take.
+    pub fn reset_is_heavy(&self) -> bool {
+        self.cfg.rocks() || self.resets_on_pool() || self.slots.len() as f64 * self.cfg.reset_physics_steps_bound() > INLINE_PHYSICS_STEPS
+    }
+
     /// Checks and, if the config says so, clips the packed actions of the envs `ids`.
     fn checked_actions(&self, ids: &[usize], actions: &[f32]) -> Result<Vec<f32>, GymError> {
         let want = ids.len() * self.act_len;
@@ -277,6 +297,31 @@ impl EnvBatch {
 mod tests {
     use super::*;
     use crate::gym::GymConfigInput;
+
+    #[test]
+    fn calls_go_off_the_answering_threads_by_the_physics_they_integrate() {
+        let batch = |input: GymConfigInput, n: usize| EnvBatch::new(Arc::new(GymConfig::from_input(input).unwrap()), n);
+        let r520s = || GymConfigInput { machine: "r520s".into(), ..Default::default() };
+        // The defaults: one env's dig reset and a 31-env step stay inline.
+        assert!(!batch(r520s(), 1).reset_is_heavy());
+        assert!(!batch(r520s(), 31).step_is_heavy(31));
+        assert!(batch(r520s(), 32).step_is_heavy(32), "the step pool's size");
+        // #51 item 1: a legal but expensive 7-env config froze the answering threads.
+        let expensive = || GymConfigInput {
+            control_period_s: 1.0,
+            overrides: crate::gym::Overrides { alc_pose_timeout_s: Some(600.0), physics_step_s: Some(0.0005), ..Default::default() },
+            ..r520s()
+        };
+        let b = batch(expensive(), 16);
+        let steps = (b.config().reset_physics_steps_bound(), b.config().physics_steps_per_step());
+        assert!(steps.0 > 100_000.0 && steps.1 == 2000.0, "{steps:?}");
+        assert!(batch(expensive(), 7).reset_is_heavy());
+        assert!(batch(expensive(), 1).reset_is_heavy(), "even one env: up to {} physics steps", steps.0);
+        assert!(b.step_is_heavy(16), "16 envs x 2,000 physics steps");
+        assert!(!b.step_is_heavy(7), "7 envs x 2,000 physics steps (about 3 ms) stay inline");
+        // A full-task reset integrates nothing.
+        assert!(!batch(GymConfigInput { task: "full".into(), ..r520s() }, 7).reset_is_heavy());
+    }
 
     #[test]
     fn a_batch_stepped_on_threads_or_in_parts_gives_the_same_envs() {

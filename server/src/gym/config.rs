@@ -333,6 +333,25 @@ impl GymConfig {
         self.actions.size()
     }
 
+    /// Physics steps one env integrates per control step (at most: free-air steps
+    /// may take several as one).
+    pub fn physics_steps_per_step(&self) -> f64 {
+        (self.control_period_s / self.plant.dt_s).ceil()
+    }
+
+    /// The most physics steps one env's reset can integrate: a dig reset runs the
+    /// ALC through its entry pose and approach, each bounded by its timeout, within
+    /// the episode's time limit; a full-task reset none.
+    pub fn reset_physics_steps_bound(&self) -> f64 {
+        match self.task {
+            Task::Dig => {
+                let bound = (self.driver.pose_timeout_s + self.driver.approach_timeout_s).min(self.time_limit_s);
+                (bound / self.plant.dt_s).ceil()
+            }
+            Task::Full => 0.0,
+        }
+    }
+
     /// True for envs on a pile with bodies (the rigid-fragment or the multiscale
     /// pile: a physics world each).
     pub fn rocks(&self) -> bool {
