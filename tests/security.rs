@@ -68,6 +68,25 @@ async fn tokens_name_principals_that_alone_reach_their_handles_within_their_quot
     alice.create_envs(create_req(2)).await.unwrap();
 }
 
+/// #51 item 8: two principals at their 2,048 filled the server's 4,096; a third was
+/// refused. A principal beside others may hold a share that leaves room for one more.
+#[tokio::test]
+async fn principals_share_the_env_cap_so_one_more_finds_room() {
+    let tokens = Tokens::parse(&format!("alice {ALICE}\nbob {BOB}\ncarol carol-0123456789abcdef\n")).unwrap();
+    let limits = Limits { max_envs: 12, max_envs_per_client: 12, max_batch: 12, ..Limits::default() };
+    let s = start(ServeConfig { limits, tokens: Some(tokens), ..Default::default() }).await;
+    let (mut alice, mut bob) = (token_client(&s, ALICE).await, token_client(&s, BOB).await);
+    let mut carol = token_client(&s, "carol-0123456789abcdef").await;
+    // Alone, Alice may take her quota; she takes 6.
+    alice.create_envs(create_req(6)).await.unwrap();
+    // Beside Alice, Bob's share is 12 / 3 = 4.
+    bob.create_envs(create_req(4)).await.unwrap();
+    let e = bob.create_envs(create_req(1)).await.unwrap_err();
+    assert!(e.code() == Code::ResourceExhausted && e.message().contains("may hold 4"), "{}", e.message());
+    // So Carol finds room: beside two, 12 / 4 = 3, and 2 are free.
+    carol.create_envs(create_req(2)).await.unwrap();
+}
+
 /// #51 item 12: every principal saw the whole server's load and other principals'
 /// envs, handles, sessions and memory in `GetServerInfo`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

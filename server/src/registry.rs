@@ -43,6 +43,14 @@ impl Inner {
     fn bytes(&self) -> u64 {
         self.handles.values().map(|e| e.bytes).sum::<u64>() + self.reserved_bytes
     }
+    /// Principals other than `p` that hold or are reserving envs.
+    fn others_than(&self, p: &Principal) -> usize {
+        let mut others: Vec<&Principal> =
+            self.handles.values().map(|e| &e.owner).chain(self.reserved_by.keys()).filter(|o| *o != p).collect();
+        others.sort();
+        others.dedup();
+        others.len()
+    }
     fn envs_of(&self, p: &Principal) -> usize {
         self.handles.values().filter(|e| &e.owner == p).map(|e| e.envs).sum::<usize>() + self.reserved_by.get(p).copied().unwrap_or(0)
     }
@@ -149,6 +157,19 @@ impl Registry {
                 "num_envs = {envs}: this client holds {mine} envs and may hold {} (close handles first)",
                 l.max_envs_per_client
             )));
+        }
+        // With other principals about, a share that leaves room for one more: no one
+        // takes what the next principal to come would need.
+        let others = g.others_than(owner);
+        if others > 0 {
+            let share = l.max_envs / (others + 2);
+            if mine + envs > share {
+                return Err(GymError::ResourceExhausted(format!(
+                    "num_envs = {envs}: this client holds {mine} envs and, beside {others} other client(s), may hold {share} \
+                     (the server's {} envs shared so that one more client finds room)",
+                    l.max_envs
+                )));
+            }
         }
         let used = g.bytes();
         if used + bytes > l.memory_budget_bytes {
@@ -304,7 +325,9 @@ mod tests {
         let held = r.reserve(&a, 6, 10).unwrap();
         assert!(matches!(r.reserve(&a, 1, 10), Err(GymError::ResourceExhausted(m)) if m.contains("may hold 6")));
         assert!(matches!(r.reserve(&b, 5, 10), Err(GymError::ResourceExhausted(m)) if m.contains("allows 10")));
-        assert!(matches!(r.reserve(&b, 4, 300), Err(GymError::ResourceExhausted(m)) if m.contains("memory budget")));
+        // Beside a, b's share leaves room for a third: 10 / 3 = 3.
+        assert!(matches!(r.reserve(&b, 4, 10), Err(GymError::ResourceExhausted(m)) if m.contains("may hold 3")));
+        assert!(matches!(r.reserve(&b, 3, 400), Err(GymError::ResourceExhausted(m)) if m.contains("memory budget")));
         drop(held);
         assert_eq!(r.load(), Load::default(), "a dropped reservation is released");
         assert!(r.reserve(&b, 4, 10).is_ok());
