@@ -359,4 +359,7 @@ fn counts_of_zero_are_refused_naming_the_flag_and_its_range() {
         assert!(!ok, "{args:?} must fail");
         assert!(err.contains(flag) && err.contains(range), "{args:?}: {err}");
     }
+    // A gain that only switches the valve on this machine (#50 item 9).
+    let (ok, _, err) = loader_gym(&["run", "--machine", "st14", "--param", "kp=1", "--episodes", "1"]);
+    assert!(!ok && err.contains("policy.law.law.kp") && err.contains("on this machine"), "{err}");
 }

@@ -80,6 +80,44 @@ impl AdmittanceLaw {
         }
     }
 
+    /// Checks the target and gains against a machine whose largest sensed boom force
+    /// is `largest_force` [sensed units] and whose valve opens fully at
+    /// `full_scale_mps`: a target at most twice that force (above it the law could
+    /// never see fS over fT), and gains at most what opens the valve fully at an
+    /// error of a thousandth of it (beyond, the law is a switch; ki per second).
+    pub fn validate_for(&self, prefix: &str, largest_force: f64, full_scale_mps: f64) -> Result<(), ParamError> {
+        let p = |f: &str| check::path(prefix, f);
+        let refuse = |field: &str, value: f64, allowed: String| Err(ParamError { field: p(field), value: format!("{value}"), allowed });
+        let gain = |field: &str, value: f64| {
+            let hi = 1000.0 * full_scale_mps / largest_force;
+            if value.is_finite() && (0.0..=hi).contains(&value) {
+                return Ok(());
+            }
+            refuse(
+                field,
+                value,
+                format!(
+                    "0 to {hi:.3e} on this machine: above it the valve opens fully at an error of a thousandth of its largest sensed boom force ({largest_force:.3e})"
+                ),
+            )
+        };
+        let target = self.target();
+        if !(target.is_finite() && target > 0.0 && target <= 2.0 * largest_force) {
+            return refuse(
+                "target",
+                target,
+                format!("above 0 and at most {:.3e} on this machine: twice its largest sensed boom force", 2.0 * largest_force),
+            );
+        }
+        match *self {
+            AdmittanceLaw::OneSidedP { kp, .. } | AdmittanceLaw::TwoSidedP { kp, .. } => gain("kp", kp),
+            AdmittanceLaw::Pi { kp, ki, .. } => {
+                gain("kp", kp)?;
+                gain("ki", ki)
+            }
+        }
+    }
+
     /// Commanded bucket actuator velocity [m/s] for sensed boom force `fs`, `dt` after
     /// the previous call.
     pub fn velocity(&self, state: &mut AdmittanceState, fs: f64, dt: f64) -> f64 {

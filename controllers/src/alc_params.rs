@@ -119,7 +119,15 @@ impl AlcParams {
             machine.boom_cylinder.stroke_m,
             machine.bucket_cylinder.stroke_m,
             machine.drivetrain.forward_gears.len(),
-        )
+        )?;
+        if let DigLaw::Admittance { law, valve } = &self.law {
+            // The boom's cap side at the higher of its port relief and the supply's.
+            let boom = &machine.boom_cylinder;
+            let pressure = boom.port_relief_pa.max(machine.supply.max_pressure());
+            let largest = boom.cap_area() * pressure * machine.sensors.force_scale;
+            law.validate_for(&check::path(&check::path(prefix, "law"), "law"), largest, valve.full_scale_velocity_mps)?;
+        }
+        Ok(())
     }
 
     fn validate_within(&self, prefix: &str, boom_stroke: f64, bucket_stroke: f64, gears: usize) -> Result<(), ParamError> {

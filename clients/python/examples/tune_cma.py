@@ -22,7 +22,10 @@ def main():
         return -float(score.mean())
 
     x0 = [np.log10(1.0e-7), np.log10(178.0)]
-    es = cma.CMAEvolutionStrategy(x0, 0.3, {"seed": 1, "verbose": -9, "popsize": 6})
+    # Within the R520S's ranges (the server refuses others, naming them): kp 1e-9 to
+    # 1e-5 (m/s)/N, fT 50 to 400 kN (at most twice its largest sensed boom force).
+    bounds = [[np.log10(1e-9), np.log10(50.0)], [np.log10(1e-5), np.log10(400.0)]]
+    es = cma.CMAEvolutionStrategy(x0, 0.3, {"seed": 1, "verbose": -9, "popsize": 6, "bounds": bounds})
     first = cost(x0)
     for g in range(generations):
         xs = es.ask()
