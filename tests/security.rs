@@ -369,10 +369,8 @@ impl Drop for Reaped {
     }
 }
 
-/// Defect 5, on the real binary: SIGTERM with a Session and an Evaluate open ends
-/// both with UNAVAILABLE and the process exits.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn sigterm_with_streams_open_ends_them_and_exits() {
+/// The real binary serving on a free port with a 1 s shutdown grace, and its address.
+fn serve_with_grace_1s() -> (Reaped, String) {
     let mut child = Reaped(
         Command::new(env!("CARGO_BIN_EXE_loader-gym"))
             .args(["serve", "--listen", "127.0.0.1:0", "--shutdown-grace-s", "1"])
@@ -384,6 +382,14 @@ async fn sigterm_with_streams_open_ends_them_and_exits() {
     let mut line = String::new();
     BufReader::new(child.0.stdout.take().unwrap()).read_line(&mut line).unwrap();
     let addr = format!("http://{}", line.trim().strip_prefix("listening on ").expect("the address line"));
+    (child, addr)
+}
+
+/// Defect 5, on the real binary: SIGTERM with a Session and an Evaluate open ends
+/// both with UNAVAILABLE and the process exits.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_with_streams_open_ends_them_and_exits() {
+    let (mut child, addr) = serve_with_grace_1s();
     let mut c = LoaderGymClient::new(channel(&addr).await);
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let mut session = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();
@@ -422,17 +428,7 @@ async fn sigterm_with_streams_open_ends_them_and_exits() {
 /// SIGTERM (grace 3 s). Now it exits within the grace and 5 s, whatever runs.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_during_a_rock_pile_build_exits_within_the_grace_and_five_seconds() {
-    let mut child = Reaped(
-        Command::new(env!("CARGO_BIN_EXE_loader-gym"))
-            .args(["serve", "--listen", "127.0.0.1:0", "--shutdown-grace-s", "1"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    );
-    let mut line = String::new();
-    BufReader::new(child.0.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let addr = format!("http://{}", line.trim().strip_prefix("listening on ").expect("the address line"));
+    let (mut child, addr) = serve_with_grace_1s();
     let mut c = LoaderGymClient::new(channel(&addr).await);
     let (tx, rx) = tokio::sync::mpsc::channel(4);
     let _session = c.session(tokio_stream::wrappers::ReceiverStream::new(rx)).await.unwrap().into_inner();

@@ -20,6 +20,8 @@
 use loader_gym_plant::{ParamError, Readings, Rng, check};
 use serde::{Deserialize, Serialize};
 
+use crate::operator::varied;
+
 /// The operator's habits, as means and spreads.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -91,11 +93,6 @@ pub struct ExpertState {
     cycle_jitter: f64,
     stopped_since: Option<f64>,
     lift_until: f64,
-}
-
-/// A draw `mean * (1 + sd * N)`, kept within half to twice the mean.
-fn varied(rng: &mut Rng, mean: f64, sd: f64) -> f64 {
-    (mean * (1.0 + sd * rng.normal())).clamp(0.5 * mean, 2.0 * mean)
 }
 
 impl ExpertState {

@@ -64,8 +64,9 @@ pub struct OperatorState {
     cycle_open: f64,
 }
 
-/// A draw `mean * (1 + sd * N)`, kept within half to twice the mean.
-fn varied(rng: &mut Rng, mean: f64, sd: f64) -> f64 {
+/// A draw `mean * (1 + sd * N)`, kept within half to twice the mean (a person's
+/// habits from dig to dig and cycle to cycle; the expert's too).
+pub(crate) fn varied(rng: &mut Rng, mean: f64, sd: f64) -> f64 {
     (mean * (1.0 + sd * rng.normal())).clamp(0.5 * mean, 2.0 * mean)
 }
 

@@ -294,32 +294,30 @@ fn st14_gain(r: &[ExperimentResult]) -> Option<Finding> {
 }
 
 fn st14_operator(r: &[ExperimentResult]) -> Option<Finding> {
-    let op = Summary::of(digs(r, "st14_operator", "operator")?);
-    let alc = Summary::of(digs(r, "st14_operator", "ALC case3")?);
-    let (om, am) = (op.payload_weighed_kg, alc.payload_weighed_kg);
-    let direction = op.dig_time_s.mean > alc.dig_time_s.mean && om.mean < am.mean && om.sd > am.sd;
-    finding(
-        "ST14: the skilled operator was slower, lighter and more variable than the ALC",
-        "field: the operator's payload clearly lower and more spread; read as at least 5 % lighter with an sd at least 1.5x the ALC's",
-        (direction, om.mean <= 0.95 * am.mean && om.sd >= 1.5 * am.sd),
-        format!(
-            "operator td {:.1} s, Md {:.0} +- {:.0} kg; ALC td {:.1} s, Md {:.0} +- {:.0} kg",
-            op.dig_time_s.mean, om.mean, om.sd, alc.dig_time_s.mean, am.mean, am.sd
-        ),
-    )
+    operator_against_alc(r, "operator", "ST14: the skilled operator was slower, lighter and more variable than the ALC")
 }
 
 fn st14_expert(r: &[ExperimentResult]) -> Option<Finding> {
-    let op = Summary::of(digs(r, "st14_operator", "expert")?);
+    operator_against_alc(
+        r,
+        "expert",
+        "ST14: the skilled operator was slower, lighter and more variable than the ALC (the expert of the literature: pumps by feel, lifts for traction, breaks out by judgement, no offset from the ALC)",
+    )
+}
+
+/// The field's operator finding for the operator model `variant` of the ST14's
+/// operator experiment, against its ALC.
+fn operator_against_alc(r: &[ExperimentResult], variant: &str, claim: &'static str) -> Option<Finding> {
+    let op = Summary::of(digs(r, "st14_operator", variant)?);
     let alc = Summary::of(digs(r, "st14_operator", "ALC case3")?);
     let (om, am) = (op.payload_weighed_kg, alc.payload_weighed_kg);
     let direction = op.dig_time_s.mean > alc.dig_time_s.mean && om.mean < am.mean && om.sd > am.sd;
     finding(
-        "ST14: the skilled operator was slower, lighter and more variable than the ALC (the expert of the literature: pumps by feel, lifts for traction, breaks out by judgement, no offset from the ALC)",
+        claim,
         "field: the operator's payload clearly lower and more spread; read as at least 5 % lighter with an sd at least 1.5x the ALC's",
         (direction, om.mean <= 0.95 * am.mean && om.sd >= 1.5 * am.sd),
         format!(
-            "expert td {:.1} s, Md {:.0} +- {:.0} kg; ALC td {:.1} s, Md {:.0} +- {:.0} kg",
+            "{variant} td {:.1} s, Md {:.0} +- {:.0} kg; ALC td {:.1} s, Md {:.0} +- {:.0} kg",
             op.dig_time_s.mean, om.mean, om.sd, alc.dig_time_s.mean, am.mean, am.sd
         ),
     )

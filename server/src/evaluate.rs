@@ -14,7 +14,7 @@ use std::time::Duration;
 use loader_gym_controllers::{Alc, alc_preset, policies_for};
 use loader_gym_episode::{EpisodeOptions, StudySetup, run_batch};
 use loader_gym_plant::{MACHINE_PRESETS, PILE_PRESETS, PlantConfig};
-use tokio::sync::{mpsc, watch};
+use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::Status;
 
@@ -100,14 +100,7 @@ pub async fn start(
         )));
     }
     let (tx, rx) = mpsc::channel(256);
-    let work = Chunks {
-        state: state.clone(),
-        in_flight: state.compute_slots,
-        chunk: EPISODES_PER_CHUNK,
-        stall: limits.idle_timeout,
-        nice: state.compute_nice,
-        draining: state.draining.clone(),
-    };
+    let work = Chunks { state: state.clone(), chunk: EPISODES_PER_CHUNK, stall: limits.idle_timeout };
     let alc = Alc::new(policy);
     let seeds: Vec<u64> = (0..r.episodes as u64).map(|i| r.seed.wrapping_add(i)).collect();
     tokio::spawn(async move {
@@ -126,15 +119,13 @@ const EPISODES_PER_CHUNK: usize = 4;
 /// How an Evaluate's seeds are run: in chunks, each on the compute pool under a slot
 /// of its own taken from the same queue as every other env work, within the slots
 /// Evaluates may hold (`ServerState::background_slot`: all but one while other env
-/// work is about), at most `in_flight` at once, their episodes streamed in seed order.
+/// work is about), at most one per compute slot at once, their episodes streamed in
+/// seed order.
 struct Chunks {
     state: Arc<ServerState>,
-    in_flight: usize,
     chunk: usize,
     /// A client that reads nothing for this long has its Evaluate cancelled.
     stall: Duration,
-    nice: i32,
-    draining: watch::Receiver<bool>,
 }
 
 impl Chunks {
@@ -150,11 +141,11 @@ impl Chunks {
         let mut parts = seeds.chunks(self.chunk.max(1)).map(<[u64]>::to_vec);
         let mut running: VecDeque<tokio::task::JoinHandle<Option<Vec<pb::EvaluateEpisode>>>> = VecDeque::new();
         loop {
-            while running.len() < self.in_flight.max(1) {
+            while running.len() < self.state.compute_slots {
                 if tx.is_closed() {
                     return;
                 }
-                if *self.draining.borrow() {
+                if self.state.draining() {
                     let _ = tx.try_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
                     return;
                 }
@@ -163,7 +154,7 @@ impl Chunks {
                     let _ = tx.try_send(Err(Status::unavailable("the server is shutting down: Evaluate cancelled")));
                     return;
                 };
-                let (run, nice) = (run.clone(), self.nice);
+                let (run, nice) = (run.clone(), self.state.compute_nice);
                 running.push_back(tokio::task::spawn_blocking(move || {
                     let _permit = permit;
                     crate::priority::lower_this_thread(nice);
@@ -207,11 +198,12 @@ impl Drop for EvaluateGuard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tokio::sync::watch;
 
     fn chunks(slots: usize, stall: Duration) -> (Chunks, Arc<ServerState>, watch::Sender<bool>) {
         let (dtx, drx) = watch::channel(false);
         let state = Arc::new(ServerState::new(drx.clone(), slots));
-        (Chunks { state: state.clone(), in_flight: slots, chunk: 4, stall, nice: 0, draining: drx }, state, dtx)
+        (Chunks { state: state.clone(), chunk: 4, stall }, state, dtx)
     }
 
     fn seeds_of(part: &[u64]) -> Vec<pb::EvaluateEpisode> {
